@@ -1,0 +1,273 @@
+"""Kinematics of the Calibrated Hill Model (thesis ch. 1; MODEL.md §1).
+
+A speed change is built from regions of piecewise-constant jerk. An
+acceleration half (R1–R3) raises the speed from ``v_lo`` to ``v_hi``:
+
+======  ==========  ==================================  ==============
+region  jerk        duration                            speed gained
+======  ==========  ==================================  ==============
+R1      +J          a/J = 1/k                           a/(2k)
+R2      0           what is left to reach v_hi          a·t2
+R3      −n·J        a/(nJ) = 1/(nk)                     a/(2nk)
+======  ==========  ==================================  ==============
+
+with ``J = k·a``. A deceleration half (R5–R7) is the time mirror of the
+acceleration half between the same speeds, ``v_dec(t) = v_acc(T − t)``, so
+braking starts gently and ends sharply.
+
+Everything here is scalar closed-form arithmetic on Python floats: a route has
+tens of transitions, and each is evaluated many times while a route plan is
+solved, where numpy's per-call overhead would dominate.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+# A piece of constant jerk: (duration_s, start acceleration m/s², jerk m/s³).
+Piece = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class DriverModel:
+    """The driver: one parameter, the peak acceleration, plus the model's shape constants.
+
+    Parameters
+    ----------
+    max_accel_mps2
+        Peak acceleration ``a`` in m/s², used for both speeding up and braking
+        (thesis: 1.5 calm, 2.5 brisk, 3.5 aggressive).
+    jerk_ratio_per_s
+        ``k`` in s⁻¹: the peak jerk is ``J = k·a`` (thesis: 0.5, so 1.5 m/s²
+        gives 0.75 m/s³). ``math.inf`` gives the trapezoidal (constant
+        acceleration) model.
+    taper_ratio
+        ``n``: the tapering regions R3/R5 use jerk ``n·J`` (calibrated 0.3;
+        ``n = 1`` is the uncalibrated Hill model).
+    """
+
+    max_accel_mps2: float
+    jerk_ratio_per_s: float = 0.5
+    taper_ratio: float = 0.3
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.max_accel_mps2) and self.max_accel_mps2 > 0):
+            msg = f"max_accel_mps2 must be a positive number, got {self.max_accel_mps2!r}"
+            raise ValueError(msg)
+        if not self.jerk_ratio_per_s > 0:
+            msg = f"jerk_ratio_per_s must be positive, got {self.jerk_ratio_per_s!r}"
+            raise ValueError(msg)
+        if not (math.isfinite(self.taper_ratio) and self.taper_ratio > 0):
+            msg = f"taper_ratio must be a positive number, got {self.taper_ratio!r}"
+            raise ValueError(msg)
+
+    @classmethod
+    def calibrated_hill(cls, max_accel_mps2: float) -> DriverModel:
+        """The thesis's Calibrated Hill Model: k = 0.5 s⁻¹, n = 0.3."""
+        return cls(max_accel_mps2)
+
+    @classmethod
+    def hill(cls, max_accel_mps2: float) -> DriverModel:
+        """The uncalibrated Hill model: symmetric jerk (n = 1)."""
+        return cls(max_accel_mps2, taper_ratio=1.0)
+
+    @classmethod
+    def trapezoid(cls, max_accel_mps2: float) -> DriverModel:
+        """Constant acceleration with instantaneous jumps (infinite jerk)."""
+        return cls(max_accel_mps2, jerk_ratio_per_s=math.inf)
+
+    @property
+    def peak_jerk_mps3(self) -> float:
+        return self.jerk_ratio_per_s * self.max_accel_mps2
+
+    @property
+    def full_accel_speed_change_mps(self) -> float:
+        """Smallest speed change in which the peak acceleration is reached (R2 of zero length).
+
+        ``a·(1 + 1/n) / (2k)``: 6.5 m/s at 1.5 m/s² with the calibrated constants.
+        """
+        k, n = self.jerk_ratio_per_s, self.taper_ratio
+        return self.max_accel_mps2 * (1.0 + 1.0 / n) / (2.0 * k)
+
+
+def accel_pieces(dv_mps: float, driver: DriverModel) -> list[Piece]:
+    """Regions R1–R3 that raise the speed by ``dv_mps`` from rest acceleration to rest acceleration.
+
+    When the speed change is too small for the peak acceleration to develop,
+    R2 vanishes and the peak is lowered, keeping J and n, to
+    ``a' = sqrt(2·J·Δv·n/(1+n))`` (MODEL.md §1).
+    """
+    if dv_mps <= 0.0:
+        return []
+    a = driver.max_accel_mps2
+    n = driver.taper_ratio
+    jerk = driver.peak_jerk_mps3
+    dv_full = driver.full_accel_speed_change_mps
+    if dv_mps >= dv_full:
+        peak = a
+        t2 = (dv_mps - dv_full) / a
+    else:
+        peak = math.sqrt(2.0 * jerk * dv_mps * n / (1.0 + n))
+        t2 = 0.0
+    if math.isinf(jerk):
+        # Trapezoid: the acceleration jumps; only the constant-acceleration region remains.
+        return [(dv_mps / a, a, 0.0)]
+    t1 = peak / jerk
+    t3 = peak / (n * jerk)
+    return [(t1, 0.0, jerk), (t2, peak, 0.0), (t3, peak, -n * jerk)]
+
+
+def decel_pieces(dv_mps: float, driver: DriverModel) -> list[Piece]:
+    """Regions R5–R7 that lower the speed by ``dv_mps``: the time mirror of :func:`accel_pieces`.
+
+    Mirroring ``v_dec(t) = v_acc(T − t)`` reverses the order, negates the
+    acceleration and keeps the jerk: a piece ``(τ, a0, j)`` becomes
+    ``(τ, −(a0 + j·τ), j)``.
+    """
+    return [(tau, -(a0 + j * tau), j) for tau, a0, j in reversed(accel_pieces(dv_mps, driver))]
+
+
+def pieces_distance_m(v_start_mps: float, pieces: list[Piece]) -> tuple[float, float, float]:
+    """Integrate pieces from ``v_start_mps``: returns (distance m, end speed m/s, duration s)."""
+    x = 0.0
+    v = v_start_mps
+    t = 0.0
+    for tau, a0, j in pieces:
+        x += v * tau + 0.5 * a0 * tau * tau + j * tau**3 / 6.0
+        v += a0 * tau + 0.5 * j * tau * tau
+        t += tau
+    return x, v, t
+
+
+def transition_distance_m(v_lo_mps: float, v_hi_mps: float, driver: DriverModel) -> float:
+    """Distance to change speed between ``v_lo`` and ``v_hi`` (the same either way, by symmetry)."""
+    if v_hi_mps <= v_lo_mps:
+        return 0.0
+    return pieces_distance_m(v_lo_mps, accel_pieces(v_hi_mps - v_lo_mps, driver))[0]
+
+
+def transition_duration_s(v_lo_mps: float, v_hi_mps: float, driver: DriverModel) -> float:
+    """Time to change speed between ``v_lo`` and ``v_hi``."""
+    if v_hi_mps <= v_lo_mps:
+        return 0.0
+    return sum(p[0] for p in accel_pieces(v_hi_mps - v_lo_mps, driver))
+
+
+def critical_distance_m(
+    cruise_speed_mps: float,
+    driver: DriverModel,
+    *,
+    v_start_mps: float = 0.0,
+    v_end_mps: float = 0.0,
+) -> float:
+    """Shortest distance in which a mode ``v_start → cruise → v_end`` reaches its cruise speed.
+
+    0 → 90 km/h → 0 at 1.5 m/s² gives 578.3 m (MODEL.md §1; thesis 0.58 km).
+    """
+    return transition_distance_m(v_start_mps, cruise_speed_mps, driver) + transition_distance_m(
+        v_end_mps, cruise_speed_mps, driver
+    )
+
+
+def max_plateau_mps(
+    v_before_mps: float,
+    v_after_mps: float,
+    length_m: float,
+    v_cap_mps: float,
+    driver: DriverModel,
+) -> float:
+    """Highest speed ≤ ``v_cap_mps`` a stretch of ``length_m`` can hold between two speeds.
+
+    The stretch is entered at ``min(v_before, plateau)`` and left at
+    ``min(v_after, plateau)``: the vehicle accelerates inside the stretch when
+    it comes in slower, and brakes inside it when it must leave slower. The
+    answer is never below ``min(v_before, v_after, v_cap)``, which needs no
+    distance at all.
+    """
+    lo = min(v_before_mps, v_after_mps, v_cap_mps)
+
+    def needed(p: float) -> float:
+        return transition_distance_m(v_before_mps, p, driver) + transition_distance_m(
+            v_after_mps, p, driver
+        )
+
+    if needed(v_cap_mps) <= length_m:
+        return v_cap_mps
+    if length_m <= 0.0:
+        return lo
+    # needed() is continuous and strictly increasing on [lo, cap]: bisect. A
+    # closed form exists piecewise (quadratic in the plateau where R2 exists)
+    # but bisection to 1e-10 m/s is simpler and costs ~40 closed-form calls.
+    hi = v_cap_mps
+    for _ in range(80):
+        mid = 0.5 * (lo + hi)
+        if needed(mid) <= length_m:
+            lo = mid
+        else:
+            hi = mid
+        if hi - lo < 1e-10:
+            break
+    return lo
+
+
+def mode_pieces(
+    distance_m: float,
+    v_start_mps: float,
+    cruise_speed_mps: float,
+    v_end_mps: float,
+    driver: DriverModel,
+) -> list[Piece]:
+    """Pieces of one mode ``v_start → plateau → v_end`` covering exactly ``distance_m``.
+
+    The plateau is ``cruise_speed_mps`` when the distance is at least the
+    critical distance, and otherwise lowered until the mode fits (no R4).
+
+    Raises
+    ------
+    ValueError
+        If the distance is too short even to change from ``v_start`` to
+        ``v_end`` directly.
+    """
+    if distance_m < 0:
+        msg = f"distance_m must be non-negative, got {distance_m}"
+        raise ValueError(msg)
+    if cruise_speed_mps < max(v_start_mps, v_end_mps):
+        msg = (
+            f"cruise speed {cruise_speed_mps} m/s is below the start or end speed "
+            f"({v_start_mps}, {v_end_mps} m/s)"
+        )
+        raise ValueError(msg)
+    v_min_join = transition_distance_m(
+        min(v_start_mps, v_end_mps), max(v_start_mps, v_end_mps), driver
+    )
+    if distance_m < v_min_join - 1e-9:
+        msg = (
+            f"distance {distance_m:.3f} m is too short to change speed from {v_start_mps:.3f} "
+            f"to {v_end_mps:.3f} m/s (needs {v_min_join:.3f} m)"
+        )
+        raise ValueError(msg)
+    plateau = max_plateau_mps(v_start_mps, v_end_mps, distance_m, cruise_speed_mps, driver)
+    return _plateau_pieces(distance_m, v_start_mps, plateau, v_end_mps, driver)
+
+
+def _plateau_pieces(
+    distance_m: float,
+    v_in_mps: float,
+    plateau_mps: float,
+    v_out_mps: float,
+    driver: DriverModel,
+) -> list[Piece]:
+    up = accel_pieces(plateau_mps - v_in_mps, driver)
+    down = decel_pieces(plateau_mps - v_out_mps, driver)
+    d_up = pieces_distance_m(v_in_mps, up)[0]
+    d_down = pieces_distance_m(plateau_mps, down)[0]
+    cruise_m = distance_m - d_up - d_down
+    pieces = list(up)
+    # A plateau found by bisection may overshoot the length by ~1e-9 m; the
+    # cruise then vanishes. A plateau of zero speed with length left would
+    # never arrive, so it cannot occur: callers keep plateau > 0 when length > 0.
+    if cruise_m > 0.0 and plateau_mps > 0.0:
+        pieces.append((cruise_m / plateau_mps, 0.0, 0.0))
+    pieces.extend(down)
+    return pieces

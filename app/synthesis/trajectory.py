@@ -1,0 +1,105 @@
+"""Piecewise-constant-jerk trajectories and their exact sampling.
+
+A trajectory is a list of pieces ``(duration, start acceleration, jerk)``
+whose start distance and speed are carried over analytically. Samples are the
+closed-form polynomials evaluated on a uniform time grid, so the region
+boundaries, the total time and the total distance are exact whatever the
+step: nothing is integrated numerically.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+import numpy as np
+
+from app.profile import FloatArray, SpeedProfile
+from app.synthesis.hill import Piece
+
+
+class Trajectory:
+    """An analytic piecewise-jerk trajectory starting at distance 0 and speed ``v_start_mps``."""
+
+    def __init__(self, v_start_mps: float = 0.0) -> None:
+        self._dur: list[float] = []
+        self._a0: list[float] = []
+        self._j: list[float] = []
+        self.v_start_mps = v_start_mps
+
+    def extend(self, pieces: Iterable[Piece]) -> None:
+        for tau, a0, j in pieces:
+            if tau > 0.0:
+                self._dur.append(tau)
+                self._a0.append(a0)
+                self._j.append(j)
+
+    def hold(self, duration_s: float) -> None:
+        """Stand (or roll on at constant speed) for ``duration_s``."""
+        self.extend([(duration_s, 0.0, 0.0)])
+
+    def arrays(self) -> dict[str, FloatArray]:
+        """Per-piece arrays: start time, duration, start distance/speed/accel, jerk."""
+        dur = np.asarray(self._dur, dtype=np.float64)
+        a0 = np.asarray(self._a0, dtype=np.float64)
+        j = np.asarray(self._j, dtype=np.float64)
+        dv = a0 * dur + 0.5 * j * dur**2
+        v0 = self.v_start_mps + np.concatenate(([0.0], np.cumsum(dv)[:-1]))
+        dx = v0 * dur + 0.5 * a0 * dur**2 + j * dur**3 / 6.0
+        x0 = np.concatenate(([0.0], np.cumsum(dx)[:-1]))
+        t0 = np.concatenate(([0.0], np.cumsum(dur)[:-1]))
+        return {"t0": t0, "dur": dur, "x0": x0, "v0": v0, "a0": a0, "j": j}
+
+    @property
+    def duration_s(self) -> float:
+        return float(np.sum(self._dur))
+
+    def sample(self, dt_s: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Evaluate on ``t = 0, dt, 2·dt, …`` plus the exact end time.
+
+        Returns
+        -------
+        t_s, x_m, v_mps, a_mps2
+        """
+        p = self.arrays()
+        if p["dur"].size == 0:
+            z = np.zeros(1)
+            return z, z.copy(), np.full(1, self.v_start_mps), z.copy()
+        total = float(p["t0"][-1] + p["dur"][-1])
+        n_steps = int(np.floor(total / dt_s + 1e-9))
+        t = np.arange(n_steps + 1, dtype=np.float64) * dt_s
+        # The last grid point may fall a hair before the end; the end is always a sample.
+        if total - t[-1] > 1e-9 * max(1.0, total):
+            t = np.append(t, total)
+        else:
+            t[-1] = total
+        idx = np.clip(np.searchsorted(p["t0"], t, side="right") - 1, 0, p["dur"].size - 1)
+        tau = np.minimum(t - p["t0"][idx], p["dur"][idx])
+        a0, j, v0 = p["a0"][idx], p["j"][idx], p["v0"][idx]
+        x = p["x0"][idx] + v0 * tau + 0.5 * a0 * tau**2 + j * tau**3 / 6.0
+        v = v0 + a0 * tau + 0.5 * j * tau**2
+        a = a0 + j * tau
+        # Round-off at the end of a braking region can leave -1e-15 m/s.
+        np.maximum(v, 0.0, out=v)
+        return t, x, v, a
+
+    def to_profile(
+        self,
+        dt_s: float,
+        *,
+        grade_breaks_m: FloatArray | None = None,
+        grade_values: FloatArray | None = None,
+        meta: dict | None = None,
+    ) -> SpeedProfile:
+        """Sample into a :class:`SpeedProfile`; grade is piecewise constant in distance.
+
+        ``grade_breaks_m[i]`` is where ``grade_values[i]`` starts (the first break is 0).
+        """
+        t, x, v, a = self.sample(dt_s)
+        if grade_breaks_m is None or grade_values is None or len(grade_values) == 0:
+            g = np.zeros_like(t)
+        else:
+            gi = np.clip(
+                np.searchsorted(grade_breaks_m, x, side="right") - 1, 0, len(grade_values) - 1
+            )
+            g = np.asarray(grade_values, dtype=np.float64)[gi]
+        return SpeedProfile(t_s=t, x_m=x, v_mps=v, a_mps2=a, grade=g, meta=dict(meta or {}))
