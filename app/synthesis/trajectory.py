@@ -17,6 +17,13 @@ from app.profile import FloatArray, SpeedProfile
 from app.synthesis.hill import Piece
 
 
+MAX_SAMPLES = 5_000_000
+
+
+class ProfileTooLongError(ValueError):
+    """Sampling would produce more samples than allowed (a memory guard)."""
+
+
 class Trajectory:
     """An analytic piecewise-jerk trajectory starting at distance 0 and speed ``v_start_mps``."""
 
@@ -53,8 +60,12 @@ class Trajectory:
     def duration_s(self) -> float:
         return float(np.sum(self._dur))
 
-    def sample(self, dt_s: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    def sample(
+        self, dt_s: float, *, max_samples: int = MAX_SAMPLES
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Evaluate on ``t = 0, dt, 2·dt, …`` plus the exact end time.
+
+        Raises :class:`ProfileTooLongError` past ``max_samples`` samples.
 
         Returns
         -------
@@ -66,6 +77,12 @@ class Trajectory:
             return z, z.copy(), np.full(1, self.v_start_mps), z.copy()
         total = float(p["t0"][-1] + p["dur"][-1])
         n_steps = int(np.floor(total / dt_s + 1e-9))
+        if n_steps + 2 > max_samples:
+            msg = (
+                f"the profile lasts {total:.0f} s: {n_steps + 1} samples at dt {dt_s} s "
+                f"exceed the limit of {max_samples}"
+            )
+            raise ProfileTooLongError(msg)
         t = np.arange(n_steps + 1, dtype=np.float64) * dt_s
         # The last grid point may fall a hair before the end; the end is always a sample.
         if total - t[-1] > 1e-9 * max(1.0, total):

@@ -1,0 +1,169 @@
+"""``POST /synthesize``: a route plan into a synthesized speed profile.
+
+Schemas and translation only; the physics is in :mod:`app.synthesis`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from fastapi import APIRouter
+from pydantic import BaseModel, Field, model_validator
+
+from app.api.errors import InputError
+from app.profile import SpeedProfile
+from app.synthesis import (
+    DriverModel,
+    Segment,
+    UnreachableDurationError,
+    solve_cruise_speed,
+    synthesize_route,
+)
+from app.synthesis.trajectory import ProfileTooLongError
+
+router = APIRouter(tags=["synthesis"])
+
+MAX_SEGMENTS = 5000
+"""Longest route plan accepted, in segments (a 500 km route of 100 m edges)."""
+
+KPH_PER_MPS = 3.6
+
+
+class SegmentIn(BaseModel):
+    length_m: float = Field(ge=0, le=1_000_000, description="segment length, m")
+    speed_kph: float = Field(gt=0, le=250, description="speed limit, km/h")
+    grade: float = Field(default=0.0, ge=-0.5, le=0.5, description="rise over run")
+    stop_at_end: bool = Field(default=False, description="the vehicle stops at the segment's end")
+    dwell_s: float = Field(default=0.0, ge=0, le=3600, description="time standing at that stop, s")
+
+    @model_validator(mode="after")
+    def _dwell_needs_stop(self) -> SegmentIn:
+        if self.dwell_s > 0 and not self.stop_at_end:
+            msg = "dwell_s > 0 needs stop_at_end: true"
+            raise ValueError(msg)
+        return self
+
+
+class SynthesizeRequest(BaseModel):
+    segments: list[SegmentIn] = Field(
+        min_length=1,
+        max_length=MAX_SEGMENTS,
+        description=f"the route in driving order, 1 to {MAX_SEGMENTS} segments",
+    )
+    max_accel: float = Field(
+        default=2.5, ge=0.3, le=6.0, description="driver's peak acceleration, m/s² (0.3–6)"
+    )
+    duration_s: float | None = Field(
+        default=None,
+        gt=0,
+        le=86_400,
+        description="optional: prescribed duration of a single stop-to-stop mode, s (§1.7)",
+    )
+    dt_s: float = Field(default=0.1, ge=0.01, le=1.0, description="sampling step, s")
+
+
+class Samples(BaseModel):
+    t_s: list[float]
+    x_m: list[float]
+    v_mps: list[float]
+    a_mps2: list[float]
+    grade: list[float]
+
+
+class SynthesizeResponse(BaseModel):
+    time_s: float
+    distance_m: float
+    peak_speed_kph: float
+    rms_speed_kph: float
+    mean_positive_accel_mps2: float
+    peak_isp_m2ps3: float
+    stops: int = Field(description="planned stops, the final one included")
+    dwell_s: float = Field(description="total time standing at stops, s")
+    cruise_speed_kph: float | None = Field(
+        default=None, description="the solved cruise speed when duration_s was given"
+    )
+    samples: Samples
+
+
+def _segments(req: SynthesizeRequest) -> list[Segment]:
+    return [
+        Segment(
+            s.length_m,
+            s.speed_kph / KPH_PER_MPS,
+            grade=s.grade,
+            stop_at_end=s.stop_at_end,
+            dwell_s=s.dwell_s,
+        )
+        for s in req.segments
+    ]
+
+
+def _constrain(
+    req: SynthesizeRequest, segments: list[Segment], driver: DriverModel
+) -> tuple[list[Segment], float]:
+    """Replace every limit by the cruise speed that meets ``duration_s`` (one stop-to-stop mode)."""
+    if any(s.stop_at_end for s in segments[:-1]):
+        msg = "duration_s constrains a single stop-to-stop mode: only the last segment may stop"
+        raise InputError("duration_s", msg)
+    if any(s.dwell_s > 0 for s in segments):
+        raise InputError("duration_s", "duration_s cannot be combined with dwell_s")
+    distance_m = sum(s.length_m for s in segments)
+    if distance_m <= 0:
+        raise InputError("segments", "duration_s needs a route of positive length")
+    cap_mps = min(s.speed_limit_mps for s in segments)
+    assert req.duration_s is not None
+    try:
+        vc = solve_cruise_speed(distance_m, req.duration_s, driver, max_cruise_mps=cap_mps)
+    except UnreachableDurationError as exc:
+        raise InputError("duration_s", str(exc)) from exc
+    return [replace(s, speed_limit_mps=vc) for s in segments], vc
+
+
+def _response(profile: SpeedProfile, cruise_mps: float | None) -> SynthesizeResponse:
+    return SynthesizeResponse(
+        time_s=profile.duration_s,
+        distance_m=profile.distance_m,
+        peak_speed_kph=profile.peak_speed_mps * KPH_PER_MPS,
+        rms_speed_kph=profile.rms_speed_mps * KPH_PER_MPS,
+        mean_positive_accel_mps2=profile.mean_positive_accel_mps2,
+        peak_isp_m2ps3=float(profile.isp_m2ps3.max()),
+        stops=int(profile.meta.get("stops", 0)),
+        dwell_s=float(profile.meta.get("dwell_s", 0.0)),
+        cruise_speed_kph=None if cruise_mps is None else cruise_mps * KPH_PER_MPS,
+        samples=Samples(
+            t_s=profile.t_s.tolist(),
+            x_m=profile.x_m.tolist(),
+            v_mps=profile.v_mps.tolist(),
+            a_mps2=profile.a_mps2.tolist(),
+            grade=profile.grade.tolist(),
+        ),
+    )
+
+
+def synthesize_request(req: SynthesizeRequest) -> tuple[SpeedProfile, float | None]:
+    """Validate and run a synthesis request; :class:`InputError` for impossible requests."""
+    driver = DriverModel(req.max_accel)
+    segments = _segments(req)
+    cruise_mps = None
+    if req.duration_s is not None:
+        segments, cruise_mps = _constrain(req, segments, driver)
+    if sum(s.length_m for s in segments) <= 0:
+        raise InputError("segments", "the route has zero total length")
+    try:
+        profile = synthesize_route(segments, driver, dt_s=req.dt_s)
+    except ProfileTooLongError as exc:
+        raise InputError("dt_s", str(exc)) from exc
+    return profile, cruise_mps
+
+
+@router.post("/synthesize", response_model=SynthesizeResponse)
+def synthesize(req: SynthesizeRequest) -> SynthesizeResponse:
+    """Synthesize the speed profile of a route plan driven from rest to rest.
+
+    Every segment is driven at its speed limit where there is room, with the
+    Calibrated Hill Model's accelerations out of each stop and decelerations
+    into the next (and into slower segments). With ``duration_s`` the cruise
+    speed is solved instead so that the mode lasts exactly that long.
+    """
+    profile, cruise_mps = synthesize_request(req)
+    return _response(profile, cruise_mps)
