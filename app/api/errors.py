@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from fastapi import FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import JSONResponse
 
 
 class InputError(ValueError):
-    """A request that is well-formed JSON but asks for something impossible.
+    """A request that is well-formed but asks for something impossible or unknown.
 
     Parameters
     ----------
@@ -31,17 +32,40 @@ class InputError(ValueError):
         self.location = location
 
 
-def install(app: FastAPI) -> None:
-    """Register the handlers that turn :class:`InputError` into a JSON error body.
+def _loc(location: str, field: str) -> list[str | int]:
+    parts: list[str | int] = [int(p) if p.isdigit() else p for p in field.split(".") if p]
+    return [location, *parts]
 
-    The body has FastAPI's validation shape, ``{"detail": [{"loc", "msg", "type"}]}``,
-    so clients parse one format for schema and semantic errors alike.
+
+def install(app: FastAPI) -> None:
+    """Register the handlers that turn bad input into a JSON error body.
+
+    Both schema errors and :class:`InputError` come back as
+    ``{"detail": [{"loc", "msg", "type"}]}`` (FastAPI's validation shape), so
+    clients parse one format. The offending input is not echoed: it may be a
+    5000-segment list, or a NaN that JSON cannot carry (echoing it is how a
+    validation error becomes a 500).
     """
 
     @app.exception_handler(InputError)
     async def _input_error(_request: Request, exc: InputError) -> JSONResponse:
-        loc = [exc.location, *exc.field.split(".")] if exc.field else [exc.location]
         return JSONResponse(
             status_code=exc.status_code,
-            content={"detail": [{"loc": loc, "msg": exc.message, "type": "value_error"}]},
+            content={
+                "detail": [
+                    {
+                        "loc": _loc(exc.location, exc.field),
+                        "msg": exc.message,
+                        "type": "value_error",
+                    }
+                ]
+            },
         )
+
+    @app.exception_handler(RequestValidationError)
+    async def _validation_error(_request: Request, exc: RequestValidationError) -> JSONResponse:
+        detail = [
+            {"loc": list(e.get("loc", ())), "msg": str(e.get("msg", "")), "type": e.get("type")}
+            for e in exc.errors()
+        ]
+        return JSONResponse(status_code=422, content={"detail": detail})

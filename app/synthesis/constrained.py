@@ -106,7 +106,5 @@ def solve_cruise_speed(
     while mode_duration_s(distance_m, lo, driver) < duration_s:
         lo *= 0.5
     return float(
-        brentq(
-            lambda v: mode_duration_s(distance_m, v, driver) - duration_s, lo, v_top, xtol=1e-12
-        )
+        brentq(lambda v: mode_duration_s(distance_m, v, driver) - duration_s, lo, v_top, xtol=1e-12)
     )

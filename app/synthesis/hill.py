@@ -25,6 +25,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+SNAP_MPS = 1e-6
+"""Plateaus closer than this to a neighbouring speed are set equal to it (see max_plateau_mps)."""
+
 # A piece of constant jerk: (duration_s, start acceleration m/s², jerk m/s³).
 Piece = tuple[float, float, float]
 
@@ -208,7 +211,17 @@ def max_plateau_mps(
             hi = mid
         if hi - lo < 1e-10:
             break
-    return lo
+    # A transition distance grows like sqrt(Δv) for small Δv (the peak
+    # acceleration is lowered with it), so a plateau a hair above a neighbour
+    # costs a disproportionate distance and makes neighbours lower each other
+    # in ever smaller steps. Snapping to the neighbour's speed is
+    # feasible when needed() allows it, and costs under SNAP_MPS of speed.
+    close = [
+        v
+        for v in (v_before_mps, v_after_mps)
+        if abs(v - lo) < SNAP_MPS and v <= v_cap_mps and needed(v) <= length_m
+    ]
+    return max(close) if close else lo
 
 
 def mode_pieces(

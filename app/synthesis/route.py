@@ -22,6 +22,7 @@ needs to be passable.
 
 from __future__ import annotations
 
+import logging
 import math
 from collections import deque
 from collections.abc import Sequence
@@ -34,6 +35,7 @@ from app.synthesis.hill import DriverModel, _plateau_pieces, max_plateau_mps
 from app.synthesis.trajectory import Trajectory
 
 KPH_PER_MPS = 3.6
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -87,9 +89,7 @@ class Segment:
         return cls(length_m, speed_kph / KPH_PER_MPS, **kwargs)  # type: ignore[arg-type]
 
 
-def plan_plateaus(
-    segments: Sequence[Segment], driver: DriverModel, *, tol_mps: float = 1e-9
-) -> list[float]:
+def plan_plateaus(segments: Sequence[Segment], driver: DriverModel) -> list[float]:
     """Plateau speed (m/s) of each segment in the greatest feasible plan (module docstring)."""
     n = len(segments)
     plateau = [s.speed_limit_mps for s in segments]
@@ -105,15 +105,19 @@ def plan_plateaus(
 
     queue = deque(range(n))
     queued = [True] * n
-    # Each lowering is a strict decrease by more than tol; the cap only guards
-    # against a pathological slow geometric approach (never seen in tests).
+    # Every update is a strict decrease to the largest feasible value; the cap
+    # only guards against a pathological slow approach (never seen in tests).
     budget = 200 * n + 1000
-    while queue and budget > 0:
+    while queue:
+        if budget == 0:
+            # Not seen in tests; a plan left here may miss its length by a hair.
+            log.warning("plan_plateaus: iteration budget exhausted for %d segments", n)
+            break
         budget -= 1
         i = queue.popleft()
         queued[i] = False
         best = max_plateau_mps(before(i), after(i), lengths[i], plateau[i], driver)
-        if best < plateau[i] - tol_mps:
+        if best < plateau[i]:
             plateau[i] = best
             for nb in (i - 1, i + 1):
                 if 0 <= nb < n and (linked[min(i, nb)]) and not queued[nb]:

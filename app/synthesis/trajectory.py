@@ -16,7 +16,6 @@ import numpy as np
 from app.profile import FloatArray, SpeedProfile
 from app.synthesis.hill import Piece
 
-
 MAX_SAMPLES = 5_000_000
 
 

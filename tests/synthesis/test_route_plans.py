@@ -1,0 +1,189 @@
+"""Route plans into profiles: continuity, exact lengths, limits, stops and transitions.
+
+The expected facts are kinematic identities of the model (MODEL.md §1): a
+profile covers the route exactly, never exceeds a segment's limit, is
+continuous in speed and acceleration (jerk is the only discontinuous
+quantity), and brakes into a slower segment before it, accelerating out into
+a faster one after its start.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from app.synthesis import (
+    DriverModel,
+    Segment,
+    critical_distance_m,
+    synthesize_route,
+    transition_distance_m,
+)
+
+KPH = 1 / 3.6
+
+
+def _limits_at(segments, x_m):
+    """Speed limit under each position; at a boundary, the higher of the two sides."""
+    starts = np.cumsum([0.0] + [s.length_m for s in segments])
+    lim = np.array([s.speed_limit_mps for s in segments])
+    n = len(segments)
+    right = np.clip(np.searchsorted(starts, x_m, side="right") - 1, 0, n - 1)
+    left = np.clip(np.searchsorted(starts, x_m, side="left") - 1, 0, n - 1)
+    return np.maximum(lim[right], lim[left])
+
+
+def _assert_continuous(prof, driver):
+    dt = np.diff(prof.t_s)
+    # |Δa| ≤ J·dt and |Δv| ≤ a_max·dt: no jumps beyond one step of the peak jerk.
+    jerk = driver.peak_jerk_mps3
+    assert np.all(np.abs(np.diff(prof.a_mps2)) <= jerk * dt + 1e-9)
+    assert np.all(np.abs(np.diff(prof.v_mps)) <= driver.max_accel_mps2 * dt + 1e-9)
+    assert np.all(np.diff(prof.x_m) >= -1e-12)
+
+
+segment_st = st.builds(
+    lambda length, kph, stop, dwell, grade: Segment.kph(
+        length, kph, stop_at_end=stop, dwell_s=dwell if stop else 0.0, grade=grade
+    ),
+    length=st.one_of(st.just(0.0), st.floats(0.0, 50.0), st.floats(0.0, 3000.0)),
+    kph=st.one_of(st.sampled_from([2.0, 5.0, 30.0, 50.0, 90.0, 130.0]), st.floats(1.0, 150.0)),
+    stop=st.booleans(),
+    dwell=st.floats(0.0, 30.0),
+    grade=st.floats(-0.15, 0.15),
+)
+
+
+@settings(max_examples=300, deadline=None)
+@given(
+    segments=st.lists(segment_st, min_size=1, max_size=15).filter(
+        lambda segs: sum(s.length_m for s in segs) > 1e-3
+    ),
+    accel=st.floats(0.3, 6.0),
+)
+def test_any_plan_covers_the_route_exactly_within_limits(segments, accel):
+    driver = DriverModel(accel)
+    prof = synthesize_route(segments, driver, dt_s=0.1)
+    total = sum(s.length_m for s in segments)
+    assert prof.distance_m == pytest.approx(total, rel=1e-9, abs=1e-6)
+    assert prof.v_mps[0] == 0.0 and prof.v_mps[-1] == pytest.approx(0.0, abs=1e-9)
+    assert np.all(prof.v_mps <= _limits_at(segments, prof.x_m) + 1e-6)
+    _assert_continuous(prof, driver)
+    assert prof.meta["dwell_s"] == pytest.approx(sum(s.dwell_s for s in segments))
+
+
+def test_time_and_distance_do_not_drift_with_the_step():
+    segs = [
+        Segment.kph(700, 50),
+        Segment.kph(35, 30, stop_at_end=True, dwell_s=12.3),
+        Segment.kph(1500, 90),
+        Segment.kph(90, 70),
+    ]
+    drv = DriverModel(2.5)
+    coarse, fine = synthesize_route(segs, drv, dt_s=0.7), synthesize_route(segs, drv, dt_s=0.01)
+    assert coarse.duration_s == pytest.approx(fine.duration_s, abs=1e-9)
+    assert coarse.distance_m == pytest.approx(fine.distance_m, abs=1e-9)
+    # Uniform grid: every step but the last is exactly dt.
+    assert np.allclose(np.diff(coarse.t_s)[:-1], 0.7)
+
+
+def test_stops_are_at_rest_and_dwell_is_honoured():
+    # One stop after 600 m with 25 s dwell (a red signal in the thesis).
+    segs = [Segment.kph(600, 50, stop_at_end=True, dwell_s=25.0), Segment.kph(600, 50)]
+    drv = DriverModel(2.5)
+    prof = synthesize_route(segs, drv, dt_s=0.1)
+    standing = (prof.v_mps == 0.0) & (prof.x_m > 1.0) & (prof.x_m < 1199.0)
+    assert np.allclose(prof.x_m[standing], 600.0, atol=1e-9)
+    # The samples at rest span the dwell, to within one step at either end.
+    span = np.ptp(prof.t_s[standing])
+    assert 25.0 - 2 * 0.1 - 1e-9 <= span <= 25.0 + 1e-9
+    # Duration: two identical stop-to-stop modes plus the dwell.
+    single = synthesize_route([Segment.kph(600, 50)], drv, dt_s=0.1)
+    assert prof.duration_s == pytest.approx(2 * single.duration_s + 25.0, abs=1e-9)
+    assert prof.meta["stops"] == 2
+
+
+def test_braking_ends_at_a_slower_segment_and_acceleration_starts_after_a_faster_one():
+    drv = DriverModel(2.5)
+    segs = [Segment.kph(800, 70), Segment.kph(400, 30), Segment.kph(800, 90)]
+    prof = synthesize_route(segs, drv, dt_s=0.01)
+    # Braking 70 → 30 km/h ends exactly where the 30 zone starts (x = 800 m) ...
+    d_down = transition_distance_m(30 * KPH, 70 * KPH, drv)
+    v_at = np.interp([800.0 - d_down - 1.0, 800.0, 1200.0], prof.x_m, prof.v_mps)
+    assert v_at[0] == pytest.approx(70 * KPH, abs=1e-3)
+    assert v_at[1] == pytest.approx(30 * KPH, abs=1e-3)
+    # ... and the speed is still 30 km/h at the start of the 90 zone, rising after it.
+    assert v_at[2] == pytest.approx(30 * KPH, abs=1e-3)
+    in_30 = (prof.x_m > 800.0 + 1e-6) & (prof.x_m < 1200.0 - 1e-6)
+    assert np.allclose(prof.v_mps[in_30], 30 * KPH, atol=1e-9)
+    assert np.interp(1200.0 + 50.0, prof.x_m, prof.v_mps) > 30 * KPH
+
+
+def test_short_fast_segment_between_slow_ones_gets_a_lowered_plateau():
+    # 25 m of 90 km/h between two 30 km/h stretches: far too short to reach 90.
+    drv = DriverModel(2.5)
+    segs = [Segment.kph(300, 30), Segment.kph(25, 90), Segment.kph(300, 30)]
+    prof = synthesize_route(segs, drv, dt_s=0.05)
+    bump = prof.v_mps[(prof.x_m > 300) & (prof.x_m < 325)]
+    assert 30 * KPH < bump.max() < 90 * KPH
+    plateau = prof.meta["plateau_mps"][1]
+    need = 2 * transition_distance_m(30 * KPH, plateau, drv)
+    assert need == pytest.approx(25.0, abs=1e-6)
+
+
+def test_zero_length_and_walking_speed_segments():
+    drv = DriverModel(1.5)
+    segs = [
+        Segment.kph(0.0, 50),
+        Segment.kph(120, 3.0),
+        Segment.kph(0.0, 80, stop_at_end=True),
+        Segment.kph(0.0, 20),
+        Segment.kph(5.0, 50),
+    ]
+    prof = synthesize_route(segs, drv, dt_s=0.1)
+    assert prof.distance_m == pytest.approx(125.0, abs=1e-9)
+    assert prof.v_mps.max() <= 50 * KPH
+    # 120 m at 3 km/h takes at least 144 s.
+    assert prof.duration_s > 120 / (3 * KPH)
+
+
+def test_consecutive_segments_of_one_limit_drive_as_one_stretch():
+    # A 1 km road split into forty 25 m edges is still one 0→50→0 mode.
+    drv = DriverModel(2.5)
+    split = synthesize_route([Segment.kph(25, 50, grade=0.01 * (i % 3)) for i in range(40)], drv)
+    whole = synthesize_route([Segment.kph(1000, 50)], drv)
+    assert split.duration_s == pytest.approx(whole.duration_s, abs=1e-9)
+    assert split.peak_speed_mps == pytest.approx(50 * KPH)
+    # Grade follows the segments: 2 % over the third 25 m edge.
+    assert np.interp(62.5, split.x_m, split.grade) == pytest.approx(0.02)
+
+
+def test_grade_profile_within_a_segment():
+    seg = Segment(200.0, 15.0, grade_profile=((0.0, 0.05), (50.0, -0.02), (150.0, 0.0)))
+    prof = synthesize_route([seg], DriverModel(2.5), dt_s=0.05)
+    for x, g in ((25.0, 0.05), (100.0, -0.02), (175.0, 0.0)):
+        i = int(np.argmin(np.abs(prof.x_m - x)))
+        assert prof.grade[i] == pytest.approx(g)
+
+
+def test_critical_distance_mode_has_no_cruise():
+    drv = DriverModel(2.5)
+    d = critical_distance_m(60 * KPH, drv)
+    prof = synthesize_route([Segment.kph(d, 60)], drv, dt_s=0.01)
+    # The plateau is reached (to within one sample) and held for no time at all.
+    assert prof.peak_speed_mps == pytest.approx(60 * KPH, abs=1e-3)
+    at_peak = np.isclose(prof.v_mps, 60 * KPH, atol=1e-4)
+    assert np.ptp(prof.t_s[at_peak]) < 0.1
+
+
+def test_invalid_segments_are_refused():
+    with pytest.raises(ValueError, match="length_m"):
+        Segment(-1.0, 10.0)
+    with pytest.raises(ValueError, match="speed_limit_mps"):
+        Segment(10.0, 0.0)
+    with pytest.raises(ValueError, match="dwell_s"):
+        Segment(10.0, 10.0, dwell_s=5.0)
+    with pytest.raises(ValueError, match="at least one segment"):
+        synthesize_route([], DriverModel(2.0))

@@ -1,0 +1,58 @@
+"""The service as a user starts it: ``ecoroute serve`` answers ``GET /health`` over TCP."""
+
+from __future__ import annotations
+
+import socket
+import subprocess
+import sys
+import time
+
+import httpx
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def test_serve_answers_health_and_synthesize():
+    port = _free_port()
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "app.cli",
+            "serve",
+            "--host",
+            "127.0.0.1",
+            "--port",
+            str(port),
+            "--log-level",
+            "warning",
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+    )
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                resp = httpx.get(f"http://127.0.0.1:{port}/health", timeout=2)
+                break
+            except httpx.TransportError:
+                assert proc.poll() is None, proc.stdout.read().decode()
+                assert time.monotonic() < deadline, "service did not start within 60 s"
+                time.sleep(0.2)
+        assert resp.status_code == 200
+        assert resp.json()["status"] == "ok"
+        resp = httpx.post(
+            f"http://127.0.0.1:{port}/synthesize",
+            timeout=10,
+            json={"segments": [{"length_m": 500, "speed_kph": 50}]},
+        )
+        assert resp.status_code == 200
+        assert abs(resp.json()["distance_m"] - 500) < 1e-9
+    finally:
+        proc.terminate()
+        proc.wait(timeout=10)
