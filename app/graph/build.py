@@ -1,0 +1,422 @@
+"""Build a region's eco graph: OSM + DEM -> numpy arrays (see docs/graph.md).
+
+Pipeline: read drivable ways (osmnx drive filter) -> osmnx graph, unsimplified ->
+per-segment stop, crossing, speed and structure attributes -> osmnx
+simplification keeping stop nodes -> largest strongly connected component ->
+roundabout entries -> osmnx speed imputation -> arrays: geometry, DEM grade
+profile, turns.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from app.graph.osm import WAY_TAG_KEYS, OsmData, read_drivable
+from app.graph.regions import RegionSpec
+from app.graph.speed import DEFAULT_FALLBACK_KPH, DEFAULT_HWY_KPH, parse_maxspeed_kph
+
+BUILDER_VERSION = "1"
+
+# Stop codes (node_stop, edge_end_stop). Order = priority when two apply at one edge end.
+STOP_NONE, STOP_GIVE_WAY, STOP_SIGNAL, STOP_ROUNDABOUT, STOP_STOP = 0, 1, 2, 3, 4
+STOP_NAMES = ("none", "give_way", "signal", "roundabout", "stop")
+# Which stops the router treats as conditional (may pass without stopping) or mandatory.
+STOP_KIND = {
+    "signal": "conditional",
+    "give_way": "conditional",
+    "stop": "mandatory",
+    "roundabout": "mandatory",
+}
+_NODE_HIGHWAY_STOP = {
+    "traffic_signals": STOP_SIGNAL,
+    "stop": STOP_STOP,
+    "give_way": STOP_GIVE_WAY,
+    "mini_roundabout": STOP_ROUNDABOUT,
+}
+
+STRUCT_NONE, STRUCT_BRIDGE, STRUCT_TUNNEL = 0, 1, 2
+STRUCTURE_NAMES = (None, "bridge", "tunnel")
+
+MAX_ABS_GRADE = 0.25
+"""Grades beyond ±25 % are DEM artefacts on public roads (the steepest streets
+are ~35 % over a few tens of metres, below the ~90 m SRTM3 resolution); clipped."""
+
+PIECE_MAX_M = 50.0
+"""Grade profile pieces: an edge of length L is cut into ceil(L / 50 m) equal pieces
+(25–50 m each once L >= 50 m; one piece for shorter edges)."""
+
+# Importance rank of highway types: a stop/give-way sign on a junction node with no
+# direction tag applies to the approaches of lower rank than the junction's best road.
+_HWY_RANK = {
+    "motorway": 10, "trunk": 9, "primary": 8, "secondary": 7, "tertiary": 6,
+    "unclassified": 5, "residential": 4, "living_street": 3, "road": 4, "busway": 4,
+}  # fmt: skip
+
+Progress = Callable[[str], None]
+
+
+def _rank(highway: str) -> float:
+    base = highway.removesuffix("_link")
+    return _HWY_RANK.get(base, 2) - (0.5 if highway.endswith("_link") else 0.0)
+
+
+def _structure(tags: dict[str, str]) -> int:
+    if tags.get("tunnel", "no") not in ("no", "false", "0"):
+        return STRUCT_TUNNEL
+    if tags.get("bridge", "no") not in ("no", "false", "0"):
+        return STRUCT_BRIDGE
+    return STRUCT_NONE
+
+
+def _way_speed_kph(tags: dict[str, str], forward: bool, country: str) -> float | None:
+    own = tags.get("maxspeed:forward" if forward else "maxspeed:backward")
+    for value in (own, tags.get("maxspeed")):
+        kph = parse_maxspeed_kph(value, country)
+        if kph is not None:
+            return kph
+    # No number: an implicit zone type still states the limit ("FR:urban").
+    for key in ("maxspeed:type", "source:maxspeed", "zone:maxspeed"):
+        value = tags.get(key)
+        if value and ":" in value:
+            kph = parse_maxspeed_kph(value, country)
+            if kph is not None:
+                return kph
+    return None
+
+
+def _stop_applies(
+    tags: dict[str, str], code: int, forward: bool, approach_rank: float, best_rank: float,
+    junction: bool,
+) -> bool:  # fmt: skip
+    """Does the stop tagged on a node bind a driver arriving along this segment?"""
+    if code == STOP_SIGNAL:
+        direction = tags.get("traffic_signals:direction") or tags.get("direction")
+    else:
+        direction = tags.get("direction")
+    direction = (direction or "").strip().lower()
+    if direction == "forward":
+        return forward
+    if direction == "backward":
+        return not forward
+    if code in (STOP_STOP, STOP_GIVE_WAY) and junction and tags.get("stop") != "all":
+        # A sign on the junction node itself: it binds the minor approaches.
+        return approach_rank < best_rank or approach_rank == best_rank == approach_rank
+    return True
+
+
+def _tag_segments(G: Any, data: OsmData, country: str) -> None:
+    """Per unsimplified segment (p -> v): end stop, crossing, speed, structure."""
+    forward_pairs: set[tuple[int, int, int]] = set()
+    for wid, (refs, _tags) in data.ways.items():
+        forward_pairs.update((wid, a, b) for a, b in zip(refs[:-1], refs[1:], strict=True))
+
+    stop_nodes = {
+        nid: _NODE_HIGHWAY_STOP[t["highway"]]
+        for nid, t in data.node_tags.items()
+        if t.get("highway") in _NODE_HIGHWAY_STOP and nid in G
+    }
+    for nid, code in stop_nodes.items():
+        G.nodes[nid]["eco_stop"] = code
+    crossing_nodes = {nid for nid, t in data.node_tags.items() if t.get("highway") == "crossing"}
+
+    best_rank: dict[int, float] = {}
+    for nid in stop_nodes:
+        ranks = [_rank(str(d.get("highway", ""))) for _, _, d in G.in_edges(nid, data=True)]
+        ranks += [_rank(str(d.get("highway", ""))) for _, _, d in G.out_edges(nid, data=True)]
+        best_rank[nid] = max(ranks, default=0.0)
+
+    for p, v, d in G.edges(data=True):
+        wid = d["osmid"]
+        tags = data.ways[wid][1]
+        forward = (wid, p, v) in forward_pairs
+        kph = _way_speed_kph(tags, forward, country)
+        d["maxspeed_raw"] = d.pop("maxspeed", None)
+        if kph is not None:
+            d["maxspeed"] = f"{kph:.2f}"
+        d["structure"] = _structure(tags)
+        d["crossings"] = 1 if v in crossing_nodes else 0
+        d["end_stop"] = STOP_NONE
+        code = stop_nodes.get(v)
+        if code is not None:
+            junction = len(set(G.predecessors(v)) | set(G.successors(v))) > 2
+            if _stop_applies(
+                data.node_tags[v], code, forward, _rank(str(d.get("highway", ""))),
+                best_rank[v], junction,
+            ):  # fmt: skip
+                d["end_stop"] = code
+
+
+def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
+    """The simplified, strongly connected osmnx MultiDiGraph of ``spec`` (no elevation)."""
+    import osmnx as ox
+
+    say = progress or (lambda _s: None)
+    say("reading OSM")
+    data = read_drivable(spec.osm_files)
+    if not data.ways:
+        msg = f"region {spec.name!r}: no drivable ways in {[str(p) for p in spec.osm_files]}"
+        raise ValueError(msg)
+    say("building graph (osmnx)")
+    old_tags = ox.settings.useful_tags_way
+    ox.settings.useful_tags_way = list(WAY_TAG_KEYS)
+    try:
+        with tempfile.TemporaryDirectory(prefix="ecoroute-osm-") as tmp:
+            xml = Path(tmp) / f"{spec.name}.osm"
+            data.write_xml(xml)
+            G = ox.graph_from_xml(xml, simplify=False, retain_all=True)
+    finally:
+        ox.settings.useful_tags_way = old_tags
+    _tag_segments(G, data, spec.country)
+    say("simplifying")
+    G = ox.simplify_graph(
+        G,
+        node_attrs_include=["eco_stop"],
+        edge_attrs_differ=["highway", "maxspeed", "structure", "junction"],
+        edge_attr_aggs={"length": sum, "end_stop": max, "crossings": sum},
+    )
+    G = ox.truncate.largest_component(G, strongly=True)
+    _mark_roundabout_entries(G)
+    say("speed limits")
+    _add_speeds(G)
+    G.graph["crossing_nodes_raw"] = sum(
+        1 for t in data.node_tags.values() if t.get("highway") == "crossing"
+    )
+    return G
+
+
+def _mark_roundabout_entries(G: Any) -> None:
+    ring = {"roundabout", "circular"}
+    ring_nodes = {
+        n for u, v, d in G.edges(data=True) if d.get("junction") in ring for n in (u, v)
+    }
+    for _u, v, d in G.edges(data=True):
+        if v in ring_nodes and d.get("junction") not in ring:
+            d["end_stop"] = max(int(d["end_stop"]), STOP_ROUNDABOUT)
+            if "eco_stop" not in G.nodes[v]:
+                G.nodes[v]["eco_stop"] = STOP_ROUNDABOUT
+
+
+def _add_speeds(G: Any) -> None:
+    import osmnx as ox
+
+    tagged_types = {
+        d["highway"] for _, _, d in G.edges(data=True) if d.get("maxspeed") is not None
+    }
+    all_types = {d["highway"] for _, _, d in G.edges(data=True)}
+    # osmnx imputes a type's missing limits by the mean of its tagged edges; types with
+    # no tagged edge in the region get the default table instead of the global mean.
+    hwy_speeds = {t: DEFAULT_HWY_KPH.get(t, DEFAULT_FALLBACK_KPH) for t in all_types - tagged_types}
+    for _, _, d in G.edges(data=True):
+        d["speed_tagged"] = d.get("maxspeed") is not None
+    ox.add_edge_speeds(G, hwy_speeds=hwy_speeds, fallback=DEFAULT_FALLBACK_KPH)
+
+
+def _first(value: Any) -> Any:
+    return value[0] if isinstance(value, list) else value
+
+
+def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) -> dict:
+    """Arrays and summary of a built graph (edges sorted by tail node: CSR by ``node_out_ptr``)."""
+    say = progress or (lambda _s: None)
+    say("arrays")
+    osmids = np.array(sorted(G.nodes), dtype=np.int64)
+    index = {int(n): i for i, n in enumerate(osmids)}
+    node_lon = np.array([G.nodes[n]["x"] for n in osmids], dtype=np.float64)
+    node_lat = np.array([G.nodes[n]["y"] for n in osmids], dtype=np.float64)
+    node_stop = np.array([G.nodes[n].get("eco_stop", 0) for n in osmids], dtype=np.uint8)
+
+    rows = sorted(
+        ((index[u], index[v], k, d) for u, v, k, d in G.edges(keys=True, data=True)),
+        key=lambda r: (r[0], r[1], r[2]),
+    )
+    E = len(rows)
+    edge_u = np.array([r[0] for r in rows], dtype=np.int32)
+    edge_v = np.array([r[1] for r in rows], dtype=np.int32)
+    edge_key = np.array([r[2] for r in rows], dtype=np.int32)
+    ds = [r[3] for r in rows]
+    highway_names = sorted({str(_first(d["highway"])) for d in ds})
+    hw_index = {h: i for i, h in enumerate(highway_names)}
+    arrays: dict[str, np.ndarray] = {
+        "node_osmid": osmids,
+        "node_lon": node_lon,
+        "node_lat": node_lat,
+        "node_stop": node_stop,
+        "edge_u": edge_u,
+        "edge_v": edge_v,
+        "edge_key": edge_key,
+        "edge_osmid": np.array([int(_first(d["osmid"])) for d in ds], dtype=np.int64),
+        "edge_length_m": np.array([d["length"] for d in ds], dtype=np.float64),
+        "edge_speed_kph": np.array([d["speed_kph"] for d in ds], dtype=np.float64),
+        "edge_speed_tagged": np.array([bool(d["speed_tagged"]) for d in ds], dtype=bool),
+        "edge_structure": np.array([int(_first(d["structure"])) for d in ds], dtype=np.uint8),
+        "edge_highway": np.array([hw_index[str(_first(d["highway"]))] for d in ds], np.int16),
+        "edge_end_stop": np.array([int(d["end_stop"]) for d in ds], dtype=np.uint8),
+        "edge_crossings": np.array([int(d["crossings"]) for d in ds], dtype=np.int32),
+        "edge_oneway": np.array([bool(_first(d.get("oneway", False))) for d in ds], bool),
+        "edge_roundabout": np.array(
+            [_first(d.get("junction")) in ("roundabout", "circular") for d in ds], dtype=bool
+        ),
+    }
+    arrays["node_out_ptr"] = np.concatenate(
+        [[0], np.cumsum(np.bincount(edge_u, minlength=len(osmids)))]
+    ).astype(np.int64)
+
+    # Geometry CSR: osmnx stores a LineString only on merged edges; others are straight.
+    lon_parts, lat_parts, counts = [], [], np.empty(E, dtype=np.int64)
+    for i, (u, v, _k, d) in enumerate(rows):
+        geom = d.get("geometry")
+        if geom is None:
+            xy = np.array([[node_lon[u], node_lat[u]], [node_lon[v], node_lat[v]]])
+        else:
+            xy = np.asarray(geom.coords)[:, :2]
+        lon_parts.append(xy[:, 0])
+        lat_parts.append(xy[:, 1])
+        counts[i] = len(xy)
+    arrays["geom_ptr"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    arrays["geom_lon"] = np.concatenate(lon_parts) if E else np.empty(0)
+    arrays["geom_lat"] = np.concatenate(lat_parts) if E else np.empty(0)
+    starts = arrays["geom_ptr"][:-1]
+    arrays["edge_min_lon"] = np.minimum.reduceat(arrays["geom_lon"], starts)
+    arrays["edge_max_lon"] = np.maximum.reduceat(arrays["geom_lon"], starts)
+    arrays["edge_min_lat"] = np.minimum.reduceat(arrays["geom_lat"], starts)
+    arrays["edge_max_lat"] = np.maximum.reduceat(arrays["geom_lat"], starts)
+
+    say("elevation")
+    elev_meta = _add_elevation(arrays, spec)
+    say("turns")
+    _add_turns(arrays)
+    meta = {
+        "highway_names": highway_names,
+        "stop_names": list(STOP_NAMES),
+        "structure_names": list(STRUCTURE_NAMES),
+        "crossing_nodes_raw": int(G.graph.get("crossing_nodes_raw", 0)),
+        **elev_meta,
+    }
+    return {"arrays": arrays, "meta": meta}
+
+
+def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str, Any]:
+    """Node heights, per-edge grade profile (CSR), net grade, rise and fall.
+
+    Heights are DEM samples (bilinear) at piece boundaries placed along each edge's
+    geometry by metric distance; bridges and tunnels take a straight line between
+    their end heights instead of the terrain. Piece grades are clipped to
+    ±MAX_ABS_GRADE; rise, fall and net grade are sums over the clipped pieces.
+    """
+    import shapely
+    from pyproj import Transformer
+
+    length = arrays["edge_length_m"]
+    E = len(length)
+    n_pieces = np.maximum(1, np.ceil(length / PIECE_MAX_M)).astype(np.int64)
+    gp_ptr = np.concatenate([[0], np.cumsum(n_pieces)]).astype(np.int64)
+    P = int(gp_ptr[-1])
+    piece_edge = np.repeat(np.arange(E), n_pieces)
+    piece_k = np.arange(P) - gp_ptr[piece_edge]
+    piece_len = length[piece_edge] / n_pieces[piece_edge]
+    arrays["gp_ptr"] = gp_ptr
+    arrays["gp_offset_m"] = piece_k * piece_len
+
+    if not spec.has_elevation:
+        arrays["node_elev_m"] = np.zeros(len(arrays["node_lon"]))
+        arrays["gp_grade"] = np.zeros(P)
+        for name in ("edge_grade", "edge_rise_m", "edge_fall_m"):
+            arrays[name] = np.zeros(E)
+        return {"has_elevation": False, "clipped_pieces": 0, "clipped_edges": 0,
+                "voids_filled": 0, "max_abs_grade_clip": MAX_ABS_GRADE}  # fmt: skip
+
+    from app.graph.dem import load_dem
+
+    lon, lat = arrays["node_lon"], arrays["node_lat"]
+    bounds = (float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max()))
+    dem = load_dem(spec.dem_files, bounds)
+    arrays["node_elev_m"] = dem.sample(lon, lat).astype(np.float64)
+
+    # Boundaries: n_pieces + 1 per edge, at equal metric spacing along the geometry
+    # (local azimuthal equidistant projection, so fractions of length are metres).
+    lon0, lat0 = (bounds[0] + bounds[2]) / 2, (bounds[1] + bounds[3]) / 2
+    fwd = Transformer.from_crs(
+        "EPSG:4326", f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84", always_xy=True
+    )
+    gx, gy = fwd.transform(arrays["geom_lon"], arrays["geom_lat"])
+    vertex_edge = np.repeat(np.arange(E), np.diff(arrays["geom_ptr"]))
+    lines = shapely.linestrings(np.column_stack([gx, gy]), indices=vertex_edge)
+    n_b = n_pieces + 1
+    b_ptr = np.concatenate([[0], np.cumsum(n_b)])
+    b_edge = np.repeat(np.arange(E), n_b)
+    b_frac = (np.arange(int(b_ptr[-1])) - b_ptr[b_edge]) / n_pieces[b_edge]
+    pts = shapely.line_interpolate_point(lines[b_edge], b_frac, normalized=True)
+    bx, by = shapely.get_coordinates(pts).T
+    blon, blat = fwd.transform(bx, by, direction="INVERSE")
+    h = dem.sample(blon, blat).astype(np.float64)
+
+    # Bridges and tunnels: straight between the end heights (the DEM shows the valley
+    # under a bridge and the mountain over a tunnel).
+    structure = arrays["edge_structure"][b_edge] != STRUCT_NONE
+    h_start = h[b_ptr[:-1]][b_edge]
+    h_end = h[b_ptr[1:] - 1][b_edge]
+    h = np.where(structure, h_start + b_frac * (h_end - h_start), h)
+
+    lo = np.arange(P) + piece_edge  # boundary index of each piece's start
+    grade = (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9)
+    over = np.abs(grade) > MAX_ABS_GRADE
+    grade = np.clip(grade, -MAX_ABS_GRADE, MAX_ABS_GRADE)
+    arrays["gp_grade"] = grade
+    dz = grade * piece_len
+    rise = np.bincount(piece_edge, weights=np.maximum(dz, 0.0), minlength=E)
+    fall = np.bincount(piece_edge, weights=np.maximum(-dz, 0.0), minlength=E)
+    arrays["edge_rise_m"] = rise
+    arrays["edge_fall_m"] = fall
+    arrays["edge_grade"] = (rise - fall) / np.maximum(length, 1e-9)
+    return {
+        "has_elevation": True,
+        "clipped_pieces": int(over.sum()),
+        "clipped_edges": int(np.unique(piece_edge[over]).size),
+        "voids_filled": dem.voids_filled,
+        "max_abs_grade_clip": MAX_ABS_GRADE,
+    }
+
+
+def _add_turns(arrays: dict[str, np.ndarray]) -> None:
+    """Every pair of consecutive edges (in -> out at a node) with its turn angle.
+
+    ``turn_angle_deg`` is the signed change of heading in (-180, 180]: positive
+    to the right (bearings grow clockwise), 0 straight on; ``turn_uturn`` flags
+    an out edge that returns to the in edge's tail.
+    """
+    from osmnx.bearing import calculate_bearing
+
+    u, v = arrays["edge_u"], arrays["edge_v"]
+    out_ptr = arrays["node_out_ptr"]
+    outdeg = np.diff(out_ptr)
+    n_turns = outdeg[v]
+    t_ptr = np.concatenate([[0], np.cumsum(n_turns)])
+    t_from = np.repeat(np.arange(len(u)), n_turns)
+    t_to = out_ptr[v[t_from]] + (np.arange(int(t_ptr[-1])) - t_ptr[t_from])
+    gp, glon, glat = arrays["geom_ptr"], arrays["geom_lon"], arrays["geom_lat"]
+    last, first = gp[1:] - 1, gp[:-1]
+    b_in = calculate_bearing(glat[last - 1], glon[last - 1], glat[last], glon[last])
+    b_out = calculate_bearing(glat[first], glon[first], glat[first + 1], glon[first + 1])
+    angle = -((b_in[t_from] - b_out[t_to] + 180.0) % 360.0 - 180.0)
+    arrays["turn_from_edge"] = t_from.astype(np.int32)
+    arrays["turn_to_edge"] = t_to.astype(np.int32)
+    arrays["turn_angle_deg"] = angle.astype(np.float32)
+    arrays["turn_uturn"] = v[t_to] == u[t_from]
+
+
+def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
+    """Build ``spec`` from its files: ``{"arrays": {...}, "meta": {...}}``."""
+    missing = spec.missing_files()
+    if missing:
+        msg = (
+            f"region {spec.name!r}: missing input file(s) {', '.join(map(str, missing))}; "
+            f"run `ecoroute data fetch {spec.name}` or set ECOROUTE_DATA_DIR"
+        )
+        raise FileNotFoundError(msg)
+    G = build_graph(spec, progress)
+    return graph_to_arrays(G, spec, progress)

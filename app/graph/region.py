@@ -1,0 +1,160 @@
+"""The in-memory region graph the router searches: flat numpy arrays, memory-mappable."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
+
+# Array names and dtypes written to / read from the cache (docs/graph.md documents each).
+ARRAY_DTYPES: dict[str, str] = {
+    "node_osmid": "int64", "node_lon": "float64", "node_lat": "float64",
+    "node_elev_m": "float64", "node_stop": "uint8", "node_out_ptr": "int64",
+    "edge_u": "int32", "edge_v": "int32", "edge_key": "int32", "edge_osmid": "int64",
+    "edge_length_m": "float64", "edge_speed_kph": "float64", "edge_speed_tagged": "bool",
+    "edge_grade": "float64", "edge_rise_m": "float64", "edge_fall_m": "float64",
+    "edge_structure": "uint8", "edge_highway": "int16", "edge_end_stop": "uint8",
+    "edge_crossings": "int32", "edge_oneway": "bool", "edge_roundabout": "bool",
+    "edge_min_lon": "float64", "edge_max_lon": "float64",
+    "edge_min_lat": "float64", "edge_max_lat": "float64",
+    "gp_ptr": "int64", "gp_offset_m": "float64", "gp_grade": "float64",
+    "geom_ptr": "int64", "geom_lon": "float64", "geom_lat": "float64",
+    "turn_from_edge": "int32", "turn_to_edge": "int32", "turn_angle_deg": "float32",
+    "turn_uturn": "bool",
+}  # fmt: skip
+
+
+@dataclass
+class RegionGraph:
+    """A built region. Every ``node_*`` / ``edge_*`` / ``gp_*`` / ``geom_*`` / ``turn_*``
+    name in :data:`ARRAY_DTYPES` is an attribute (a numpy array, read-only when mapped).
+
+    Attributes
+    ----------
+    name
+        Region name.
+    has_elevation
+        False for regions without DEM (every grade 0, node_elev_m 0).
+    meta
+        Build metadata: ``highway_names``, ``stop_names``, clipping counts, cache key.
+    """
+
+    name: str
+    arrays: dict[str, np.ndarray]
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __getattr__(self, item: str) -> np.ndarray:
+        arrays = self.__dict__.get("arrays", {})
+        if item in arrays:
+            return arrays[item]
+        raise AttributeError(item)
+
+    @property
+    def has_elevation(self) -> bool:
+        return bool(self.meta.get("has_elevation"))
+
+    @property
+    def highway_names(self) -> list[str]:
+        return list(self.meta["highway_names"])
+
+    stop_names = STOP_NAMES
+    structure_names = STRUCTURE_NAMES
+
+    @property
+    def n_nodes(self) -> int:
+        return len(self.arrays["node_osmid"])
+
+    @property
+    def n_edges(self) -> int:
+        return len(self.arrays["edge_u"])
+
+    @property
+    def bbox(self) -> tuple[float, float, float, float]:
+        """(min_lon, min_lat, max_lon, max_lat) of all edge geometry."""
+        a = self.arrays
+        return (
+            float(a["geom_lon"].min()),
+            float(a["geom_lat"].min()),
+            float(a["geom_lon"].max()),
+            float(a["geom_lat"].max()),
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """The ``GET /regions`` entry: counts, bbox, stops (graph nodes by type), grades."""
+        a = self.arrays
+        stops = np.bincount(a["node_stop"], minlength=len(STOP_NAMES))
+        g = np.abs(a["edge_grade"])
+        tagged = int(a["edge_speed_tagged"].sum())
+        return {
+            "name": self.name,
+            "nodes": self.n_nodes,
+            "edges": self.n_edges,
+            "bbox": list(self.bbox),
+            "has_elevation": self.has_elevation,
+            "stops": {n: int(stops[i]) for i, n in enumerate(STOP_NAMES) if n != "none"},
+            "grade": {
+                "mean_abs": float(g.mean()) if g.size else 0.0,
+                "p95_abs": float(np.percentile(g, 95)) if g.size else 0.0,
+                "max_abs": float(g.max()) if g.size else 0.0,
+            },
+            "speed_limit_source": {"tagged": tagged, "imputed": self.n_edges - tagged},
+        }
+
+    def edges_in_bbox(self, bbox: tuple[float, float, float, float]) -> np.ndarray:
+        """Indices of edges whose geometry's bounding box meets ``bbox``."""
+        w, s, e, n = bbox
+        a = self.arrays
+        hit = (
+            (a["edge_max_lon"] >= w)
+            & (a["edge_min_lon"] <= e)
+            & (a["edge_max_lat"] >= s)
+            & (a["edge_min_lat"] <= n)
+        )
+        return np.flatnonzero(hit)
+
+    def edge_coords(self, e: int) -> np.ndarray:
+        """(k, 2) lon/lat vertices of edge ``e``."""
+        a = self.arrays
+        lo, hi = a["geom_ptr"][e], a["geom_ptr"][e + 1]
+        return np.column_stack([a["geom_lon"][lo:hi], a["geom_lat"][lo:hi]])
+
+    def to_networkx(self) -> Any:
+        """An osmnx-style MultiDiGraph (node ids = OSM ids; x, y, elevation; edge
+        length, speed_kph, grade, geometry, ...), e.g. for osmnx routing or plotting."""
+        import networkx as nx
+        from shapely import LineString
+
+        a = self.arrays
+        G = nx.MultiDiGraph(crs="epsg:4326", name=self.name)
+        ids = a["node_osmid"]
+        for i in range(self.n_nodes):
+            G.add_node(
+                int(ids[i]),
+                x=float(a["node_lon"][i]),
+                y=float(a["node_lat"][i]),
+                elevation=float(a["node_elev_m"][i]),
+                stop=STOP_NAMES[a["node_stop"][i]],
+            )
+        hw = self.highway_names
+        for e in range(self.n_edges):
+            G.add_edge(
+                int(ids[a["edge_u"][e]]),
+                int(ids[a["edge_v"][e]]),
+                key=int(a["edge_key"][e]),
+                osmid=int(a["edge_osmid"][e]),
+                length=float(a["edge_length_m"][e]),
+                speed_kph=float(a["edge_speed_kph"][e]),
+                speed_tagged=bool(a["edge_speed_tagged"][e]),
+                grade=float(a["edge_grade"][e]),
+                rise_m=float(a["edge_rise_m"][e]),
+                fall_m=float(a["edge_fall_m"][e]),
+                structure=STRUCTURE_NAMES[a["edge_structure"][e]],
+                highway=hw[a["edge_highway"][e]],
+                end_stop=STOP_NAMES[a["edge_end_stop"][e]],
+                oneway=bool(a["edge_oneway"][e]),
+                geometry=LineString(self.edge_coords(e)),
+            )
+        return G
