@@ -10,18 +10,112 @@ import argparse
 import os
 import sys
 from collections.abc import Sequence
+from pathlib import Path
+
+from app.settings import Settings
+
+
+def _tqdm_progress(name: str):
+    from tqdm import tqdm
+
+    from app.graph.build import BUILD_STEPS
+
+    bar = tqdm(total=len(BUILD_STEPS), desc=f"building {name}", unit="step")
+
+    def step(label: str) -> None:
+        bar.set_postfix_str(label)
+        bar.update(1)
+        if bar.n >= bar.total:
+            bar.close()
+
+    return step
+
+
+def _load(name: str, settings: Settings, *, rebuild: bool = False):
+    from app.graph import load_region
+
+    return load_region(
+        name,
+        cache_dir=settings.cache_dir,
+        data_dir=settings.data_dir,
+        regions_file=settings.regions_file,
+        rebuild=rebuild,
+        progress=_tqdm_progress(name),
+    )
+
+
+def _settings(args: argparse.Namespace, regions: tuple[str, ...] = ()) -> Settings:
+    base = Settings.from_env()
+    return Settings(
+        regions=regions,
+        data_dir=Path(args.data_dir) if getattr(args, "data_dir", None) else base.data_dir,
+        cache_dir=Path(args.cache_dir) if getattr(args, "cache_dir", None) else base.cache_dir,
+        regions_file=(
+            Path(args.regions_file) if getattr(args, "regions_file", None) else base.regions_file
+        ),
+    )
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    from app.graph import region_from_files
+    from app.graph.cache import load_or_build
+    from app.graph.regions import default_cache_dir
+
+    settings = _settings(args)
+    try:
+        if args.osm:
+            spec = region_from_files(args.region, args.osm, args.dem or [], args.country or "")
+            region = load_or_build(
+                spec,
+                settings.cache_dir or default_cache_dir(),
+                rebuild=args.force,
+                progress=_tqdm_progress(args.region),
+            )
+        else:
+            region = _load(args.region, settings, rebuild=args.force)
+    except (KeyError, ValueError, FileNotFoundError) as exc:
+        print(f"ecoroute build: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 2
+    s = region.summary()
+    print(
+        f"{s['name']}: {s['nodes']} nodes, {s['edges']} edges, stops {s['stops']}, "
+        f"grade {s['grade']}, speed limits {s['speed_limit_source']}, "
+        f"clipped pieces {region.meta.get('clipped_pieces')}"
+    )
+    return 0
+
+
+def _cmd_fetch(args: argparse.Namespace) -> int:
+    from app.graph import default_data_dir, get_region
+    from app.graph.fetch import FetchError, fetch_region
+
+    settings = _settings(args)
+    data_dir = settings.data_dir or default_data_dir()
+    try:
+        spec = get_region(args.region, data_dir, regions_file=settings.regions_file)
+        written = fetch_region(spec, data_dir, timeout_s=args.timeout, force=args.force)
+    except (KeyError, FetchError) as exc:
+        print(f"ecoroute data fetch: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 1
+    print(f"{args.region}: {len(written)} file(s) downloaded into {data_dir}")
+    return 0
 
 
 def _cmd_serve(args: argparse.Namespace) -> int:
     import uvicorn
 
     from app.main import create_app
-    from app.settings import Settings
 
     regions = tuple(args.region or ())
     # Workers started by uvicorn re-import app.main; the environment carries the settings.
     os.environ["ECOROUTE_REGIONS"] = ",".join(regions)
-    app = create_app(Settings(regions=regions))
+    settings = _settings(args, regions)
+    try:  # build (with a progress bar) before the server starts, then load from cache
+        app = create_app(settings)
+        app.state.regions = {name: _load(name, settings) for name in regions}
+    except (KeyError, ValueError, FileNotFoundError) as exc:
+        print(f"ecoroute serve: {exc.args[0] if exc.args else exc}", file=sys.stderr)
+        return 2
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
     return 0
 
@@ -44,6 +138,44 @@ def build_parser() -> argparse.ArgumentParser:
     )
     serve.add_argument("--log-level", default="info", help="uvicorn log level (default info)")
     serve.set_defaults(func=_cmd_serve)
+
+    def _dirs(p: argparse.ArgumentParser) -> None:
+        p.add_argument(
+            "--data-dir", help="OSM/DEM folder (default $ECOROUTE_DATA_DIR or ../shared/data)"
+        )
+        p.add_argument(
+            "--cache-dir", help="graph cache (default $ECOROUTE_CACHE_DIR or graph_cache/)"
+        )
+        p.add_argument("--regions-file", help="YAML file of custom regions")
+
+    _dirs(serve)
+    build = sub.add_parser("build", help="build a region's graph into graph_cache/")
+    build.add_argument(
+        "region", metavar="REGION", help="built-in/configured region, or a new name with --osm"
+    )
+    build.add_argument(
+        "--osm", action="append", metavar="FILE", help="OSM file of a custom region (repeatable)"
+    )
+    build.add_argument(
+        "--dem", action="append", metavar="FILE", help="DEM file of a custom region (repeatable)"
+    )
+    build.add_argument(
+        "--country", help="ISO country code of a custom region (implicit speed limits)"
+    )
+    build.add_argument("--force", action="store_true", help="rebuild even if the cache is valid")
+    _dirs(build)
+    build.set_defaults(func=_cmd_build)
+
+    data = sub.add_parser("data", help="input data")
+    data_sub = data.add_subparsers(dest="data_command", required=True)
+    fetch = data_sub.add_parser("fetch", help="download a region's OSM extract and SRTM tiles")
+    fetch.add_argument("region", metavar="REGION")
+    fetch.add_argument(
+        "--timeout", type=float, default=10.0, help="seconds per connection/read (default 10)"
+    )
+    fetch.add_argument("--force", action="store_true", help="download even files already present")
+    _dirs(fetch)
+    fetch.set_defaults(func=_cmd_fetch)
     return parser
 
 

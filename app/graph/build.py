@@ -9,6 +9,7 @@ profile, turns.
 
 from __future__ import annotations
 
+import itertools
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -58,6 +59,12 @@ _HWY_RANK = {
 }  # fmt: skip
 
 Progress = Callable[[str], None]
+
+BUILD_STEPS = (
+    "reading OSM", "building graph (osmnx)", "simplifying", "speed limits", "arrays",
+    "elevation", "turns", "writing cache",
+)  # fmt: skip
+"""Labels passed to the progress callback, in order (for a progress bar's total)."""
 
 
 def _rank(highway: str) -> float:
@@ -113,7 +120,7 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> None:
     """Per unsimplified segment (p -> v): end stop, crossing, speed, structure."""
     forward_pairs: set[tuple[int, int, int]] = set()
     for wid, (refs, _tags) in data.ways.items():
-        forward_pairs.update((wid, a, b) for a, b in zip(refs[:-1], refs[1:], strict=True))
+        forward_pairs.update((wid, a, b) for a, b in itertools.pairwise(refs))
 
     stop_nodes = {
         nid: _NODE_HIGHWAY_STOP[t["highway"]]
@@ -191,9 +198,7 @@ def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
 
 def _mark_roundabout_entries(G: Any) -> None:
     ring = {"roundabout", "circular"}
-    ring_nodes = {
-        n for u, v, d in G.edges(data=True) if d.get("junction") in ring for n in (u, v)
-    }
+    ring_nodes = {n for u, v, d in G.edges(data=True) if d.get("junction") in ring for n in (u, v)}
     for _u, v, d in G.edges(data=True):
         if v in ring_nodes and d.get("junction") not in ring:
             d["end_stop"] = max(int(d["end_stop"]), STOP_ROUNDABOUT)
@@ -204,9 +209,7 @@ def _mark_roundabout_entries(G: Any) -> None:
 def _add_speeds(G: Any) -> None:
     import osmnx as ox
 
-    tagged_types = {
-        d["highway"] for _, _, d in G.edges(data=True) if d.get("maxspeed") is not None
-    }
+    tagged_types = {d["highway"] for _, _, d in G.edges(data=True) if d.get("maxspeed") is not None}
     all_types = {d["highway"] for _, _, d in G.edges(data=True)}
     # osmnx imputes a type's missing limits by the mean of its tagged edges; types with
     # no tagged edge in the region get the default table instead of the global mean.

@@ -168,6 +168,8 @@ def load_or_build(
             except CacheError:
                 pass
         built = build_arrays(spec, progress)
+        if progress:
+            progress("writing cache")
         final = write_region(cache_dir, spec, key, built)
         _cleanup(cache_dir, spec, keep=final)
     return read_region(final, verify=False)

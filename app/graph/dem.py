@@ -42,9 +42,7 @@ class Dem:
 def _gdal_path(path: Path) -> str:
     if path.suffix.lower() == ".zip":
         with zipfile.ZipFile(path) as zf:
-            members = [
-                n for n in zf.namelist() if n.lower().endswith((".hgt", ".tif", ".tiff"))
-            ]
+            members = [n for n in zf.namelist() if n.lower().endswith((".hgt", ".tif", ".tiff"))]
         if not members:
             msg = f"DEM archive {path} holds no .hgt or .tif raster"
             raise ValueError(msg)

@@ -164,11 +164,11 @@ def region_from_files(
 def regions_from_config(path: str | Path) -> dict[str, RegionSpec]:
     """Custom regions from a YAML file::
 
-        regions:
-          gorges:
-            osm: [osm/gorges.osm.pbf]     # relative paths: to the config file's folder
-            dem: [dem/N44E003.hgt.zip]
-            country: FR
+    regions:
+      gorges:
+        osm: [osm/gorges.osm.pbf]     # relative paths: to the config file's folder
+        dem: [dem/N44E003.hgt.zip]
+        country: FR
     """
     path = Path(path).expanduser()
     raw: dict[str, Any] = yaml.safe_load(path.read_text()) or {}

@@ -1,0 +1,131 @@
+"""``GET /regions`` (what is loaded) and ``GET /edges`` (the graph as GeoJSON).
+
+Loading happens in this router's lifespan (merged into the app's by FastAPI):
+every name in ``settings.regions`` is loaded from ``graph_cache/``, built first
+if needed, and put on ``app.state.regions``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import AsyncIterator
+from contextlib import asynccontextmanager
+from typing import Annotated, Any
+
+import numpy as np
+from fastapi import APIRouter, Depends, FastAPI, Query
+
+from app.api.deps import get_regions, region_by_name
+from app.api.errors import InputError
+from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
+from app.graph.region import RegionGraph
+
+MAX_EDGE_FEATURES = 5000
+"""Most features one ``GET /edges`` returns; a larger bbox is a 422 stating this cap."""
+
+
+def load_configured_regions(app: FastAPI) -> dict[str, RegionGraph]:
+    from app.graph import load_region
+
+    settings = app.state.settings
+    loaded = {}
+    for name in getattr(settings, "regions", ()):
+        loaded[name] = load_region(
+            name,
+            cache_dir=getattr(settings, "cache_dir", None),
+            data_dir=getattr(settings, "data_dir", None),
+            regions_file=getattr(settings, "regions_file", None),
+        )
+    return loaded
+
+
+@asynccontextmanager
+async def lifespan(app: FastAPI) -> AsyncIterator[None]:
+    if not hasattr(app.state, "regions"):
+        app.state.regions = load_configured_regions(app)
+    yield
+
+
+router = APIRouter(tags=["regions"], lifespan=lifespan)
+
+Regions = Annotated[dict[str, RegionGraph], Depends(get_regions)]
+
+
+@router.get("/regions", summary="Loaded regions with counts, bbox, stops, grades, speed sources")
+def list_regions(regions: Regions) -> list[dict[str, Any]]:
+    return [regions[name].summary() for name in sorted(regions)]
+
+
+def parse_bbox(raw: str) -> tuple[float, float, float, float]:
+    """``min_lon,min_lat,max_lon,max_lat`` in degrees, or an InputError on ``bbox``."""
+    parts = raw.split(",")
+    if len(parts) != 4:
+        msg = f"bbox must be min_lon,min_lat,max_lon,max_lat (4 numbers), got {raw!r}"
+        raise InputError("bbox", msg, location="query")
+    try:
+        w, s, e, n = (float(p) for p in parts)
+    except ValueError:
+        msg = f"bbox values must be numbers, got {raw!r}"
+        raise InputError("bbox", msg, location="query") from None
+    if not all(math.isfinite(x) for x in (w, s, e, n)):
+        raise InputError("bbox", f"bbox values must be finite, got {raw!r}", location="query")
+    if not (-180 <= w <= 180 and -180 <= e <= 180 and -90 <= s <= 90 and -90 <= n <= 90):
+        msg = f"bbox is outside lon [-180, 180] / lat [-90, 90]: {raw!r}"
+        raise InputError("bbox", msg, location="query")
+    if w > e or s > n:
+        msg = f"bbox needs min_lon <= max_lon and min_lat <= max_lat, got {raw!r}"
+        raise InputError("bbox", msg, location="query")
+    return w, s, e, n
+
+
+@router.get("/edges", summary="Graph edges inside a bbox as a GeoJSON FeatureCollection")
+def list_edges(
+    regions: Regions,
+    region: Annotated[str, Query(description="region name, as listed by GET /regions")],
+    bbox: Annotated[str, Query(description="min_lon,min_lat,max_lon,max_lat (degrees)")],
+) -> dict[str, Any]:
+    graph = region_by_name(regions, region)
+    box = parse_bbox(bbox)
+    idx = graph.edges_in_bbox(box)
+    if idx.size > MAX_EDGE_FEATURES:
+        msg = (
+            f"bbox selects {idx.size} edges, more than the cap of {MAX_EDGE_FEATURES} "
+            "features per request; ask for a smaller bbox"
+        )
+        raise InputError("bbox", msg, location="query")
+    return {"type": "FeatureCollection", "features": _features(graph, idx)}
+
+
+def _features(g: RegionGraph, idx: np.ndarray) -> list[dict[str, Any]]:
+    a = g.arrays
+    hw = g.highway_names
+    ids = a["node_osmid"]
+    ptr, lon, lat = a["geom_ptr"], a["geom_lon"], a["geom_lat"]
+    out = []
+    for e in idx.tolist():
+        lo, hi = int(ptr[e]), int(ptr[e + 1])
+        stop = int(a["edge_end_stop"][e])
+        out.append(
+            {
+                "type": "Feature",
+                "geometry": {
+                    "type": "LineString",
+                    "coordinates": np.column_stack([lon[lo:hi], lat[lo:hi]]).tolist(),
+                },
+                "properties": {
+                    "u": int(ids[a["edge_u"][e]]),
+                    "v": int(ids[a["edge_v"][e]]),
+                    "key": int(a["edge_key"][e]),
+                    "length_m": float(a["edge_length_m"][e]),
+                    "speed_kph": float(a["edge_speed_kph"][e]),
+                    "speed_tagged": bool(a["edge_speed_tagged"][e]),
+                    "grade": float(a["edge_grade"][e]),
+                    "rise_m": float(a["edge_rise_m"][e]),
+                    "fall_m": float(a["edge_fall_m"][e]),
+                    "structure": STRUCTURE_NAMES[int(a["edge_structure"][e])],
+                    "highway": hw[int(a["edge_highway"][e])],
+                    "end_stop": None if stop == 0 else STOP_NAMES[stop],
+                },
+            }
+        )
+    return out
