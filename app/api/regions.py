@@ -13,7 +13,7 @@ from contextlib import asynccontextmanager
 from typing import Annotated, Any
 
 import numpy as np
-from fastapi import APIRouter, Depends, FastAPI, Query
+from fastapi import APIRouter, Depends, FastAPI, Query, Request
 
 from app.api.deps import get_regions, region_by_name
 from app.api.errors import InputError
@@ -21,7 +21,8 @@ from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
 from app.graph.region import RegionGraph
 
 MAX_EDGE_FEATURES = 5000
-"""Most features one ``GET /edges`` returns; a larger bbox is a 422 stating this cap."""
+"""Most features one ``GET /edges`` returns; a larger bbox is a 422 stating this cap
+(``app.state.max_edge_features`` overrides it)."""
 
 
 def load_configured_regions(app: FastAPI) -> dict[str, RegionGraph]:
@@ -80,6 +81,7 @@ def parse_bbox(raw: str) -> tuple[float, float, float, float]:
 
 @router.get("/edges", summary="Graph edges inside a bbox as a GeoJSON FeatureCollection")
 def list_edges(
+    request: Request,
     regions: Regions,
     region: Annotated[str, Query(description="region name, as listed by GET /regions")],
     bbox: Annotated[str, Query(description="min_lon,min_lat,max_lon,max_lat (degrees)")],
@@ -87,9 +89,10 @@ def list_edges(
     graph = region_by_name(regions, region)
     box = parse_bbox(bbox)
     idx = graph.edges_in_bbox(box)
-    if idx.size > MAX_EDGE_FEATURES:
+    cap = int(getattr(request.app.state, "max_edge_features", MAX_EDGE_FEATURES))
+    if idx.size > cap:
         msg = (
-            f"bbox selects {idx.size} edges, more than the cap of {MAX_EDGE_FEATURES} "
+            f"bbox selects {idx.size} edges, more than the cap of {cap} "
             "features per request; ask for a smaller bbox"
         )
         raise InputError("bbox", msg, location="query")
