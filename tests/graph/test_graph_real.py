@@ -8,6 +8,8 @@ as endpoints, so the ranges are widened by a few percent.
 
 from __future__ import annotations
 
+import itertools
+
 import networkx as nx
 import numpy as np
 import osmnx as ox
@@ -92,7 +94,7 @@ def test_envalira_climb_matches_dem(andorra):
         if not G.has_edge(u, v) or G[u][v]["w"] > w:
             G.add_edge(u, v, w=w, e=e)
     path = nx.shortest_path(G, s, t, weight="w")
-    es = [G[u][v]["e"] for u, v in zip(path[:-1], path[1:], strict=True)]
+    es = [G[u][v]["e"] for u, v in itertools.pairwise(path)]
     length = r.edge_length_m[es].sum()
     net = (r.edge_rise_m[es] - r.edge_fall_m[es]).sum()
     dem_path = f"/vsizip/{default_data_dir()}/dem/N42E001.hgt.zip/N42E001.hgt"
