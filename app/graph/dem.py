@@ -31,8 +31,10 @@ class Dem:
         """Bilinear height (m) at each point; points off the grid take the nearest edge value."""
         from scipy.ndimage import map_coordinates
 
-        inv = ~self.transform
-        col, row = inv * (np.asarray(lon, dtype=np.float64), np.asarray(lat, dtype=np.float64))
+        # North-up grid (rasterio.merge output): invert the affine by hand, elementwise.
+        t = self.transform
+        col = (np.asarray(lon, dtype=np.float64) - t.c) / t.a
+        row = (np.asarray(lat, dtype=np.float64) - t.f) / t.e
         # Pixel values sit at pixel centres: shift corner coordinates by half a pixel.
         coords = np.vstack([np.ravel(row) - 0.5, np.ravel(col) - 0.5])
         out = map_coordinates(self.elev_m, coords, order=1, mode="nearest")
