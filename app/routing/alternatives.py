@@ -1,0 +1,399 @@
+"""Candidate routes: the exact optimum, diverse alternatives, the fastest route.
+
+Built on :mod:`app.routing.search`; still physics-free. The final ranking
+(re-synthesizing each candidate end to end, MODEL.md §5) is the planner's job.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import networkx as nx
+import numpy as np
+
+from app.routing.search import (
+    NoRouteError,
+    Path,
+    Weighting,
+    _endpoint_costs,
+    shortest_path,
+)
+
+__all__ = [
+    "Candidate",
+    "alternatives",
+    "candidate_routes",
+    "k_shortest_simple_paths",
+    "overlap_length_m",
+    "pareto_mask",
+]
+
+
+def _check_lengths(vertex_length_m, n_vertices: int) -> np.ndarray:
+    length = np.asarray(vertex_length_m, dtype=np.float64)
+    if length.shape != (n_vertices,):
+        msg = f"vertex_length_m must have shape ({n_vertices},), got {length.shape}"
+        raise ValueError(msg)
+    bad = ~np.isfinite(length) | (length < 0)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        msg = f"vertex_length_m[{i}] is {length[i]}; lengths must be finite and >= 0 m"
+        raise ValueError(msg)
+    return length
+
+
+def overlap_length_m(a: Path, b: Path, vertex_length_m) -> float:
+    """Length shared by two routes, in m: the summed lengths of their common vertices.
+
+    Parameters
+    ----------
+    a, b : Path
+    vertex_length_m : numpy.ndarray, shape (n_vertices,)
+        Length of each turn-graph vertex (road edge), m.
+
+    Returns
+    -------
+    float
+        Shared length, m (each common vertex counted once).
+    """
+    common = np.intersect1d(a.vertices, b.vertices)
+    return float(np.asarray(vertex_length_m, dtype=np.float64)[common].sum())
+
+
+def _route_length_m(path: Path, length: np.ndarray) -> float:
+    return float(length[np.unique(path.vertices)].sum())
+
+
+def alternatives(
+    weighting: Weighting,
+    sources,
+    targets,
+    *,
+    vertex_length_m,
+    k: int = 3,
+    source_costs=None,
+    target_costs=None,
+    alpha: float = 0.5,
+    max_overlap: float = 0.8,
+    max_tries: int | None = None,
+    allow_single_vertex: bool = True,
+) -> list[Path]:
+    """The exact optimum, then up to ``k - 1`` diverse alternatives by the penalty method.
+
+    After each search, the arcs of the path found are penalized: an arc used
+    ``n`` times gets reduced weight ``w'·f + (f − 1)·ρ·ℓ(head)`` with
+    ``f = (1 + alpha)**n``, where ``ℓ(head)`` is the length of the vertex the
+    arc enters and ``ρ`` the graph's mean reduced weight per metre. The
+    additive part matters: Johnson's reweighting makes the arcs of tight paths
+    exactly 0, which a multiplicative penalty alone would leave free. A found
+    path is kept if it is new and shares at most ``max_overlap`` of the
+    shorter route's length with every route kept so far.
+
+    Parameters
+    ----------
+    weighting : Weighting
+        Usually the energy weight set.
+    sources, targets, source_costs, target_costs, allow_single_vertex
+        As in :func:`~app.routing.search.shortest_path`.
+    vertex_length_m : array_like of float, shape (n_vertices,)
+        Length of each vertex (road edge), m; used for overlap only.
+    k : int
+        Maximum number of routes, 1–10.
+    alpha : float
+        Penalty growth per use, > 0.
+    max_overlap : float
+        Largest shared fraction of the shorter route's length, in [0, 1].
+    max_tries : int, optional
+        Penalized searches after the optimum (default ``3 * k``).
+
+    Returns
+    -------
+    list of Path
+        ``1 .. k`` distinct routes; the first is the exact optimum. Costs are in
+        the original (unpenalized) weights.
+    """
+    g = weighting.graph
+    if not 1 <= int(k) <= 10:
+        msg = f"k must be between 1 and 10, got {k}"
+        raise ValueError(msg)
+    if not alpha > 0:
+        msg = f"alpha must be > 0, got {alpha}"
+        raise ValueError(msg)
+    if not 0.0 <= max_overlap <= 1.0:
+        msg = f"max_overlap must be in [0, 1], got {max_overlap}"
+        raise ValueError(msg)
+    length = _check_lengths(vertex_length_m, g.n_vertices)
+    tries = 3 * int(k) if max_tries is None else int(max_tries)
+    common = {
+        "sources": sources,
+        "targets": targets,
+        "source_costs": source_costs,
+        "target_costs": target_costs,
+        "allow_single_vertex": allow_single_vertex,
+    }
+    best = shortest_path(weighting, **common)
+    kept = [best]
+    kept_len = [_route_length_m(best, length)]
+    seen = {best.key()}
+    if k == 1 or best.arcs.size == 0:
+        return kept
+
+    head_len = length[g.arc_to]
+    finite = np.isfinite(weighting.reduced)
+    total_len = float(head_len[finite].sum())
+    rho = float(weighting.reduced[finite].sum()) / total_len if total_len > 0 else 0.0
+    if rho == 0.0:
+        rho = 1.0  # all reduced weights 0: any positive unit spreads routes
+    uses = np.zeros(g.n_arcs)
+    np.add.at(uses, best.arcs, 1.0)
+    for _ in range(tries):
+        if len(kept) >= k:
+            break
+        factor = (1.0 + alpha) ** uses
+        surcharge = (factor - 1.0) * rho * head_len
+        try:
+            cand = shortest_path(weighting, arc_factor=factor, arc_surcharge=surcharge, **common)
+        except NoRouteError:
+            break
+        np.add.at(uses, cand.arcs, 1.0)
+        if cand.key() in seen:
+            continue
+        seen.add(cand.key())
+        cand_len = _route_length_m(cand, length)
+        if all(
+            overlap_length_m(cand, other, length) <= max_overlap * min(cand_len, other_len)
+            for other, other_len in zip(kept, kept_len, strict=True)
+        ):
+            kept.append(cand)
+            kept_len.append(cand_len)
+    return kept
+
+
+def pareto_mask(energy, time) -> np.ndarray:
+    """Which candidates are Pareto-efficient when minimizing energy and time.
+
+    Parameters
+    ----------
+    energy, time : array_like of float, shape (n,)
+        Each candidate's energy (e.g. kWh) and travel time (e.g. s).
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (n,)
+        True where no other candidate is at least as good in both and
+        strictly better in one. Identical points are all efficient.
+    """
+    e = np.asarray(energy, dtype=np.float64).reshape(-1)
+    t = np.asarray(time, dtype=np.float64).reshape(-1)
+    if e.shape != t.shape:
+        msg = f"energy has {e.size} values but time has {t.size}"
+        raise ValueError(msg)
+    if not (np.all(np.isfinite(e)) and np.all(np.isfinite(t))):
+        msg = "energy and time must be finite"
+        raise ValueError(msg)
+    le = (e[:, None] <= e[None, :]) & (t[:, None] <= t[None, :])
+    lt = (e[:, None] < e[None, :]) | (t[:, None] < t[None, :])
+    dominated = np.any(le & lt, axis=0)  # [j]: some i dominates j
+    return ~dominated
+
+
+def k_shortest_simple_paths(
+    weighting: Weighting,
+    sources,
+    targets,
+    *,
+    k: int,
+    source_costs=None,
+    target_costs=None,
+    allow_single_vertex: bool = True,
+) -> list[Path]:
+    """The ``k`` least-cost simple paths (Yen's algorithm, via networkx), for checks.
+
+    Yen needs non-negative weights, so it runs on the reduced weights
+    ``w + p(u) − p(v)``. Between fixed endpoints that shifts every path by the
+    same ``p(s) − p(t)``, so the order of paths is the order in the original
+    weights. For several endpoints a virtual source joins each source ``s`` by
+    an arc ``source_cost[s] − p(s) + c₁`` and each target ``t`` joins a
+    virtual sink by ``target_cost[t] + p(t) + c₂`` (constants making them
+    ``>= 0``): then every path is shifted by the same ``c₁ + c₂`` and the order
+    is again exact. Costs returned are in the original weights. Builds a
+    networkx graph per call: meant for tests and optimality checks, not /route.
+
+    Parameters
+    ----------
+    weighting : Weighting
+    sources, targets, source_costs, target_costs
+        As in :func:`~app.routing.search.shortest_path`.
+    k : int
+        Number of paths wanted (fewer if fewer simple paths exist).
+    allow_single_vertex : bool
+        If False, skip one-vertex paths (a vertex that is both source and
+        target). Paths that return to their first vertex are not simple and
+        are never produced.
+
+    Returns
+    -------
+    list of Path
+        In non-decreasing cost.
+    """
+    g = weighting.graph
+    n = g.n_vertices
+    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
+    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
+    p = weighting.potential
+    red = weighting.reduced
+    ok = np.isfinite(red) & (g.arc_from != g.arc_to)
+    graph = nx.DiGraph()
+    graph.add_nodes_from(range(n + 2))
+    graph.add_weighted_edges_from(
+        zip(g.arc_from[ok].tolist(), g.arc_to[ok].tolist(), red[ok].tolist(), strict=True)
+    )
+    s_red = s_cost - p[srcs]
+    t_red = t_cost + p[tgts]
+    graph.add_weighted_edges_from(
+        (n, int(s), float(c)) for s, c in zip(srcs, s_red - s_red.min(), strict=True)
+    )
+    graph.add_weighted_edges_from(
+        (int(t), n + 1, float(c)) for t, c in zip(tgts, t_red - t_red.min(), strict=True)
+    )
+    s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
+    t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
+    out: list[Path] = []
+    try:
+        gen = nx.shortest_simple_paths(graph, n, n + 1, weight="weight")
+        for nodes in gen:
+            verts = np.array(nodes[1:-1], dtype=np.int64)
+            if verts.size == 1 and not allow_single_vertex:
+                continue
+            arcs = g.arc_ids(verts)
+            cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum())
+            out.append(Path(vertices=verts, arcs=arcs, cost=cost + t_map[int(verts[-1])]))
+            if len(out) >= k:
+                break
+    except nx.NetworkXNoPath:
+        pass
+    return out
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A candidate route with its cost in both weight sets.
+
+    Attributes
+    ----------
+    path : Path
+    energy : float
+        Cost in the energy weight set (its unit, e.g. kWh), endpoints included.
+    time : float
+        Cost in the time weight set (e.g. s), endpoints included.
+    kinds : tuple of str
+        Why it is a candidate: ``"eco"`` (exact energy optimum),
+        ``"alternative"``, ``"fastest"`` (exact time optimum); the eco route
+        can also be the fastest.
+    pareto : bool
+        Pareto-efficient in (energy, time) among the candidates returned.
+    """
+
+    path: Path
+    energy: float
+    time: float
+    kinds: tuple[str, ...]
+    pareto: bool
+
+
+def _cost_with_endpoints(weighting: Weighting, path: Path, sources, s_costs, targets, t_costs):
+    n = weighting.graph.n_vertices
+    srcs, sc = _endpoint_costs(sources, s_costs, name="sources", n_vertices=n)
+    tgts, tc = _endpoint_costs(targets, t_costs, name="targets", n_vertices=n)
+    s_val = float(sc[np.searchsorted(srcs, path.source)])
+    t_val = float(tc[np.searchsorted(tgts, path.target)])
+    return weighting.path_cost(path.vertices, source_cost=s_val, target_cost=t_val)
+
+
+def candidate_routes(
+    energy: Weighting,
+    time: Weighting,
+    sources,
+    targets,
+    *,
+    vertex_length_m,
+    k: int = 3,
+    energy_source_costs=None,
+    energy_target_costs=None,
+    time_source_costs=None,
+    time_target_costs=None,
+    alpha: float = 0.5,
+    max_overlap: float = 0.8,
+    allow_single_vertex: bool = True,
+) -> list[Candidate]:
+    """Eco optimum, energy alternatives and the fastest route, each costed both ways.
+
+    Parameters
+    ----------
+    energy, time : Weighting
+        Two weight sets on the same :class:`~app.routing.search.TurnGraph`
+        (e.g. kWh and s).
+    sources, targets : array_like of int
+        As in :func:`~app.routing.search.shortest_path`.
+    vertex_length_m, k, alpha, max_overlap, allow_single_vertex
+        As in :func:`alternatives` (``k`` counts the energy routes).
+    energy_source_costs, energy_target_costs, time_source_costs, time_target_costs
+        Endpoint costs per weight set (default 0).
+
+    Returns
+    -------
+    list of Candidate
+        The energy routes in :func:`alternatives` order, then the fastest
+        route if it is not among them (at most ``k + 1``).
+    """
+    if energy.graph is not time.graph:
+        msg = "energy and time weightings must be built on the same TurnGraph"
+        raise ValueError(msg)
+    eco = alternatives(
+        energy,
+        sources,
+        targets,
+        vertex_length_m=vertex_length_m,
+        k=k,
+        source_costs=energy_source_costs,
+        target_costs=energy_target_costs,
+        alpha=alpha,
+        max_overlap=max_overlap,
+        allow_single_vertex=allow_single_vertex,
+    )
+    fastest = shortest_path(
+        time,
+        sources,
+        targets,
+        source_costs=time_source_costs,
+        target_costs=time_target_costs,
+        allow_single_vertex=allow_single_vertex,
+    )
+    paths = list(eco)
+    kinds = [("eco",)] + [("alternative",)] * (len(eco) - 1)
+    keys = [p.key() for p in paths]
+    if fastest.key() in keys:
+        i = keys.index(fastest.key())
+        kinds[i] = (*kinds[i], "fastest")
+    else:
+        paths.append(fastest)
+        kinds.append(("fastest",))
+    e = np.array(
+        [
+            _cost_with_endpoints(
+                energy, p, sources, energy_source_costs, targets, energy_target_costs
+            )
+            for p in paths
+        ]
+    )
+    t = np.array(
+        [
+            _cost_with_endpoints(time, p, sources, time_source_costs, targets, time_target_costs)
+            for p in paths
+        ]
+    )
+    mask = pareto_mask(e, t)
+    return [
+        Candidate(path=p, energy=float(ei), time=float(ti), kinds=kd, pareto=bool(m))
+        for p, ei, ti, kd, m in zip(paths, e, t, kinds, mask, strict=True)
+    ]

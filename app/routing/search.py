@@ -1,0 +1,696 @@
+"""Exact shortest paths on the edge-expanded (turn) graph, with negative weights.
+
+This module knows nothing about energy or vehicles (STYLE.md: *what* an edge or
+turn costs is the weights module's business, *how* we search is this one's).
+It takes arrays and returns arrays:
+
+* a :class:`TurnGraph` is built once per region from the allowed turns
+  ``(arc_from[i], arc_to[i])`` between turn-graph vertices (the road graph's
+  directed edges, numbered ``0 .. n_vertices - 1``);
+* :func:`reweight` turns one weight set (one number per arc, in the caller's
+  arc order; e.g. energy in kWh, possibly negative, or time in s) into a
+  :class:`Weighting` whose *reduced* arc weights are all ``>= 0``;
+* :func:`shortest_path` runs Dijkstra on the reduced weights from a set of
+  source vertices (with initial costs) to a set of target vertices (with final
+  costs) and reports the path's cost in the ORIGINAL weights.
+
+Negative weights (MODEL.md §5)
+------------------------------
+Downhill edges and speed drops regenerate, so energy arcs can be negative, but
+no cycle is negative. We never clamp a negative weight to zero (that changes
+which route is optimal; ``tests/routing`` has a graph where it does). Instead,
+a potential ``p`` per vertex makes every arc non-negative,
+``w'(u, v) = w(u, v) + p(u) - p(v) >= 0``, which shifts the cost of every
+``s -> t`` path by the same ``p(s) - p(t)`` and so keeps their order:
+
+1. the caller's physical potential ``phi`` (``c·[m g h + ½ m_i v²]`` at the end
+   of each edge) removes most negative arcs at no search cost;
+2. one Bellman–Ford pass (frontier-based, vectorized with numpy) from a virtual
+   source with 0-weight arcs to every vertex gives Johnson's potential for the
+   arcs still negative; it detects a negative cycle and raises
+   :class:`NegativeCycleError` naming one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
+
+__all__ = [
+    "NegativeCycleError",
+    "NoRouteError",
+    "Path",
+    "TurnGraph",
+    "Weighting",
+    "reweight",
+    "shortest_path",
+]
+
+#: Relative size below which a negative reduced weight is floating-point
+#: round-off (set to exactly 0); see :func:`reweight`.
+ROUND_OFF_RTOL = 1e-12
+
+_NO_PRED = -9999  # scipy.sparse.csgraph's "no predecessor" marker
+
+
+class NegativeCycleError(ValueError):
+    """The weight set has a cycle of negative total weight: no shortest path exists.
+
+    Attributes
+    ----------
+    cycle : numpy.ndarray or None
+        Turn-graph vertices of one negative cycle, in order (the arc from the
+        last back to the first closes it), when one could be extracted.
+    cycle_weight : float or None
+        Total weight of that cycle in the original units (< 0).
+    """
+
+    def __init__(self, msg: str, *, cycle: np.ndarray | None = None, cycle_weight=None):
+        super().__init__(msg)
+        self.cycle = cycle
+        self.cycle_weight = cycle_weight
+
+
+class NoRouteError(LookupError):
+    """No target vertex can be reached from any source vertex."""
+
+
+def _as_vertex_array(values, *, name: str, n_vertices: int) -> np.ndarray:
+    arr = np.asarray(values)
+    if arr.ndim == 0:
+        arr = arr.reshape(1)
+    if arr.ndim != 1:
+        msg = f"{name} must be one-dimensional, got shape {arr.shape}"
+        raise ValueError(msg)
+    if arr.size and not np.issubdtype(arr.dtype, np.integer):
+        msg = f"{name} must hold integer vertex ids, got dtype {arr.dtype}"
+        raise ValueError(msg)
+    arr = arr.astype(np.int64, copy=False)
+    bad = (arr < 0) | (arr >= n_vertices)
+    if bad.any():
+        msg = f"{name} has vertex id {int(arr[bad][0])} outside 0..{n_vertices - 1}"
+        raise ValueError(msg)
+    return arr
+
+
+class TurnGraph:
+    """Topology of the turn graph in CSR form, shared by all its weight sets.
+
+    Parameters
+    ----------
+    arc_from, arc_to : array_like of int, shape (n_arcs,)
+        Tail and head vertex of each allowed turn. Arc ``i`` is referred to by
+        ``i`` everywhere (weight arrays, :attr:`Path.arcs`). Each ``(from, to)``
+        pair may appear only once; self-loops are allowed.
+    n_vertices : int
+        Number of vertices (the road graph's directed edges).
+
+    Raises
+    ------
+    ValueError
+        On mismatched lengths, out-of-range vertex ids or a repeated arc.
+    """
+
+    def __init__(self, arc_from, arc_to, *, n_vertices: int):
+        n_vertices = int(n_vertices)
+        if n_vertices < 1:
+            msg = f"n_vertices must be >= 1, got {n_vertices}"
+            raise ValueError(msg)
+        src = _as_vertex_array(arc_from, name="arc_from", n_vertices=n_vertices)
+        dst = _as_vertex_array(arc_to, name="arc_to", n_vertices=n_vertices)
+        if src.shape != dst.shape:
+            msg = f"arc_from has {src.size} arcs but arc_to has {dst.size}"
+            raise ValueError(msg)
+        self.n_vertices = n_vertices
+        self.n_arcs = int(src.size)
+        self.arc_from = src
+        self.arc_to = dst
+        self.arc_from.setflags(write=False)
+        self.arc_to.setflags(write=False)
+
+        key = src * n_vertices + dst
+        order = np.argsort(key, kind="stable")
+        key_sorted = key[order]
+        dup = np.flatnonzero(key_sorted[1:] == key_sorted[:-1])
+        if dup.size:
+            i, j = sorted((int(order[dup[0]]), int(order[dup[0] + 1])))
+            msg = f"arc ({int(src[i])}, {int(dst[i])}) is given twice, as arcs {i} and {j}"
+            raise ValueError(msg)
+        # CSR position -> caller's arc id, and back.
+        self._order = order
+        self._key = key_sorted
+        self._src = src[order]
+        self._dst = dst[order]
+        self._indices = self._dst.astype(np.int32)
+        counts = np.bincount(self._src, minlength=n_vertices)
+        self._indptr = np.concatenate(([0], np.cumsum(counts))).astype(np.int32)
+        # Incoming arcs per vertex (CSR positions grouped by head), for arrival costs.
+        self._in_pos = np.argsort(self._dst, kind="stable")
+        in_counts = np.bincount(self._dst, minlength=n_vertices)
+        self._in_indptr = np.concatenate(([0], np.cumsum(in_counts)))
+
+    def __repr__(self) -> str:
+        return f"TurnGraph(n_vertices={self.n_vertices}, n_arcs={self.n_arcs})"
+
+    def arc_ids(self, vertices) -> np.ndarray:
+        """Arc ids joining consecutive vertices of a path.
+
+        Parameters
+        ----------
+        vertices : array_like of int, shape (n,)
+            A vertex sequence.
+
+        Returns
+        -------
+        numpy.ndarray of int64, shape (n - 1,)
+            ``arc_ids[i]`` is the arc from ``vertices[i]`` to ``vertices[i + 1]``.
+
+        Raises
+        ------
+        ValueError
+            If two consecutive vertices are not joined by an arc.
+        """
+        v = _as_vertex_array(vertices, name="vertices", n_vertices=self.n_vertices)
+        return self._order[self._positions(v)]
+
+    def _positions(self, v: np.ndarray) -> np.ndarray:
+        """CSR positions of the arcs joining consecutive vertices of ``v``."""
+        if v.size < 2:
+            return np.zeros(0, dtype=np.int64)
+        key = v[:-1] * self.n_vertices + v[1:]
+        pos = np.searchsorted(self._key, key)
+        pos_c = np.minimum(pos, max(self.n_arcs - 1, 0))
+        bad = (pos >= self.n_arcs) | (self._key[pos_c] != key) if self.n_arcs else np.ones_like(pos)
+        if np.any(bad):
+            i = int(np.flatnonzero(bad)[0])
+            msg = f"no arc from vertex {int(v[i])} to vertex {int(v[i + 1])} (path position {i})"
+            raise ValueError(msg)
+        return pos
+
+
+@dataclass(frozen=True)
+class Weighting:
+    """One weight set on a :class:`TurnGraph`, with its non-negative reweighting.
+
+    Build it with :func:`reweight`. All per-arc arrays are in the caller's arc
+    order; units are those of the weights given (e.g. kWh or s).
+
+    Attributes
+    ----------
+    graph : TurnGraph
+    weights : numpy.ndarray, shape (n_arcs,)
+        Original arc weights (``+inf`` = arc not usable in this weight set).
+    potential : numpy.ndarray, shape (n_vertices,)
+        Total potential ``p = phi + p_johnson``; ``reduced = weights + p[from] - p[to]``.
+    reduced : numpy.ndarray, shape (n_arcs,)
+        Reduced arc weights, all ``>= 0``.
+    n_negative : int
+        Arcs negative in the original weights.
+    n_negative_after_phi : int
+        Arcs still negative after the physical potential (what Johnson fixed).
+    bellman_ford_rounds : int
+        Frontier rounds of the Bellman–Ford pass (0 when none was needed).
+    n_rounded_to_zero : int
+        Reduced weights in ``[-tol, 0)`` set to exactly 0 as round-off.
+    tolerance : float
+        That ``tol = ROUND_OFF_RTOL * scale`` (same unit as the weights).
+    """
+
+    graph: TurnGraph
+    weights: np.ndarray
+    potential: np.ndarray
+    reduced: np.ndarray
+    n_negative: int
+    n_negative_after_phi: int
+    bellman_ford_rounds: int
+    n_rounded_to_zero: int
+    tolerance: float
+    _reduced_csr: np.ndarray = field(repr=False)
+
+    def path_cost(self, vertices, *, source_cost: float = 0.0, target_cost: float = 0.0) -> float:
+        """Cost of a vertex sequence in the original weights.
+
+        Parameters
+        ----------
+        vertices : array_like of int
+            A path in the turn graph (consecutive vertices joined by arcs).
+        source_cost, target_cost : float
+            Initial cost on the first vertex and final cost on the last one.
+
+        Returns
+        -------
+        float
+            ``source_cost + sum of arc weights + target_cost``, in weight units.
+        """
+        arcs = self.graph.arc_ids(vertices)
+        return float(source_cost) + float(self.weights[arcs].sum()) + float(target_cost)
+
+
+def _check_weights(weights, *, n_arcs: int, name: str) -> np.ndarray:
+    w = np.asarray(weights, dtype=np.float64)
+    if w.shape != (n_arcs,):
+        msg = f"{name} must have shape ({n_arcs},), one per arc, got {w.shape}"
+        raise ValueError(msg)
+    bad = np.isnan(w) | (w == -np.inf)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        msg = f"{name}[{i}] is {w[i]}; weights must be finite or +inf (unusable arc)"
+        raise ValueError(msg)
+    return w
+
+
+def reweight(graph: TurnGraph, weights, *, phi=None) -> Weighting:
+    """Make one weight set non-negative by a vertex potential, exactly.
+
+    Parameters
+    ----------
+    graph : TurnGraph
+    weights : array_like of float, shape (n_arcs,)
+        Arc weights in the caller's arc order, any sign (energy in kWh, time in
+        s, ...). ``+inf`` marks an arc unusable in this weight set.
+    phi : array_like of float, shape (n_vertices,), optional
+        A physical potential in the same unit (e.g. ``c·[m g h + ½ m_i v²]`` in
+        kWh at the end of each road edge), applied first. Any ``phi`` is valid
+        (a potential never changes path order); a good one leaves few negative
+        arcs for the Bellman–Ford pass.
+
+    Returns
+    -------
+    Weighting
+        With ``reduced = weights + p[from] - p[to] >= 0`` for ``p = phi + p_j``,
+        ``p_j <= 0`` Johnson's potential (shortest distance from a virtual
+        source joined to every vertex by a 0-weight arc).
+
+    Raises
+    ------
+    NegativeCycleError
+        If some cycle has negative total weight (no shortest path exists).
+    ValueError
+        On malformed inputs.
+
+    Notes
+    -----
+    Round-off: after an exact Bellman–Ford fixpoint, ``w + p(u) - p(v)`` can
+    still come out a few ulps below zero. Such values, with magnitude below
+    ``tol = ROUND_OFF_RTOL · scale`` (``scale`` = the largest finite
+    ``|weight|`` or ``|potential|``), are set to exactly 0; they are arithmetic
+    noise, not road physics. A more negative reduced weight is never clamped:
+    it would mean a broken potential, and raises ``ValueError``.
+    """
+    n = graph.n_vertices
+    w_in = _check_weights(weights, n_arcs=graph.n_arcs, name="weights")
+    w = w_in[graph._order]
+    u, v = graph._src, graph._dst
+    if phi is None:
+        phi_arr = np.zeros(n)
+    else:
+        phi_arr = np.asarray(phi, dtype=np.float64)
+        if phi_arr.shape != (n,):
+            msg = f"phi must have shape ({n},), one per vertex, got {phi_arr.shape}"
+            raise ValueError(msg)
+        if not np.all(np.isfinite(phi_arr)):
+            i = int(np.flatnonzero(~np.isfinite(phi_arr))[0])
+            msg = f"phi[{i}] is {phi_arr[i]}; the potential must be finite"
+            raise ValueError(msg)
+    w1 = w + phi_arr[u] - phi_arr[v]
+    n_negative = int(np.count_nonzero(w < 0))
+    n_neg_phi = int(np.count_nonzero(w1 < 0))
+
+    if n_neg_phi:
+        p_j, rounds = _bellman_ford_potential(graph, w1, w)
+    else:
+        p_j, rounds = np.zeros(n), 0
+    p = phi_arr + p_j
+    reduced = w1 + p_j[u] - p_j[v]
+
+    finite_w = w_in[np.isfinite(w_in)]
+    scale = max(
+        float(np.abs(finite_w).max()) if finite_w.size else 0.0,
+        float(np.abs(p).max()),
+    )
+    tol = ROUND_OFF_RTOL * scale
+    neg = reduced < 0
+    tiny = neg & (reduced >= -tol)
+    if np.any(neg & ~tiny):
+        i = int(np.flatnonzero(neg & ~tiny)[0])
+        msg = (
+            f"reduced weight {reduced[i]!r} of arc {int(graph._order[i])} is negative beyond "
+            f"round-off (tol {tol:.3g}); the potential is inconsistent"
+        )
+        raise ValueError(msg)
+    reduced[tiny] = 0.0
+    reduced_user = np.empty_like(reduced)
+    reduced_user[graph._order] = reduced
+    for arr in (w_in, p, reduced_user, reduced):
+        arr.setflags(write=False)
+    return Weighting(
+        graph=graph,
+        weights=w_in,
+        potential=p,
+        reduced=reduced_user,
+        n_negative=n_negative,
+        n_negative_after_phi=n_neg_phi,
+        bellman_ford_rounds=rounds,
+        n_rounded_to_zero=int(np.count_nonzero(tiny)),
+        tolerance=tol,
+        _reduced_csr=reduced,
+    )
+
+
+def _bellman_ford_potential(
+    graph: TurnGraph, w: np.ndarray, w_orig: np.ndarray
+) -> tuple[np.ndarray, int]:
+    """Johnson's potential for CSR-ordered weights ``w``: distances from a virtual source.
+
+    Frontier Bellman–Ford, vectorized: each round relaxes, at once, the arcs
+    leaving the vertices whose distance dropped in the previous round. With a
+    good physical potential only a few arcs are negative and it converges in a
+    handful of rounds. A simple path never weighs less than the sum of all
+    negative arcs, so a distance below that bound (or still dropping after
+    ``n_vertices`` rounds) proves a negative cycle.
+    """
+    n = graph.n_vertices
+    indptr, src, dst = graph._indptr, graph._src, graph._dst
+    d = np.zeros(n)
+    pred = np.full(n, -1, dtype=np.int64)  # CSR position of the arc that set d
+    finite = np.isfinite(w)
+    neg_w = w[finite & (w < 0)]
+    floor = float(neg_w.sum()) * (1.0 + 1e-9) - 1e-300
+    # Round 1: only arcs with negative weight can improve on d = 0.
+    frontier_arcs = np.flatnonzero(w < 0)
+    rounds = 0
+    while frontier_arcs.size:
+        rounds += 1
+        cand = d[src[frontier_arcs]] + w[frontier_arcs]
+        heads = dst[frontier_arcs]
+        better = cand < d[heads]
+        if not better.any():
+            break
+        arcs_b, cand_b, heads_b = frontier_arcs[better], cand[better], heads[better]
+        # Keep the best candidate per head vertex.
+        order = np.lexsort((cand_b, heads_b))
+        heads_s = heads_b[order]
+        first = np.ones(heads_s.size, dtype=bool)
+        first[1:] = heads_s[1:] != heads_s[:-1]
+        sel = order[first]
+        changed = heads_b[sel]
+        d[changed] = cand_b[sel]
+        pred[changed] = arcs_b[sel]
+        if d[changed].min() < floor or rounds > n:
+            start = int(changed[np.argmin(d[changed])])
+            raise _negative_cycle_error(graph, pred, start, w_orig)
+        # Next frontier: all arcs leaving the changed vertices.
+        starts, stops = indptr[changed], indptr[changed + 1]
+        lens = stops - starts
+        total = int(lens.sum())
+        if total == 0:
+            break
+        frontier_arcs = _concat_ranges(starts, lens)
+    return d, rounds
+
+
+def _concat_ranges(starts: np.ndarray, lens: np.ndarray) -> np.ndarray:
+    """``concatenate([arange(s, s + k) for s, k in zip(starts, lens)])``, vectorized."""
+    total = int(lens.sum())
+    offsets = np.repeat(starts - np.concatenate(([0], np.cumsum(lens)[:-1])), lens)
+    return np.arange(total) + offsets
+
+
+def _negative_cycle_error(
+    graph: TurnGraph, pred: np.ndarray, start: int, w_orig: np.ndarray
+) -> NegativeCycleError:
+    """Walk predecessor arcs from ``start`` into the negative cycle they must contain."""
+    n = graph.n_vertices
+    seen: dict[int, int] = {}
+    walk: list[int] = []
+    x = start
+    while x not in seen and pred[x] >= 0 and len(walk) <= n:
+        seen[x] = len(walk)
+        walk.append(x)
+        x = int(graph._src[pred[x]])
+    if x in seen:
+        cyc = np.array(walk[seen[x] :][::-1], dtype=np.int64)
+        # Weight in the original units: arcs cyc[i] -> cyc[i+1] and back to cyc[0].
+        closed = np.concatenate((cyc, cyc[:1]))
+        weight = float(w_orig[graph._positions(closed)].sum())
+        shown = ", ".join(str(int(c)) for c in cyc[:12]) + (" ..." if cyc.size > 12 else "")
+        msg = (
+            f"negative cycle of total weight {weight:.6g} through {cyc.size} vertices "
+            f"[{shown}]: no shortest path exists; check the weights of these turns"
+        )
+        return NegativeCycleError(msg, cycle=cyc, cycle_weight=weight)
+    msg = f"negative cycle reachable through vertex {start}: no shortest path exists"
+    return NegativeCycleError(msg)
+
+
+@dataclass(frozen=True)
+class Path:
+    """A route in the turn graph.
+
+    Attributes
+    ----------
+    vertices : numpy.ndarray of int64
+        Turn-graph vertices (road-graph directed edges) from source to target.
+    arcs : numpy.ndarray of int64
+        Arc ids (caller's order) between consecutive vertices; one fewer.
+    cost : float
+        ``source cost + sum of original arc weights + target cost``, in the
+        weight set's unit (e.g. kWh); exact, not recovered from potentials.
+    """
+
+    vertices: np.ndarray
+    arcs: np.ndarray
+    cost: float
+
+    @property
+    def source(self) -> int:
+        """First vertex."""
+        return int(self.vertices[0])
+
+    @property
+    def target(self) -> int:
+        """Last vertex."""
+        return int(self.vertices[-1])
+
+    def key(self) -> tuple[int, ...]:
+        """Hashable identity of the vertex sequence (for deduplication)."""
+        return tuple(int(x) for x in self.vertices)
+
+
+def _endpoint_costs(vertices, costs, *, name: str, n_vertices: int):
+    """Validated unique endpoint vertices with their (minimum) costs."""
+    verts = _as_vertex_array(vertices, name=name, n_vertices=n_vertices)
+    if verts.size == 0:
+        msg = f"{name} is empty; give at least one vertex"
+        raise ValueError(msg)
+    if costs is None:
+        c = np.zeros(verts.size)
+    else:
+        c = np.asarray(costs, dtype=np.float64).reshape(-1)
+        if c.shape != verts.shape:
+            msg = f"{name} has {verts.size} vertices but its costs have {c.size} values"
+            raise ValueError(msg)
+        if not np.all(np.isfinite(c)):
+            i = int(np.flatnonzero(~np.isfinite(c))[0])
+            msg = f"cost {c[i]} of {name}[{i}] (vertex {int(verts[i])}) is not finite"
+            raise ValueError(msg)
+    # A vertex given twice keeps its cheaper cost.
+    order = np.lexsort((c, verts))
+    vs = verts[order]
+    first = np.ones(vs.size, dtype=bool)
+    first[1:] = vs[1:] != vs[:-1]
+    return vs[first], c[order][first]
+
+
+def _arc_mask(graph: TurnGraph, arcs, *, name: str) -> np.ndarray:
+    a = np.asarray(arcs).reshape(-1)
+    if a.size and not np.issubdtype(a.dtype, np.integer):
+        msg = f"{name} must hold integer arc ids, got dtype {a.dtype}"
+        raise ValueError(msg)
+    a = a.astype(np.int64)
+    bad = (a < 0) | (a >= graph.n_arcs)
+    if bad.any():
+        msg = f"{name} has arc id {int(a[bad][0])} outside 0..{graph.n_arcs - 1}"
+        raise ValueError(msg)
+    mask = np.zeros(graph.n_arcs, dtype=bool)
+    mask[a] = True
+    return mask
+
+
+def _search_weights(
+    weighting: Weighting, *, arc_factor, arc_surcharge, blocked_arcs, blocked_vertices
+) -> np.ndarray:
+    """Reduced weights in CSR order after penalties and blocking (all >= 0 or +inf)."""
+    g = weighting.graph
+    w = weighting._reduced_csr
+    if arc_factor is None and arc_surcharge is None and blocked_arcs is None:
+        if blocked_vertices is None:
+            return w  # read-only; no copy needed
+    w = w.copy()
+    if arc_factor is not None:
+        f = np.asarray(arc_factor, dtype=np.float64)
+        if f.shape != (g.n_arcs,) or not np.all(np.isfinite(f)) or np.any(f < 0):
+            msg = f"arc_factor must be {g.n_arcs} finite values >= 0, got shape {f.shape}"
+            raise ValueError(msg)
+        finite = np.isfinite(w)
+        w[finite] *= f[g._order][finite]
+    if arc_surcharge is not None:
+        s = np.asarray(arc_surcharge, dtype=np.float64)
+        if s.shape != (g.n_arcs,) or not np.all(np.isfinite(s)) or np.any(s < 0):
+            msg = f"arc_surcharge must be {g.n_arcs} finite values >= 0, got shape {s.shape}"
+            raise ValueError(msg)
+        w += s[g._order]
+    if blocked_arcs is not None:
+        w[_arc_mask(g, blocked_arcs, name="blocked_arcs")[g._order]] = np.inf
+    if blocked_vertices is not None:
+        bv = _as_vertex_array(blocked_vertices, name="blocked_vertices", n_vertices=g.n_vertices)
+        vm = np.zeros(g.n_vertices, dtype=bool)
+        vm[bv] = True
+        w[vm[g._src] | vm[g._dst]] = np.inf
+    return w
+
+
+def shortest_path(
+    weighting: Weighting,
+    sources,
+    targets,
+    *,
+    source_costs=None,
+    target_costs=None,
+    arc_factor=None,
+    arc_surcharge=None,
+    blocked_arcs=None,
+    blocked_vertices=None,
+    allow_single_vertex: bool = True,
+) -> Path:
+    """Exact least-cost path from any source vertex to any target vertex.
+
+    Minimizes ``source_cost[s] + sum of arc weights + target_cost[t]`` over
+    paths from a source ``s`` to a target ``t``, by Dijkstra
+    (``scipy.sparse.csgraph.dijkstra``) from a virtual vertex joined to the
+    sources, on the reduced weights (plus penalties, if any).
+
+    Parameters
+    ----------
+    weighting : Weighting
+        From :func:`reweight`.
+    sources, targets : array_like of int
+        Turn-graph vertices where the route may start / end (e.g. the road
+        edges an origin or destination was snapped onto).
+    source_costs, target_costs : array_like of float, optional
+        Cost, in the weight set's unit, from the origin point to the end of
+        each source vertex, and from the start of each target vertex to the
+        destination point (default 0). Any sign.
+    arc_factor : array_like of float, shape (n_arcs,), optional
+        Multiplies each arc's *reduced* weight (``>= 0``; for alternatives).
+    arc_surcharge : array_like of float, shape (n_arcs,), optional
+        Added to each arc's reduced weight (``>= 0``, weight units).
+    blocked_arcs : array_like of int, optional
+        Arc ids that may not be used.
+    blocked_vertices : array_like of int, optional
+        Vertices that may not be used (nor start nor end the route).
+    allow_single_vertex : bool
+        If True (default) a vertex in both ``sources`` and ``targets`` is a
+        route by itself, of cost ``source_cost + target_cost``. Set it False
+        when that is not a valid route (destination behind the origin on the
+        same road edge): the route must then use at least one turn, and may
+        come back to its first vertex.
+
+    Returns
+    -------
+    Path
+        Its ``cost`` is in the ORIGINAL weights (summed, not undone from the
+        potentials) and includes the source and target costs. With penalties
+        the path minimizes the penalized cost; ``cost`` stays unpenalized.
+
+    Raises
+    ------
+    NoRouteError
+        If no target can be reached.
+    """
+    g = weighting.graph
+    n = g.n_vertices
+    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
+    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
+    w = _search_weights(
+        weighting,
+        arc_factor=arc_factor,
+        arc_surcharge=arc_surcharge,
+        blocked_arcs=blocked_arcs,
+        blocked_vertices=blocked_vertices,
+    )
+    if blocked_vertices is not None:
+        bv = _as_vertex_array(blocked_vertices, name="blocked_vertices", n_vertices=n)
+        keep_s, keep_t = ~np.isin(srcs, bv), ~np.isin(tgts, bv)
+        srcs, s_cost, tgts, t_cost = srcs[keep_s], s_cost[keep_s], tgts[keep_t], t_cost[keep_t]
+        if srcs.size == 0 or tgts.size == 0:
+            msg = "every source or every target vertex is blocked"
+            raise NoRouteError(msg)
+    return _search(weighting, w, srcs, s_cost, tgts, t_cost, allow_single_vertex)
+
+
+def _search(
+    weighting: Weighting,
+    w: np.ndarray,
+    srcs: np.ndarray,
+    s_cost: np.ndarray,
+    tgts: np.ndarray,
+    t_cost: np.ndarray,
+    allow_single_vertex: bool,
+) -> Path:
+    g = weighting.graph
+    n = g.n_vertices
+    p = weighting.potential
+    # Virtual source S = vertex n, arcs S -> s of reduced weight s_cost - p(s) + c >= 0.
+    # Then dist(v) = (true cost to v) - p(v) + c for every v, so a target's total is
+    # dist(t) + p(t) + t_cost - c: the constant c does not change the argmin.
+    s_red = s_cost - p[srcs]
+    s_red = s_red - s_red.min()
+    data = np.concatenate((w, s_red))
+    indices = np.concatenate((g._indices, srcs.astype(np.int32)))
+    indptr = np.concatenate((g._indptr, [g._indptr[-1] + srcs.size])).astype(np.int32)
+    mat = sp.csr_matrix((data, indices, indptr), shape=(n + 1, n + 1))
+    dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True)
+    t_extra = p[tgts] + t_cost
+    if allow_single_vertex:
+        score = dist[tgts] + t_extra
+        best = int(np.argmin(score))
+        if not np.isfinite(score[best]):
+            msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
+            raise NoRouteError(msg)
+        last, via = int(tgts[best]), None
+    else:
+        # Arrive at a target through one of its incoming arcs (at least one turn).
+        starts, stops = g._in_indptr[tgts], g._in_indptr[tgts + 1]
+        lens = stops - starts
+        if lens.sum() == 0:
+            msg = "no target vertex has an incoming turn"
+            raise NoRouteError(msg)
+        owner = np.repeat(np.arange(tgts.size), lens)
+        pos = g._in_pos[_concat_ranges(starts, lens)]
+        score = dist[g._src[pos]] + w[pos] + t_extra[owner]
+        best = int(np.argmin(score))
+        if not np.isfinite(score[best]):
+            msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
+            raise NoRouteError(msg)
+        last, via = int(g._src[pos[best]]), int(tgts[owner[best]])
+    rev = [last]
+    x = last
+    while True:
+        x = int(pred[x])
+        if x == n or x == _NO_PRED:
+            break
+        rev.append(x)
+    verts = np.array(rev[::-1] + ([via] if via is not None else []), dtype=np.int64)
+    pos_path = g._positions(verts)
+    s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
+    t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
+    cost = (
+        s_map[int(verts[0])]
+        + float(weighting.weights[g._order[pos_path]].sum())
+        + t_map[int(verts[-1])]
+    )
+    return Path(vertices=verts, arcs=g._order[pos_path], cost=cost)
