@@ -296,7 +296,9 @@ def reweight(graph: TurnGraph, weights, *, phi=None) -> Weighting:
     Round-off: after an exact Bellman–Ford fixpoint, ``w + p(u) - p(v)`` can
     still come out a few ulps below zero. Such values, with magnitude below
     ``tol = ROUND_OFF_RTOL · scale`` (``scale`` = the largest finite
-    ``|weight|`` or ``|potential|``), are set to exactly 0; they are arithmetic
+    ``|weight|``, ``|phi|`` or ``|potential|``), are set to exactly 0, both
+    after ``phi`` (so that a zero-weight cycle cannot pass for a negative one)
+    and after Johnson; they are arithmetic
     noise, not road physics. A more negative reduced weight is never clamped:
     it would mean a broken potential, and raises ``ValueError``.
     """
@@ -317,6 +319,13 @@ def reweight(graph: TurnGraph, weights, *, phi=None) -> Weighting:
             raise ValueError(msg)
     w1 = w + phi_arr[u] - phi_arr[v]
     n_negative = int(np.count_nonzero(w < 0))
+    finite_w = w_in[np.isfinite(w_in)]
+    w_scale = float(np.abs(finite_w).max()) if finite_w.size else 0.0
+    # An arc whose weight is exactly the potential difference (zero-cost cycles,
+    # a time set with phi = 0 aside) comes out as ±ulps: snap that noise to 0 before
+    # Bellman–Ford, or a zero-weight cycle could look like a negative one.
+    tiny_phi = (w1 < 0) & (w1 >= -ROUND_OFF_RTOL * max(w_scale, float(np.abs(phi_arr).max())))
+    w1[tiny_phi] = 0.0
     n_neg_phi = int(np.count_nonzero(w1 < 0))
 
     if n_neg_phi:
@@ -326,11 +335,7 @@ def reweight(graph: TurnGraph, weights, *, phi=None) -> Weighting:
     p = phi_arr + p_j
     reduced = w1 + p_j[u] - p_j[v]
 
-    finite_w = w_in[np.isfinite(w_in)]
-    scale = max(
-        float(np.abs(finite_w).max()) if finite_w.size else 0.0,
-        float(np.abs(p).max()),
-    )
+    scale = max(w_scale, float(np.abs(p).max()), float(np.abs(phi_arr).max()))
     tol = ROUND_OFF_RTOL * scale
     neg = reduced < 0
     tiny = neg & (reduced >= -tol)
@@ -354,7 +359,7 @@ def reweight(graph: TurnGraph, weights, *, phi=None) -> Weighting:
         n_negative=n_negative,
         n_negative_after_phi=n_neg_phi,
         bellman_ford_rounds=rounds,
-        n_rounded_to_zero=int(np.count_nonzero(tiny)),
+        n_rounded_to_zero=int(np.count_nonzero(tiny | tiny_phi)),
         tolerance=tol,
         _reduced_csr=reduced,
     )

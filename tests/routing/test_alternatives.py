@@ -1,0 +1,148 @@
+"""Alternatives, the fastest route and the Pareto mask.
+
+Graphs are square grids of two-way streets turned into turn graphs (vertex =
+directed street segment, arc = allowed turn, no U-turns), with energy from
+random heights (potential difference + positive load, so negative arcs, no
+negative cycle) and time = length / speed. Expected facts are the contract of
+:func:`alternatives`: at most k routes, the first one the exact optimum
+(cross-checked against brute force / Yen), no duplicates, pairwise shared
+length ≤ 80 % of the shorter route.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.routing import (
+    TurnGraph,
+    alternatives,
+    candidate_routes,
+    k_shortest_simple_paths,
+    overlap_length_m,
+    pareto_mask,
+    reweight,
+    shortest_path,
+)
+
+
+def grid_turn_graph(side: int, rng: np.random.Generator):
+    """Turn graph of a side × side grid; returns graph, energy, time, length, phi."""
+    nodes = np.arange(side * side).reshape(side, side)
+    segs = []
+    for r in range(side):
+        for c in range(side):
+            for dr, dc in ((0, 1), (1, 0)):
+                if r + dr < side and c + dc < side:
+                    a, b = int(nodes[r, c]), int(nodes[r + dr, c + dc])
+                    segs += [(a, b), (b, a)]
+    seg_u = np.array([s[0] for s in segs])
+    seg_v = np.array([s[1] for s in segs])
+    out_of = {}
+    for i, u in enumerate(seg_u):
+        out_of.setdefault(int(u), []).append(i)
+    arc_from, arc_to = [], []
+    for i in range(len(segs)):
+        for j in out_of.get(int(seg_v[i]), []):
+            if seg_v[j] != seg_u[i]:  # no U-turn
+                arc_from.append(i)
+                arc_to.append(j)
+    arc_from, arc_to = np.array(arc_from), np.array(arc_to)
+    n = len(segs)
+    length = rng.uniform(80.0, 300.0, side * side * 2)[: n // 2].repeat(2)  # both directions
+    height = rng.uniform(0.0, 60.0, side * side)  # node elevation, m
+    speed = rng.choice([8.3, 13.9, 22.2], size=n // 2).repeat(2)
+    # Energy of entering segment j from segment i: potential difference of the
+    # head segment's climb (kWh) + positive load, with regen credited at 0.7.
+    mgh = 1500 * 9.81 / 3.6e6  # kWh per m of climb for 1500 kg
+    raw = 1.5e-4 * length[arc_to] + mgh * (height[seg_v[arc_to]] - height[seg_u[arc_to]])
+    energy = np.where(raw > 0, raw / 0.86, raw * 0.7)
+    time = length[arc_to] / speed[arc_to]
+    phi = mgh * height[seg_v]  # potential at the end of each segment
+    g = TurnGraph(arc_from, arc_to, n_vertices=n)
+    return g, energy, time, length, phi
+
+
+@pytest.fixture(scope="module")
+def grid():
+    return grid_turn_graph(7, np.random.default_rng(11))
+
+
+@pytest.mark.parametrize("k", [1, 2, 3, 5])
+def test_alternatives_contract(grid, k):
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    assert rw.n_negative > 0
+    rng = np.random.default_rng(k)
+    for _ in range(8):
+        s, t = (int(x) for x in rng.choice(g.n_vertices, size=2, replace=False))
+        routes = alternatives(rw, s, t, vertex_length_m=length, k=k)
+        assert 1 <= len(routes) <= k
+        best = shortest_path(rw, s, t)
+        assert routes[0].cost == pytest.approx(best.cost, abs=1e-12)
+        assert len({r.key() for r in routes}) == len(routes)
+        for r in routes:
+            assert r.source == s and r.target == t
+            assert r.cost >= best.cost - 1e-12
+        for i in range(len(routes)):
+            for j in range(i):
+                a, b = routes[i], routes[j]
+                shorter = min(
+                    length[np.unique(a.vertices)].sum(), length[np.unique(b.vertices)].sum()
+                )
+                assert overlap_length_m(a, b, length) <= 0.8 * shorter + 1e-9
+
+
+def test_alternatives_finds_k_routes_on_a_grid(grid):
+    """A 7×7 grid between far corners has many disjoint-ish routes: k = 3 is reached."""
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    routes = alternatives(rw, 0, g.n_vertices - 1, vertex_length_m=length, k=3)
+    assert len(routes) == 3
+
+
+def test_first_alternative_is_the_yen_optimum(grid):
+    """Independent check: Yen's first path (networkx) equals our optimum."""
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    yen = k_shortest_simple_paths(rw, 3, g.n_vertices - 5, k=3)
+    best = alternatives(rw, 3, g.n_vertices - 5, vertex_length_m=length, k=3)[0]
+    assert best.cost == pytest.approx(yen[0].cost, abs=1e-12)
+    assert yen[0].cost <= yen[1].cost <= yen[2].cost
+
+
+def test_candidate_routes_include_the_fastest(grid):
+    g, energy, time, length, phi = grid
+    rw_e = reweight(g, energy, phi=phi)
+    rw_t = reweight(g, time)
+    cands = candidate_routes(rw_e, rw_t, 0, g.n_vertices - 1, vertex_length_m=length, k=3)
+    fastest = shortest_path(rw_t, 0, g.n_vertices - 1)
+    eco = shortest_path(rw_e, 0, g.n_vertices - 1)
+    assert "eco" in cands[0].kinds
+    assert cands[0].energy == pytest.approx(eco.cost, abs=1e-12)
+    fast = [c for c in cands if "fastest" in c.kinds]
+    assert len(fast) == 1 and fast[0].time == pytest.approx(fastest.cost, abs=1e-9)
+    # The eco and the fastest routes are each optimal in one objective: Pareto-efficient.
+    assert cands[0].pareto and fast[0].pareto
+    assert min(c.time for c in cands) == pytest.approx(fastest.cost, abs=1e-9)
+
+
+def test_pareto_mask_hand_points():
+    """Hand check. (1,5), (2,3) twice and (4,1) are efficient; (3,3) is dominated
+    by (2,3) and (5,5) by everything else."""
+    e = [1.0, 2.0, 3.0, 4.0, 2.0, 5.0]
+    t = [5.0, 3.0, 3.0, 1.0, 3.0, 5.0]
+    assert pareto_mask(e, t).tolist() == [True, True, False, True, True, False]
+    assert pareto_mask([1.0], [1.0]).tolist() == [True]
+    assert pareto_mask([-1.0, 0.0], [10.0, 10.0]).tolist() == [True, False]
+
+
+def test_alternative_inputs_are_checked(grid):
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    with pytest.raises(ValueError, match="k must be"):
+        alternatives(rw, 0, 5, vertex_length_m=length, k=11)
+    with pytest.raises(ValueError, match="vertex_length_m"):
+        alternatives(rw, 0, 5, vertex_length_m=length[:-1], k=2)
+    with pytest.raises(ValueError, match="values but time"):
+        pareto_mask([1.0, 2.0], [1.0])
