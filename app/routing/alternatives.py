@@ -146,19 +146,27 @@ def alternatives(
         rho = 1.0  # all reduced weights 0: any positive unit spreads routes
     uses = np.zeros(g.n_arcs)
     np.add.at(uses, best.arcs, 1.0)
+    found = [best]  # every distinct path found: search-radius bounds for the next ones
     for _ in range(tries):
         if len(kept) >= k:
             break
         factor = (1.0 + alpha) ** uses
         surcharge = (factor - 1.0) * rho * head_len
         try:
-            cand = shortest_path(weighting, arc_factor=factor, arc_surcharge=surcharge, **common)
+            cand = shortest_path(
+                weighting,
+                arc_factor=factor,
+                arc_surcharge=surcharge,
+                bound_paths=found,
+                **common,
+            )
         except NoRouteError:
             break
         np.add.at(uses, cand.arcs, 1.0)
         if cand.key() in seen:
             continue
         seen.add(cand.key())
+        found.append(cand)
         cand_len = _route_length_m(cand, length)
         if all(
             overlap_length_m(cand, other, length) <= max_overlap * min(cand_len, other_len)

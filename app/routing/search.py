@@ -570,6 +570,7 @@ def shortest_path(
     blocked_arcs=None,
     blocked_vertices=None,
     allow_single_vertex: bool = True,
+    bound_paths=(),
 ) -> Path:
     """Exact least-cost path from any source vertex to any target vertex.
 
@@ -603,6 +604,10 @@ def shortest_path(
         when that is not a valid route (destination behind the origin on the
         same road edge): the route must then use at least one turn, and may
         come back to its first vertex.
+    bound_paths : sequence of Path, optional
+        Known routes between these endpoints (e.g. earlier alternatives). The
+        cheapest of them, under the current weights and penalties, bounds the
+        search radius; the result is still exact, only faster.
 
     Returns
     -------
@@ -634,7 +639,7 @@ def shortest_path(
         if srcs.size == 0 or tgts.size == 0:
             msg = "every source or every target vertex is blocked"
             raise NoRouteError(msg)
-    return _search(weighting, w, srcs, s_cost, tgts, t_cost, allow_single_vertex)
+    return _search(weighting, w, srcs, s_cost, tgts, t_cost, allow_single_vertex, bound_paths)
 
 
 def _search(
@@ -645,6 +650,7 @@ def _search(
     tgts: np.ndarray,
     t_cost: np.ndarray,
     allow_single_vertex: bool,
+    bound_paths=(),
 ) -> Path:
     g = weighting.graph
     n = g.n_vertices
@@ -658,8 +664,20 @@ def _search(
     indices = np.concatenate((g._indices, srcs.astype(np.int32)))
     indptr = np.concatenate((g._indptr, [g._indptr[-1] + srcs.size])).astype(np.int32)
     mat = sp.csr_matrix((data, indices, indptr), shape=(n + 1, n + 1))
-    dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True)
     t_extra = p[tgts] + t_cost
+    # Any known route bounds the optimum's score, so Dijkstra may stop at the radius
+    # that route would need (``limit``): exact, and it skips the far side of the graph.
+    limit = np.inf
+    for bp in bound_paths:
+        i_s = np.searchsorted(srcs, bp.vertices[0])
+        i_t = np.searchsorted(tgts, bp.vertices[-1])
+        if i_s < srcs.size and srcs[i_s] == bp.vertices[0] and i_t < tgts.size:
+            if tgts[i_t] == bp.vertices[-1]:
+                score = s_red[i_s] + w[g._positions(bp.vertices)].sum() + t_extra[i_t]
+                limit = min(limit, score - t_extra.min())
+    if np.isfinite(limit):
+        limit = max(limit, 0.0) * (1.0 + 1e-9) + 1e-300
+    dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True, limit=limit)
     if allow_single_vertex:
         score = dist[tgts] + t_extra
         best = int(np.argmin(score))

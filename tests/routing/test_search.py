@@ -198,6 +198,15 @@ def test_multi_source_target_with_costs_vs_brute_force(seed):
         )
         assert path.cost == pytest.approx(expected, abs=TOL)
         assert path.source in sources and path.target in targets
+    # A known worse route only bounds the search radius: same optimum.
+    rw = reweight(g, w, phi=h)
+    worse = k_shortest_simple_paths(
+        rw, sources, targets, k=4, source_costs=s_cost, target_costs=t_cost
+    )[-1]
+    bounded = shortest_path(
+        rw, sources, targets, source_costs=s_cost, target_costs=t_cost, bound_paths=[worse]
+    )
+    assert bounded.cost == pytest.approx(expected, abs=TOL)
 
 
 def _brute_force_at_least_one_arc(graph, w, sources, targets, s_cost, t_cost):
