@@ -283,7 +283,7 @@ def k_shortest_simple_paths(
     return out
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Candidate:
     """A candidate route with its cost in both weight sets.
 

@@ -191,7 +191,7 @@ class TurnGraph:
         return pos
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compare by identity (or Path.key())
 class Weighting:
     """One weight set on a :class:`TurnGraph`, with its non-negative reweighting.
 
@@ -451,7 +451,7 @@ def _negative_cycle_error(
     return NegativeCycleError(msg)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)  # holds arrays: compare by identity (or Path.key())
 class Path:
     """A route in the turn graph.
 
@@ -676,7 +676,8 @@ def _search(
                 score = s_red[i_s] + w[g._positions(bp.vertices)].sum() + t_extra[i_t]
                 limit = min(limit, score - t_extra.min())
     if np.isfinite(limit):
-        limit = max(limit, 0.0) * (1.0 + 1e-9) + 1e-300
+        # Slack for summation order (relative) and the cancellation of p(t) (absolute).
+        limit = max(limit, 0.0) * (1.0 + 1e-9) + 1e3 * weighting.tolerance + 1e-300
     dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True, limit=limit)
     if allow_single_vertex:
         score = dist[tgts] + t_extra
