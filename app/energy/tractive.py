@@ -1,0 +1,132 @@
+"""Tractive force and power at the wheels (glider model, MODEL.md §2, thesis Eq. 1-4/2-1).
+
+Profiles are integrated step by step: over the step from sample ``i-1`` to ``i``
+the speed is the step mean ``v̄ = (v[i-1] + v[i])/2``, the acceleration the
+step's ``Δv/Δt`` and the grade the mean of the two samples. With that choice
+the inertia energy of every step is exactly ``½·m_i·(v[i]² − v[i-1]²)`` and the
+grade energy exactly ``m·g·Δh``, so kinetic and potential energy are conserved
+to rounding on any trace (the convention of FASTSim and other backward-facing
+simulators).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from app.energy.vehicle import G_MPS2, Glider
+from app.profile import SpeedProfile
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Steps:
+    """A profile as integration steps: duration, mean speed, acceleration, grade."""
+
+    dt_s: FloatArray
+    v_mps: FloatArray
+    a_mps2: FloatArray
+    grade: FloatArray
+
+    @classmethod
+    def from_profile(cls, profile: SpeedProfile) -> Steps:
+        t, v, g = profile.t_s, profile.v_mps, profile.grade
+        dt = np.diff(t)
+        return cls(
+            dt_s=dt,
+            v_mps=0.5 * (v[1:] + v[:-1]),
+            a_mps2=np.diff(v) / dt if dt.size else dt,
+            grade=0.5 * (g[1:] + g[:-1]),
+        )
+
+
+@dataclass(frozen=True)
+class TractiveForces:
+    """Force components at the wheels in N (arrays, one entry per step or point)."""
+
+    rolling_const_n: FloatArray
+    rolling_linear_n: FloatArray
+    drag_n: FloatArray
+    inertia_n: FloatArray
+    grade_n: FloatArray
+
+    @property
+    def total_n(self) -> FloatArray:
+        return (
+            self.rolling_const_n + self.rolling_linear_n + self.drag_n + self.inertia_n
+            + self.grade_n
+        )
+
+
+def tractive_forces(
+    v_mps: ArrayLike, a_mps2: ArrayLike, grade: ArrayLike, glider: Glider
+) -> TractiveForces:
+    """Force components in N at speed ``v_mps``, acceleration ``a_mps2`` and grade (rise/run).
+
+    Rolling resistance scales with ``cosβ``; it vanishes at standstill so that a
+    parked vehicle needs no force.
+    """
+    v = np.asarray(v_mps, dtype=np.float64)
+    a = np.asarray(a_mps2, dtype=np.float64)
+    g = np.asarray(grade, dtype=np.float64)
+    inv_hyp = 1.0 / np.sqrt(1.0 + g * g)  # cos(atan(g)); sin = g·cos
+    moving = v > 0
+    return TractiveForces(
+        rolling_const_n=np.where(moving, glider.c0_n * inv_hyp, 0.0),
+        rolling_linear_n=glider.c1_n_per_mps * v * inv_hyp,
+        drag_n=glider.c2_n_per_mps2 * v * v,
+        inertia_n=glider.inertial_mass_kg * a,
+        grade_n=glider.mass_kg * G_MPS2 * g * inv_hyp,
+    )
+
+
+def tractive_power_w(
+    v_mps: ArrayLike, a_mps2: ArrayLike, grade: ArrayLike, glider: Glider
+) -> FloatArray:
+    """Tractive power at the wheels in W (positive propelling, negative braking)."""
+    v = np.asarray(v_mps, dtype=np.float64)
+    return tractive_forces(v, a_mps2, grade, glider).total_n * v
+
+
+@dataclass(frozen=True)
+class TractiveEnergy:
+    """Wheel energies in J over a profile, by component and by sign of the power."""
+
+    rolling_const_j: float
+    rolling_linear_j: float
+    drag_j: float
+    inertia_j: float
+    grade_j: float
+    propel_j: float
+    brake_j: float
+
+    @property
+    def rolling_j(self) -> float:
+        return self.rolling_const_j + self.rolling_linear_j
+
+    @property
+    def net_j(self) -> float:
+        return self.propel_j + self.brake_j
+
+
+def tractive_energy(steps: Steps, glider: Glider) -> tuple[TractiveEnergy, FloatArray]:
+    """Component energies and the per-step wheel power (W) of a stepped profile."""
+    f = tractive_forces(steps.v_mps, steps.a_mps2, steps.grade, glider)
+    vdt = steps.v_mps * steps.dt_s
+    p = f.total_n * steps.v_mps
+    e = p * steps.dt_s
+    return (
+        TractiveEnergy(
+            rolling_const_j=float(f.rolling_const_n @ vdt),
+            rolling_linear_j=float(f.rolling_linear_n @ vdt),
+            drag_j=float(f.drag_n @ vdt),
+            inertia_j=float(f.inertia_n @ vdt),
+            grade_j=float(f.grade_n @ vdt),
+            propel_j=float(e[e > 0].sum()),
+            brake_j=float(e[e < 0].sum()),
+        ),
+        p,
+    )

@@ -1,0 +1,47 @@
+# 2013 Nissan Leaf, the thesis's test vehicle (Moniot 2017, §2.4, Appendix AA).
+# The thesis's parameter table lost its digits in the PDF extraction; numbers marked
+# "calibrated" are fitted by docs/calibrate_leaf.py (output docs/calibrate_leaf.txt) to the
+# thesis's own results, the others come from public specifications as cited.
+description: 2013 Nissan Leaf (thesis vehicle; glider and powertrain calibrated to the thesis)
+glider:
+  road_load: physical
+  mass_kg: {value: 1588.0, unit: kg, source: "EPA equivalent test weight class 3500 lb (curb 1493 kg + 136 kg test load rounds to it); thesis Appendix AA value lost"}
+  inertial_mass_factor: {value: 1.03, unit: "1", source: "assumed: rotating parts ~3 % of mass (typical for a single-speed BEV); does not affect net energy of stop-to-stop modes"}
+  wheel_radius_m: {value: 0.3159, unit: m, source: "205/55R16 tyre: (16 in × 25.4 / 2 + 0.55 × 205) mm"}
+  air_density_kgpm3: {value: 1.2, unit: kg/m3, source: "standard air, 20 °C sea level (FASTSim default 1.2)"}
+  frontal_area_m2: {value: 2.29, unit: m2, source: "2013 Leaf frontal area as commonly published (e.g. ANL/ORNL studies); unverified here"}
+  drag_coef: {value: 0.3502, unit: "1", source: "calibrated: effective Cd so that the constrained 1.5/3.5 m/s² modes give 110.4 / 93.4 kJ net wheel energy (thesis §1.7); Nissan's published Cd is 0.28-0.29, the rest is speed-squared tyre/driveline drag"}
+  rolling_c0: {value: 0.009138, unit: "1", source: "calibrated with drag_coef from the 110.4/93.4 kJ pair (equivalent A = 142.3 N; EPA target A for the 2013 Leaf is ~134 N)"}
+  rolling_c1_s_per_m: {value: 4.553e-5, unit: s/m, source: "EPA target coefficient B ≈ 0.0713 lbf/mph = 0.709 N·s/m divided by m·g (2013 Leaf test car list, as recalled; not verifiable offline)"}
+final_drive:
+  ratio: {value: 7.9377, unit: "1", source: "Nissan 2013 Leaf specification, reduction gear ratio 7.9377"}
+  loss:
+    form: torque_fraction
+    fraction: {value: 0.012, unit: "1", source: "calibrated (thesis Eq. 2-7 reads '.12'-something of T_max; digits lost)"}
+motor:
+  max_torque_nm: {value: 280.0, unit: N m, source: "Nissan EM57 motor, 2013 Leaf specification"}
+  max_power_w: {value: 80000.0, unit: W, source: "Nissan EM57 motor, 2013 Leaf specification"}
+  losses:
+    form: coefficients
+    kc: {value: 0.02, unit: W/(N m)2, source: "calibrated (copper loss coefficient, thesis Eq. 2-11)"}
+    ki: {value: 1.0, unit: W s, source: "calibrated (hysteresis/iron loss coefficient)"}
+    kw: {value: 1.0e-7, unit: W s3, source: "calibrated (windage loss coefficient)"}
+    const: {value: 300.0, unit: W, source: "calibrated (constant inverter/motor loss)"}
+battery:
+  form: resistance
+  capacity_wh: {value: 24000.0, unit: Wh, source: "Nissan 2013 Leaf specification, 24 kWh pack"}
+  voltage_v: {value: 364.8, unit: V, source: "96 series cells × 3.8 V nominal (Nissan: 192 cells, 96s2p)"}
+  resistance_kappa_h: {value: 0.0181, unit: h, source: "chosen for R = 0.1 Ω (order of published 2013 Leaf pack DC resistance); not identifiable from the thesis's terminal efficiencies, see docs/energy.md"}
+  max_discharge_w: {value: 90000.0, unit: W, source: "Leaf pack peak discharge ~90 kW (public data)"}
+  max_charge_w: {value: 50000.0, unit: W, source: "assumed pack charge limit for regeneration (order of the DC fast-charge limit)"}
+  soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
+accessory_w: {value: 300.0, unit: W, source: "assumed constant accessory load (lights, electronics, no HVAC), order of ANL D3 2013 Leaf auxiliary power"}
+regen:
+  min_speed_mps: {value: 1.4, unit: m/s, source: "assumed: no regeneration below ~5 km/h, friction brakes stop the car"}
+  max_power_w: {value: 80000.0, unit: W, source: "assumed equal to the motor's rating (limit set by the motor envelope)"}
+predictive:
+  eta_accel: {value: 0.86, unit: "1", source: "thesis §2.7: acceleration efficiency"}
+  eta_decel: {value: 0.74, unit: "1", source: "thesis §2.7: deceleration (regeneration) efficiency"}
+  eta_cruise_intercept: {value: 0.26364, unit: "1", source: "thesis §2.7 endpoints: 31.3 % at 10 km/h, 85.7 % at 120 km/h, linear"}
+  eta_cruise_slope_per_mps: {value: 0.017804, unit: s/m, source: "thesis §2.7 endpoints: (0.857 − 0.313)/(110 km/h) = 0.004945 per km/h"}
+  accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project: dead band for the cruise state, see app/energy/predictive.py"}
