@@ -11,7 +11,7 @@ from __future__ import annotations
 from fastapi import FastAPI
 
 from app import __version__
-from app.api import errors, health, regions, synthesize
+from app.api import energy, errors, health, regions, synthesize, vehicles
 from app.settings import Settings
 
 
@@ -35,7 +35,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     errors.install(app)
-    for router in (health.router, synthesize.router, regions.router):
+    for router in (health.router, synthesize.router, regions.router, vehicles.router, energy.router):
         app.include_router(router)
     return app
 

@@ -10,23 +10,23 @@ glider:
   wheel_radius_m: {value: 0.3159, unit: m, source: "205/55R16 tyre: (16 in × 25.4 / 2 + 0.55 × 205) mm"}
   air_density_kgpm3: {value: 1.2, unit: kg/m3, source: "standard air, 20 °C sea level (FASTSim default 1.2)"}
   frontal_area_m2: {value: 2.29, unit: m2, source: "2013 Leaf frontal area as commonly published (e.g. ANL/ORNL studies); unverified here"}
-  drag_coef: {value: 0.3502, unit: "1", source: "calibrated: effective Cd so that the constrained 1.5/3.5 m/s² modes give 110.4 / 93.4 kJ net wheel energy (thesis §1.7); Nissan's published Cd is 0.28-0.29, the rest is speed-squared tyre/driveline drag"}
+  drag_coef: {value: 0.3503, unit: "1", source: "calibrated: effective Cd so that the constrained 1.5/3.5 m/s² modes give 110.4 / 93.4 kJ net wheel energy (thesis §1.7); Nissan's published Cd is 0.28-0.29, the rest is speed-squared tyre/driveline drag"}
   rolling_c0: {value: 0.009138, unit: "1", source: "calibrated with drag_coef from the 110.4/93.4 kJ pair (equivalent A = 142.3 N; EPA target A for the 2013 Leaf is ~134 N)"}
   rolling_c1_s_per_m: {value: 4.553e-5, unit: s/m, source: "EPA target coefficient B ≈ 0.0713 lbf/mph = 0.709 N·s/m divided by m·g (2013 Leaf test car list, as recalled; not verifiable offline)"}
 final_drive:
   ratio: {value: 7.9377, unit: "1", source: "Nissan 2013 Leaf specification, reduction gear ratio 7.9377"}
   loss:
     form: torque_fraction
-    fraction: {value: 0.012, unit: "1", source: "calibrated (thesis Eq. 2-7 reads '.12'-something of T_max; digits lost)"}
+    fraction: {value: 0.011577, unit: "1", source: "calibrated by docs/calibrate_leaf.py (thesis Eq. 2-7 reads '.12': 0.012 with its zero lost)"}
 motor:
   max_torque_nm: {value: 280.0, unit: N m, source: "Nissan EM57 motor, 2013 Leaf specification"}
   max_power_w: {value: 80000.0, unit: W, source: "Nissan EM57 motor, 2013 Leaf specification"}
   losses:
     form: coefficients
-    kc: {value: 0.02, unit: W/(N m)2, source: "calibrated (copper loss coefficient, thesis Eq. 2-11)"}
-    ki: {value: 1.0, unit: W s, source: "calibrated (hysteresis/iron loss coefficient)"}
-    kw: {value: 1.0e-7, unit: W s3, source: "calibrated (windage loss coefficient)"}
-    const: {value: 300.0, unit: W, source: "calibrated (constant inverter/motor loss)"}
+    kc: {value: 0.10198, unit: W/(N m)2, source: "calibrated by docs/calibrate_leaf.py (copper loss coefficient, thesis Eq. 2-11)"}
+    ki: {value: 1.0031, unit: W s, source: "calibrated by docs/calibrate_leaf.py (hysteresis/iron loss coefficient)"}
+    kw: {value: 9.4549e-8, unit: W s3, source: "calibrated by docs/calibrate_leaf.py (windage loss coefficient)"}
+    const: {value: 598.24, unit: W, source: "calibrated by docs/calibrate_leaf.py (constant inverter/motor loss)"}
 battery:
   form: resistance
   capacity_wh: {value: 24000.0, unit: Wh, source: "Nissan 2013 Leaf specification, 24 kWh pack"}
@@ -38,10 +38,10 @@ battery:
 accessory_w: {value: 300.0, unit: W, source: "assumed constant accessory load (lights, electronics, no HVAC), order of ANL D3 2013 Leaf auxiliary power"}
 regen:
   min_speed_mps: {value: 1.4, unit: m/s, source: "assumed: no regeneration below ~5 km/h, friction brakes stop the car"}
-  max_power_w: {value: 80000.0, unit: W, source: "assumed equal to the motor's rating (limit set by the motor envelope)"}
+  max_power_w: {value: 60000.0, unit: W, source: "start value of docs/calibrate_leaf.py (the fit is insensitive to it: the 80 kW motor envelope binds first at high speed)"}
 predictive:
   eta_accel: {value: 0.86, unit: "1", source: "thesis §2.7: acceleration efficiency"}
   eta_decel: {value: 0.74, unit: "1", source: "thesis §2.7: deceleration (regeneration) efficiency"}
-  eta_cruise_intercept: {value: 0.26364, unit: "1", source: "thesis §2.7 endpoints: 31.3 % at 10 km/h, 85.7 % at 120 km/h, linear"}
-  eta_cruise_slope_per_mps: {value: 0.017804, unit: s/m, source: "thesis §2.7 endpoints: (0.857 − 0.313)/(110 km/h) = 0.004945 per km/h"}
+  eta_cruise_intercept: {value: 0.36121, unit: "1", source: "least-squares line to this file's full-model cruise efficiency, 10-120 km/h (docs/calibrate_leaf.txt §3); the thesis's endpoint line would be 0.26364"}
+  eta_cruise_slope_per_mps: {value: 0.016159, unit: s/m, source: "as eta_cruise_intercept (0.004489 per km/h); the thesis's endpoint line 31.3 % at 10 km/h to 85.7 % at 120 km/h has 0.017804 s/m"}
   accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project: dead band for the cruise state, see app/energy/predictive.py"}

@@ -1,0 +1,43 @@
+# 2017 Chevrolet Bolt EV. Glider and ratings from public specifications; powertrain losses
+# scaled from the calibrated Leaf motor (thesis Eq. 2-12). NREL's RouteE Powertrain ships a
+# trained Bolt energy model (chevrolet/bolt_bev/2017) that benchmarks/bench_energy_routee.py compares with.
+description: 2017 Chevrolet Bolt EV (public glider data; Leaf-scaled powertrain losses)
+glider:
+  road_load: physical
+  mass_kg: {value: 1752.0, unit: kg, source: "GM curb weight 1616 kg (3563 lb) + 136 kg EPA test load"}
+  inertial_mass_factor: {value: 1.03, unit: "1", source: "assumed as for the Leaf"}
+  wheel_radius_m: {value: 0.3234, unit: m, source: "215/50R17 tyre: (17 in × 25.4 / 2 + 0.50 × 215) mm"}
+  air_density_kgpm3: {value: 1.2, unit: kg/m3, source: "standard air"}
+  frontal_area_m2: {value: 2.39, unit: m2, source: "Bolt EV frontal area as commonly published (~2.39 m2); unverified here"}
+  drag_coef: {value: 0.308, unit: "1", source: "GM published Cd 0.308"}
+  rolling_c0: {value: 0.0085, unit: "1", source: "assumed low-rolling-resistance tyre (Michelin Energy Saver A/S, typical 0.008-0.009)"}
+  rolling_c1_s_per_m: {value: 0.0, unit: s/m, source: "not published"}
+final_drive:
+  ratio: {value: 7.05, unit: "1", source: "GM Bolt EV final drive ratio 7.05:1"}
+  loss:
+    form: torque_fraction
+    fraction: {value: 0.011577, unit: "1", source: "the Leaf's calibrated fraction (thesis scaling rule: a fraction of peak motor torque)"}
+motor:
+  max_torque_nm: {value: 360.0, unit: N m, source: "GM Bolt EV motor 360 N m"}
+  max_power_w: {value: 150000.0, unit: W, source: "GM Bolt EV motor 150 kW"}
+  losses:
+    form: scaled
+    reference: leaf-2013
+battery:
+  form: resistance
+  capacity_wh: {value: 60000.0, unit: Wh, source: "GM Bolt EV 60 kWh pack"}
+  voltage_v: {value: 350.0, unit: V, source: "96 series cells × 3.65 V nominal (LG Chem pouch cells, 96s3p)"}
+  resistance_kappa_h: {value: 0.0181, unit: h, source: "the Leaf's value (thesis Eq. 2-14 scaling)"}
+  max_discharge_w: {value: 160000.0, unit: W, source: "assumed: motor rating plus margin"}
+  max_charge_w: {value: 70000.0, unit: W, source: "assumed regeneration/charge limit"}
+  soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
+accessory_w: {value: 300.0, unit: W, source: "assumed as for the Leaf"}
+regen:
+  min_speed_mps: {value: 1.4, unit: m/s, source: "assumed as for the Leaf"}
+  max_power_w: {value: 70000.0, unit: W, source: "assumed regeneration limit (GM: up to 70 kW regen)"}
+predictive:
+  eta_accel: {value: 0.86, unit: "1", source: "placeholder: thesis Leaf value until docs/fit_predictive.py is run"}
+  eta_decel: {value: 0.74, unit: "1", source: "placeholder"}
+  eta_cruise_intercept: {value: 0.36121, unit: "1", source: "placeholder"}
+  eta_cruise_slope_per_mps: {value: 0.016159, unit: s/m, source: "placeholder"}
+  accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project, see app/energy/predictive.py"}

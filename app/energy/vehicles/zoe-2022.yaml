@@ -1,0 +1,42 @@
+# 2022 Renault Zoe ZE50 R135, copied from FASTSim 3.1's bundled vehicle
+# fastsim.Vehicle.from_resource("2022_Renault_Zoe_ZE50_R135.yaml") ("FASTSim" below).
+description: 2022 Renault Zoe ZE50 R135 (parameters as shipped with FASTSim 3.1)
+glider:
+  road_load: physical
+  mass_kg: {value: 1600.0, unit: kg, source: "FASTSim mass_kilograms"}
+  inertial_mass_kg: {value: 1633.82, unit: kg, source: "FASTSim: mass + num_wheels 4 × wheel_inertia 0.815 kg m2 / wheel_radius² (0.31045 m)"}
+  wheel_radius_m: {value: 0.31045, unit: m, source: "FASTSim chassis.wheel_radius_meters"}
+  air_density_kgpm3: {value: 1.2, unit: kg/m3, source: "FASTSim air density at the cycle's elevation (history value 1.2)"}
+  frontal_area_m2: {value: 2.5121646, unit: m2, source: "FASTSim chassis.frontal_area_square_meters"}
+  drag_coef: {value: 0.33, unit: "1", source: "FASTSim chassis.drag_coef"}
+  rolling_c0: {value: 0.009, unit: "1", source: "FASTSim chassis.wheel_rr_coef"}
+  rolling_c1_s_per_m: {value: 0.0, unit: s/m, source: "FASTSim has no speed-dependent rolling term"}
+final_drive:
+  ratio: {value: 9.32, unit: "1", source: "Renault Zoe R135 reduction ratio 9.32:1 (manufacturer data; FASTSim does not need it)"}
+  loss:
+    form: efficiency
+    efficiency: {value: 0.92, unit: "1", source: "FASTSim transmission.eff_interp 0.92"}
+motor:
+  max_torque_nm: {value: 245.0, unit: N m, source: "Renault R135 motor peak torque 245 N m (manufacturer data; FASTSim limits power only)"}
+  max_power_w: {value: 100000.0, unit: W, source: "FASTSim em.pwr_out_max_watts"}
+  losses:
+    form: efficiency_table
+    output_power_frac: {value: [0.0, 0.02, 0.04, 0.06, 0.08, 0.1, 0.2, 0.4, 0.6, 0.8, 1.0], unit: "1", source: "FASTSim em.eff_interp_achieved grid (fraction of pwr_out_max)"}
+    efficiency: {value: [0.84, 0.86, 0.88, 0.9, 0.91, 0.92, 0.94, 0.95, 0.95, 0.94, 0.93], unit: "1", source: "FASTSim em.eff_interp_achieved values"}
+battery:
+  form: efficiency
+  capacity_wh: {value: 54660.0, unit: Wh, source: "FASTSim res.energy_capacity_joules 196776000 J"}
+  efficiency: {value: 0.9848857801796105, unit: "1", source: "FASTSim res.eff_interp Constant"}
+  max_discharge_w: {value: 1000000.0, unit: W, source: "FASTSim res.pwr_out_max_watts"}
+  max_charge_w: {value: 1000000.0, unit: W, source: "FASTSim res.pwr_out_max_watts (FASTSim applies the same limit to charging)"}
+  soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
+accessory_w: {value: 250.0, unit: W, source: "FASTSim pwr_aux_base_watts"}
+regen:
+  min_speed_mps: {value: 0.0, unit: m/s, source: "FASTSim BEV regenerates down to standstill (no speed threshold)"}
+  max_power_w: {value: 100000.0, unit: W, source: "FASTSim em.pwr_out_max_watts"}
+predictive:
+  eta_accel: {value: 0.86, unit: "1", source: "placeholder: thesis Leaf value until docs/fit_predictive.py is run"}
+  eta_decel: {value: 0.74, unit: "1", source: "placeholder"}
+  eta_cruise_intercept: {value: 0.36121, unit: "1", source: "placeholder"}
+  eta_cruise_slope_per_mps: {value: 0.016159, unit: s/m, source: "placeholder"}
+  accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project, see app/energy/predictive.py"}
