@@ -9,6 +9,7 @@ Stop rules (thesis §2.8, MODEL.md §5):
 * give-way signs are treated like signals without dwell: a stop in the red
   case, none in the green one (the driver yields when there is traffic;
   the two cases bound it, as they bound signals);
+* a U-turn (the router allows them only at dead ends) is a stop without dwell;
 * the route starts and ends at rest.
 
 The ``expected`` signal case is not a plan of its own: it is the
@@ -117,6 +118,8 @@ def path_plan(
             if code:
                 stops[STOP_NAMES[code]] += 1
             dwell = stop_dwell_s(code, red=red)
+            if dwell is None and region.edge_v[edges[i + 1]] == region.edge_u[e]:
+                dwell = 0.0  # a U-turn: stop and go back
         segments.append(
             Segment(
                 seg_len,

@@ -4,26 +4,37 @@ MODEL.md §5: a route's synthesized energy is, to good accuracy, the sum of
 
 * a *cruise* weight per edge: the predictive battery energy (traction with
   the conditional powertrain coefficient, plus accessory power) of driving
-  the edge at its speed limit over its grade profile, and its time ``L/v``;
+  the edge at its cruise speed over its grade profile, and its time;
 * a *transition* weight per turn (pair of consecutive edges): the extra
   energy and time of the speed change or stop between them over cruising
-  the same distance — braking into a slower edge happens at the end of the
-  first, accelerating into a faster one at the start of the second, a stop
+  the same distance: braking into a slower edge happens at the end of the
+  first, accelerating into a faster one at the start of the second; a stop
   is a brake to rest, a dwell and a launch;
-* a *start* weight (launch from rest) and an *end* weight (brake to rest) per
-  edge, for the route's ends.
+* a *start* (launch from rest) and an *end* (brake to rest) weight per edge,
+  for the route's two ends.
 
-Transitions are synthesized with the Calibrated Hill Model once per pair of
-distinct speed limits in the region and evaluated on a grid of grades; each
-turn then reads its value by linear interpolation in the grade of the stretch
-where the transition happens (the last grade piece of the edge braked on, the
-first of the edge accelerated on). The whole computation is a few table
-look-ups per turn, vectorized over the region.
+**Cruise speeds that fit.** An edge shorter than the transitions it must
+hold can never be driven at its limit (a 10 m edge of a mini-roundabout at
+"65 km/h"). Charging its transitions anyway is not only inaccurate: the sum
+around a small loop then describes no real speed profile, and can be
+negative, which makes exact search impossible. So every edge gets a
+*sustainable* cruise speed: the highest plateau, at most its limit, that
+leaves room on the edge for the launch from the slowest speed it can be
+entered at and the braking to the slowest speed it can be left at (0 where
+it stops). It is the route planner's plateau rule (:mod:`app.synthesis.route`)
+applied with the worst-case neighbours, solved as a fixed point over the
+whole graph. Then every path's weights describe a real, continuous speed
+profile on that path's own geometry; and since the predictive energy of any
+real closed profile is at least its road load (MODEL.md §5), no cycle is
+negative and shortest paths are exact.
 
-What the additive model cannot see: an edge shorter than the transition it
-must hold (the plateau never develops, and the accelerations of consecutive
-short edges merge). The planner therefore re-synthesizes every candidate
-end to end and ranks by that; these weights only choose the candidates.
+Transitions are evaluated on the profile itself: each is sampled at
+:data:`TRANSITION_SAMPLES` mid-step points, with the grade read from the
+edge's grade profile at the position of each sample, all turns at once.
+
+The planner still re-synthesizes every candidate end to end with the true
+limits (so a short edge between two fast ones is driven as the path
+allows, not as its worst neighbour would force) and ranks by that.
 """
 
 from __future__ import annotations
@@ -35,17 +46,18 @@ import numpy as np
 
 from app.graph.region import RegionGraph
 from app.routing.plan import stop_dwell_s
-from app.synthesis import DriverModel, accel_pieces
-from app.synthesis.trajectory import Trajectory
+from app.synthesis import DriverModel
 
 # Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
 # predictive traction power at the terminals plus the accessory load.
 PowerFn = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
 
-GRADE_GRID = np.linspace(-0.30, 0.30, 61)
-"""Grades at which transitions are tabulated (1 % steps; graph grades are clipped to ±25 %)."""
-TRANSITION_DT_S = 0.05
 SIGNAL_MODES = ("red", "green", "expected")
+TRANSITION_SAMPLES = 48
+"""Mid-step samples per transition (0 → 90 km/h in 21 s: 0.44 s steps; the integrand is
+smooth but for the coefficient switching where the power changes sign)."""
+SNAP_MPS = 1e-6
+FIXPOINT_ROUNDS = 500
 
 
 @dataclass(frozen=True)
@@ -53,9 +65,10 @@ class Weights:
     """Additive weights of every edge and turn (energies in J, times in s).
 
     ``turn_*`` are indexed like ``region.turn_from_edge``; ``edge_*``,
-    ``start_*`` and ``end_*`` like the edges.
+    ``start_*``, ``end_*`` and ``cruise_speed_mps`` like the edges.
     """
 
+    cruise_speed_mps: np.ndarray
     edge_energy_j: np.ndarray
     edge_time_s: np.ndarray
     turn_energy_j: np.ndarray
@@ -65,102 +78,209 @@ class Weights:
     end_energy_j: np.ndarray
     end_time_s: np.ndarray
 
-    def arc_energy_j(self, turn_to_edge: np.ndarray) -> np.ndarray:
-        """Weight of each turn-graph arc: the transition plus the cruise of the edge entered."""
-        return self.turn_energy_j + self.edge_energy_j[turn_to_edge]
-
-    def arc_time_s(self, turn_to_edge: np.ndarray) -> np.ndarray:
-        return self.turn_time_s + self.edge_time_s[turn_to_edge]
-
-
-@dataclass(frozen=True)
-class TransitionTable:
-    """Extra energy (J, per grade) and time (s) of every speed change between tabulated speeds.
-
-    ``accel_j[i, j, g]``: launching from ``speeds[i]`` to ``speeds[j] > speeds[i]`` on grade
-    ``GRADE_GRID[g]``, over cruising its distance at ``speeds[j]``;
-    ``decel_j[i, j, g]``: braking from ``speeds[j]`` to ``speeds[i]``, over cruising at
-    ``speeds[j]``. Entries with ``i >= j`` are 0.
-    """
-
-    speeds_mps: np.ndarray
-    accel_j: np.ndarray
-    decel_j: np.ndarray
-    accel_s: np.ndarray
-    decel_s: np.ndarray
-    distance_m: np.ndarray
-
-    def index(self, speed_mps: np.ndarray) -> np.ndarray:
-        return np.searchsorted(self.speeds_mps, speed_mps)
-
     @staticmethod
-    def _grade_lookup(table: np.ndarray, i, j, grade) -> np.ndarray:
-        pos = np.clip((np.asarray(grade) - GRADE_GRID[0]) / (GRADE_GRID[1] - GRADE_GRID[0]),
-                      0.0, len(GRADE_GRID) - 1.000001)  # fmt: skip
-        g0 = np.floor(pos).astype(np.int64)
-        w = pos - g0
-        return table[i, j, g0] * (1.0 - w) + table[i, j, g0 + 1] * w
-
-    def accel(self, i_from, i_to, grade):
-        """Extra energy (J) and time (s) of speeding up from speed index ``i_from`` to ``i_to``."""
-        up = i_to > i_from
-        lo, hi = np.where(up, i_from, 0), np.where(up, i_to, 0)
-        e = np.where(up, self._grade_lookup(self.accel_j, lo, hi, grade), 0.0)
-        return e, np.where(up, self.accel_s[lo, hi], 0.0)
-
-    def decel(self, i_from, i_to, grade):
-        """Extra energy (J) and time (s) of slowing from speed index ``i_from`` to ``i_to``."""
-        down = i_to < i_from
-        lo, hi = np.where(down, i_to, 0), np.where(down, i_from, 0)
-        e = np.where(down, self._grade_lookup(self.decel_j, lo, hi, grade), 0.0)
-        return e, np.where(down, self.decel_s[lo, hi], 0.0)
+    def blend(a: Weights, b: Weights, p: float) -> Weights:
+        """``p·a + (1 − p)·b`` for every weight (expected value of two cases)."""
+        return Weights(**{
+            name: p * getattr(a, name) + (1.0 - p) * getattr(b, name)
+            for name in Weights.__dataclass_fields__
+        })  # fmt: skip
 
 
-def transition_table(
-    speeds_mps: np.ndarray, driver: DriverModel, power: PowerFn
-) -> TransitionTable:
-    """Synthesize and evaluate every speed change between the given speeds (0 included)."""
-    speeds = np.unique(np.concatenate(([0.0], np.asarray(speeds_mps, dtype=np.float64))))
-    m, n_g = len(speeds), len(GRADE_GRID)
-    accel_j = np.zeros((m, m, n_g))
-    decel_j = np.zeros((m, m, n_g))
-    accel_s = np.zeros((m, m))
-    decel_s = np.zeros((m, m))
-    dist = np.zeros((m, m))
-    grade = GRADE_GRID[:, None]
-    for i in range(m):
-        for j in range(i + 1, m):
-            v_lo, v_hi = speeds[i], speeds[j]
-            traj = Trajectory(v_lo)
-            traj.extend(accel_pieces(v_hi - v_lo, driver))
-            t, x, v, a = traj.sample(TRANSITION_DT_S)
-            duration, d = float(t[-1]), float(x[-1])
-            cruise_e = d / v_hi * power(np.array(v_hi), np.array(0.0), GRADE_GRID)
-            # Braking is the time mirror of the launch: same speeds reversed, acceleration negated.
-            p_up = power(v[None, :], a[None, :], grade)
-            p_down = power(v[None, ::-1], -a[None, ::-1], grade)
-            dt = np.diff(t)[None, :]
-            e_up = np.sum(0.5 * (p_up[:, 1:] + p_up[:, :-1]) * dt, axis=1)
-            e_down = np.sum(0.5 * (p_down[:, 1:] + p_down[:, :-1]) * dt, axis=1)
-            accel_j[i, j] = e_up - cruise_e
-            decel_j[i, j] = e_down - cruise_e
-            accel_s[i, j] = decel_s[i, j] = duration - d / v_hi
-            dist[i, j] = d
-    return TransitionTable(speeds, accel_j, decel_j, accel_s, decel_s, dist)
+# ---------------------------------------------------------------------- kinematics
+def _pieces(v_lo, v_hi, driver: DriverModel):
+    """R1–R3 durations and peak acceleration of launches ``v_lo → v_hi`` (arrays)."""
+    a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
+    dv = np.maximum(v_hi - v_lo, 0.0)
+    dv_full = driver.full_accel_speed_change_mps
+    full = dv >= dv_full
+    with np.errstate(invalid="ignore", over="ignore"):
+        peak = np.where(full, a, np.sqrt(2.0 * jerk * dv * n / (1.0 + n)))
+        t1 = peak / jerk
+        t3 = peak / (n * jerk)
+    t2 = np.where(full, (dv - dv_full) / a, 0.0)
+    return t1, t2, t3, peak
 
 
-def _first_last_grades(region: RegionGraph) -> tuple[np.ndarray, np.ndarray]:
-    ptr = region.gp_ptr
-    has = np.diff(ptr) > 0
-    first = np.where(has, region.gp_grade[np.minimum(ptr[:-1], len(region.gp_grade) - 1)],
-                     region.edge_grade)  # fmt: skip
-    last = np.where(has, region.gp_grade[np.maximum(ptr[1:] - 1, 0)], region.edge_grade)
-    return first, last
+def transition_distance_m(v_lo, v_hi, driver: DriverModel) -> np.ndarray:
+    """Vectorized distance of a speed change (the scalar twin is in app.synthesis.hill)."""
+    v_lo = np.asarray(v_lo, dtype=np.float64)
+    t1, t2, t3, peak = _pieces(v_lo, np.asarray(v_hi, dtype=np.float64), driver)
+    # J·t1 = peak and n·J·t3 = peak keep this finite for the trapezoid (J = ∞, t1 = t3 = 0).
+    v1 = v_lo + 0.5 * peak * t1
+    v2 = v1 + peak * t2
+    return (
+        (v_lo * t1 + peak * t1**2 / 6.0)
+        + (v1 * t2 + 0.5 * peak * t2**2)
+        + (v2 * t3 + peak * t3**2 / 3.0)
+    )
 
 
-def cruise_energy_j(region: RegionGraph, power: PowerFn) -> np.ndarray:
-    """Energy (J) of cruising every edge at its speed limit over its grade profile."""
-    v_edge = region.edge_speed_kph / 3.6
+def _sample_launch(v_lo, v_hi, driver: DriverModel, n_samples: int):
+    """Mid-step samples of launches ``v_lo → v_hi``: (dt, x, v, a) arrays of shape (M, N)."""
+    t1, t2, t3, peak = _pieces(v_lo, v_hi, driver)
+    total = t1 + t2 + t3
+    frac = (np.arange(n_samples) + 0.5) / n_samples
+    tau = total[:, None] * frac[None, :]
+    t1c, t2c, pk = t1[:, None], t2[:, None], peak[:, None]
+    v0 = v_lo[:, None]
+    v1 = v0 + 0.5 * pk * t1c
+    x1 = v0 * t1c + pk * t1c**2 / 6.0
+    v2 = v1 + pk * t2c
+    x2 = x1 + v1 * t2c + 0.5 * pk * t2c**2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        jerk = np.where(t1c > 0, pk / t1c, 0.0)
+        taper = np.where(t3[:, None] > 0, pk / t3[:, None], 0.0)
+    s2 = tau - t1c
+    s3 = tau - t1c - t2c
+    in1 = tau < t1c
+    in2 = ~in1 & (s3 < 0)
+    v = np.where(
+        in1,
+        v0 + 0.5 * jerk * tau**2,
+        np.where(in2, v1 + pk * s2, v2 + pk * s3 - 0.5 * taper * s3**2),
+    )
+    a = np.where(in1, jerk * tau, np.where(in2, pk, pk - taper * s3))
+    x = np.where(in1, v0 * tau + jerk * tau**3 / 6.0,
+                 np.where(in2, x1 + v1 * s2 + 0.5 * pk * s2**2,
+                          x2 + v2 * s3 + 0.5 * pk * s3**2 - taper * s3**3 / 6.0))  # fmt: skip
+    dt = np.broadcast_to((total / n_samples)[:, None], tau.shape)
+    return dt, x, v, a, total
+
+
+# ---------------------------------------------------------------------- grades
+class _GradeLookup:
+    """Grade at a position along an edge, from the region's grade-profile CSR."""
+
+    def __init__(self, region: RegionGraph) -> None:
+        lengths = np.asarray(region.edge_length_m, dtype=np.float64)
+        self.edge_start = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))
+        n_pieces = np.diff(region.gp_ptr)
+        edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
+        self.piece_start = self.edge_start[edge_of_piece] + region.gp_offset_m
+        self.piece_grade = np.asarray(region.gp_grade, dtype=np.float64)
+        self.lengths = lengths
+        self.has_pieces = n_pieces > 0
+        self.edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
+
+    def at(self, edge, x_m):
+        """Grade on ``edge`` at ``x_m`` from its start (clamped to the edge), broadcasting."""
+        edge = np.asarray(edge)
+        x = np.clip(x_m, 0.0, self.lengths[edge] * (1 - 1e-12))
+        pos = self.edge_start[edge] + x
+        i = np.clip(np.searchsorted(self.piece_start, pos, side="right") - 1, 0,
+                    len(self.piece_grade) - 1)  # fmt: skip
+        return np.where(self.has_pieces[edge], self.piece_grade[i], self.edge_grade[edge])
+
+
+# ---------------------------------------------------------------------- pieces of the model
+def sustainable_speeds(
+    region: RegionGraph,
+    turn_ids: np.ndarray,
+    stops_at_end: np.ndarray,
+    driver: DriverModel,
+) -> np.ndarray:
+    """Cruise speed per edge (m/s) that fits its worst-case launch and braking (module doc).
+
+    Parameters
+    ----------
+    turn_ids
+        The turns the router allows (indices into ``region.turn_*``).
+    stops_at_end
+        Per edge: the vehicle stops at its end (in the signal case at hand).
+    """
+    r = region
+    frm = r.turn_from_edge[turn_ids]
+    to = r.turn_to_edge[turn_ids]
+    length = np.asarray(r.edge_length_m, dtype=np.float64)
+    v = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
+    n = r.n_edges
+    for _ in range(FIXPOINT_ROUNDS):
+        # Slowest speed at each edge's start (over its predecessors) and end (successors).
+        node_speed = np.where(stops_at_end[frm], 0.0, np.minimum(v[frm], v[to]))
+        before = np.full(n, np.inf)
+        np.minimum.at(before, to, node_speed)
+        after = np.where(stops_at_end, 0.0, np.inf)
+        np.minimum.at(after, frm, node_speed)
+        before = np.where(np.isfinite(before), before, 0.0)  # no predecessor: from rest
+        after = np.where(np.isfinite(after), after, 0.0)
+        best = _max_plateau(before, after, length, v, driver)
+        if not np.any(best < v):
+            break
+        v = np.minimum(v, best)
+    return v
+
+
+def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
+    """Vectorized :func:`app.synthesis.hill.max_plateau_mps` (bisection on every edge at once)."""
+
+    def needed(p):
+        return transition_distance_m(np.minimum(before, p), p, driver) + transition_distance_m(
+            np.minimum(after, p), p, driver
+        )
+
+    lo = np.minimum(np.minimum(before, after), cap)
+    hi = cap.copy()
+    ok = needed(hi) <= length
+    lo = np.where(ok, hi, lo)
+    todo = ~ok & (length > 0)
+    hi = np.where(todo, hi, lo)
+    for _ in range(60):
+        if not np.any(todo):
+            break
+        mid = 0.5 * (lo + hi)
+        fits = needed(mid) <= length
+        lo = np.where(todo & fits, mid, lo)
+        hi = np.where(todo & ~fits, mid, hi)
+        todo = todo & (hi - lo > 1e-9)
+    # As in the scalar version: a plateau a hair from a neighbour's speed is set to it
+    # (a transition's length grows like sqrt(Δv), so near-equal speeds would otherwise
+    # lower each other in ever smaller steps).
+    for nb in (before, after):
+        snap = (np.abs(nb - lo) < SNAP_MPS) & (nb <= cap)
+        lo = np.where(snap & (needed(np.where(snap, nb, lo)) <= length), nb, lo)
+    return lo
+
+
+def _transition_costs(
+    v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
+    braking: bool, v_cruise,
+):  # fmt: skip
+    """Extra energy (J) and time (s) of launches (at an edge's start) or brakings (at its end).
+
+    The transition runs between ``v_lo`` and ``v_hi`` on ``edge``, positioned at its start
+    (launch) or ending at its end (braking); the extra is over cruising the same distance
+    at ``v_cruise`` (the edge's own cruise speed) on the same grades.
+    """
+    v_lo = np.asarray(v_lo, dtype=np.float64)
+    v_hi = np.asarray(v_hi, dtype=np.float64)
+    active = v_hi > v_lo
+    e_out = np.zeros(v_lo.shape)
+    t_out = np.zeros(v_lo.shape)
+    if not np.any(active):
+        return e_out, t_out
+    idx = np.flatnonzero(active)
+    lo, hi, ed, vc = v_lo[idx], v_hi[idx], np.asarray(edge)[idx], np.asarray(v_cruise)[idx]
+    dt, x, v, a, total = _sample_launch(lo, hi, driver, TRANSITION_SAMPLES)
+    dist = transition_distance_m(lo, hi, driver)
+    if braking:
+        # Time mirror of the launch, ending at the edge's end.
+        v, a = v[:, ::-1], -a[:, ::-1]
+        x = dist[:, None] - x[:, ::-1]
+        pos = grades.lengths[ed][:, None] - dist[:, None] + x
+    else:
+        pos = x
+    g = grades.at(ed[:, None], pos)
+    e_trans = np.sum(power(v, a, g) * dt, axis=1)
+    # Cruising the same stretch: each sample's distance v·dt at the cruise speed, same grade.
+    e_cruise = np.sum(power(vc[:, None], np.zeros_like(v), g) * (v * dt) / vc[:, None], axis=1)
+    e_out[idx] = e_trans - e_cruise
+    t_out[idx] = total - dist / vc
+    return e_out, t_out
+
+
+def cruise_energy_j(region: RegionGraph, speed_mps: np.ndarray, power: PowerFn) -> np.ndarray:
+    """Energy (J) of cruising every edge at ``speed_mps`` over its grade profile."""
     ptr = region.gp_ptr
     n_pieces = np.diff(ptr)
     edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
@@ -169,17 +289,61 @@ def cruise_energy_j(region: RegionGraph, power: PowerFn) -> np.ndarray:
     is_last[ptr[1:][n_pieces > 0] - 1] = True
     end = np.where(is_last, region.edge_length_m[edge_of_piece], nxt)
     piece_len = np.maximum(end - region.gp_offset_m, 0.0)
-    v = v_edge[edge_of_piece]
+    v = speed_mps[edge_of_piece]
     e_piece = piece_len / v * power(v, np.zeros_like(v), np.asarray(region.gp_grade))
     energy = np.bincount(edge_of_piece, weights=e_piece, minlength=region.n_edges)
-    # Edges without a grade profile (none in built regions) cruise at their net grade.
-    bare = n_pieces == 0
+    bare = n_pieces == 0  # no grade profile (none in built regions): the net grade
     if np.any(bare):
-        vb = v_edge[bare]
-        energy[bare] = (
-            region.edge_length_m[bare] / vb * power(vb, np.zeros_like(vb), region.edge_grade[bare])
-        )
+        vb = speed_mps[bare]
+        energy[bare] = (region.edge_length_m[bare] / vb
+                        * power(vb, np.zeros_like(vb), region.edge_grade[bare]))  # fmt: skip
     return energy
+
+
+def _case_weights(
+    region: RegionGraph,
+    turn_ids: np.ndarray,
+    driver: DriverModel,
+    power: PowerFn,
+    accessory_w: float,
+    *,
+    red: bool,
+) -> Weights:
+    """Weights for one signal case (all red or all green)."""
+    r = region
+    codes = range(int(np.max(r.edge_end_stop, initial=0)) + 1)
+    dwell_of_code = [stop_dwell_s(c, red=red) for c in codes]
+    stops = np.array([d is not None for d in dwell_of_code])[r.edge_end_stop]
+    dwell = np.array([d or 0.0 for d in dwell_of_code])[r.edge_end_stop]
+    uturn = r.turn_uturn[turn_ids]
+    # A U-turn (allowed at dead ends only) is a stop: every edge into a dead end stops.
+    stops = stops.copy()
+    stops[r.turn_from_edge[turn_ids][uturn]] = True
+
+    v = sustainable_speeds(r, turn_ids, stops, driver)
+    grades = _GradeLookup(r)
+    edge_energy = cruise_energy_j(r, v, power)
+    edge_time = r.edge_length_m / v
+
+    frm = r.turn_from_edge
+    to = r.turn_to_edge
+    stop_turn = stops[frm]
+    node_v = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
+    e_brake, t_brake = _transition_costs(node_v, v[frm], frm, grades, power, driver,
+                                         braking=True, v_cruise=v[frm])  # fmt: skip
+    e_launch, t_launch = _transition_costs(node_v, v[to], to, grades, power, driver,
+                                           braking=False, v_cruise=v[to])  # fmt: skip
+    turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
+    turn_e = e_brake + e_launch + turn_dwell * accessory_w
+    turn_t = t_brake + t_launch + turn_dwell
+
+    zeros = np.zeros(r.n_edges)
+    edges = np.arange(r.n_edges)
+    start_e, start_t = _transition_costs(zeros, v, edges, grades, power, driver,
+                                         braking=False, v_cruise=v)  # fmt: skip
+    end_e, end_t = _transition_costs(zeros, v, edges, grades, power, driver,
+                                     braking=True, v_cruise=v)  # fmt: skip
+    return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t)
 
 
 def compute_weights(
@@ -188,6 +352,7 @@ def compute_weights(
     power: PowerFn,
     accessory_w: float,
     *,
+    turn_ids: np.ndarray | None = None,
     signals: str = "red",
     p_red: float = 0.5,
 ) -> Weights:
@@ -199,47 +364,21 @@ def compute_weights(
         Battery power including accessory load, W (see :data:`PowerFn`).
     accessory_w
         The accessory load alone, W: what standing at a stop costs per second.
+    turn_ids
+        The turns the router allows (default: all).
     signals
         ``"red"`` (every signal stops, 25 s), ``"green"`` (none does) or
-        ``"expected"`` (each stops with probability ``p_red``: expected energy and time).
+        ``"expected"`` (each stops with probability ``p_red``: the expected energy
+        and time, i.e. the ``p_red`` blend of the two cases).
     """
     if signals not in SIGNAL_MODES:
         msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {signals!r}"
         raise ValueError(msg)
-    v_edge = region.edge_speed_kph / 3.6
-    table = transition_table(np.unique(v_edge), driver, power)
-    idx = table.index(v_edge)
-    g_first, g_last = _first_last_grades(region)
-    edge_energy = cruise_energy_j(region, power)
-    edge_time = region.edge_length_m / v_edge
-
-    a, b = region.turn_from_edge, region.turn_to_edge
-    ia, ib = idx[a], idx[b]
-    # Free-flowing turn: brake at the end of a (to b's speed) or launch on b (from a's).
-    e_dec, t_dec = table.decel(ia, ib, g_last[a])
-    e_acc, t_acc = table.accel(ia, ib, g_first[b])
-    free_e, free_t = e_dec + e_acc, t_dec + t_acc
-    # Stopping turn: brake a to rest, dwell, launch b from rest.
-    zero = np.zeros_like(ia)
-    s_dec_e, s_dec_t = table.decel(ia, zero, g_last[a])
-    s_acc_e, s_acc_t = table.accel(zero, ib, g_first[b])
-    stop_e, stop_t = s_dec_e + s_acc_e, s_dec_t + s_acc_t
-
-    # The red and green cases, blended by the probability of "red" (1, 0 or p_red): the
-    # same rule as the planner's, from the same stop_dwell_s, so weights and plans agree.
-    code = region.edge_end_stop[a]
-    p = {"red": 1.0, "green": 0.0, "expected": p_red}[signals]
-    turn_e = np.zeros(len(a))
-    turn_t = np.zeros(len(a))
-    for weight, red in ((p, True), (1.0 - p, False)):
-        if weight == 0.0:
-            continue
-        dwell_of_code = [stop_dwell_s(c, red=red) for c in range(int(code.max(initial=0)) + 1)]
-        stops = np.array([d is not None for d in dwell_of_code])[code]
-        dwell = np.array([d or 0.0 for d in dwell_of_code])[code]
-        turn_e += weight * np.where(stops, stop_e + dwell * accessory_w, free_e)
-        turn_t += weight * np.where(stops, stop_t + dwell, free_t)
-
-    start_e, start_t = table.accel(np.zeros_like(idx), idx, g_first)
-    end_e, end_t = table.decel(idx, np.zeros_like(idx), g_last)
-    return Weights(edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t)
+    if turn_ids is None:
+        turn_ids = np.arange(len(region.turn_from_edge))
+    args = (region, turn_ids, driver, power, accessory_w)
+    if signals == "red":
+        return _case_weights(*args, red=True)
+    if signals == "green":
+        return _case_weights(*args, red=False)
+    return Weights.blend(_case_weights(*args, red=True), _case_weights(*args, red=False), p_red)

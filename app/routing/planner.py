@@ -1,0 +1,363 @@
+"""The eco router of a region: candidates by additive weights, ranking by end-to-end synthesis.
+
+Thesis Figure 2.1 and §2.8 (MODEL.md §5): origin and destination are snapped
+onto edges; the additive energy and time weights (:mod:`app.routing.weights`)
+choose a pool of candidate paths (the exact energy optimum, diverse
+alternatives, the exact time optimum); every candidate is then re-synthesized
+end to end (:func:`app.synthesis.synthesize_route` over its whole length,
+grade included) and evaluated with the predictive terminal energy (the
+ranking metric), the full powertrain and the tractive model.
+"""
+
+from __future__ import annotations
+
+import threading
+from collections import OrderedDict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from app.energy import Vehicle, evaluate, predictive_power_w
+from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
+from app.graph.region import RegionGraph
+from app.profile import SpeedProfile
+from app.routing.alternatives import candidate_routes, pareto_mask
+from app.routing.plan import path_plan
+from app.routing.search import NoRouteError, TurnGraph, Weighting, reweight
+from app.routing.snap import MAX_SNAP_M, Snap, build_segment_index, snap
+from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
+from app.synthesis import DriverModel, synthesize_route
+
+J_PER_KWH = 3.6e6
+G_MPS2 = 9.80665
+WEIGHT_CACHE_SIZE = 32
+"""Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
+POOL_EXTRA = 3
+"""Candidates searched beyond the k requested, so that end-to-end re-synthesis can
+promote a route the additive weights ranked a little lower."""
+
+
+@dataclass(frozen=True)
+class RouteOptions:
+    """What a route request may vary (all optional in the HTTP contract)."""
+
+    max_accel_mps2: float = 2.5
+    signals: str = "red"
+    p_red: float = 0.5
+    k: int = 3
+    dt_s: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.signals not in SIGNAL_MODES:
+            msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {self.signals!r}"
+            raise ValueError(msg)
+        if not 0.0 <= self.p_red <= 1.0:
+            msg = f"p_red must be in [0, 1], got {self.p_red}"
+            raise ValueError(msg)
+        if not 1 <= self.k <= 10:
+            msg = f"k must be between 1 and 10, got {self.k}"
+            raise ValueError(msg)
+
+
+@dataclass
+class EvaluatedRoute:
+    """One path, re-synthesized end to end and evaluated (energies in J, time in s)."""
+
+    edges: list[int]
+    start_offset_m: float
+    end_offset_m: float
+    energy_j: float  # predictive traction + accessory: the ranking metric
+    energy_full_j: float  # full powertrain at the terminals, accessory included
+    tractive_j: float  # net at the wheels
+    ttt_s: float  # total travel time, dwell included
+    distance_m: float
+    stops: dict[str, int]
+    additive_energy_j: float | None = None
+    additive_time_s: float | None = None
+    profile: SpeedProfile | None = None
+    feasible: bool = True
+    message: str = ""
+    flags: dict[str, bool] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class WeightBundle:
+    weights: Weights
+    energy: Weighting
+    time: Weighting
+
+
+class RouteNotFoundError(LookupError):
+    """No path joins the snapped origin and destination."""
+
+
+class RegionRouter:
+    """Routing state of one region: turn graph, snapping index, cached weight sets.
+
+    U-turns are allowed only at dead ends (where they are the only way on), as a stop.
+    """
+
+    def __init__(self, region: RegionGraph) -> None:
+        self.region = region
+        r = region
+        out_deg = np.diff(r.node_out_ptr)
+        dead_end = out_deg[r.edge_v[r.turn_from_edge]] == 1
+        self.turn_ids = np.flatnonzero(~r.turn_uturn | dead_end)
+        self.graph = TurnGraph(
+            r.turn_from_edge[self.turn_ids], r.turn_to_edge[self.turn_ids], n_vertices=r.n_edges
+        )
+        self.index = build_segment_index(region)
+        self.edge_speed_mps = r.edge_speed_kph / 3.6
+        self._cache: OrderedDict[tuple, WeightBundle] = OrderedDict()
+        self._lock = threading.Lock()
+
+    # ---------------------------------------------------------------- weights
+    def weights(self, vehicle: Vehicle, options: RouteOptions) -> WeightBundle:
+        """The weight sets for a vehicle, driver and signal case (computed once, then cached)."""
+        p_red = options.p_red if options.signals == "expected" else None
+        key = (vehicle.name, options.max_accel_mps2, options.signals, p_red)
+        with self._lock:
+            if key in self._cache:
+                self._cache.move_to_end(key)
+                return self._cache[key]
+        bundle = self._compute(vehicle, options)
+        with self._lock:
+            self._cache[key] = bundle
+            while len(self._cache) > WEIGHT_CACHE_SIZE:
+                self._cache.popitem(last=False)
+        return bundle
+
+    def _compute(self, vehicle: Vehicle, options: RouteOptions) -> WeightBundle:
+        r = self.region
+
+        def power(v, a, g):
+            return predictive_power_w(v, a, g, vehicle) + vehicle.accessory_w
+
+        w = compute_weights(
+            r,
+            DriverModel(options.max_accel_mps2),
+            power,
+            vehicle.accessory_w,
+            turn_ids=self.turn_ids,
+            signals=options.signals,
+            p_red=options.p_red,
+        )
+        to_edge = r.turn_to_edge[self.turn_ids]
+        arc_e = (w.turn_energy_j[self.turn_ids] + w.edge_energy_j[to_edge]) / J_PER_KWH
+        arc_t = w.turn_time_s[self.turn_ids] + w.edge_time_s[to_edge]
+        # Physical potential at the end of each edge (MODEL.md §5): height and speed
+        # energy. Propulsion is charged at ≥ 1× and regeneration credited at ≤ 1×, so it
+        # leaves few arcs negative; Johnson's pass in reweight() removes the rest exactly.
+        glider = vehicle.glider
+        phi_j = (
+            glider.mass_kg * G_MPS2 * r.node_elev_m[r.edge_v]
+            + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2
+        )
+        energy = reweight(self.graph, arc_e, phi=phi_j / J_PER_KWH)
+        time = reweight(self.graph, arc_t)
+        return WeightBundle(w, energy, time)
+
+    # ---------------------------------------------------------------- snapping
+    def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:
+        return snap(self.index, lon, lat, max_distance_m=max_distance_m)
+
+    def contains(self, lon: float, lat: float, *, margin_deg: float = 0.01) -> bool:
+        w, s, e, n = self.region.bbox
+        return w - margin_deg <= lon <= e + margin_deg and s - margin_deg <= lat <= n + margin_deg
+
+    # ---------------------------------------------------------------- evaluation
+    def evaluate_path(
+        self,
+        edges: list[int],
+        vehicle: Vehicle,
+        options: RouteOptions,
+        *,
+        start_offset_m: float = 0.0,
+        end_offset_m: float | None = None,
+        keep_profile: bool = False,
+    ) -> EvaluatedRoute:
+        """Re-synthesize ``edges`` end to end and evaluate every energy model.
+
+        With ``signals="expected"`` the figures are the ``p_red``-weighted mean of
+        the all-red and all-green profiles (each signal's effect is, to the
+        additive model's accuracy, independent of the others); the profile kept
+        is the more likely of the two.
+        """
+        r = self.region
+        driver = DriverModel(options.max_accel_mps2)
+        end = float(r.edge_length_m[edges[-1]]) if end_offset_m is None else end_offset_m
+        conditional = np.isin(r.edge_end_stop[edges[:-1]], (STOP_SIGNAL, STOP_GIVE_WAY)).any()
+        if options.signals == "red" or not conditional:
+            cases = [(1.0, options.signals != "green")]
+        elif options.signals == "green":
+            cases = [(1.0, False)]
+        else:
+            cases = [(options.p_red, True), (1.0 - options.p_red, False)]
+        totals = dict.fromkeys(("energy", "full", "tractive", "ttt"), 0.0)
+        feasible, message, kept, kept_weight = True, "", None, -1.0
+        plan = None
+        for weight, red in cases:
+            plan = path_plan(r, edges, start_offset_m=start_offset_m, end_offset_m=end, red=red)
+            prof = synthesize_route(plan.segments, driver, dt_s=options.dt_s)
+            res = evaluate(prof, vehicle)
+            totals["energy"] += weight * (res.predictive_j + res.accessory_j)
+            totals["full"] += weight * res.terminal_j
+            totals["tractive"] += weight * res.tractive.net_j
+            totals["ttt"] += weight * prof.duration_s
+            if not res.feasible:
+                feasible, message = False, res.message
+            if keep_profile and weight > kept_weight:
+                kept, kept_weight = prof, weight
+        assert plan is not None
+        return EvaluatedRoute(
+            edges=list(edges),
+            start_offset_m=start_offset_m,
+            end_offset_m=end,
+            energy_j=totals["energy"],
+            energy_full_j=totals["full"],
+            tractive_j=totals["tractive"],
+            ttt_s=totals["ttt"],
+            distance_m=plan.length_m,
+            stops=plan.stops,
+            profile=kept,
+            feasible=feasible,
+            message=message,
+        )
+
+    def additive_cost(
+        self, bundle: WeightBundle, edges: list[int], start_offset_m: float, end_offset_m: float
+    ) -> tuple[float, float]:
+        """The additive model's energy (J) and time (s) of a path, for comparison."""
+        w = bundle.weights
+        e0, e1 = edges[0], edges[-1]
+        energy = w.start_energy_j[e0] + w.end_energy_j[e1]
+        time = w.start_time_s[e0] + w.end_time_s[e1]
+        L = self.region.edge_length_m
+        if len(edges) == 1:
+            frac = (end_offset_m - start_offset_m) / L[e0] if L[e0] > 0 else 0.0
+            return (float(energy + frac * w.edge_energy_j[e0]),
+                    float(time + frac * w.edge_time_s[e0]))  # fmt: skip
+        arcs = self.graph.arc_ids(edges)
+        turns = self.turn_ids[arcs]
+        f0 = (L[e0] - start_offset_m) / L[e0] if L[e0] > 0 else 0.0
+        f1 = end_offset_m / L[e1] if L[e1] > 0 else 0.0
+        inner = np.asarray(edges[1:-1], dtype=np.int64)
+        energy += (f0 * w.edge_energy_j[e0] + f1 * w.edge_energy_j[e1]
+                   + w.edge_energy_j[inner].sum() + w.turn_energy_j[turns].sum())  # fmt: skip
+        time += (f0 * w.edge_time_s[e0] + f1 * w.edge_time_s[e1]
+                 + w.edge_time_s[inner].sum() + w.turn_time_s[turns].sum())  # fmt: skip
+        return float(energy), float(time)
+
+    # ---------------------------------------------------------------- routing
+    def route(
+        self,
+        origin: Snap,
+        destination: Snap,
+        vehicle: Vehicle,
+        options: RouteOptions,
+        *,
+        keep_profiles: bool = False,
+    ) -> tuple[list[EvaluatedRoute], dict[str, float]]:
+        """Candidate routes between two snapped points, ranked by re-synthesized energy.
+
+        Returns up to ``options.k`` routes sorted by ``energy_j``, whose ``flags``
+        mark ``eco`` (least energy), ``fastest`` (least TTT among the candidates
+        evaluated) and ``pareto`` (efficient in energy and TTT), and the eco
+        route's saving and time penalty against the fastest (:func:`route_summary`).
+
+        Raises
+        ------
+        RouteNotFoundError
+            If no path joins the two points.
+        """
+        bundle = self.weights(vehicle, options)
+        w = bundle.weights
+        L = self.region.edge_length_m
+        src = np.asarray(origin.edges, dtype=np.int64)
+        s_off = np.asarray(origin.offsets_m)
+        dst = np.asarray(destination.edges, dtype=np.int64)
+        d_off = np.asarray(destination.offsets_m)
+        f_src = np.divide(L[src] - s_off, L[src], out=np.zeros(len(src)), where=L[src] > 0)
+        f_dst = np.divide(L[dst] - d_off, L[dst], out=np.zeros(len(dst)), where=L[dst] > 0)
+        # Source cost: launch from rest, then the rest of the origin edge. Target cost:
+        # brake to rest, minus the part of the destination edge the arc into it charged.
+        s_e = (w.start_energy_j[src] + f_src * w.edge_energy_j[src]) / J_PER_KWH
+        s_t = w.start_time_s[src] + f_src * w.edge_time_s[src]
+        t_e = (w.end_energy_j[dst] - f_dst * w.edge_energy_j[dst]) / J_PER_KWH
+        t_t = w.end_time_s[dst] - f_dst * w.edge_time_s[dst]
+        s_offset = dict(zip(src.tolist(), s_off.tolist(), strict=True))
+        d_offset = dict(zip(dst.tolist(), d_off.tolist(), strict=True))
+        # A vertex that is both source and target is a route by itself only where the
+        # destination lies ahead of the origin on it; those are added directly.
+        shared = sorted(set(s_offset) & set(d_offset))
+        direct = [e for e in shared if d_offset[e] >= s_offset[e]]
+        try:
+            cands = candidate_routes(
+                bundle.energy,
+                bundle.time,
+                src,
+                dst,
+                vertex_length_m=L,
+                k=min(options.k + POOL_EXTRA, 10),
+                energy_source_costs=s_e,
+                energy_target_costs=t_e,
+                time_source_costs=s_t,
+                time_target_costs=t_t,
+                allow_single_vertex=False,
+            )
+        except NoRouteError:
+            cands = []
+        paths = [[int(v) for v in c.path.vertices] for c in cands] + [[e] for e in direct]
+        if not paths:
+            msg = "no drivable path joins the origin and the destination"
+            raise RouteNotFoundError(msg)
+        evaluated = []
+        seen: set[tuple[int, ...]] = set()
+        for edges in paths:
+            if tuple(edges) in seen:
+                continue
+            seen.add(tuple(edges))
+            ev = self.evaluate_path(
+                edges,
+                vehicle,
+                options,
+                start_offset_m=s_offset[edges[0]],
+                end_offset_m=d_offset[edges[-1]],
+                keep_profile=keep_profiles,
+            )
+            ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
+                bundle, edges, s_offset[edges[0]], d_offset[edges[-1]]
+            )
+            evaluated.append(ev)
+        return select_routes(evaluated, options.k), route_summary(evaluated)
+
+
+def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRoute]:
+    """Keep the eco and the fastest route and fill up to ``k`` by energy; flag each."""
+    by_energy = sorted(evaluated, key=lambda ev: ev.energy_j)
+    eco = by_energy[0]
+    fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
+    chosen = [eco] if k == 1 else [eco] + ([fastest] if fastest is not eco else [])
+    for ev in by_energy:
+        if len(chosen) >= k:
+            break
+        if all(ev is not c for c in chosen):
+            chosen.append(ev)
+    chosen.sort(key=lambda ev: ev.energy_j)
+    mask = pareto_mask(np.array([c.energy_j for c in chosen]), np.array([c.ttt_s for c in chosen]))
+    for c, m in zip(chosen, mask, strict=True):
+        c.flags = {"eco": c is eco, "fastest": c is fastest, "pareto": bool(m)}
+    return chosen
+
+
+def route_summary(evaluated: list[EvaluatedRoute]) -> dict[str, float]:
+    """Energy saving and time penalty (%) of the least-energy route against the fastest."""
+    eco = min(evaluated, key=lambda ev: ev.energy_j)
+    fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
+    saving = (
+        100.0 * (fastest.energy_j - eco.energy_j) / abs(fastest.energy_j)
+        if fastest.energy_j
+        else 0.0
+    )
+    penalty = 100.0 * (eco.ttt_s - fastest.ttt_s) / fastest.ttt_s if fastest.ttt_s else 0.0
+    return {"eco_saving_pct": saving, "time_penalty_pct": penalty}
