@@ -27,8 +27,8 @@ from scipy.optimize import least_squares
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.energy import evaluate, load_cycle, vehicle_from_dict  # noqa: E402
-from app.energy.analysis import (  # noqa: E402
+from app.energy import evaluate, load_cycle, vehicle_from_dict
+from app.energy.analysis import (
     KPH,
     MATRIX_ACCELS_MPS2,
     MATRIX_SPEEDS_KPH,
@@ -37,15 +37,18 @@ from app.energy.analysis import (  # noqa: E402
     matrix_mode,
     mode_matrix,
 )
-from app.energy.vehicle import G_MPS2, VEHICLES_DIR  # noqa: E402
-from app.synthesis import DriverModel, solve_cruise_speed, synthesize_mode  # noqa: E402
+from app.energy.vehicle import G_MPS2, VEHICLES_DIR
+from app.synthesis import DriverModel, solve_cruise_speed, synthesize_mode
 
 D_M, T_S = 398.66, 35.49
 TARGET_NET_J = {1.5: 110.4e3, 3.5: 93.4e3}
 TARGETS = {
-    "accel_min": 0.840, "accel_max": 0.901,
-    "decel_min": 0.714, "decel_max": 0.843,
-    "cruise_10kph": 0.313, "cruise_120kph": 0.857,
+    "accel_min": 0.840,
+    "accel_max": 0.901,
+    "decel_min": 0.714,
+    "decel_max": 0.843,
+    "cruise_10kph": 0.313,
+    "cruise_120kph": 0.857,
 }
 
 
@@ -99,9 +102,12 @@ def metrics(data: dict, modes) -> dict:
     dec = np.array([e.decel for e in mm])
     cr = cruise_efficiency(veh, np.array([10.0, 120.0]) * KPH)
     return {
-        "accel_min": acc.min(), "accel_max": acc.max(),
-        "decel_min": dec.min(), "decel_max": dec.max(),
-        "cruise_10kph": cr[0], "cruise_120kph": cr[1],
+        "accel_min": acc.min(),
+        "accel_max": acc.max(),
+        "decel_min": dec.min(),
+        "decel_max": dec.max(),
+        "cruise_10kph": cr[0],
+        "cruise_120kph": cr[1],
         "_matrix": mm,
     }
 
@@ -113,7 +119,7 @@ def main() -> None:
     veh = vehicle_from_dict("leaf-2013", data)
     for a in (1.5, 2.5, 3.5):
         r = evaluate(constrained_mode(a, 0.1), veh)
-        print(f"  check {a} m/s2 constrained mode (dt 0.1 s): net wheel {r.tractive.net_j / 1e3:.1f} kJ")
+        print(f"  check {a} m/s2 constrained mode: net wheel {r.tractive.net_j / 1e3:.1f} kJ")
 
     modes = [matrix_mode(a, s) for a in MATRIX_ACCELS_MPS2 for s in MATRIX_SPEEDS_KPH]
 
@@ -143,35 +149,49 @@ def main() -> None:
 
     veh = vehicle_from_dict("leaf-2013", data)
     b0, b1, res = fit_cruise_line(veh)
-    print("\n## 3. Linear cruise efficiency fitted to the calibrated model (10-120 km/h, 5 km/h steps)")
+    print("\n## 3. Linear cruise efficiency fitted to the model (10-120 km/h, 5 km/h steps)")
     print(f"  eta_cruise(v) = {b0:.5f} + {b1:.6f} * v[m/s]   ({b1 / 3.6:.6f} per km/h)")
-    print(f"  residuals: max |r| = {np.abs(res).max() * 100:.2f} points, rms {np.sqrt(np.mean(res**2)) * 100:.2f}")
+    print(
+        f"  residuals: max |r| = {np.abs(res).max() * 100:.2f} points,"
+        f" rms {np.sqrt(np.mean(res**2)) * 100:.2f}"
+    )
     speeds = np.arange(10, 121, 10.0)
     eff = cruise_efficiency(veh, speeds * KPH)
     print("  km/h  model  thesis-line  fitted-line")
     for s, e in zip(speeds, eff, strict=True):
         thesis = 0.313 + (0.857 - 0.313) * (s - 10) / 110
-        print(f"  {s:4.0f}  {e * 100:5.1f}  {thesis * 100:5.1f}        {(b0 + b1 * s * KPH) * 100:5.1f}")
+        print(
+            f"  {s:4.0f}  {e * 100:5.1f}  {thesis * 100:5.1f}"
+            f"        {(b0 + b1 * s * KPH) * 100:5.1f}"
+        )
 
     r = evaluate(load_cycle("udds505"), veh)
     print("\n## 4. Check on the UDDS 505 (thesis Table 2.2: cycle terminal 2562 kJ)")
-    print(f"  terminal {r.terminal_j / 1e3:.0f} kJ (accessory {r.accessory_j / 1e3:.0f} kJ), "
-          f"net wheel {r.tractive.net_j / 1e3:.0f} kJ, predictive+acc {r.predicted_total_j / 1e3:.0f} kJ")
+    print(
+        f"  terminal {r.terminal_j / 1e3:.0f} kJ (accessory {r.accessory_j / 1e3:.0f} kJ), "
+        f"net wheel {r.tractive.net_j / 1e3:.0f} kJ,"
+        f" predictive+acc {r.predicted_total_j / 1e3:.0f} kJ"
+    )
 
     print("\n## YAML values")
-    print(yaml.safe_dump({
-        "rolling_c0": float(data["glider"]["rolling_c0"]["value"]),
-        "drag_coef": float(data["glider"]["drag_coef"]["value"]),
-        "fd_fraction": round(data["final_drive"]["loss"]["fraction"]["value"], 6),
-        "kc": float(f"{data['motor']['losses']['kc']['value']:.5g}"),
-        "ki": float(f"{data['motor']['losses']['ki']['value']:.5g}"),
-        "kw": float(f"{data['motor']['losses']['kw']['value']:.5g}"),
-        "const": round(data["motor"]["losses"]["const"]["value"], 2),
-        "regen_max_power_w": round(data["regen"]["max_power_w"]["value"], 0),
-        "regen_min_speed_mps": round(data["regen"]["min_speed_mps"]["value"], 3),
-        "eta_cruise_intercept_fit": round(float(b0), 5),
-        "eta_cruise_slope_per_mps_fit": round(float(b1), 6),
-    }, sort_keys=False))
+    print(
+        yaml.safe_dump(
+            {
+                "rolling_c0": float(data["glider"]["rolling_c0"]["value"]),
+                "drag_coef": float(data["glider"]["drag_coef"]["value"]),
+                "fd_fraction": round(data["final_drive"]["loss"]["fraction"]["value"], 6),
+                "kc": float(f"{data['motor']['losses']['kc']['value']:.5g}"),
+                "ki": float(f"{data['motor']['losses']['ki']['value']:.5g}"),
+                "kw": float(f"{data['motor']['losses']['kw']['value']:.5g}"),
+                "const": round(data["motor"]["losses"]["const"]["value"], 2),
+                "regen_max_power_w": round(data["regen"]["max_power_w"]["value"], 0),
+                "regen_min_speed_mps": round(data["regen"]["min_speed_mps"]["value"], 3),
+                "eta_cruise_intercept_fit": round(float(b0), 5),
+                "eta_cruise_slope_per_mps_fit": round(float(b1), 6),
+            },
+            sort_keys=False,
+        )
+    )
 
 
 if __name__ == "__main__":

@@ -63,7 +63,9 @@ class EnergyOut(BaseModel):
     distance_m: float
     time_s: float
     tractive_kj: TractiveOut
-    terminal_kj: float = Field(description="full model at the battery terminals, accessory included")
+    terminal_kj: float = Field(
+        description="full model at the battery terminals, accessory included"
+    )
     internal_kj: float = Field(description="inside the battery (terminal + I²R loss)")
     predictive_kj: float = Field(description="predictive terminal energy, traction only")
     accessory_kj: float

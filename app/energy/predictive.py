@@ -30,7 +30,7 @@ STATE_DECEL, STATE_CRUISE, STATE_ACCEL = -1, 0, 1
 
 
 def vehicle_state(a_mps2: ArrayLike, deadband_mps2: float) -> NDArray[np.int8]:
-    """−1 decelerating, 0 cruising, +1 accelerating (by the acceleration's sign beyond the dead band)."""
+    """−1 decelerating, 0 cruising, +1 accelerating (sign beyond the dead band)."""
     a = np.asarray(a_mps2, dtype=np.float64)
     return (np.where(a > deadband_mps2, 1, 0) - np.where(a < -deadband_mps2, 1, 0)).astype(np.int8)
 

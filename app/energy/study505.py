@@ -16,8 +16,7 @@ import numpy as np
 
 from app.energy.cycles import load_cycle
 from app.profile import SpeedProfile
-from app.synthesis import DriverModel, UnreachableDurationError, solve_cruise_speed
-from app.synthesis import synthesize_mode
+from app.synthesis import DriverModel, UnreachableDurationError, solve_cruise_speed, synthesize_mode
 
 ACCEL_STEP_MPS2 = 0.05
 
@@ -38,7 +37,7 @@ class Hill:
 
 
 def split_hills(cycle: SpeedProfile) -> list[tuple[int, int]]:
-    """Index ranges ``[i0, i1]`` of the stop-to-stop hills (from the last rest sample to the next)."""
+    """Index ranges ``[i0, i1]`` of the stop-to-stop hills (rest sample to rest sample)."""
     moving = cycle.v_mps > 0
     edges = np.flatnonzero(np.diff(moving.astype(np.int8)))
     starts, ends = edges[0::2], edges[1::2] + 1
@@ -94,7 +93,11 @@ def synthesize_505(
     t, v, a = np.concatenate(ts), np.concatenate(vs), np.concatenate(accs)
     x = np.concatenate(([0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))))
     prof = SpeedProfile(
-        t_s=t, x_m=x, v_mps=v, a_mps2=a, grade=np.zeros_like(t),
+        t_s=t,
+        x_m=x,
+        v_mps=v,
+        a_mps2=a,
+        grade=np.zeros_like(t),
         meta={"source": "synthesized udds505"},
     )
     return prof, hills

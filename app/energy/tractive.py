@@ -56,7 +56,10 @@ class TractiveForces:
     @property
     def total_n(self) -> FloatArray:
         return (
-            self.rolling_const_n + self.rolling_linear_n + self.drag_n + self.inertia_n
+            self.rolling_const_n
+            + self.rolling_linear_n
+            + self.drag_n
+            + self.inertia_n
             + self.grade_n
         )
 

@@ -128,7 +128,7 @@ class Vehicle:
 
     @property
     def final_drive_loss_torque_nm(self) -> float:
-        """Final-drive torque loss at the motor side (thesis Eq. 2-7), N·m (0 for efficiency form)."""
+        """Final-drive torque loss at the motor side (thesis Eq. 2-7), N·m (0 if efficiency)."""
         if self.final_drive_form == "torque_fraction":
             return self.final_drive_value * self.motor.max_torque_nm
         return 0.0
@@ -181,10 +181,14 @@ def _glider(d: dict) -> Glider:
         cd = _num(d["drag_coef"], "glider.drag_coef", "1")
         area = _num(d["frontal_area_m2"], "glider.frontal_area_m2", "m2")
         c0 = _num(d["rolling_c0"], "glider.rolling_c0", "1")
-        c1 = _num(d.get("rolling_c1_s_per_m", {"value": 0, "unit": "s/m", "source": "-"}),
-                  "glider.rolling_c1_s_per_m", "s/m")
-        return Glider(mass, mi, r, mass * G_MPS2 * c0, mass * G_MPS2 * c1,
-                      0.5 * rho * cd * area, form)
+        c1 = _num(
+            d.get("rolling_c1_s_per_m", {"value": 0, "unit": "s/m", "source": "-"}),
+            "glider.rolling_c1_s_per_m",
+            "s/m",
+        )
+        return Glider(
+            mass, mi, r, mass * G_MPS2 * c0, mass * G_MPS2 * c1, 0.5 * rho * cd * area, form
+        )
     if form == "coastdown":
         a = _num(d["coastdown_a_n"], "glider.coastdown_a_n", "N")
         b = _num(d["coastdown_b_n_per_mps"], "glider.coastdown_b_n_per_mps", "N s/m")
@@ -201,7 +205,9 @@ def _motor(d: dict) -> Motor:
     form = losses["form"]
     if form == "coefficients":
         return Motor(
-            t_max, p_max, form,
+            t_max,
+            p_max,
+            form,
             kc_w_per_nm2=_num(losses["kc"], "motor.losses.kc", "W/(N m)2"),
             ki_w_s=_num(losses["ki"], "motor.losses.ki", "W s"),
             kw_w_s3=_num(losses["kw"], "motor.losses.kw", "W s3"),
@@ -218,7 +224,9 @@ def _motor(d: dict) -> Motor:
         t_ratio = ref.max_torque_nm / t_max
         w_ratio = ref.base_speed_radps / (p_max / t_max)
         return Motor(
-            t_max, p_max, "coefficients",
+            t_max,
+            p_max,
+            "coefficients",
             kc_w_per_nm2=ref.kc_w_per_nm2 * t_ratio**2 * scale,
             ki_w_s=ref.ki_w_s * w_ratio * scale,
             kw_w_s3=ref.kw_w_s3 * w_ratio**3 * scale,
@@ -306,7 +314,7 @@ def list_vehicles() -> list[str]:
 
 @functools.cache
 def load_vehicle(name: str) -> Vehicle:
-    """Load a catalogue vehicle by name (``"leaf-2013"``); :class:`UnknownVehicleError` if absent."""
+    """Load a catalogue vehicle by name (``"leaf-2013"``); raises :class:`UnknownVehicleError`."""
     names = list_vehicles()
     if name not in names:
         raise UnknownVehicleError(name, names)

@@ -36,8 +36,8 @@ regen:
   min_speed_mps: {value: 1.4, unit: m/s, source: "assumed as for the Leaf"}
   max_power_w: {value: 70000.0, unit: W, source: "assumed regeneration limit (GM: up to 70 kW regen)"}
 predictive:
-  eta_accel: {value: 0.86, unit: "1", source: "placeholder: thesis Leaf value until docs/fit_predictive.py is run"}
-  eta_decel: {value: 0.74, unit: "1", source: "placeholder"}
-  eta_cruise_intercept: {value: 0.36121, unit: "1", source: "placeholder"}
-  eta_cruise_slope_per_mps: {value: 0.016159, unit: s/m, source: "placeholder"}
+  eta_accel: {value: 0.8652, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_decel: {value: 0.8002, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_cruise_intercept: {value: 0.2532, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_cruise_slope_per_mps: {value: 0.018098, unit: s/m, source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
   accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project, see app/energy/predictive.py"}

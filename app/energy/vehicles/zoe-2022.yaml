@@ -35,8 +35,8 @@ regen:
   min_speed_mps: {value: 0.0, unit: m/s, source: "FASTSim BEV regenerates down to standstill (no speed threshold)"}
   max_power_w: {value: 100000.0, unit: W, source: "FASTSim em.pwr_out_max_watts"}
 predictive:
-  eta_accel: {value: 0.86, unit: "1", source: "placeholder: thesis Leaf value until docs/fit_predictive.py is run"}
-  eta_decel: {value: 0.74, unit: "1", source: "placeholder"}
-  eta_cruise_intercept: {value: 0.36121, unit: "1", source: "placeholder"}
-  eta_cruise_slope_per_mps: {value: 0.016159, unit: s/m, source: "placeholder"}
+  eta_accel: {value: 0.8682, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_decel: {value: 0.8636, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_cruise_intercept: {value: 0.76276, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_cruise_slope_per_mps: {value: 0.003368, unit: s/m, source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
   accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project, see app/energy/predictive.py"}

@@ -1,0 +1,205 @@
+"""Physics checks of the energy models, each with the source of its expected number."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.energy import evaluate, load_cycle, load_vehicle, predictive_power_w, tractive_power_w
+from app.energy.analysis import cruise_efficiency, mode_matrix
+from app.energy.study505 import synthesize_505
+from app.energy.vehicle import G_MPS2
+from app.profile import SpeedProfile
+from app.synthesis import (
+    DriverModel,
+    Segment,
+    solve_cruise_speed,
+    synthesize_mode,
+    synthesize_route,
+)
+
+LEAF = load_vehicle("leaf-2013")
+
+
+def test_catalogue_lists_three_vehicles_with_sources():
+    from app.energy import list_vehicles
+
+    assert list_vehicles() == ["bolt-2017", "leaf-2013", "zoe-2022"]
+    # the loader refuses a number without a source; check the files kept them all
+    for name in list_vehicles():
+        data = load_vehicle(name).parameters
+
+        def walk(node, path=name):
+            if isinstance(node, dict) and "value" in node:
+                assert node.get("source"), path
+                assert "unit" in node, path
+            elif isinstance(node, dict):
+                for k, v in node.items():
+                    walk(v, f"{path}.{k}")
+
+        walk(data)
+
+
+def test_zoe_numbers_are_fastsims():
+    """The Zoe file copies FASTSim 3.1's bundled vehicle (the issue's source)."""
+    import fastsim
+
+    fs = fastsim.Vehicle.from_resource("2022_Renault_Zoe_ZE50_R135.yaml").to_dict()
+    zoe = load_vehicle("zoe-2022")
+    ch = fs["chassis"]
+    assert zoe.glider.mass_kg == fs["mass_kilograms"]
+    assert zoe.glider.c2_n_per_mps2 == pytest.approx(
+        0.5 * 1.2 * ch["drag_coef"] * ch["frontal_area_square_meters"]
+    )
+    assert zoe.glider.c0_n == pytest.approx(fs["mass_kilograms"] * G_MPS2 * ch["wheel_rr_coef"])
+    assert zoe.accessory_w == fs["pwr_aux_base_watts"]
+    em = fs["pt_type"]["BEV"]["em"]
+    table = em["eff_interp_achieved"]["data"]
+    assert list(zoe.motor.eff_values) == pytest.approx(table["values"]["data"])
+    assert list(zoe.motor.eff_power_frac) == pytest.approx(table["grid"][0]["data"])
+    assert zoe.motor.max_power_w == em["pwr_out_max_watts"]
+
+
+def test_steady_wheel_power_by_hand():
+    """20 m/s level, Leaf: F = 142.306 + 0.70904·20 + 0.48131·400 = 349.011 N → 6980.2 W (hand)."""
+    p = tractive_power_w(20.0, 0.0, 0.0, LEAF.glider)
+    assert float(p) == pytest.approx(6980.2, abs=0.5)
+
+
+@pytest.mark.parametrize(("accel", "expected_kj"), [(1.5, 110.4), (3.5, 93.4)])
+def test_constrained_mode_wheel_energy_thesis_pair(accel, expected_kj):
+    """Thesis §1.7 (MODEL.md §1): d = 398.66 m, T = 35.49 s; net 110.4 kJ at 1.5, 93.4 at 3.5."""
+    drv = DriverModel(accel)
+    prof = synthesize_mode(398.66, solve_cruise_speed(398.66, 35.49, drv), drv, dt_s=0.1)
+    assert evaluate(prof, LEAF).tractive.net_j / 1e3 == pytest.approx(expected_kj, abs=0.15)
+
+
+def test_closed_loop_grade_energy_sums_to_zero():
+    """Constant 15 m/s over +4 % then −4 % of equal length: ∑ m·g·sinβ·v·dt = m·g·Δh = 0."""
+    t = np.arange(2000) * 0.1  # 1000 samples up, 1000 down
+    grade = np.where(np.arange(2000) < 1000, 0.04, -0.04)
+    prof = SpeedProfile.from_speed_trace(t, np.full(t.size, 15.0), grade)
+    e = evaluate(prof, LEAF).tractive
+    assert abs(e.grade_j) < 1e-6 * LEAF.glider.mass_kg * G_MPS2 * 0.04 * 1500
+    assert abs(e.inertia_j) < 1e-6
+
+
+def test_regeneration_never_exceeds_energy_released():
+    """Downhill stop-to-stop mode: battery energy recovered ≤ ½·m_i·v_peak² + m·g·Δh released."""
+    drv = DriverModel(2.5)
+    prof = synthesize_route([Segment(800.0, 70 / 3.6, grade=-0.06, stop_at_end=True)], drv)
+    r = evaluate(prof, LEAF)
+    recovered = -np.minimum(r.trace.terminal_w - LEAF.accessory_w, 0.0) @ r.steps.dt_s
+    drop_m = 800.0 * 0.06 / np.sqrt(1 + 0.06**2)
+    released = (
+        0.5 * LEAF.glider.inertial_mass_kg * (70 / 3.6) ** 2 + LEAF.glider.mass_kg * G_MPS2 * drop_m
+    )
+    assert 0 < recovered < released
+    # and the brake energy the wheels give up is also bounded by it
+    assert -r.tractive.brake_j <= released
+
+
+def test_terminal_exceeds_tractive_while_propelling():
+    """Losses are positive: traction terminal power ≥ wheel power at every propelling step."""
+    for name in ("leaf-2013", "zoe-2022", "bolt-2017"):
+        veh = load_vehicle(name)
+        r = evaluate(load_cycle("udds"), veh)
+        prop = r.trace.wheel_w > 0
+        assert np.all(r.trace.terminal_w[prop] - veh.accessory_w >= r.trace.wheel_w[prop])
+        assert r.internal_j > r.terminal_j  # I²R or battery efficiency loss
+
+
+def test_battery_current_by_hand():
+    """Leaf pack R = 0.0181·364.8²/24000 = 0.10036 Ω (Eq. 2-14); I = (V − √(V² − 4RP))/2R."""
+    v = np.array([20.0])
+    from app.energy.powertrain import run_powertrain
+
+    tr = run_powertrain(v, np.array([2000.0]), LEAF)
+    p = tr.terminal_w[0]
+    r, volt = 0.0181 * 364.8**2 / 24000, 364.8
+    i = (volt - np.sqrt(volt**2 - 4 * r * p)) / (2 * r)
+    assert tr.internal_w[0] == pytest.approx(volt * i)
+    assert LEAF.battery.resistance_ohm == pytest.approx(0.10036, abs=1e-5)
+
+
+def test_trace_beyond_motor_power_is_flagged_not_clipped():
+    """0→100 km/h in 4 s needs ~1636 kg·6.9 m/s²·27.8 m/s ≈ 315 kW; the Leaf has 80 kW."""
+    t = np.arange(0.0, 10.0, 0.1)
+    v = np.minimum(t * 6.94, 27.8)
+    r = evaluate(SpeedProfile.from_speed_trace(t, v), LEAF)
+    assert not r.feasible
+    assert "motor" in r.message
+    assert r.tractive.propel_j > 0.5 * LEAF.glider.inertial_mass_kg * 27.8**2 * 0.99
+
+
+def test_leaf_efficiencies_against_thesis_ranges():
+    """Thesis §2.7/App. A: cruise 31.3 % at 10 km/h, 85.7 % at 120; accel 84.0–90.1 %;
+    regen 71.4–84.3 %.
+
+    The calibrated model (docs/calibrate_leaf.txt) reaches 31.3 / 84.4 % cruise, accel 83.9–92.1 %
+    and regen 76.9–87.8 % on the modes the motor can follow; these bounds pin that calibration.
+    """
+    cr = cruise_efficiency(LEAF, np.array([10.0, 120.0]) / 3.6)
+    assert cr[0] == pytest.approx(0.313, abs=0.003)
+    assert cr[1] == pytest.approx(0.857, abs=0.015)
+    mm = [e for e in mode_matrix(LEAF) if e.result.feasible]
+    acc = [e.accel for e in mm]
+    dec = [e.decel for e in mm]
+    assert min(acc) == pytest.approx(0.840, abs=0.005)
+    assert max(acc) == pytest.approx(0.901, abs=0.025)
+    assert 0.714 <= min(dec) <= 0.80
+    assert max(dec) == pytest.approx(0.843, abs=0.04)
+
+
+def test_predictive_coefficient_by_state():
+    """Eq. 2-22: accelerating P/0.86, decelerating P·0.74 (thesis Leaf values)."""
+    v = np.array([10.0, 10.0])
+    a = np.array([1.0, -1.0])
+    p = tractive_power_w(v, a, 0.0, LEAF.glider)
+    pred = predictive_power_w(v, a, 0.0, LEAF)
+    assert pred[0] == pytest.approx(p[0] / 0.86)
+    assert pred[1] == pytest.approx(p[1] * 0.74)
+
+
+def test_predictive_vectorized_over_edges():
+    """A (3, 1000) grid of edges in one call gives the same as one edge at a time."""
+    rng = np.random.default_rng(1)
+    v = rng.uniform(5, 35, (3, 1000))
+    g = rng.uniform(-0.08, 0.08, (3, 1000))
+    out = predictive_power_w(v, 0.0, g, LEAF)
+    assert out.shape == (3, 1000)
+    assert out[2, 7] == pytest.approx(float(predictive_power_w(v[2, 7], 0.0, g[2, 7], LEAF)))
+
+
+def test_no_negative_predictive_energy_on_closed_loop():
+    """A loop (climb, descend, rest to rest): road load > 0, c charges ≥ 1×, credits ≤ 1×."""
+    drv = DriverModel(2.5)
+    segs = [
+        Segment(1000.0, 50 / 3.6, grade=0.06),
+        Segment(1000.0, 50 / 3.6, grade=-0.06, stop_at_end=True),
+    ]
+    r = evaluate(synthesize_route(segs, drv), LEAF)
+    assert r.predictive_j > r.tractive.net_j > 0
+
+
+def test_505_synthesis_net_wheel_energy_thesis():
+    """Thesis §1.6: the synthesized 505's net wheel energy is within 3.4 % of the cycle's.
+
+    With the hill durations taken as moving time (first to last non-zero sample) we get −3.35 %;
+    rest-to-rest durations (the "direct reconstruction" of MODEL.md §1) give −5.6 %.
+    """
+    cyc = evaluate(load_cycle("udds505"), LEAF).tractive.net_j
+    syn = evaluate(synthesize_505()[0], LEAF).tractive.net_j
+    assert 100 * (syn / cyc - 1) == pytest.approx(-3.4, abs=0.2)
+    direct = evaluate(synthesize_505(moving_time=False)[0], LEAF).tractive.net_j
+    assert 100 * (direct / cyc - 1) == pytest.approx(-5.6, abs=0.3)
+
+
+def test_zoe_terminal_energy_close_to_fastsim():
+    """FASTSim 3.1's own Zoe on HWFET: 8097.7 kJ at the terminals (bench_energy_fastsim.py).
+
+    Our full model with the same parameters lands within 2 % on HWFET and 4 % on UDDS (4885.6 kJ).
+    """
+    zoe = load_vehicle("zoe-2022")
+    assert evaluate(load_cycle("hwfet"), zoe).terminal_j / 1e3 == pytest.approx(8097.7, rel=0.02)
+    assert evaluate(load_cycle("udds"), zoe).terminal_j / 1e3 == pytest.approx(4885.6, rel=0.04)
