@@ -10,7 +10,9 @@ from dataclasses import replace
 from fastapi import APIRouter
 from pydantic import BaseModel, Field, model_validator
 
+from app.api.energy import EnergyOut, energy_out, vehicle_or_422
 from app.api.errors import InputError
+from app.energy import evaluate
 from app.profile import SpeedProfile
 from app.synthesis import (
     DriverModel,
@@ -60,6 +62,9 @@ class SynthesizeRequest(BaseModel):
         description="optional: prescribed duration of a single stop-to-stop mode, s (§1.7)",
     )
     dt_s: float = Field(default=0.1, ge=0.01, le=1.0, description="sampling step, s")
+    vehicle: str | None = Field(
+        default=None, description="optional catalogue vehicle: adds the energy of the profile"
+    )
 
 
 class Samples(BaseModel):
@@ -83,6 +88,7 @@ class SynthesizeResponse(BaseModel):
         default=None, description="the solved cruise speed when duration_s was given"
     )
     samples: Samples
+    energy: EnergyOut | None = Field(default=None, description="when a vehicle was given")
 
 
 def _segments(req: SynthesizeRequest) -> list[Segment]:
@@ -166,4 +172,7 @@ def synthesize(req: SynthesizeRequest) -> SynthesizeResponse:
     speed is solved instead so that the mode lasts exactly that long.
     """
     profile, cruise_mps = synthesize_request(req)
-    return _response(profile, cruise_mps)
+    out = _response(profile, cruise_mps)
+    if req.vehicle is not None:
+        out.energy = energy_out(evaluate(profile, vehicle_or_422(req.vehicle)))
+    return out

@@ -99,3 +99,20 @@ def test_trace_beyond_power_is_reported(client):
     assert r.status_code == 200
     assert r.json()["feasible"] is False
     assert "cannot follow" in r.json()["message"]
+
+
+def test_synthesize_with_vehicle_adds_energy(client):
+    """The constrained 1.5 m/s² mode (398.66 m in 35.49 s) nets 110.4 kJ at the Leaf's wheels."""
+    body = {
+        "segments": [{"length_m": 398.66, "speed_kph": 130, "stop_at_end": True}],
+        "max_accel": 1.5,
+        "duration_s": 35.49,
+        "vehicle": "leaf-2013",
+    }
+    r = client.post("/synthesize", json=body)
+    assert r.status_code == 200, r.text
+    assert r.json()["energy"]["tractive_kj"]["net"] == pytest.approx(110.4, abs=0.15)
+    assert client.post("/synthesize", json={**body, "vehicle": None}).json()["energy"] is None
+    bad = client.post("/synthesize", json={**body, "vehicle": "tesla"})
+    assert bad.status_code == 422
+    assert bad.json()["detail"][0]["loc"] == ["body", "vehicle"]
