@@ -35,7 +35,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     )
     app.state.settings = settings
     errors.install(app)
-    for router in (health.router, synthesize.router, regions.router, vehicles.router, energy.router):
+    routers = (health.router, synthesize.router, regions.router, vehicles.router, energy.router)
+    for router in routers:
         app.include_router(router)
     return app
 

@@ -68,7 +68,7 @@ def main() -> None:
             f" {pred[i]:8.1f} {100 * (pred[i] / rte[i] - 1):6.1f}"
         )
     flat = gr == 0
-    print(
-        f"flat-road mean |Δ| full: {100 * np.mean(np.abs(full[flat] / rte[flat] - 1)):.1f} %, pred: {100 * np.mean(np.abs(pred[flat] / rte[flat] - 1)):.1f} %"
-    )
-    print("all-grid mean |Δ| full: %.1f %%" % (100 * np.mean(np.abs(full / rte - 1))))
+    flat_full = 100 * np.mean(np.abs(full[flat] / rte[flat] - 1))
+    flat_pred = 100 * np.mean(np.abs(pred[flat] / rte[flat] - 1))
+    print(f"flat-road mean |Δ| full: {flat_full:.1f} %, pred: {flat_pred:.1f} %")
+    print(f"all-grid mean |Δ| full: {100 * np.mean(np.abs(full / rte - 1)):.1f} %")
