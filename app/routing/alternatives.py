@@ -12,6 +12,7 @@ import networkx as nx
 import numpy as np
 
 from app.routing.search import (
+    _NO_PRED,
     NoRouteError,
     Path,
     Weighting,
@@ -26,6 +27,7 @@ __all__ = [
     "k_shortest_simple_paths",
     "overlap_length_m",
     "pareto_mask",
+    "via_alternatives",
 ]
 
 
@@ -405,3 +407,112 @@ def candidate_routes(
         Candidate(path=p, energy=float(ei), time=float(ti), kinds=kd, pareto=bool(m))
         for p, ei, ti, kd, m in zip(paths, e, t, kinds, mask, strict=True)
     ]
+
+
+def via_alternatives(
+    weighting: Weighting,
+    sources,
+    targets,
+    *,
+    vertex_length_m,
+    n_routes: int,
+    source_costs=None,
+    target_costs=None,
+    max_overlap: float = 0.8,
+    max_vias: int = 100,
+) -> list[Path]:
+    """Diverse near-optimal routes from two shortest-path trees (the via-vertex method).
+
+    One Dijkstra from the origin side and one, on the reversed arcs, from the
+    destination side give, for every vertex ``v``, the cost of the best route
+    through ``v``: ``d_forward(v) + d_backward(v)``. Vertices are taken in
+    increasing order of that cost; each gives a route (the forward tree's path
+    to ``v``, then the backward tree's path on), kept when it is a simple path
+    of at least one turn that shares at most ``max_overlap`` of the shorter
+    route's length with every route kept so far. Two searches yield the whole
+    pool, where the penalty method (:func:`alternatives`) needs one per route;
+    the planner uses both: this for the pool, the exact search for the optimum.
+
+    Parameters
+    ----------
+    weighting, sources, targets, source_costs, target_costs
+        As in :func:`~app.routing.search.shortest_path`.
+    vertex_length_m : array_like of float, shape (n_vertices,)
+        Length of each vertex (road edge), m; for the overlap test.
+    n_routes : int
+        Most routes returned.
+    max_vias : int
+        Most via vertices tried.
+
+    Returns
+    -------
+    list of Path
+        In increasing cost order (the first is the best route of at least one
+        turn through the trees); costs in the original weights, endpoints included.
+    """
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import dijkstra
+
+    g = weighting.graph
+    n = g.n_vertices
+    length = _check_lengths(vertex_length_m, n)
+    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
+    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
+    p = weighting.potential
+    w = weighting._reduced_csr
+    # Virtual source n -> sources and virtual target n -> targets (on the reversed arcs),
+    # with reduced endpoint weights shifted to be >= 0 (constants do not change orders).
+    s_red = s_cost - p[srcs]
+    s_red = s_red - s_red.min()
+    t_red = t_cost + p[tgts]
+    t_red = t_red - t_red.min()
+    fwd = sp.csr_matrix(
+        (np.concatenate((w, s_red)),
+         (np.concatenate((g._src, np.full(srcs.size, n))), np.concatenate((g._dst, srcs)))),
+        shape=(n + 1, n + 1),
+    )  # fmt: skip
+    bwd = sp.csr_matrix(
+        (np.concatenate((w, t_red)),
+         (np.concatenate((g._dst, np.full(tgts.size, n))), np.concatenate((g._src, tgts)))),
+        shape=(n + 1, n + 1),
+    )  # fmt: skip
+    d_f, pred_f = dijkstra(fwd, directed=True, indices=n, return_predecessors=True)
+    d_b, pred_b = dijkstra(bwd, directed=True, indices=n, return_predecessors=True)
+    via = d_f[:n] + d_b[:n]
+    finite = np.flatnonzero(np.isfinite(via))
+    order = finite[np.argsort(via[finite], kind="stable")][:max_vias]
+    s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
+    t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
+    kept: list[Path] = []
+    kept_len: list[float] = []
+    on_kept = np.zeros(n, dtype=bool)
+    for v in order.tolist():
+        if on_kept[v]:
+            continue
+        head = [v]
+        x = v
+        while (x := int(pred_f[x])) not in (n, _NO_PRED):
+            head.append(x)
+        tail = []
+        x = v
+        while (x := int(pred_b[x])) not in (n, _NO_PRED):
+            tail.append(x)
+        verts = np.array(head[::-1] + tail, dtype=np.int64)
+        if verts.size < 2 or np.unique(verts).size < verts.size:
+            continue
+        route = Path(vertices=verts, arcs=np.zeros(0, dtype=np.int64), cost=0.0)
+        r_len = _route_length_m(route, length)
+        if any(
+            overlap_length_m(route, k_path, length) > max_overlap * min(r_len, k_len)
+            for k_path, k_len in zip(kept, kept_len, strict=True)
+        ):
+            on_kept[verts] = True  # its vertices would give the same near-duplicates
+            continue
+        arcs = g._order[g._positions(verts)]
+        cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum()) + t_map[int(verts[-1])]
+        kept.append(Path(vertices=verts, arcs=arcs, cost=cost))
+        kept_len.append(r_len)
+        on_kept[verts] = True
+        if len(kept) >= n_routes:
+            break
+    return kept

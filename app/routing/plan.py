@@ -52,6 +52,8 @@ class PathPlan:
     ----------
     segments
         One synthesis segment per edge (the first and last possibly partial).
+    grade_breaks_m, grade_values
+        The route's grade, piecewise constant from each break (m from the start).
     stops
         Count of each stop type met at intermediate edge ends (stopped at or not).
     length_m
@@ -59,21 +61,15 @@ class PathPlan:
     """
 
     segments: list[Segment]
+    grade_breaks_m: np.ndarray
+    grade_values: np.ndarray
     stops: dict[str, int]
     length_m: float
 
 
-def _grade_pieces(region: RegionGraph, e: int, start_m: float, end_m: float):
-    lo, hi = int(region.gp_ptr[e]), int(region.gp_ptr[e + 1])
-    offsets = np.asarray(region.gp_offset_m[lo:hi], dtype=np.float64)
-    grades = np.asarray(region.gp_grade[lo:hi], dtype=np.float64)
-    if offsets.size == 0:
-        return ((0.0, float(region.edge_grade[e])),)
-    # Pieces that start before end_m, the one containing start_m moved to 0.
-    first = max(int(np.searchsorted(offsets, start_m, side="right")) - 1, 0)
-    last = max(int(np.searchsorted(offsets, end_m, side="left")), first + 1)
-    rel = np.maximum(offsets[first:last] - start_m, 0.0)
-    return tuple(zip(rel.tolist(), grades[first:last].tolist(), strict=True))
+def _dwell_table(red: bool, n_codes: int) -> tuple[np.ndarray, np.ndarray]:
+    dwell = [stop_dwell_s(c, red=red) for c in range(n_codes)]
+    return np.array([d is not None for d in dwell]), np.array([d or 0.0 for d in dwell])
 
 
 def path_plan(
@@ -84,7 +80,7 @@ def path_plan(
     end_offset_m: float | None = None,
     red: bool,
 ) -> PathPlan:
-    """Route plan for driving ``edges`` in order.
+    """Route plan for driving ``edges`` in order (vectorized over the path's edges).
 
     Parameters
     ----------
@@ -99,36 +95,66 @@ def path_plan(
     red
         Signals (and give-ways) stop when True (see the module docstring).
     """
-    if not edges:
+    e = np.asarray(edges, dtype=np.int64)
+    if e.size == 0:
         msg = "a path needs at least one edge"
         raise ValueError(msg)
-    n = len(edges)
-    segments: list[Segment] = []
-    stops = {name: 0 for name in STOP_NAMES if name != "none"}
-    total = 0.0
-    for i, e in enumerate(edges):
-        length = float(region.edge_length_m[e])
-        start = start_offset_m if i == 0 else 0.0
-        end = length if (i < n - 1 or end_offset_m is None) else end_offset_m
-        start, end = min(max(start, 0.0), length), min(max(end, 0.0), length)
-        seg_len = max(end - start, 0.0)
-        dwell = None
-        if i < n - 1:
-            code = int(region.edge_end_stop[e])
-            if code:
-                stops[STOP_NAMES[code]] += 1
-            dwell = stop_dwell_s(code, red=red)
-            if dwell is None and region.edge_v[edges[i + 1]] == region.edge_u[e]:
-                dwell = 0.0  # a U-turn: stop and go back
-        segments.append(
-            Segment(
-                seg_len,
-                float(region.edge_speed_kph[e]) / KPH_PER_MPS,
-                grade=float(region.edge_grade[e]),
-                stop_at_end=dwell is not None,
-                dwell_s=dwell or 0.0,
-                grade_profile=_grade_pieces(region, e, start, end),
-            )
-        )
-        total += seg_len
-    return PathPlan(segments=segments, stops=stops, length_m=total)
+    n = e.size
+    length = np.asarray(region.edge_length_m[e], dtype=np.float64)
+    start = np.zeros(n)
+    end = length.copy()
+    start[0] = min(max(start_offset_m, 0.0), length[0])
+    if end_offset_m is not None:
+        end[-1] = min(max(end_offset_m, 0.0), length[-1])
+    seg_len = np.maximum(end - start, 0.0)
+    route_start = np.concatenate(([0.0], np.cumsum(seg_len)[:-1]))
+
+    codes = np.asarray(region.edge_end_stop[e[:-1]], dtype=np.int64)
+    stops_tab, dwell_tab = _dwell_table(red, len(STOP_NAMES))
+    stop = np.zeros(n, dtype=bool)
+    dwell = np.zeros(n)
+    stop[:-1] = stops_tab[codes]
+    dwell[:-1] = dwell_tab[codes]
+    uturn = region.edge_v[e[1:]] == region.edge_u[e[:-1]]
+    stop[:-1] |= uturn  # a U-turn: stop and go back
+    counts = np.bincount(codes, minlength=len(STOP_NAMES))
+    stops = {name: int(counts[i]) for i, name in enumerate(STOP_NAMES) if name != "none"}
+
+    # Grade pieces of every edge, trimmed to [start, end] and placed along the route.
+    ptr = region.gp_ptr
+    lo, hi = ptr[e], ptr[e + 1]
+    n_pieces = hi - lo
+    idx = np.repeat(lo - np.concatenate(([0], np.cumsum(n_pieces)[:-1])), n_pieces) + np.arange(
+        n_pieces.sum()
+    )
+    seg_of = np.repeat(np.arange(n), n_pieces)
+    offset = np.asarray(region.gp_offset_m[idx], dtype=np.float64)
+    grade = np.asarray(region.gp_grade[idx], dtype=np.float64)
+    # A piece is kept if it reaches past the segment's start and begins before its end.
+    nxt = np.append(offset[1:], np.inf)
+    nxt[np.append(seg_of[1:] != seg_of[:-1], True)] = np.inf
+    keep = (nxt > start[seg_of]) & (offset < end[seg_of])
+    first_of_seg = np.r_[True, seg_of[1:] != seg_of[:-1]]
+    keep |= first_of_seg & (n_pieces[seg_of] > 0) & ~np.isin(seg_of, seg_of[keep])
+    breaks = route_start[seg_of] + np.maximum(offset - start[seg_of], 0.0)
+    breaks, grade, seg_kept = breaks[keep], grade[keep], seg_of[keep]
+    bare = np.setdiff1d(np.arange(n), seg_kept)  # edges without a grade profile
+    if bare.size:
+        breaks = np.concatenate((breaks, route_start[bare]))
+        grade = np.concatenate((grade, np.asarray(region.edge_grade[e[bare]], dtype=np.float64)))
+        order = np.argsort(breaks, kind="stable")
+        breaks, grade = breaks[order], grade[order]
+
+    speed = np.asarray(region.edge_speed_kph[e], dtype=np.float64) / KPH_PER_MPS
+    net_grade = np.asarray(region.edge_grade[e], dtype=np.float64)
+    segments = [
+        Segment(
+            float(seg_len[i]),
+            float(speed[i]),
+            grade=float(net_grade[i]),
+            stop_at_end=bool(stop[i]),
+            dwell_s=float(dwell[i]),
+        )  # fmt: skip
+        for i in range(n)
+    ]
+    return PathPlan(segments, breaks, grade, stops, float(seg_len.sum()))

@@ -17,13 +17,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.energy import Vehicle, evaluate, predictive_power_w
+from app.energy import Steps, Vehicle, evaluate, predictive_power_w
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
-from app.routing.alternatives import candidate_routes, pareto_mask
+from app.routing.alternatives import pareto_mask, via_alternatives
 from app.routing.plan import path_plan
-from app.routing.search import NoRouteError, TurnGraph, Weighting, reweight
+from app.routing.search import NoRouteError, TurnGraph, Weighting, reweight, shortest_path
 from app.routing.snap import MAX_SNAP_M, Snap, build_segment_index, snap
 from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
 from app.synthesis import DriverModel, synthesize_route
@@ -78,6 +78,7 @@ class EvaluatedRoute:
     feasible: bool = True
     message: str = ""
     flags: dict[str, bool] = field(default_factory=dict)
+    cases: list[tuple[float, SpeedProfile]] = field(default_factory=list, repr=False)
 
 
 @dataclass(frozen=True)
@@ -98,6 +99,11 @@ class RegionRouter:
     """
 
     def __init__(self, region: RegionGraph) -> None:
+        # Plain ndarray views of the memory-mapped arrays: np.memmap's __getitem__ costs
+        # ~1 µs per scalar access, which the per-edge work of plans and snaps adds up.
+        region = RegionGraph(
+            region.name, {k: np.asarray(v) for k, v in region.arrays.items()}, region.meta
+        )
         self.region = region
         r = region
         out_deg = np.diff(r.node_out_ptr)
@@ -174,14 +180,16 @@ class RegionRouter:
         *,
         start_offset_m: float = 0.0,
         end_offset_m: float | None = None,
-        keep_profile: bool = False,
+        full: bool = True,
     ) -> EvaluatedRoute:
         """Re-synthesize ``edges`` end to end and evaluate every energy model.
 
         With ``signals="expected"`` the figures are the ``p_red``-weighted mean of
         the all-red and all-green profiles (each signal's effect is, to the
-        additive model's accuracy, independent of the others); the profile kept
-        is the more likely of the two.
+        additive model's accuracy, independent of the others); ``profile`` is the
+        more likely of the two. ``full=False`` computes the predictive energy
+        only (the ranking metric; full-model and tractive figures stay NaN until
+        :meth:`complete` adds them, reusing the synthesized profiles).
         """
         r = self.region
         driver = DriverModel(options.max_accel_mps2)
@@ -193,36 +201,45 @@ class RegionRouter:
             cases = [(1.0, False)]
         else:
             cases = [(options.p_red, True), (1.0 - options.p_red, False)]
-        totals = dict.fromkeys(("energy", "full", "tractive", "ttt"), 0.0)
-        feasible, message, kept, kept_weight = True, "", None, -1.0
-        plan = None
+        profiles = []
         for weight, red in cases:
             plan = path_plan(r, edges, start_offset_m=start_offset_m, end_offset_m=end, red=red)
-            prof = synthesize_route(plan.segments, driver, dt_s=options.dt_s)
-            res = evaluate(prof, vehicle)
-            totals["energy"] += weight * (res.predictive_j + res.accessory_j)
-            totals["full"] += weight * res.terminal_j
-            totals["tractive"] += weight * res.tractive.net_j
-            totals["ttt"] += weight * prof.duration_s
-            if not res.feasible:
-                feasible, message = False, res.message
-            if keep_profile and weight > kept_weight:
-                kept, kept_weight = prof, weight
-        assert plan is not None
-        return EvaluatedRoute(
+            prof = synthesize_route(
+                plan.segments,
+                driver,
+                dt_s=options.dt_s,
+                grade_breaks_m=plan.grade_breaks_m,
+                grade_values=plan.grade_values,
+            )
+            profiles.append((weight, prof))
+        ev = EvaluatedRoute(
             edges=list(edges),
             start_offset_m=start_offset_m,
             end_offset_m=end,
-            energy_j=totals["energy"],
-            energy_full_j=totals["full"],
-            tractive_j=totals["tractive"],
-            ttt_s=totals["ttt"],
+            energy_j=sum(w * predictive_energy_j(p, vehicle) for w, p in profiles),
+            energy_full_j=float("nan"),
+            tractive_j=float("nan"),
+            ttt_s=sum(w * p.duration_s for w, p in profiles),
             distance_m=plan.length_m,
             stops=plan.stops,
-            profile=kept,
-            feasible=feasible,
-            message=message,
+            profile=max(profiles, key=lambda wp: wp[0])[1],
+            cases=profiles,
         )
+        return self.complete(ev, vehicle) if full else ev
+
+    @staticmethod
+    def complete(ev: EvaluatedRoute, vehicle: Vehicle) -> EvaluatedRoute:
+        """Add the full-powertrain and tractive figures (and feasibility) to ``ev``."""
+        energy = full = tractive = 0.0
+        for weight, prof in ev.cases:
+            res = evaluate(prof, vehicle)
+            energy += weight * (res.predictive_j + res.accessory_j)
+            full += weight * res.terminal_j
+            tractive += weight * res.tractive.net_j
+            if not res.feasible:
+                ev.feasible, ev.message = False, res.message
+        ev.energy_j, ev.energy_full_j, ev.tractive_j = energy, full, tractive
+        return ev
 
     def additive_cost(
         self, bundle: WeightBundle, edges: list[int], start_offset_m: float, end_offset_m: float
@@ -255,8 +272,6 @@ class RegionRouter:
         destination: Snap,
         vehicle: Vehicle,
         options: RouteOptions,
-        *,
-        keep_profiles: bool = False,
     ) -> tuple[list[EvaluatedRoute], dict[str, float]]:
         """Candidate routes between two snapped points, ranked by re-synthesized energy.
 
@@ -291,23 +306,18 @@ class RegionRouter:
         # destination lies ahead of the origin on it; those are added directly.
         shared = sorted(set(s_offset) & set(d_offset))
         direct = [e for e in shared if d_offset[e] >= s_offset[e]]
+        common = {"vertex_length_m": L}
         try:
-            cands = candidate_routes(
-                bundle.energy,
-                bundle.time,
-                src,
-                dst,
-                vertex_length_m=L,
-                k=min(options.k + POOL_EXTRA, 10),
-                energy_source_costs=s_e,
-                energy_target_costs=t_e,
-                time_source_costs=s_t,
-                time_target_costs=t_t,
-                allow_single_vertex=False,
-            )
+            eco = shortest_path(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
+                                allow_single_vertex=False)  # fmt: skip
+            fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
+                                    allow_single_vertex=False)  # fmt: skip
+            pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
+                                    n_routes=options.k + POOL_EXTRA, **common)  # fmt: skip
+            found = [eco, *pool, fastest]
         except NoRouteError:
-            cands = []
-        paths = [[int(v) for v in c.path.vertices] for c in cands] + [[e] for e in direct]
+            found = []
+        paths = [[int(v) for v in c.vertices] for c in found] + [[e] for e in direct]
         if not paths:
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
@@ -323,13 +333,28 @@ class RegionRouter:
                 options,
                 start_offset_m=s_offset[edges[0]],
                 end_offset_m=d_offset[edges[-1]],
-                keep_profile=keep_profiles,
+                full=False,
             )
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
                 bundle, edges, s_offset[edges[0]], d_offset[edges[-1]]
             )
             evaluated.append(ev)
-        return select_routes(evaluated, options.k), route_summary(evaluated)
+        summary = route_summary(evaluated)
+        chosen = select_routes(evaluated, options.k)
+        for ev in chosen:  # only the routes returned need the full powertrain
+            self.complete(ev, vehicle)
+        return chosen, summary
+
+
+def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
+    """Predictive traction plus accessory energy of a profile, J: the ranking metric alone.
+
+    The same steps and coefficients as :func:`app.energy.evaluate` (which also runs
+    the full powertrain), for ranking a candidate pool at a fraction of the cost.
+    """
+    steps = Steps.from_profile(profile)
+    p_w = predictive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle)
+    return float(p_w @ steps.dt_s) + vehicle.accessory_w * profile.duration_s
 
 
 def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRoute]:

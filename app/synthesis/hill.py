@@ -25,6 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from scipy.optimize import brentq
+
 SNAP_MPS = 1e-6
 """Plateaus closer than this to a neighbouring speed are set equal to it (see max_plateau_mps)."""
 
@@ -147,7 +149,26 @@ def transition_distance_m(v_lo_mps: float, v_hi_mps: float, driver: DriverModel)
     """Distance to change speed between ``v_lo`` and ``v_hi`` (the same either way, by symmetry)."""
     if v_hi_mps <= v_lo_mps:
         return 0.0
-    return pieces_distance_m(v_lo_mps, accel_pieces(v_hi_mps - v_lo_mps, driver))[0]
+    # Closed form of pieces_distance_m(accel_pieces(...)): this is the innermost call of
+    # route planning, evaluated ~10⁵ times per second of routing. J·t1 = peak and
+    # n·J·t3 = peak keep it finite for the trapezoid (J = ∞, t1 = t3 = 0).
+    a = driver.max_accel_mps2
+    dv = v_hi_mps - v_lo_mps
+    dv_full = driver.full_accel_speed_change_mps
+    if dv >= dv_full:
+        peak, t2 = a, (dv - dv_full) / a
+    else:
+        n = driver.taper_ratio
+        peak, t2 = math.sqrt(2.0 * driver.peak_jerk_mps3 * dv * n / (1.0 + n)), 0.0
+    jerk = driver.peak_jerk_mps3
+    t1 = peak / jerk
+    t3 = peak / (driver.taper_ratio * jerk)
+    v1 = v_lo_mps + 0.5 * peak * t1
+    v2 = v1 + peak * t2
+    return (
+        v_lo_mps * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+        + v2 * t3 + peak * t3 * t3 / 3.0
+    )  # fmt: skip
 
 
 def transition_duration_s(v_lo_mps: float, v_hi_mps: float, driver: DriverModel) -> float:
@@ -199,18 +220,12 @@ def max_plateau_mps(
         return v_cap_mps
     if length_m <= 0.0:
         return lo
-    # needed() is continuous and strictly increasing on [lo, cap]: bisect. A
-    # closed form exists piecewise (quadratic in the plateau where R2 exists)
-    # but bisection to 1e-10 m/s is simpler and costs ~40 closed-form calls.
-    hi = v_cap_mps
-    for _ in range(80):
-        mid = 0.5 * (lo + hi)
-        if needed(mid) <= length_m:
-            lo = mid
-        else:
-            hi = mid
-        if hi - lo < 1e-10:
-            break
+    # needed() is continuous and strictly increasing on [lo, cap]: Brent's method
+    # finds the root in ~8 closed-form calls (bisection needed ~40); the result is
+    # then moved to the feasible side, so the plateau always fits.
+    lo = float(brentq(lambda p: needed(p) - length_m, lo, v_cap_mps, xtol=1e-10, rtol=1e-13))
+    while needed(lo) > length_m:
+        lo = max(lo - 1e-10 - 1e-13 * lo, min(v_before_mps, v_after_mps, v_cap_mps))
     # A transition distance grows like sqrt(Δv) for small Δv (the peak
     # acceleration is lowered with it), so a plateau a hair above a neighbour
     # costs a disproportionate distance and makes neighbours lower each other

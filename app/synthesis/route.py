@@ -165,6 +165,8 @@ def synthesize_route(
     driver: DriverModel,
     *,
     dt_s: float = 0.1,
+    grade_breaks_m: np.ndarray | None = None,
+    grade_values: np.ndarray | None = None,
 ) -> SpeedProfile:
     """Synthesize the speed profile of a route driven from rest to rest.
 
@@ -177,6 +179,10 @@ def synthesize_route(
         Peak acceleration and model constants.
     dt_s
         Sampling step in s (the profile's region boundaries do not depend on it).
+    grade_breaks_m, grade_values
+        Optional grade of the whole route, piecewise constant from each break (m from
+        the route's start), replacing the segments' own grades: a caller that has the
+        grade profile as arrays (the router) saves building it segment by segment.
 
     Returns
     -------
@@ -209,7 +215,10 @@ def synthesize_route(
         if stop and dwell > 0:
             traj.hold(dwell)
             dwell_total += dwell
-    breaks, values = _grade_breaks(segments)
+    if grade_breaks_m is None or grade_values is None:
+        breaks, values = _grade_breaks(segments)
+    else:
+        breaks, values = np.asarray(grade_breaks_m), np.asarray(grade_values)
     meta = {
         "stops": stops,
         "dwell_s": dwell_total,
