@@ -8,10 +8,12 @@ assembles them. Loaded state (regions, weight caches) is attached to
 
 from __future__ import annotations
 
+import threading
+
 from fastapi import FastAPI
 
 from app import __version__
-from app.api import energy, errors, health, regions, synthesize, vehicles
+from app.api import energy, errors, health, regions, routes, synthesize, vehicles
 from app.settings import Settings
 
 
@@ -34,8 +36,17 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         ),
     )
     app.state.settings = settings
+    app.state.routers = {}  # per-region routing state, built on first use (api.deps)
+    app.state.routers_lock = threading.Lock()
     errors.install(app)
-    routers = (health.router, synthesize.router, regions.router, vehicles.router, energy.router)
+    routers = (
+        health.router,
+        synthesize.router,
+        regions.router,
+        vehicles.router,
+        energy.router,
+        routes.router,
+    )
     for router in routers:
         app.include_router(router)
     return app

@@ -26,3 +26,17 @@ def region_by_name(regions: dict[str, RegionGraph], name: str, *, field: str = "
             location=location,
         )
     return region
+
+
+def region_router(request: Request, region: RegionGraph):
+    """The routing state of ``region`` (turn graph, snapping index, weight cache),
+    built on first use and kept on ``app.state.routers``."""
+    from app.routing.planner import RegionRouter
+
+    state = request.app.state
+    with state.routers_lock:
+        rr = state.routers.get(region.name)
+        if rr is None or rr.source is not region:
+            rr = RegionRouter(region)
+            state.routers[region.name] = rr
+    return rr

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from fastapi import APIRouter, Depends, FastAPI, Query, Request
@@ -85,6 +85,12 @@ def list_edges(
     regions: Regions,
     region: Annotated[str, Query(description="region name, as listed by GET /regions")],
     bbox: Annotated[str, Query(description="min_lon,min_lat,max_lon,max_lat (degrees)")],
+    vehicle: Annotated[
+        str | None, Query(description="adds energy_kwh and time_s per edge for this vehicle")
+    ] = None,
+    max_accel: Annotated[float, Query(ge=0.3, le=6.0, description="m/s², with vehicle")] = 2.5,
+    signals: Annotated[Literal["red", "green", "expected"], Query()] = "expected",
+    p_red: Annotated[float, Query(ge=0.0, le=1.0)] = 0.5,
 ) -> dict[str, Any]:
     graph = region_by_name(regions, region)
     box = parse_bbox(bbox)
@@ -96,7 +102,20 @@ def list_edges(
             "features per request; ask for a smaller bbox"
         )
         raise InputError("bbox", msg, location="query")
-    return {"type": "FeatureCollection", "features": _features(graph, idx)}
+    features = _features(graph, idx)
+    if vehicle is not None:
+        from app.api.deps import region_router
+        from app.api.energy import vehicle_or_422
+        from app.routing.planner import J_PER_KWH, RouteOptions
+
+        veh = vehicle_or_422(vehicle)
+        options = RouteOptions(max_accel_mps2=max_accel, signals=signals, p_red=p_red)
+        w = region_router(request, graph).weights(veh, options).weights
+        for f, e in zip(features, idx.tolist(), strict=True):
+            f["properties"]["energy_kwh"] = float(w.edge_energy_j[e] / J_PER_KWH)
+            f["properties"]["time_s"] = float(w.edge_time_s[e])
+            f["properties"]["cruise_speed_kph"] = float(w.cruise_speed_mps[e] * 3.6)
+    return {"type": "FeatureCollection", "features": features}
 
 
 def _features(g: RegionGraph, idx: np.ndarray) -> list[dict[str, Any]]:

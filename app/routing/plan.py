@@ -154,7 +154,7 @@ def path_plan(
             grade=float(net_grade[i]),
             stop_at_end=bool(stop[i]),
             dwell_s=float(dwell[i]),
-        )  # fmt: skip
+        )
         for i in range(n)
     ]
     return PathPlan(segments, breaks, grade, stops, float(seg_len.sum()))

@@ -24,7 +24,13 @@ from app.profile import SpeedProfile
 from app.routing.alternatives import pareto_mask, via_alternatives
 from app.routing.plan import path_plan
 from app.routing.search import NoRouteError, TurnGraph, Weighting, reweight, shortest_path
-from app.routing.snap import MAX_SNAP_M, Snap, build_segment_index, snap
+from app.routing.snap import (
+    MAX_SNAP_M,
+    Snap,
+    build_segment_index,
+    edge_coords_between,
+    snap,
+)
 from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
 from app.synthesis import DriverModel, synthesize_route
 
@@ -101,6 +107,7 @@ class RegionRouter:
     def __init__(self, region: RegionGraph) -> None:
         # Plain ndarray views of the memory-mapped arrays: np.memmap's __getitem__ costs
         # ~1 µs per scalar access, which the per-edge work of plans and snaps adds up.
+        self.source = region
         region = RegionGraph(
             region.name, {k: np.asarray(v) for k, v in region.arrays.items()}, region.meta
         )
@@ -113,6 +120,7 @@ class RegionRouter:
             r.turn_from_edge[self.turn_ids], r.turn_to_edge[self.turn_ids], n_vertices=r.n_edges
         )
         self.index = build_segment_index(region)
+        self.piece_ptr = np.searchsorted(self.index.edge, np.arange(r.n_edges + 1))
         self.edge_speed_mps = r.edge_speed_kph / 3.6
         self._cache: OrderedDict[tuple, WeightBundle] = OrderedDict()
         self._lock = threading.Lock()
@@ -170,6 +178,71 @@ class RegionRouter:
     def contains(self, lon: float, lat: float, *, margin_deg: float = 0.01) -> bool:
         w, s, e, n = self.region.bbox
         return w - margin_deg <= lon <= e + margin_deg and s - margin_deg <= lat <= n + margin_deg
+
+    # ---------------------------------------------------------------- paths and nodes
+    def node_ids(self, edges: list[int]) -> list[int]:
+        """OSM node ids along a path: the first edge's start, then every edge's end."""
+        r = self.region
+        idx = [int(r.edge_u[edges[0]]), *(int(r.edge_v[e]) for e in edges)]
+        return [int(r.node_osmid[i]) for i in idx]
+
+    def path_coordinates(
+        self, edges: list[int], start_offset_m: float, end_offset_m: float
+    ) -> list[tuple[float, float]]:
+        """(lon, lat) vertices of a path, its first and last edges cut at the offsets."""
+        L = self.region.edge_length_m
+        coords: list[tuple[float, float]] = []
+        for i, e in enumerate(edges):
+            a = start_offset_m if i == 0 else 0.0
+            b = end_offset_m if i == len(edges) - 1 else float(L[e])
+            part = edge_coords_between(self.index, self.piece_ptr, e, a, b)
+            coords.extend(part[1:] if coords else part)
+        return coords
+
+    def find_edge(self, u_osm: int, v_osm: int, key: int | None = None) -> int | None:
+        """Index of the edge ``u → v`` (OSM ids; the given key, else the shortest), or None."""
+        r = self.region
+        ids = np.array([u_osm, v_osm], dtype=np.int64)
+        pos = np.minimum(np.searchsorted(r.node_osmid, ids), r.n_nodes - 1)
+        if np.any(r.node_osmid[pos] != ids):
+            return None
+        out = np.arange(r.node_out_ptr[pos[0]], r.node_out_ptr[pos[0] + 1])
+        cand = out[r.edge_v[out] == pos[1]]
+        if key is not None:
+            cand = cand[r.edge_key[cand] == key]
+        return int(cand[np.argmin(r.edge_length_m[cand])]) if cand.size else None
+
+    def edges_from_nodes(self, osm_ids: list[int]) -> list[int]:
+        """The edges joining consecutive OSM nodes (the shortest of parallel edges).
+
+        Raises
+        ------
+        LookupError
+            Naming the first node that is not in the graph, or the first consecutive
+            pair that no edge joins.
+        """
+        r = self.region
+        ids = np.asarray(osm_ids, dtype=np.int64)
+        pos = np.searchsorted(r.node_osmid, ids)
+        pos_c = np.minimum(pos, r.n_nodes - 1)
+        missing = r.node_osmid[pos_c] != ids
+        if missing.any():
+            i = int(np.flatnonzero(missing)[0])
+            msg = f"node {int(ids[i])} (position {i}) is not in region {r.name!r}"
+            raise LookupError(msg)
+        edges = []
+        for i in range(len(pos) - 1):
+            u, v = int(pos[i]), int(pos[i + 1])
+            out = np.arange(r.node_out_ptr[u], r.node_out_ptr[u + 1])
+            cand = out[r.edge_v[out] == v]
+            if cand.size == 0:
+                msg = (
+                    f"no edge joins node {int(ids[i])} to node {int(ids[i + 1])} "
+                    f"(positions {i} and {i + 1})"
+                )
+                raise LookupError(msg)
+            edges.append(int(cand[np.argmin(r.edge_length_m[cand])]))
+        return edges
 
     # ---------------------------------------------------------------- evaluation
     def evaluate_path(
@@ -254,7 +327,10 @@ class RegionRouter:
             frac = (end_offset_m - start_offset_m) / L[e0] if L[e0] > 0 else 0.0
             return (float(energy + frac * w.edge_energy_j[e0]),
                     float(time + frac * w.edge_time_s[e0]))  # fmt: skip
-        arcs = self.graph.arc_ids(edges)
+        try:
+            arcs = self.graph.arc_ids(edges)
+        except ValueError:  # a turn the router does not take (a U-turn away from a dead end)
+            return float("nan"), float("nan")
         turns = self.turn_ids[arcs]
         f0 = (L[e0] - start_offset_m) / L[e0] if L[e0] > 0 else 0.0
         f1 = end_offset_m / L[e1] if L[e1] > 0 else 0.0

@@ -142,3 +142,34 @@ def snap(
         lon=float(lon + px[best] / kx),
         lat=float(lat + py[best] / ky),
     )
+
+
+def edge_coords_between(
+    index: SegmentIndex, edge_ptr: np.ndarray, edge: int, from_m: float, to_m: float
+) -> list[tuple[float, float]]:
+    """(lon, lat) vertices of ``edge`` between ``from_m`` and ``to_m`` along it.
+
+    ``edge_ptr`` is the CSR pointer of the index's pieces by edge
+    (``np.searchsorted(index.edge, np.arange(n_edges + 1))``).
+    """
+    lo, hi = int(edge_ptr[edge]), int(edge_ptr[edge + 1])
+    if hi == lo:
+        return []
+    off = index.offset_m[lo:hi]
+    ln = index.length_m[lo:hi]
+
+    def point(x: float) -> tuple[float, float]:
+        i = int(np.clip(np.searchsorted(off, x, side="right") - 1, 0, hi - lo - 1))
+        t = 0.0 if ln[i] <= 0 else min(max((x - off[i]) / ln[i], 0.0), 1.0)
+        j = lo + i
+        return (
+            float(index.lon0[j] + t * (index.lon1[j] - index.lon0[j])),
+            float(index.lat0[j] + t * (index.lat1[j] - index.lat0[j])),
+        )
+
+    inner = [
+        (float(index.lon0[lo + i]), float(index.lat0[lo + i]))
+        for i in range(hi - lo)
+        if from_m < off[i] < to_m
+    ]
+    return [point(from_m), *inner, point(to_m)]
