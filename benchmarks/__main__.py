@@ -13,7 +13,7 @@ def main(argv: list[str]) -> int:
     names = sorted(
         m.name for m in pkgutil.iter_modules(benchmarks.__path__) if m.name.startswith("bench_")
     )
-    wanted = [f"bench_{a.removeprefix('bench_')}" for a in argv] or names
+    wanted = [f"bench_{a.removeprefix('bench_')}" for a in argv if not a.startswith("-")] or names
     unknown = sorted(set(wanted) - set(names))
     if unknown:
         print(f"unknown benchmark(s): {', '.join(unknown)}; available: {', '.join(names)}")

@@ -23,7 +23,13 @@ from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
 from app.routing.alternatives import pareto_mask, via_alternatives
 from app.routing.plan import path_plan
-from app.routing.search import NoRouteError, TurnGraph, Weighting, reweight, shortest_path
+from app.routing.search import (
+    NoRouteError,
+    TurnGraph,
+    Weighting,
+    reweight,
+    shortest_path,
+)
 from app.routing.snap import (
     MAX_SNAP_M,
     Snap,
@@ -39,6 +45,7 @@ G_MPS2 = 9.80665
 WEIGHT_CACHE_SIZE = 32
 """Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
 POOL_EXTRA = 3
+POOL_OVERLAP = 0.8
 """Candidates searched beyond the k requested, so that end-to-end re-synthesis can
 promote a route the additive weights ranked a little lower."""
 
@@ -89,9 +96,18 @@ class EvaluatedRoute:
 
 @dataclass(frozen=True)
 class WeightBundle:
+    """The weight sets of one (vehicle, driver, signals) case.
+
+    ``energy`` (fitted cruise speeds: exact search, no negative cycles) and ``time``
+    choose the eco and fastest candidates; ``length`` adds the shortest path to the
+    pool that is re-synthesized (Yen's paths by length are the ones that most often
+    beat the fitted energy weights' choice, benchmarks/bench_route.py).
+    """
+
     weights: Weights
     energy: Weighting
     time: Weighting
+    length: Weighting
 
 
 class RouteNotFoundError(LookupError):
@@ -169,7 +185,8 @@ class RegionRouter:
         )
         energy = reweight(self.graph, arc_e, phi=phi_j / J_PER_KWH)
         time = reweight(self.graph, arc_t)
-        return WeightBundle(w, energy, time)
+        length = reweight(self.graph, r.edge_length_m[to_edge])
+        return WeightBundle(w, energy, time, length)
 
     # ---------------------------------------------------------------- snapping
     def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:
@@ -389,8 +406,12 @@ class RegionRouter:
             fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
                                     allow_single_vertex=False)  # fmt: skip
             pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
-                                    n_routes=options.k + POOL_EXTRA, **common)  # fmt: skip
+                                    n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
+                                    **common)  # fmt: skip
             found = [eco, *pool, fastest]
+            # Widen the pool with what the fitted weights may misjudge (module docstring).
+            shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)
+            found.append(shortest)
         except NoRouteError:
             found = []
         paths = [[int(v) for v in c.vertices] for c in found] + [[e] for e in direct]

@@ -308,8 +308,9 @@ def _case_weights(
     accessory_w: float,
     *,
     red: bool,
+    fit: bool = True,
 ) -> Weights:
-    """Weights for one signal case (all red or all green)."""
+    """Weights for one signal case (all red or all green); ``fit=False`` keeps the limits."""
     r = region
     codes = range(int(np.max(r.edge_end_stop, initial=0)) + 1)
     dwell_of_code = [stop_dwell_s(c, red=red) for c in codes]
@@ -320,7 +321,10 @@ def _case_weights(
     stops = stops.copy()
     stops[r.turn_from_edge[turn_ids][uturn]] = True
 
-    v = sustainable_speeds(r, turn_ids, stops, driver)
+    if fit:
+        v = sustainable_speeds(r, turn_ids, stops, driver)
+    else:
+        v = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
     grades = _GradeLookup(r)
     edge_energy = cruise_energy_j(r, v, power)
     edge_time = r.edge_length_m / v
@@ -355,6 +359,7 @@ def compute_weights(
     turn_ids: np.ndarray | None = None,
     signals: str = "red",
     p_red: float = 0.5,
+    fit: bool = True,
 ) -> Weights:
     """Cruise, transition, start and end weights of ``region`` (module docstring).
 
@@ -370,6 +375,13 @@ def compute_weights(
         ``"red"`` (every signal stops, 25 s), ``"green"`` (none does) or
         ``"expected"`` (each stops with probability ``p_red``: the expected energy
         and time, i.e. the ``p_red`` blend of the two cases).
+    fit
+        Lower each edge's cruise speed until its worst-case transitions fit (the
+        default, module docstring). ``False`` cruises every edge at its limit and lets
+        transitions overrun short edges. Measured on Andorra and Monaco it has negative
+        cycles (the 10 m edges of small roundabouts), and it is no closer to end-to-end
+        synthesis (median |error| 2.2 % vs 3.0 % on Andorra, p90 10.7 % for both); kept
+        for such studies, the router does not use it.
     """
     if signals not in SIGNAL_MODES:
         msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {signals!r}"
@@ -378,7 +390,9 @@ def compute_weights(
         turn_ids = np.arange(len(region.turn_from_edge))
     args = (region, turn_ids, driver, power, accessory_w)
     if signals == "red":
-        return _case_weights(*args, red=True)
+        return _case_weights(*args, red=True, fit=fit)
     if signals == "green":
-        return _case_weights(*args, red=False)
-    return Weights.blend(_case_weights(*args, red=True), _case_weights(*args, red=False), p_red)
+        return _case_weights(*args, red=False, fit=fit)
+    return Weights.blend(
+        _case_weights(*args, red=True, fit=fit), _case_weights(*args, red=False, fit=fit), p_red
+    )

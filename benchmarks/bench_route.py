@@ -1,0 +1,329 @@
+"""Eco routing on the real Andorra and Monaco graphs: latency, optimality, fidelity, savings.
+
+``python -m benchmarks route [--quick]`` prints, and writes to
+``docs/routing_benchmark.md`` (with ``docs/eco_vs_fastest.png``):
+
+1. **Latency** of a warm ``/route`` query (k = 3) over 200 seeded origin /
+   destination pairs per region, p50 / p95, and the share of time spent in
+   search, synthesis and energy; the same through the HTTP layer (FastAPI
+   TestClient, JSON included).
+2. **Optimality** against an independent search: for 100 seeded pairs, Yen's
+   20 shortest simple paths by length, by time and by additive energy, every
+   one re-synthesized and evaluated exactly as ``/route/evaluate`` does; how
+   often one beats the returned eco route by more than 0.5 % (relative to
+   max(|best|, 0.1 kWh)), and by how much.
+3. **Fidelity** of the additive weights: their energy against the end-to-end
+   re-synthesis of the same path, over every candidate evaluated.
+4. **Eco vs fastest**: energy saving and time penalty of the eco route against
+   the fastest, per region and signal mode.
+
+Pairs are graph nodes moved 5–20 m in a random direction (so they snap onto
+edges, not nodes), at least 300 m apart as the crow flies.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import ClassVar
+
+import numpy as np
+
+from app.energy import load_vehicle
+from app.graph import load_region
+from app.routing import planner as P
+from app.routing.alternatives import k_shortest_simple_paths
+from app.routing.search import NoRouteError, reweight
+
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+REGIONS = ("andorra", "monaco")
+VEHICLE = "leaf-2013"
+
+
+def _pairs(region, rng: np.random.Generator, n: int) -> list[tuple[tuple, tuple]]:
+    out = []
+    lat0 = np.radians(float(np.mean(region.node_lat)))
+    while len(out) < n:
+        a, b = rng.integers(region.n_nodes, size=2)
+        dx = (region.node_lon[b] - region.node_lon[a]) * 111_320 * np.cos(lat0)
+        dy = (region.node_lat[b] - region.node_lat[a]) * 110_540
+        if np.hypot(dx, dy) < 300:
+            continue
+        pts = []
+        for node in (a, b):
+            r, th = rng.uniform(5, 20), rng.uniform(0, 2 * np.pi)
+            pts.append(
+                (
+                    float(region.node_lon[node] + r * np.cos(th) / (111_320 * np.cos(lat0))),
+                    float(region.node_lat[node] + r * np.sin(th) / 110_540),
+                )
+            )
+        out.append((pts[0], pts[1]))
+    return out
+
+
+class _Timer:
+    """Adds up the time spent in selected planner functions (search / synthesis / energy)."""
+
+    GROUPS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "search": ("shortest_path", "via_alternatives"),
+        "synthesis": ("path_plan", "synthesize_route"),
+        "energy": ("evaluate", "predictive_energy_j"),
+    }
+
+    def __init__(self) -> None:
+        self.acc = dict.fromkeys(self.GROUPS, 0.0)
+        self._orig = {}
+
+    def __enter__(self):
+        for group, names in self.GROUPS.items():
+            for name in names:
+                f = getattr(P, name)
+                self._orig[name] = f
+
+                def wrapped(*a, _f=f, _g=group, **k):
+                    t = time.perf_counter()
+                    try:
+                        return _f(*a, **k)
+                    finally:
+                        self.acc[_g] += time.perf_counter() - t
+
+                setattr(P, name, wrapped)
+        return self
+
+    def __exit__(self, *exc):
+        for name, f in self._orig.items():
+            setattr(P, name, f)
+
+
+def latency(name: str, n: int) -> dict:
+    region = load_region(name)
+    rr = P.RegionRouter(region)
+    veh = load_vehicle(VEHICLE)
+    opt = P.RouteOptions(k=3, signals="expected")
+    rr.weights(veh, opt)  # warm
+    pairs = _pairs(region, np.random.default_rng(2024), n)
+    lat = []
+    with _Timer() as timer:
+        for o, d in pairs:
+            t = time.perf_counter()
+            try:
+                rr.route(rr.snap(*o), rr.snap(*d), veh, opt)
+            except P.RouteNotFoundError:
+                continue
+            lat.append(time.perf_counter() - t)
+    total = sum(lat)
+    # Through HTTP (JSON in and out), same pairs.
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+    from app.settings import Settings
+
+    app = create_app(Settings())
+    app.state.regions = {name: region}
+    http = []
+    with TestClient(app) as client:
+        def body(o, d):
+            return {
+                    "origin": {"lon": o[0], "lat": o[1]},
+                    "destination": {"lon": d[0], "lat": d[1]},
+                    "k": 3,
+                }
+        client.post("/route", json=body(*pairs[0]))
+        for o, d in pairs:
+            t = time.perf_counter()
+            client.post("/route", json=body(o, d))
+            http.append(time.perf_counter() - t)
+    t_w = time.perf_counter()
+    P.RegionRouter(region).weights(veh, opt)
+    weights_s = time.perf_counter() - t_w
+    return {
+        "region": name,
+        "n": len(lat),
+        "p50_ms": 1e3 * float(np.percentile(lat, 50)),
+        "p95_ms": 1e3 * float(np.percentile(lat, 95)),
+        "http_p50_ms": 1e3 * float(np.percentile(http, 50)),
+        "http_p95_ms": 1e3 * float(np.percentile(http, 95)),
+        "shares": {g: v / total for g, v in timer.acc.items()},
+        "weights_s": weights_s,
+    }
+
+
+def quality(name: str, n: int, n_yen: int = 20) -> dict:
+    region = load_region(name)
+    rr = P.RegionRouter(region)
+    veh = load_vehicle(VEHICLE)
+    opt = P.RouteOptions(k=3, signals="red")
+    bundle = rr.weights(veh, opt)
+    L = rr.region.edge_length_m
+    to_edge = rr.region.turn_to_edge[rr.turn_ids]
+    length_w = reweight(rr.graph, L[to_edge])
+    pairs = _pairs(region, np.random.default_rng(7), n)
+    gaps, add_diff, worse = [], [], []
+    for o, d in pairs:
+        so, sd = rr.snap(*o), rr.snap(*d)
+        try:
+            routes, _ = rr.route(so, sd, veh, opt)
+        except P.RouteNotFoundError:
+            continue
+        eco = routes[0]
+        for ev in routes:
+            if ev.additive_energy_j is not None and np.isfinite(ev.additive_energy_j):
+                add_diff.append((ev.additive_energy_j - ev.energy_j) / max(abs(ev.energy_j), 3.6e5))
+        s_off = dict(zip(so.edges, so.offsets_m, strict=True))
+        d_off = dict(zip(sd.edges, sd.offsets_m, strict=True))
+        src, dst = list(so.edges), list(sd.edges)
+        found = set()
+        for w in (length_w, bundle.time, bundle.energy):
+            try:
+                paths = k_shortest_simple_paths(w, src, dst, k=n_yen, allow_single_vertex=False)
+            except NoRouteError:
+                paths = []
+            found.update(tuple(int(v) for v in p.vertices) for p in paths)
+        best = eco.energy_j
+        for edges in found:
+            ev = rr.evaluate_path(
+                list(edges),
+                veh,
+                opt,
+                start_offset_m=s_off[edges[0]],
+                end_offset_m=d_off[edges[-1]],
+                full=False,
+            )
+            best = min(best, ev.energy_j)
+        gap = (eco.energy_j - best) / max(abs(best), 3.6e5)
+        gaps.append(gap)
+        if gap > 0.005:
+            worse.append(gap)
+    g = np.array(gaps)
+    a = np.abs(np.array(add_diff))
+    return {
+        "region": name,
+        "n": len(g),
+        "beaten_pct": 100.0 * float(np.mean(g > 0.005)),
+        "beaten_any_pct": 100.0 * float(np.mean(g > 1e-9)),
+        "worst_gap_pct": 100.0 * float(g.max(initial=0.0)),
+        "mean_gap_when_beaten_pct": 100.0 * float(np.mean(worse)) if worse else 0.0,
+        "additive_median_pct": 100.0 * float(np.median(a)),
+        "additive_p90_pct": 100.0 * float(np.percentile(a, 90)),
+        "additive_n": int(a.size),
+    }
+
+
+def savings(name: str, n: int) -> dict:
+    region = load_region(name)
+    rr = P.RegionRouter(region)
+    veh = load_vehicle(VEHICLE)
+    pairs = _pairs(region, np.random.default_rng(99), n)
+    out = {}
+    for signals in ("red", "green", "expected"):
+        opt = P.RouteOptions(k=3, signals=signals)
+        s, t = [], []
+        for o, d in pairs:
+            try:
+                _, summary = rr.route(rr.snap(*o), rr.snap(*d), veh, opt)
+            except P.RouteNotFoundError:
+                continue
+            s.append(summary["eco_saving_pct"])
+            t.append(summary["time_penalty_pct"])
+        out[signals] = (np.array(s), np.array(t))
+    return out
+
+
+def _plot(sv: dict) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(sv), figsize=(6 * len(sv), 4.5), sharey=True)
+    for ax, (name, modes) in zip(np.atleast_1d(axes), sv.items(), strict=True):
+        for signals, (s, t) in modes.items():
+            ax.scatter(t, s, s=12, alpha=0.6, label=signals)
+        ax.set_title(f"{name}: eco route vs fastest ({VEHICLE})")
+        ax.set_xlabel("time penalty (%)")
+        ax.grid(alpha=0.3)
+        ax.legend(title="signals")
+    np.atleast_1d(axes)[0].set_ylabel("energy saving (%)")
+    fig.tight_layout()
+    fig.savefig(DOCS / "eco_vs_fastest.png", dpi=100)
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    quick = "--quick" in argv
+    n_lat, n_q, n_s = (40, 15, 20) if quick else (200, 100, 100)
+    lines = [
+        "# Routing benchmark",
+        "",
+        f"`python -m benchmarks route` (vehicle {VEHICLE}, "
+        f"max_accel 2.5 m/s², 2-core machine; generated by benchmarks/bench_route.py)",
+        "",
+    ]
+
+    lines += [
+        "## Latency of a warm /route, k = 3, signals expected",
+        "",
+        "| region | pairs | p50 ms | p95 ms | HTTP p50 ms | HTTP p95 ms | search | synthesis "
+        "| energy | weights build s |",
+        "|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in REGIONS:
+        r = latency(name, n_lat)
+        sh = r["shares"]
+        lines.append(
+            f"| {name} | {r['n']} | {r['p50_ms']:.1f} | {r['p95_ms']:.1f} | {r['http_p50_ms']:.1f} "
+            f"| {r['http_p95_ms']:.1f} | {100 * sh['search']:.0f} % | "
+            f"{100 * sh['synthesis']:.0f} % | {100 * sh['energy']:.0f} % | {r['weights_s']:.2f} |"
+        )
+        print(lines[-1], flush=True)
+
+    lines += [
+        "",
+        "## Optimality against Yen (20 by length, time, energy) and additive fidelity",
+        "",
+        "signals red. *beaten*: some independently found path, re-synthesized, uses "
+        "more than 0.5 % less energy than the eco route (target: under 2 % of pairs).",
+        "",
+        "| region | pairs | beaten > 0.5 % | beaten at all | worst gap | mean gap when beaten "
+        "| additive vs synthesis: median abs | p90 abs | candidates |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name in REGIONS:
+        q = quality(name, n_q)
+        lines.append(
+            f"| {name} | {q['n']} | {q['beaten_pct']:.1f} % | {q['beaten_any_pct']:.1f} % | "
+            f"{q['worst_gap_pct']:.2f} % | {q['mean_gap_when_beaten_pct']:.2f} % | "
+            f"{q['additive_median_pct']:.2f} % | {q['additive_p90_pct']:.2f} % | "
+            f"{q['additive_n']} |"
+        )
+        print(lines[-1], flush=True)
+
+    lines += [
+        "",
+        "## Eco route vs fastest route",
+        "",
+        "| region | signals | pairs | saving median | saving p90 | saving max | penalty median "
+        "| penalty p90 | eco ≠ fastest |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    sv = {}
+    for name in REGIONS:
+        sv[name] = savings(name, n_s)
+        for signals, (s, t) in sv[name].items():
+            lines.append(
+                f"| {name} | {signals} | {s.size} | {np.median(s):.2f} % | "
+                f"{np.percentile(s, 90):.2f} % | {s.max():.2f} % | {np.median(t):.2f} % | "
+                f"{np.percentile(t, 90):.2f} % | {100 * np.mean(s > 1e-9):.0f} % |"
+            )
+            print(lines[-1], flush=True)
+    _plot(sv)
+    lines += ["", "![eco vs fastest](eco_vs_fastest.png)", ""]
+    if not quick:
+        (DOCS / "routing_benchmark.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
