@@ -21,7 +21,7 @@ from app.graph.osm import WAY_TAG_KEYS, OsmData, read_drivable
 from app.graph.regions import RegionSpec
 from app.graph.speed import DEFAULT_FALLBACK_KPH, DEFAULT_HWY_KPH, parse_maxspeed_kph
 
-BUILDER_VERSION = "1"
+BUILDER_VERSION = "2"
 
 # Stop codes (node_stop, edge_end_stop). Order = priority when two apply at one edge end.
 STOP_NONE, STOP_GIVE_WAY, STOP_SIGNAL, STOP_ROUNDABOUT, STOP_STOP = 0, 1, 2, 3, 4
@@ -97,8 +97,8 @@ def _way_speed_kph(tags: dict[str, str], forward: bool, country: str) -> float |
 
 
 def _stop_applies(
-    tags: dict[str, str], code: int, forward: bool, approach_rank: float, best_rank: float,
-    junction: bool,
+    tags: dict[str, str], code: int, forward: bool, approach_rank: float,
+    rank_range: tuple[float, float], junction: bool,
 ) -> bool:  # fmt: skip
     """Does the stop tagged on a node bind a driver arriving along this segment?"""
     if code == STOP_SIGNAL:
@@ -111,8 +111,10 @@ def _stop_applies(
     if direction == "backward":
         return not forward
     if code in (STOP_STOP, STOP_GIVE_WAY) and junction and tags.get("stop") != "all":
-        # A sign on the junction node itself: it binds the minor approaches.
-        return approach_rank < best_rank or approach_rank == best_rank == approach_rank
+        # A sign on the junction node itself binds the minor approaches; where every
+        # road at the junction has the same rank there is no minor one, and it binds all.
+        low, high = rank_range
+        return approach_rank < high or low == high
     return True
 
 
@@ -131,11 +133,11 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> None:
         G.nodes[nid]["eco_stop"] = code
     crossing_nodes = {nid for nid, t in data.node_tags.items() if t.get("highway") == "crossing"}
 
-    best_rank: dict[int, float] = {}
+    rank_range: dict[int, tuple[float, float]] = {}
     for nid in stop_nodes:
         ranks = [_rank(str(d.get("highway", ""))) for _, _, d in G.in_edges(nid, data=True)]
         ranks += [_rank(str(d.get("highway", ""))) for _, _, d in G.out_edges(nid, data=True)]
-        best_rank[nid] = max(ranks, default=0.0)
+        rank_range[nid] = (min(ranks, default=0.0), max(ranks, default=0.0))
 
     for p, v, d in G.edges(data=True):
         wid = d["osmid"]
@@ -153,7 +155,7 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> None:
             junction = len(set(G.predecessors(v)) | set(G.successors(v))) > 2
             if _stop_applies(
                 data.node_tags[v], code, forward, _rank(str(d.get("highway", ""))),
-                best_rank[v], junction,
+                rank_range[v], junction,
             ):  # fmt: skip
                 d["end_stop"] = code
 
