@@ -11,6 +11,7 @@ from __future__ import annotations
 import threading
 
 from fastapi import FastAPI
+from fastapi.responses import ORJSONResponse
 
 from app import __version__
 from app.api import energy, errors, health, regions, routes, synthesize, vehicles
@@ -29,6 +30,8 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings.from_env()
     app = FastAPI(
         title="ecoroute",
+        # Routes carry long coordinate and node lists: orjson encodes them ~5x faster.
+        default_response_class=ORJSONResponse,
         version=__version__,
         description=(
             "Eco-routing for battery electric vehicles: candidate routes ranked by "
