@@ -11,10 +11,9 @@ from __future__ import annotations
 import threading
 
 from fastapi import FastAPI
-from fastapi.responses import ORJSONResponse
 
 from app import __version__
-from app.api import energy, errors, health, regions, routes, synthesize, vehicles
+from app.api import energy, errors, health, page, regions, routes, synthesize, vehicles
 from app.settings import Settings
 
 
@@ -30,8 +29,6 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     settings = settings or Settings.from_env()
     app = FastAPI(
         title="ecoroute",
-        # Routes carry long coordinate and node lists: orjson encodes them ~5x faster.
-        default_response_class=ORJSONResponse,
         version=__version__,
         description=(
             "Eco-routing for battery electric vehicles: candidate routes ranked by "
@@ -49,6 +46,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         vehicles.router,
         energy.router,
         routes.router,
+        page.router,
     )
     for router in routers:
         app.include_router(router)

@@ -56,3 +56,20 @@ def test_serve_answers_health_and_synthesize():
     finally:
         proc.terminate()
         proc.wait(timeout=10)
+
+
+def test_map_page_is_served_and_root_redirects():
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+    from app.settings import Settings
+
+    client = TestClient(create_app(Settings()))
+    page = client.get("/map")
+    assert page.status_code == 200
+    assert page.headers["content-type"].startswith("text/html")
+    # The page calls the published endpoints.
+    for endpoint in ("/regions", "/vehicles", "/edges?", "/route"):
+        assert endpoint in page.text
+    resp = client.get("/", follow_redirects=False)
+    assert resp.status_code in (302, 307) and resp.headers["location"] == "/map"
