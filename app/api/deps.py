@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from fastapi import Request
+from typing import Annotated
+
+from fastapi import Depends, Request
 
 from app.api.errors import InputError
 from app.graph.region import RegionGraph
@@ -11,6 +13,10 @@ from app.graph.region import RegionGraph
 def get_regions(request: Request) -> dict[str, RegionGraph]:
     """The regions loaded at start-up (``app.state.regions``), by name."""
     return getattr(request.app.state, "regions", {})
+
+
+Regions = Annotated[dict[str, RegionGraph], Depends(get_regions)]
+"""Handler parameter type: the loaded regions, injected."""
 
 
 def region_by_name(regions: dict[str, RegionGraph], name: str, *, field: str = "region",

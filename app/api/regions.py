@@ -13,9 +13,9 @@ from contextlib import asynccontextmanager
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from fastapi import APIRouter, Depends, FastAPI, Query, Request
+from fastapi import APIRouter, FastAPI, Query, Request
 
-from app.api.deps import get_regions, region_by_name
+from app.api.deps import Regions, region_by_name
 from app.api.errors import InputError
 from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
 from app.graph.region import RegionGraph
@@ -48,8 +48,6 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
 
 
 router = APIRouter(tags=["regions"], lifespan=lifespan)
-
-Regions = Annotated[dict[str, RegionGraph], Depends(get_regions)]
 
 
 @router.get("/regions", summary="Loaded regions with counts, bbox, stops, grades, speed sources")

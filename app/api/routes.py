@@ -9,10 +9,10 @@ from __future__ import annotations
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from fastapi import APIRouter, Depends, Path, Query, Request
+from fastapi import APIRouter, Path, Query, Request
 from pydantic import BaseModel, Field
 
-from app.api.deps import get_regions, region_by_name, region_router
+from app.api.deps import Regions, region_by_name, region_router
 from app.api.energy import vehicle_or_422
 from app.api.errors import InputError
 from app.graph.build import STOP_NAMES
@@ -28,7 +28,6 @@ from app.routing.planner import (
 from app.routing.snap import MAX_SNAP_M, Snap, SnapError
 
 router = APIRouter(tags=["routing"])
-Regions = Annotated[dict[str, RegionGraph], Depends(get_regions)]
 MAX_EVALUATE_NODES = 20_000
 
 
