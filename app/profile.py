@@ -38,6 +38,12 @@ class SpeedProfile:
         Road grade (rise over run) under the vehicle at each sample.
     meta
         Free-form provenance (source cycle, plan summary); not compared.
+    elevation_m
+        Optional height above the start at each sample, m. Synthesized profiles
+        carry it (integrated exactly from their piecewise grade), so energy models
+        can take each step's climb from it instead of averaging the grade at the
+        step's two ends: over a grade change that average is off by up to half a
+        step of climb, a per-route error of ~1 % on Andorra's 25–50 m pieces.
     """
 
     t_s: FloatArray
@@ -46,6 +52,7 @@ class SpeedProfile:
     a_mps2: FloatArray
     grade: FloatArray
     meta: dict = field(default_factory=dict, compare=False)
+    elevation_m: FloatArray | None = None
 
     def __post_init__(self) -> None:
         arrays = {}
@@ -67,6 +74,12 @@ class SpeedProfile:
         if n < 1:
             msg = "SpeedProfile needs at least one sample"
             raise ValueError(msg)
+        if self.elevation_m is not None:
+            elev = np.ascontiguousarray(self.elevation_m, dtype=np.float64)
+            if elev.shape != (n,) or not np.all(np.isfinite(elev)):
+                msg = f"SpeedProfile.elevation_m must be {n} finite values"
+                raise ValueError(msg)
+            object.__setattr__(self, "elevation_m", elev)
         if n > 1 and np.any(np.diff(arrays["t_s"]) <= 0):
             msg = "SpeedProfile.t_s must be strictly increasing"
             raise ValueError(msg)
@@ -182,6 +195,9 @@ class SpeedProfile:
         if not np.any(sel):
             msg = f"no samples between {t_start_s} s and {t_end_s} s"
             raise ValueError(msg)
+        elev = (
+            None if self.elevation_m is None else self.elevation_m[sel] - self.elevation_m[sel][0]
+        )
         return SpeedProfile(
             t_s=self.t_s[sel],
             x_m=self.x_m[sel] - self.x_m[sel][0],
@@ -189,4 +205,5 @@ class SpeedProfile:
             a_mps2=self.a_mps2[sel],
             grade=self.grade[sel],
             meta=dict(self.meta),
+            elevation_m=elev,
         )

@@ -33,13 +33,23 @@ class Steps:
 
     @classmethod
     def from_profile(cls, profile: SpeedProfile) -> Steps:
+        """Steps between samples. The step grade is the mean of its two ends, or, when the
+        profile carries ``elevation_m``, the one whose climb over the step's distance is
+        exactly the height change (``sin β = Δh/Δx``), so grade energy is exact."""
         t, v, g = profile.t_s, profile.v_mps, profile.grade
         dt = np.diff(t)
+        grade = 0.5 * (g[1:] + g[:-1])
+        if profile.elevation_m is not None and dt.size:
+            dx = np.diff(profile.x_m)
+            dh = np.diff(profile.elevation_m)
+            moving = dx > 1e-9
+            sin_b = np.clip(np.divide(dh, dx, out=np.zeros_like(dx), where=moving), -0.99, 0.99)
+            grade = np.where(moving, sin_b / np.sqrt(1.0 - sin_b * sin_b), grade)
         return cls(
             dt_s=dt,
             v_mps=0.5 * (v[1:] + v[:-1]),
             a_mps2=np.diff(v) / dt if dt.size else dt,
-            grade=0.5 * (g[1:] + g[:-1]),
+            grade=grade,
         )
 
 

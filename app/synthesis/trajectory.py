@@ -113,9 +113,17 @@ class Trajectory:
         t, x, v, a = self.sample(dt_s)
         if grade_breaks_m is None or grade_values is None or len(grade_values) == 0:
             g = np.zeros_like(t)
+            h = np.zeros_like(t)
         else:
-            gi = np.clip(
-                np.searchsorted(grade_breaks_m, x, side="right") - 1, 0, len(grade_values) - 1
-            )
-            g = np.asarray(grade_values, dtype=np.float64)[gi]
-        return SpeedProfile(t_s=t, x_m=x, v_mps=v, a_mps2=a, grade=g, meta=dict(meta or {}))
+            breaks = np.asarray(grade_breaks_m, dtype=np.float64)
+            values = np.asarray(grade_values, dtype=np.float64)
+            gi = np.clip(np.searchsorted(breaks, x, side="right") - 1, 0, len(values) - 1)
+            g = values[gi]
+            # Height along the road: rise = sin(atan(grade)) per metre travelled, exact
+            # at every sample however the step falls across the grade pieces.
+            rise = values / np.sqrt(1.0 + values * values)
+            h_break = np.concatenate(([0.0], np.cumsum(rise[:-1] * np.diff(breaks))))
+            h = h_break[gi] + rise[gi] * (x - breaks[gi])
+        return SpeedProfile(
+            t_s=t, x_m=x, v_mps=v, a_mps2=a, grade=g, meta=dict(meta or {}), elevation_m=h
+        )
