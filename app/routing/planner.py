@@ -300,6 +300,7 @@ class RegionRouter:
                 dt_s=options.dt_s,
                 grade_breaks_m=plan.grade_breaks_m,
                 grade_values=plan.grade_values,
+                sample_grade_breaks=True,
             )
             profiles.append((weight, prof))
         ev = EvaluatedRoute(

@@ -167,6 +167,7 @@ def synthesize_route(
     dt_s: float = 0.1,
     grade_breaks_m: np.ndarray | None = None,
     grade_values: np.ndarray | None = None,
+    sample_grade_breaks: bool = False,
 ) -> SpeedProfile:
     """Synthesize the speed profile of a route driven from rest to rest.
 
@@ -183,6 +184,9 @@ def synthesize_route(
         Optional grade of the whole route, piecewise constant from each break (m from
         the route's start), replacing the segments' own grades: a caller that has the
         grade profile as arrays (the router) saves building it segment by segment.
+    sample_grade_breaks
+        Add a sample at every grade break (the grid is then uniform but for those
+        points); see :meth:`~app.synthesis.trajectory.Trajectory.to_profile`.
 
     Returns
     -------
@@ -226,7 +230,13 @@ def synthesize_route(
         "route_length_m": float(sum(s.length_m for s in segments)),
         "max_accel_mps2": driver.max_accel_mps2,
     }
-    return traj.to_profile(dt_s, grade_breaks_m=breaks, grade_values=values, meta=meta)
+    return traj.to_profile(
+        dt_s,
+        grade_breaks_m=breaks,
+        grade_values=values,
+        meta=meta,
+        sample_grade_breaks=sample_grade_breaks,
+    )
 
 
 def synthesize_mode(

@@ -59,12 +59,43 @@ class Trajectory:
     def duration_s(self) -> float:
         return float(np.sum(self._dur))
 
+    def times_at(self, x_m: FloatArray) -> FloatArray:
+        """Times (s) at which the trajectory reaches the distances ``x_m`` (first passage).
+
+        Distance is non-decreasing in time, so each is found by bisection on its own
+        piece (vectorized, 45 halvings: to 3e-14 of a piece's duration).
+        """
+        p = self.arrays()
+        x_end = (
+            p["x0"]
+            + p["v0"] * p["dur"]
+            + 0.5 * p["a0"] * p["dur"] ** 2
+            + (p["j"] * p["dur"] ** 3 / 6.0)
+        )
+        xs = np.asarray(x_m, dtype=np.float64)
+        idx = np.clip(np.searchsorted(x_end, xs, side="left"), 0, p["dur"].size - 1)
+        x0, v0, a0, j = p["x0"][idx], p["v0"][idx], p["a0"][idx], p["j"][idx]
+        lo, hi = np.zeros_like(xs), p["dur"][idx].copy()
+        for _ in range(45):
+            mid = 0.5 * (lo + hi)
+            below = x0 + v0 * mid + 0.5 * a0 * mid**2 + j * mid**3 / 6.0 < xs
+            lo = np.where(below, mid, lo)
+            hi = np.where(below, hi, mid)
+        return p["t0"][idx] + hi
+
     def sample(
-        self, dt_s: float, *, max_samples: int = MAX_SAMPLES
+        self,
+        dt_s: float,
+        *,
+        max_samples: int = MAX_SAMPLES,
+        extra_x_m: FloatArray | None = None,
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Evaluate on ``t = 0, dt, 2·dt, …`` plus the exact end time.
 
-        Raises :class:`ProfileTooLongError` past ``max_samples`` samples.
+        ``extra_x_m`` adds a sample where the trajectory reaches each of these
+        distances (the grade breaks, for the router: see :meth:`to_profile`), so
+        the grid is then uniform but for those points. Raises
+        :class:`ProfileTooLongError` past ``max_samples`` samples.
 
         Returns
         -------
@@ -88,6 +119,15 @@ class Trajectory:
             t = np.append(t, total)
         else:
             t[-1] = total
+        if extra_x_m is not None and len(extra_x_m):
+            x_total = float(
+                p["x0"][-1] + p["v0"][-1] * p["dur"][-1] + 0.5 * p["a0"][-1] * p["dur"][-1] ** 2
+                + p["j"][-1] * p["dur"][-1] ** 3 / 6.0
+            )  # fmt: skip
+            xs = np.asarray(extra_x_m, dtype=np.float64)
+            xs = xs[(xs > 1e-9) & (xs < x_total - 1e-9)]
+            t = np.union1d(t, self.times_at(xs))
+            t = t[np.concatenate(([True], np.diff(t) > 1e-9))]
         idx = np.clip(np.searchsorted(p["t0"], t, side="right") - 1, 0, p["dur"].size - 1)
         tau = np.minimum(t - p["t0"][idx], p["dur"][idx])
         a0, j, v0 = p["a0"][idx], p["j"][idx], p["v0"][idx]
@@ -105,12 +145,20 @@ class Trajectory:
         grade_breaks_m: FloatArray | None = None,
         grade_values: FloatArray | None = None,
         meta: dict | None = None,
+        sample_grade_breaks: bool = False,
     ) -> SpeedProfile:
         """Sample into a :class:`SpeedProfile`; grade is piecewise constant in distance.
 
+        ``sample_grade_breaks`` adds a sample at every grade break, so that no step
+        straddles a change of grade: the predictive model picks its coefficient by the
+        sign of each step's power, and a step across a change from climbing to
+        descending would get one coefficient for both (±1.5 % on an Andorra route at
+        0.1 s; the router ranks candidates that differ by less).
+
         ``grade_breaks_m[i]`` is where ``grade_values[i]`` starts (the first break is 0).
         """
-        t, x, v, a = self.sample(dt_s)
+        extra = grade_breaks_m if sample_grade_breaks else None
+        t, x, v, a = self.sample(dt_s, extra_x_m=extra)
         if grade_breaks_m is None or grade_values is None or len(grade_values) == 0:
             g = np.zeros_like(t)
             h = np.zeros_like(t)

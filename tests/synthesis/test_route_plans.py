@@ -187,3 +187,25 @@ def test_invalid_segments_are_refused():
         Segment(10.0, 10.0, dwell_s=5.0)
     with pytest.raises(ValueError, match="at least one segment"):
         synthesize_route([], DriverModel(2.0))
+
+
+def test_grade_breaks_can_be_samples():
+    # With sample_grade_breaks every grade change is a sample, so no step straddles one;
+    # the profile is otherwise the same trajectory (same end time and distance).
+    segs = [Segment(137.3, 15.0, grade=0.04), Segment(211.9, 15.0, grade=-0.03),
+            Segment(90.0, 9.0, grade=0.01)]  # fmt: skip
+    drv = DriverModel(2.5)
+    plain = synthesize_route(segs, drv, dt_s=0.1)
+    with_breaks = synthesize_route(segs, drv, dt_s=0.1, sample_grade_breaks=True)
+    for x in (137.3, 137.3 + 211.9):
+        assert np.min(np.abs(with_breaks.x_m - x)) < 1e-9
+    assert with_breaks.duration_s == pytest.approx(plain.duration_s, abs=1e-12)
+    assert with_breaks.distance_m == pytest.approx(plain.distance_m, abs=1e-9)
+    steps_grades = np.diff(with_breaks.elevation_m) / np.diff(with_breaks.x_m)
+    moving = np.diff(with_breaks.x_m) > 1e-6
+    # Every moving step lies on a single grade piece (up to the cos factor).
+    assert np.all(
+        np.isclose(np.abs(steps_grades[moving]), [0.04, 0.03, 0.01][0], atol=2e-3)
+        | np.isclose(np.abs(steps_grades[moving]), 0.03, atol=2e-3)
+        | np.isclose(np.abs(steps_grades[moving]), 0.01, atol=2e-3)
+    )
