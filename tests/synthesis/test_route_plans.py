@@ -201,11 +201,10 @@ def test_grade_breaks_can_be_samples():
         assert np.min(np.abs(with_breaks.x_m - x)) < 1e-9
     assert with_breaks.duration_s == pytest.approx(plain.duration_s, abs=1e-12)
     assert with_breaks.distance_m == pytest.approx(plain.distance_m, abs=1e-9)
-    steps_grades = np.diff(with_breaks.elevation_m) / np.diff(with_breaks.x_m)
+    rise = np.diff(with_breaks.elevation_m) / np.diff(with_breaks.x_m).clip(1e-12)
     moving = np.diff(with_breaks.x_m) > 1e-6
-    # Every moving step lies on a single grade piece (up to the cos factor).
-    assert np.all(
-        np.isclose(np.abs(steps_grades[moving]), [0.04, 0.03, 0.01][0], atol=2e-3)
-        | np.isclose(np.abs(steps_grades[moving]), 0.03, atol=2e-3)
-        | np.isclose(np.abs(steps_grades[moving]), 0.01, atol=2e-3)
-    )
+    # Every moving step lies on a single grade piece: its climb rate is one of the three
+    # pieces' sin(atan(grade)), never a mix.
+    pieces = np.array([0.04, -0.03, 0.01]) / np.sqrt(1 + np.array([0.04, -0.03, 0.01]) ** 2)
+    nearest = np.min(np.abs(rise[moving][:, None] - pieces[None, :]), axis=1)
+    assert nearest.max() < 1e-9
