@@ -75,13 +75,21 @@ class Trajectory:
         xs = np.asarray(x_m, dtype=np.float64)
         idx = np.clip(np.searchsorted(x_end, xs, side="left"), 0, p["dur"].size - 1)
         x0, v0, a0, j = p["x0"][idx], p["v0"][idx], p["a0"][idx], p["j"][idx]
-        lo, hi = np.zeros_like(xs), p["dur"][idx].copy()
-        for _ in range(45):
-            mid = 0.5 * (lo + hi)
-            below = x0 + v0 * mid + 0.5 * a0 * mid**2 + j * mid**3 / 6.0 < xs
-            lo = np.where(below, mid, lo)
-            hi = np.where(below, hi, mid)
-        return p["t0"][idx] + hi
+        dur = p["dur"][idx]
+        # Most breaks fall on cruise pieces: closed form there, bisection elsewhere.
+        cruise = (a0 == 0.0) & (j == 0.0) & (v0 > 0.0)
+        tau = np.where(cruise, (xs - x0) / np.where(cruise, v0, 1.0), 0.0)
+        rest = np.flatnonzero(~cruise)
+        if rest.size:
+            x0r, v0r, a0r, jr = x0[rest], v0[rest], a0[rest], j[rest]
+            lo, hi = np.zeros(rest.size), dur[rest].copy()
+            for _ in range(45):
+                mid = 0.5 * (lo + hi)
+                below = x0r + v0r * mid + 0.5 * a0r * mid**2 + jr * mid**3 / 6.0 < xs[rest]
+                lo = np.where(below, mid, lo)
+                hi = np.where(below, hi, mid)
+            tau[rest] = hi
+        return p["t0"][idx] + np.clip(tau, 0.0, dur)
 
     def sample(
         self,
@@ -126,7 +134,7 @@ class Trajectory:
             )  # fmt: skip
             xs = np.asarray(extra_x_m, dtype=np.float64)
             xs = xs[(xs > 1e-9) & (xs < x_total - 1e-9)]
-            t = np.union1d(t, self.times_at(xs))
+            t = np.sort(np.concatenate((t, self.times_at(xs))))
             t = t[np.concatenate(([True], np.diff(t) > 1e-9))]
         idx = np.clip(np.searchsorted(p["t0"], t, side="right") - 1, 0, p["dur"].size - 1)
         tau = np.minimum(t - p["t0"][idx], p["dur"][idx])
