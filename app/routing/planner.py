@@ -205,16 +205,23 @@ class RegionRouter:
 
     def path_coordinates(
         self, edges: list[int], start_offset_m: float, end_offset_m: float
-    ) -> list[tuple[float, float]]:
-        """(lon, lat) vertices of a path, its first and last edges cut at the offsets."""
-        L = self.region.edge_length_m
-        coords: list[tuple[float, float]] = []
-        for i, e in enumerate(edges):
-            a = start_offset_m if i == 0 else 0.0
-            b = end_offset_m if i == len(edges) - 1 else float(L[e])
-            part = edge_coords_between(self.index, self.piece_ptr, e, a, b)
-            coords.extend(part[1:] if coords else part)
-        return coords
+    ) -> list[list[float]]:
+        """[lon, lat] vertices of a path, its first and last edges cut at the offsets."""
+        r = self.region
+        first = edge_coords_between(
+            self.index, self.piece_ptr, edges[0], start_offset_m,
+            end_offset_m if len(edges) == 1 else float(r.edge_length_m[edges[0]]),
+        )  # fmt: skip
+        if len(edges) == 1:
+            return [list(p) for p in first]
+        last = edge_coords_between(self.index, self.piece_ptr, edges[-1], 0.0, end_offset_m)
+        # Inner edges: their whole geometry, each without its first point (the shared node).
+        inner = np.asarray(edges[1:-1], dtype=np.int64)
+        lo, hi = r.geom_ptr[inner] + 1, r.geom_ptr[inner + 1]
+        n = hi - lo
+        idx = np.repeat(lo - np.concatenate(([0], np.cumsum(n)[:-1])), n) + np.arange(n.sum())
+        middle = np.column_stack((r.geom_lon[idx], r.geom_lat[idx])).tolist()
+        return [list(p) for p in first] + middle + [list(p) for p in last[1:]]
 
     def find_edge(self, u_osm: int, v_osm: int, key: int | None = None) -> int | None:
         """Index of the edge ``u → v`` (OSM ids; the given key, else the shortest), or None."""
