@@ -1,6 +1,6 @@
 """Eco routing on the real Andorra and Monaco graphs: latency, optimality, fidelity, savings.
 
-``python -m benchmarks route [--quick]`` prints, and writes to
+``python -m benchmarks route [--quick | --latency-only]`` prints, and writes to
 ``docs/routing_benchmark.md`` (with ``docs/eco_vs_fastest.png``):
 
 1. **Latency** of a warm ``/route`` query (k = 3) over 200 seeded origin /
@@ -250,6 +250,16 @@ def _plot(sv: dict) -> None:
     fig.savefig(DOCS / "eco_vs_fastest.png", dpi=100)
 
 
+def _replace_section(path: Path, section: list[str]) -> None:
+    """Swap the section that starts with ``section[0]`` in ``path`` (a re-run of one part)."""
+    if not path.exists():
+        return
+    old = path.read_text().split("\n")
+    start = old.index(section[0])
+    end = next((i for i in range(start + 1, len(old)) if old[i].startswith("## ")), len(old))
+    path.write_text("\n".join([*old[:start], *section, "", *old[end:]]))
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     quick = "--quick" in argv
@@ -278,6 +288,9 @@ def main(argv: list[str] | None = None) -> None:
             f"{100 * sh['synthesis']:.0f} % | {100 * sh['energy']:.0f} % | {r['weights_s']:.2f} |"
         )
         print(lines[-1], flush=True)
+    if "--latency-only" in argv:
+        _replace_section(DOCS / "routing_benchmark.md", lines[5:])
+        return
 
     lines += [
         "",
