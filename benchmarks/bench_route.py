@@ -289,7 +289,7 @@ def main(argv: list[str] | None = None) -> None:
         )
         print(lines[-1], flush=True)
     if "--latency-only" in argv:
-        _replace_section(DOCS / "routing_benchmark.md", lines[5:])
+        _replace_section(DOCS / "routing_benchmark.md", lines[4:])
         return
 
     lines += [
