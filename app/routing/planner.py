@@ -480,14 +480,18 @@ def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRout
     return chosen
 
 
+SAVING_FLOOR_J = 0.1 * J_PER_KWH
+"""Energy savings are relative to max(|fastest|, 0.1 kWh): a downhill route's net energy
+can be near zero, and a percentage of nearly nothing says nothing."""
+
+
 def route_summary(evaluated: list[EvaluatedRoute]) -> dict[str, float]:
-    """Energy saving and time penalty (%) of the least-energy route against the fastest."""
+    """Energy saving and time penalty (%) of the least-energy route against the fastest.
+
+    The saving is relative to ``max(|E_fastest|, 0.1 kWh)`` (:data:`SAVING_FLOOR_J`).
+    """
     eco = min(evaluated, key=lambda ev: ev.energy_j)
     fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
-    saving = (
-        100.0 * (fastest.energy_j - eco.energy_j) / abs(fastest.energy_j)
-        if fastest.energy_j
-        else 0.0
-    )
+    saving = 100.0 * (fastest.energy_j - eco.energy_j) / max(abs(fastest.energy_j), SAVING_FLOOR_J)
     penalty = 100.0 * (eco.ttt_s - fastest.ttt_s) / fastest.ttt_s if fastest.ttt_s else 0.0
     return {"eco_saving_pct": saving, "time_penalty_pct": penalty}
