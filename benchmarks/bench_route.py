@@ -1,6 +1,6 @@
 """Eco routing on the real Andorra and Monaco graphs: latency, optimality, fidelity, savings.
 
-``python -m benchmarks route [--quick] [--part latency|quality|savings]`` prints, and writes to
+``python -m benchmarks route [--quick] [--part=latency|quality|savings ...]`` prints, and writes to
 ``docs/routing_benchmark.md`` (with ``docs/eco_vs_fastest.png``):
 
 1. **Latency** of a warm ``/route`` query (k = 3) over 200 seeded origin /
@@ -333,13 +333,13 @@ PARTS = {"latency": _latency_section, "quality": _quality_section, "savings": _s
 
 
 def main(argv: list[str] | None = None) -> None:
-    """``--quick`` for small samples (nothing written); ``--part NAME`` (repeatable) to
+    """``--quick`` for small samples (nothing written); ``--part=NAME`` (repeatable) to
     re-run some sections and replace them in docs/routing_benchmark.md."""
     argv = sys.argv[1:] if argv is None else argv
     quick = "--quick" in argv
     sizes = {"latency": 40, "quality": 15, "savings": 20} if quick else {
         "latency": 200, "quality": 100, "savings": 100}  # fmt: skip
-    chosen = [argv[i + 1] for i, a in enumerate(argv[:-1]) if a == "--part"] or list(PARTS)
+    chosen = [a.removeprefix("--part=") for a in argv if a.startswith("--part=")] or list(PARTS)
     out = DOCS / "routing_benchmark.md"
     header = [
         "# Routing benchmark",
