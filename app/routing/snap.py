@@ -35,6 +35,10 @@ class SegmentIndex:
     lat1: np.ndarray
     offset_m: np.ndarray  # distance along the edge at the piece start (scaled to edge length)
     length_m: np.ndarray  # piece length (scaled to edge length)
+    min_lon: np.ndarray  # bounding box of each piece, for a cheap pre-filter
+    max_lon: np.ndarray
+    min_lat: np.ndarray
+    max_lat: np.ndarray
 
 
 def _haversine_m(lon0, lat0, lon1, lat1):
@@ -63,7 +67,11 @@ def build_segment_index(region: RegionGraph) -> SegmentIndex:
     first_of_edge = np.r_[True, edge[1:] != edge[:-1]]
     base = np.maximum.accumulate(np.where(first_of_edge, cum - length, 0.0))
     offset = cum - length - base
-    return SegmentIndex(edge, lon[i0], lat[i0], lon[i0 + 1], lat[i0 + 1], offset, length)
+    lo0, la0, lo1, la1 = lon[i0], lat[i0], lon[i0 + 1], lat[i0 + 1]
+    return SegmentIndex(
+        edge, lo0, la0, lo1, la1, offset, length,
+        np.minimum(lo0, lo1), np.maximum(lo0, lo1), np.minimum(la0, la1), np.maximum(la0, la1),
+    )  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -117,8 +125,17 @@ def snap(
     """
     kx = np.radians(1.0) * EARTH_RADIUS_M * np.cos(np.radians(lat))
     ky = np.radians(1.0) * EARTH_RADIUS_M
-    x0, y0 = (index.lon0 - lon) * kx, (index.lat0 - lat) * ky
-    x1, y1 = (index.lon1 - lon) * kx, (index.lat1 - lat) * ky
+    # Only pieces whose bounding box comes within the limit can be within it.
+    dlon, dlat = (max_distance_m + TWIN_TOL_M) / kx, (max_distance_m + TWIN_TOL_M) / ky
+    near_box = np.flatnonzero(
+        (index.max_lon >= lon - dlon) & (index.min_lon <= lon + dlon)
+        & (index.max_lat >= lat - dlat) & (index.min_lat <= lat + dlat)
+    )  # fmt: skip
+    if near_box.size == 0:
+        near_box = np.arange(index.edge.size)  # to report the distance of the nearest road
+    sel = near_box
+    x0, y0 = (index.lon0[sel] - lon) * kx, (index.lat0[sel] - lat) * ky
+    x1, y1 = (index.lon1[sel] - lon) * kx, (index.lat1[sel] - lat) * ky
     dx, dy = x1 - x0, y1 - y0
     seg2 = dx * dx + dy * dy
     t = np.clip(np.divide(-(x0 * dx + y0 * dy), seg2, out=np.zeros_like(seg2), where=seg2 > 0),
@@ -132,9 +149,10 @@ def snap(
     near = np.flatnonzero(dist <= d_best + TWIN_TOL_M)
     # One candidate per edge: its nearest piece.
     order = near[np.argsort(dist[near], kind="stable")]
-    _, first = np.unique(index.edge[order], return_index=True)
-    chosen = order[np.sort(first)]
-    offsets = index.offset_m[chosen] + t[chosen] * index.length_m[chosen]
+    _, first = np.unique(index.edge[sel][order], return_index=True)
+    chosen_local = order[np.sort(first)]
+    chosen = sel[chosen_local]
+    offsets = index.offset_m[chosen] + t[chosen_local] * index.length_m[chosen]
     return Snap(
         edges=tuple(int(e) for e in index.edge[chosen]),
         offsets_m=tuple(float(o) for o in offsets),

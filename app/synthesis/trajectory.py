@@ -62,8 +62,8 @@ class Trajectory:
     def times_at(self, x_m: FloatArray) -> FloatArray:
         """Times (s) at which the trajectory reaches the distances ``x_m`` (first passage).
 
-        Distance is non-decreasing in time, so each is found by bisection on its own
-        piece (vectorized, 45 halvings: to 3e-14 of a piece's duration).
+        Distance is non-decreasing in time: closed form on cruise pieces, Newton on
+        the others, bisection where Newton has not converged (vectorized).
         """
         p = self.arrays()
         x_end = (
@@ -81,14 +81,31 @@ class Trajectory:
         tau = np.where(cruise, (xs - x0) / np.where(cruise, v0, 1.0), 0.0)
         rest = np.flatnonzero(~cruise)
         if rest.size:
-            x0r, v0r, a0r, jr = x0[rest], v0[rest], a0[rest], j[rest]
-            lo, hi = np.zeros(rest.size), dur[rest].copy()
-            for _ in range(45):
-                mid = 0.5 * (lo + hi)
-                below = x0r + v0r * mid + 0.5 * a0r * mid**2 + jr * mid**3 / 6.0 < xs[rest]
-                lo = np.where(below, mid, lo)
-                hi = np.where(below, hi, mid)
-            tau[rest] = hi
+            x0r, v0r, a0r, jr, xr, dr = x0[rest], v0[rest], a0[rest], j[rest], xs[rest], dur[rest]
+
+            def x_at(tt):
+                return x0r + v0r * tt + 0.5 * a0r * tt**2 + jr * tt**3 / 6.0
+
+            # Newton from the linear guess (distance is monotone and smooth in a piece),
+            # then bisection for any that did not converge (a start from rest, v ≈ 0).
+            span = np.maximum(x_end[idx][rest] - x0r, 1e-300)
+            tt = np.clip(dr * (xr - x0r) / span, 0.0, dr)
+            for _ in range(6):
+                v = v0r + a0r * tt + 0.5 * jr * tt**2
+                tt = np.clip(tt - (x_at(tt) - xr) / np.maximum(v, 1e-9), 0.0, dr)
+            bad = np.abs(x_at(tt) - xr) > 1e-9
+            if np.any(bad):
+                lo, hi = np.zeros(int(bad.sum())), dr[bad].copy()
+                sub = (x0r[bad], v0r[bad], a0r[bad], jr[bad], xr[bad])
+                for _ in range(45):
+                    mid = 0.5 * (lo + hi)
+                    below = (
+                        sub[0] + sub[1] * mid + 0.5 * sub[2] * mid**2 + sub[3] * mid**3 / 6 < sub[4]
+                    )
+                    lo = np.where(below, mid, lo)
+                    hi = np.where(below, hi, mid)
+                tt[bad] = hi
+            tau[rest] = tt
         return p["t0"][idx] + np.clip(tau, 0.0, dur)
 
     def sample(
