@@ -420,6 +420,8 @@ def via_alternatives(
     target_costs=None,
     max_overlap: float = 0.8,
     max_vias: int = 100,
+    near_out: list[Path] | None = None,
+    n_near: int = 0,
 ) -> list[Path]:
     """Diverse near-optimal routes from two shortest-path trees (the via-vertex method).
 
@@ -443,6 +445,11 @@ def via_alternatives(
         Most routes returned.
     max_vias : int
         Most via vertices tried.
+    near_out, n_near
+        If given, up to ``n_near`` of the routes rejected as too similar to a kept
+        one (near-duplicates: a block's detour off a kept route), in cost order, are
+        appended to ``near_out``: what an end-to-end ranking needs when the
+        additive weights misjudge small differences.
 
     Returns
     -------
@@ -506,6 +513,11 @@ def via_alternatives(
             overlap_length_m(route, k_path, length) > max_overlap * min(r_len, k_len)
             for k_path, k_len in zip(kept, kept_len, strict=True)
         ):
+            if near_out is not None and n_near > 0:
+                n_near -= 1
+                arcs = g._order[g._positions(verts)]
+                cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum())
+                near_out.append(Path(vertices=verts, arcs=arcs, cost=cost + t_map[int(verts[-1])]))
             on_kept[verts] = True  # its vertices would give the same near-duplicates
             continue
         arcs = g._order[g._positions(verts)]

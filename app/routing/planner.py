@@ -44,8 +44,10 @@ J_PER_KWH = 3.6e6
 G_MPS2 = 9.80665
 WEIGHT_CACHE_SIZE = 32
 """Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
-POOL_EXTRA = 3
+POOL_EXTRA = 2
 POOL_OVERLAP = 0.8
+NEAR_POOL = 4
+"""Near-duplicates of the diverse routes added to the re-synthesized pool."""
 """Candidates searched beyond the k requested, so that end-to-end re-synthesis can
 promote a route the additive weights ranked a little lower."""
 
@@ -413,10 +415,11 @@ class RegionRouter:
                                 allow_single_vertex=False)  # fmt: skip
             fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
                                     allow_single_vertex=False)  # fmt: skip
+            near: list = []
             pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
                                     n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
-                                    **common)  # fmt: skip
-            found = [eco, *pool, fastest]
+                                    near_out=near, n_near=NEAR_POOL, **common)  # fmt: skip
+            found = [eco, *pool, *near, fastest]
             # Widen the pool with what the fitted weights may misjudge (module docstring).
             shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)
             found.append(shortest)
