@@ -46,7 +46,7 @@ WEIGHT_CACHE_SIZE = 32
 """Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
 POOL_EXTRA = 2
 POOL_OVERLAP = 0.8
-NEAR_POOL = 4
+NEAR_POOL = 2
 """Near-duplicates of the diverse routes added to the re-synthesized pool."""
 """Candidates searched beyond the k requested, so that end-to-end re-synthesis can
 promote a route the additive weights ranked a little lower."""
