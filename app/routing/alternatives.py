@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
 
 from app.routing.search import (
     _NO_PRED,
@@ -457,9 +459,6 @@ def via_alternatives(
         In increasing cost order (the first is the best route of at least one
         turn through the trees); costs in the original weights, endpoints included.
     """
-    import scipy.sparse as sp
-    from scipy.sparse.csgraph import dijkstra
-
     g = weighting.graph
     n = g.n_vertices
     length = _check_lengths(vertex_length_m, n)

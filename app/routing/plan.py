@@ -67,8 +67,9 @@ class PathPlan:
     length_m: float
 
 
-def _dwell_table(red: bool, n_codes: int) -> tuple[np.ndarray, np.ndarray]:
-    dwell = [stop_dwell_s(c, red=red) for c in range(n_codes)]
+def dwell_table(red: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Per stop code: does the vehicle stop (bool array) and for how long (s array)."""
+    dwell = [stop_dwell_s(c, red=red) for c in range(len(STOP_NAMES))]
     return np.array([d is not None for d in dwell]), np.array([d or 0.0 for d in dwell])
 
 
@@ -110,7 +111,7 @@ def path_plan(
     route_start = np.concatenate(([0.0], np.cumsum(seg_len)[:-1]))
 
     codes = np.asarray(region.edge_end_stop[e[:-1]], dtype=np.int64)
-    stops_tab, dwell_tab = _dwell_table(red, len(STOP_NAMES))
+    stops_tab, dwell_tab = dwell_table(red)
     stop = np.zeros(n, dtype=bool)
     dwell = np.zeros(n)
     stop[:-1] = stops_tab[codes]

@@ -3,7 +3,8 @@
 Thesis Figure 2.1 and §2.8 (MODEL.md §5): origin and destination are snapped
 onto edges; the additive energy and time weights (:mod:`app.routing.weights`)
 choose a pool of candidate paths (the exact energy optimum, diverse
-alternatives, the exact time optimum); every candidate is then re-synthesized
+alternatives and near-duplicates, the exact time optimum, the shortest path);
+every candidate is then re-synthesized
 end to end (:func:`app.synthesis.synthesize_route` over its whole length,
 grade included) and evaluated with the predictive terminal energy (the
 ranking metric), the full powertrain and the tractive model.
@@ -45,11 +46,12 @@ G_MPS2 = 9.80665
 WEIGHT_CACHE_SIZE = 32
 """Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
 POOL_EXTRA = 2
+"""Diverse candidates searched beyond the k requested, so that end-to-end re-synthesis
+can promote a route the additive weights ranked a little lower."""
 POOL_OVERLAP = 0.8
+"""Largest shared fraction of length between two diverse candidates."""
 NEAR_POOL = 2
 """Near-duplicates of the diverse routes added to the re-synthesized pool."""
-"""Candidates searched beyond the k requested, so that end-to-end re-synthesis can
-promote a route the additive weights ranked a little lower."""
 
 
 @dataclass(frozen=True)
@@ -89,11 +91,15 @@ class EvaluatedRoute:
     stops: dict[str, int]
     additive_energy_j: float | None = None
     additive_time_s: float | None = None
-    profile: SpeedProfile | None = None
     feasible: bool = True
     message: str = ""
     flags: dict[str, bool] = field(default_factory=dict)
     cases: list[tuple[float, SpeedProfile]] = field(default_factory=list, repr=False)
+
+    @property
+    def profile(self) -> SpeedProfile | None:
+        """The synthesized profile of the more likely signal case (the only one, mostly)."""
+        return max(self.cases, key=lambda wp: wp[0])[1] if self.cases else None
 
 
 @dataclass(frozen=True)
@@ -139,7 +145,7 @@ class RegionRouter:
         )
         self.index = build_segment_index(region)
         self.piece_ptr = np.searchsorted(self.index.edge, np.arange(r.n_edges + 1))
-        self.edge_speed_mps = r.edge_speed_kph / 3.6
+        self.bbox = region.bbox  # a reduction over all geometry: once, not per request
         self._cache: OrderedDict[tuple, WeightBundle] = OrderedDict()
         self._lock = threading.Lock()
 
@@ -195,7 +201,7 @@ class RegionRouter:
         return snap(self.index, lon, lat, max_distance_m=max_distance_m)
 
     def contains(self, lon: float, lat: float, *, margin_deg: float = 0.01) -> bool:
-        w, s, e, n = self.region.bbox
+        w, s, e, n = self.bbox
         return w - margin_deg <= lon <= e + margin_deg and s - margin_deg <= lat <= n + margin_deg
 
     # ---------------------------------------------------------------- paths and nodes
@@ -322,7 +328,6 @@ class RegionRouter:
             ttt_s=sum(w * p.duration_s for w, p in profiles),
             distance_m=plan.length_m,
             stops=plan.stops,
-            profile=max(profiles, key=lambda wp: wp[0])[1],
             cases=profiles,
         )
         return self.complete(ev, vehicle) if full else ev
@@ -341,31 +346,38 @@ class RegionRouter:
         ev.energy_j, ev.energy_full_j, ev.tractive_j = energy, full, tractive
         return ev
 
+    def endpoint_costs(
+        self, w: Weights, edges, offsets_m, *, start: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Additive energy (J) and time (s) of a route's first (``start``) or last edges.
+
+        Start: launch from rest, then the rest of the edge from the offset. End: brake
+        to rest, minus the part of the edge beyond the offset (the arc into an edge
+        charges all of it). So source + arcs + target is the additive cost of a route.
+        """
+        e = np.asarray(edges, dtype=np.int64)
+        L = self.region.edge_length_m[e]
+        beyond = np.divide(L - np.asarray(offsets_m), L, out=np.zeros(e.size), where=L > 0)
+        if start:
+            return (w.start_energy_j[e] + beyond * w.edge_energy_j[e],
+                    w.start_time_s[e] + beyond * w.edge_time_s[e])  # fmt: skip
+        return (w.end_energy_j[e] - beyond * w.edge_energy_j[e],
+                w.end_time_s[e] - beyond * w.edge_time_s[e])  # fmt: skip
+
     def additive_cost(
         self, bundle: WeightBundle, edges: list[int], start_offset_m: float, end_offset_m: float
     ) -> tuple[float, float]:
         """The additive model's energy (J) and time (s) of a path, for comparison."""
         w = bundle.weights
-        e0, e1 = edges[0], edges[-1]
-        energy = w.start_energy_j[e0] + w.end_energy_j[e1]
-        time = w.start_time_s[e0] + w.end_time_s[e1]
-        L = self.region.edge_length_m
-        if len(edges) == 1:
-            frac = (end_offset_m - start_offset_m) / L[e0] if L[e0] > 0 else 0.0
-            return (float(energy + frac * w.edge_energy_j[e0]),
-                    float(time + frac * w.edge_time_s[e0]))  # fmt: skip
         try:
-            arcs = self.graph.arc_ids(edges)
+            turns = self.turn_ids[self.graph.arc_ids(edges)]
         except ValueError:  # a turn the router does not take (a U-turn away from a dead end)
             return float("nan"), float("nan")
-        turns = self.turn_ids[arcs]
-        f0 = (L[e0] - start_offset_m) / L[e0] if L[e0] > 0 else 0.0
-        f1 = end_offset_m / L[e1] if L[e1] > 0 else 0.0
-        inner = np.asarray(edges[1:-1], dtype=np.int64)
-        energy += (f0 * w.edge_energy_j[e0] + f1 * w.edge_energy_j[e1]
-                   + w.edge_energy_j[inner].sum() + w.turn_energy_j[turns].sum())  # fmt: skip
-        time += (f0 * w.edge_time_s[e0] + f1 * w.edge_time_s[e1]
-                 + w.edge_time_s[inner].sum() + w.turn_time_s[turns].sum())  # fmt: skip
+        (s_e,), (s_t,) = self.endpoint_costs(w, edges[:1], [start_offset_m], start=True)
+        (t_e,), (t_t,) = self.endpoint_costs(w, edges[-1:], [end_offset_m], start=False)
+        entered = np.asarray(edges[1:], dtype=np.int64)
+        energy = s_e + t_e + w.turn_energy_j[turns].sum() + w.edge_energy_j[entered].sum()
+        time = s_t + t_t + w.turn_time_s[turns].sum() + w.edge_time_s[entered].sum()
         return float(energy), float(time)
 
     # ---------------------------------------------------------------- routing
@@ -389,27 +401,18 @@ class RegionRouter:
             If no path joins the two points.
         """
         bundle = self.weights(vehicle, options)
-        w = bundle.weights
         L = self.region.edge_length_m
         src = np.asarray(origin.edges, dtype=np.int64)
-        s_off = np.asarray(origin.offsets_m)
         dst = np.asarray(destination.edges, dtype=np.int64)
-        d_off = np.asarray(destination.offsets_m)
-        f_src = np.divide(L[src] - s_off, L[src], out=np.zeros(len(src)), where=L[src] > 0)
-        f_dst = np.divide(L[dst] - d_off, L[dst], out=np.zeros(len(dst)), where=L[dst] > 0)
-        # Source cost: launch from rest, then the rest of the origin edge. Target cost:
-        # brake to rest, minus the part of the destination edge the arc into it charged.
-        s_e = (w.start_energy_j[src] + f_src * w.edge_energy_j[src]) / J_PER_KWH
-        s_t = w.start_time_s[src] + f_src * w.edge_time_s[src]
-        t_e = (w.end_energy_j[dst] - f_dst * w.edge_energy_j[dst]) / J_PER_KWH
-        t_t = w.end_time_s[dst] - f_dst * w.edge_time_s[dst]
-        s_offset = dict(zip(src.tolist(), s_off.tolist(), strict=True))
-        d_offset = dict(zip(dst.tolist(), d_off.tolist(), strict=True))
+        s_e, s_t = self.endpoint_costs(bundle.weights, src, origin.offsets_m, start=True)
+        t_e, t_t = self.endpoint_costs(bundle.weights, dst, destination.offsets_m, start=False)
+        s_e, t_e = s_e / J_PER_KWH, t_e / J_PER_KWH  # the energy weighting is in kWh
+        s_offset = dict(zip(origin.edges, origin.offsets_m, strict=True))
+        d_offset = dict(zip(destination.edges, destination.offsets_m, strict=True))
         # A vertex that is both source and target is a route by itself only where the
         # destination lies ahead of the origin on it; those are added directly.
         shared = sorted(set(s_offset) & set(d_offset))
         direct = [e for e in shared if d_offset[e] >= s_offset[e]]
-        common = {"vertex_length_m": L}
         try:
             eco = shortest_path(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
                                 allow_single_vertex=False)  # fmt: skip
@@ -418,7 +421,7 @@ class RegionRouter:
             near: list = []
             pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
                                     n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
-                                    near_out=near, n_near=NEAR_POOL, **common)  # fmt: skip
+                                    near_out=near, n_near=NEAR_POOL, vertex_length_m=L)  # fmt: skip
             found = [eco, *pool, *near, fastest]
             # Widen the pool with what the fitted weights may misjudge (module docstring).
             shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)

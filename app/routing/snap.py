@@ -131,9 +131,7 @@ def snap(
         (index.max_lon >= lon - dlon) & (index.min_lon <= lon + dlon)
         & (index.max_lat >= lat - dlat) & (index.min_lat <= lat + dlat)
     )  # fmt: skip
-    if near_box.size == 0:
-        near_box = np.arange(index.edge.size)  # to report the distance of the nearest road
-    sel = near_box
+    sel = near_box if near_box.size else np.arange(index.edge.size)  # else: report the nearest
     x0, y0 = (index.lon0[sel] - lon) * kx, (index.lat0[sel] - lat) * ky
     x1, y1 = (index.lon1[sel] - lon) * kx, (index.lat1[sel] - lat) * ky
     dx, dy = x1 - x0, y1 - y0

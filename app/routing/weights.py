@@ -45,7 +45,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.graph.region import RegionGraph
-from app.routing.plan import stop_dwell_s
+from app.routing.plan import dwell_table
 from app.synthesis import DriverModel
 
 # Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
@@ -308,23 +308,16 @@ def _case_weights(
     accessory_w: float,
     *,
     red: bool,
-    fit: bool = True,
 ) -> Weights:
-    """Weights for one signal case (all red or all green); ``fit=False`` keeps the limits."""
+    """Weights for one signal case (all red or all green)."""
     r = region
-    codes = range(int(np.max(r.edge_end_stop, initial=0)) + 1)
-    dwell_of_code = [stop_dwell_s(c, red=red) for c in codes]
-    stops = np.array([d is not None for d in dwell_of_code])[r.edge_end_stop]
-    dwell = np.array([d or 0.0 for d in dwell_of_code])[r.edge_end_stop]
-    uturn = r.turn_uturn[turn_ids]
+    stops_tab, dwell_tab = dwell_table(red)  # the same rule as path_plan's
+    stops = stops_tab[r.edge_end_stop]
+    dwell = dwell_tab[r.edge_end_stop]
     # A U-turn (allowed at dead ends only) is a stop: every edge into a dead end stops.
-    stops = stops.copy()
-    stops[r.turn_from_edge[turn_ids][uturn]] = True
+    stops[r.turn_from_edge[turn_ids][r.turn_uturn[turn_ids]]] = True
 
-    if fit:
-        v = sustainable_speeds(r, turn_ids, stops, driver)
-    else:
-        v = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
+    v = sustainable_speeds(r, turn_ids, stops, driver)
     grades = _GradeLookup(r)
     edge_energy = cruise_energy_j(r, v, power)
     edge_time = r.edge_length_m / v
@@ -359,7 +352,6 @@ def compute_weights(
     turn_ids: np.ndarray | None = None,
     signals: str = "red",
     p_red: float = 0.5,
-    fit: bool = True,
 ) -> Weights:
     """Cruise, transition, start and end weights of ``region`` (module docstring).
 
@@ -375,13 +367,6 @@ def compute_weights(
         ``"red"`` (every signal stops, 25 s), ``"green"`` (none does) or
         ``"expected"`` (each stops with probability ``p_red``: the expected energy
         and time, i.e. the ``p_red`` blend of the two cases).
-    fit
-        Lower each edge's cruise speed until its worst-case transitions fit (the
-        default, module docstring). ``False`` cruises every edge at its limit and lets
-        transitions overrun short edges. Measured on Andorra and Monaco it has negative
-        cycles (the 10 m edges of small roundabouts), and it is no closer to end-to-end
-        synthesis (median |error| 2.2 % vs 3.0 % on Andorra, p90 10.7 % for both); kept
-        for such studies, the router does not use it.
     """
     if signals not in SIGNAL_MODES:
         msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {signals!r}"
@@ -390,9 +375,7 @@ def compute_weights(
         turn_ids = np.arange(len(region.turn_from_edge))
     args = (region, turn_ids, driver, power, accessory_w)
     if signals == "red":
-        return _case_weights(*args, red=True, fit=fit)
+        return _case_weights(*args, red=True)
     if signals == "green":
-        return _case_weights(*args, red=False, fit=fit)
-    return Weights.blend(
-        _case_weights(*args, red=True, fit=fit), _case_weights(*args, red=False, fit=fit), p_red
-    )
+        return _case_weights(*args, red=False)
+    return Weights.blend(_case_weights(*args, red=True), _case_weights(*args, red=False), p_red)

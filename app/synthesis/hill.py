@@ -239,46 +239,6 @@ def max_plateau_mps(
     return max(close) if close else lo
 
 
-def mode_pieces(
-    distance_m: float,
-    v_start_mps: float,
-    cruise_speed_mps: float,
-    v_end_mps: float,
-    driver: DriverModel,
-) -> list[Piece]:
-    """Pieces of one mode ``v_start → plateau → v_end`` covering exactly ``distance_m``.
-
-    The plateau is ``cruise_speed_mps`` when the distance is at least the
-    critical distance, and otherwise lowered until the mode fits (no R4).
-
-    Raises
-    ------
-    ValueError
-        If the distance is too short even to change from ``v_start`` to
-        ``v_end`` directly.
-    """
-    if distance_m < 0:
-        msg = f"distance_m must be non-negative, got {distance_m}"
-        raise ValueError(msg)
-    if cruise_speed_mps < max(v_start_mps, v_end_mps):
-        msg = (
-            f"cruise speed {cruise_speed_mps} m/s is below the start or end speed "
-            f"({v_start_mps}, {v_end_mps} m/s)"
-        )
-        raise ValueError(msg)
-    v_min_join = transition_distance_m(
-        min(v_start_mps, v_end_mps), max(v_start_mps, v_end_mps), driver
-    )
-    if distance_m < v_min_join - 1e-9:
-        msg = (
-            f"distance {distance_m:.3f} m is too short to change speed from {v_start_mps:.3f} "
-            f"to {v_end_mps:.3f} m/s (needs {v_min_join:.3f} m)"
-        )
-        raise ValueError(msg)
-    plateau = max_plateau_mps(v_start_mps, v_end_mps, distance_m, cruise_speed_mps, driver)
-    return _plateau_pieces(distance_m, v_start_mps, plateau, v_end_mps, driver)
-
-
 def _plateau_pieces(
     distance_m: float,
     v_in_mps: float,

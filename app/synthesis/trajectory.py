@@ -44,16 +44,17 @@ class Trajectory:
         self.extend([(duration_s, 0.0, 0.0)])
 
     def arrays(self) -> dict[str, FloatArray]:
-        """Per-piece arrays: start time, duration, start distance/speed/accel, jerk."""
+        """Per-piece arrays: start time, duration, start and end distance, speed, accel, jerk."""
         dur = np.asarray(self._dur, dtype=np.float64)
         a0 = np.asarray(self._a0, dtype=np.float64)
         j = np.asarray(self._j, dtype=np.float64)
         dv = a0 * dur + 0.5 * j * dur**2
         v0 = self.v_start_mps + np.concatenate(([0.0], np.cumsum(dv)[:-1]))
         dx = v0 * dur + 0.5 * a0 * dur**2 + j * dur**3 / 6.0
-        x0 = np.concatenate(([0.0], np.cumsum(dx)[:-1]))
+        x1 = np.cumsum(dx)
+        x0 = np.concatenate(([0.0], x1[:-1]))
         t0 = np.concatenate(([0.0], np.cumsum(dur)[:-1]))
-        return {"t0": t0, "dur": dur, "x0": x0, "v0": v0, "a0": a0, "j": j}
+        return {"t0": t0, "dur": dur, "x0": x0, "x1": x1, "v0": v0, "a0": a0, "j": j}
 
     @property
     def duration_s(self) -> float:
@@ -65,13 +66,11 @@ class Trajectory:
         Distance is non-decreasing in time: closed form on cruise pieces, Newton on
         the others, bisection where Newton has not converged (vectorized).
         """
-        p = self.arrays()
-        x_end = (
-            p["x0"]
-            + p["v0"] * p["dur"]
-            + 0.5 * p["a0"] * p["dur"] ** 2
-            + (p["j"] * p["dur"] ** 3 / 6.0)
-        )
+        return self._times_at(self.arrays(), x_m)
+
+    @staticmethod
+    def _times_at(p: dict[str, FloatArray], x_m: FloatArray) -> FloatArray:
+        x_end = p["x1"]
         xs = np.asarray(x_m, dtype=np.float64)
         idx = np.clip(np.searchsorted(x_end, xs, side="left"), 0, p["dur"].size - 1)
         x0, v0, a0, j = p["x0"][idx], p["v0"][idx], p["a0"][idx], p["j"][idx]
@@ -145,13 +144,10 @@ class Trajectory:
         else:
             t[-1] = total
         if extra_x_m is not None and len(extra_x_m):
-            x_total = float(
-                p["x0"][-1] + p["v0"][-1] * p["dur"][-1] + 0.5 * p["a0"][-1] * p["dur"][-1] ** 2
-                + p["j"][-1] * p["dur"][-1] ** 3 / 6.0
-            )  # fmt: skip
+            x_total = float(p["x1"][-1])
             xs = np.asarray(extra_x_m, dtype=np.float64)
             xs = xs[(xs > 1e-9) & (xs < x_total - 1e-9)]
-            t = np.sort(np.concatenate((t, self.times_at(xs))))
+            t = np.sort(np.concatenate((t, self._times_at(p, xs))))
             t = t[np.concatenate(([True], np.diff(t) > 1e-9))]
         idx = np.clip(np.searchsorted(p["t0"], t, side="right") - 1, 0, p["dur"].size - 1)
         tau = np.minimum(t - p["t0"][idx], p["dur"][idx])
