@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
-from fastapi import Depends, Request
+from fastapi import Depends, Query, Request
 
 from app.api.errors import InputError
 from app.graph.region import RegionGraph
+from app.routing.planner import RegionRouter
 
 
 def get_regions(request: Request) -> dict[str, RegionGraph]:
@@ -17,6 +18,11 @@ def get_regions(request: Request) -> dict[str, RegionGraph]:
 
 Regions = Annotated[dict[str, RegionGraph], Depends(get_regions)]
 """Handler parameter type: the loaded regions, injected."""
+
+# Query parameters shared by the endpoints that compute weights (GET /edges, edge energy).
+MaxAccelQuery = Annotated[float, Query(ge=0.3, le=6.0, description="peak acceleration, m/s²")]
+SignalsQuery = Annotated[Literal["red", "green", "expected"], Query(description="signal case")]
+PRedQuery = Annotated[float, Query(ge=0.0, le=1.0, description="probability a signal is red")]
 
 
 def region_by_name(regions: dict[str, RegionGraph], name: str, *, field: str = "region",
@@ -34,11 +40,9 @@ def region_by_name(regions: dict[str, RegionGraph], name: str, *, field: str = "
     return region
 
 
-def region_router(request: Request, region: RegionGraph):
+def region_router(request: Request, region: RegionGraph) -> RegionRouter:
     """The routing state of ``region`` (turn graph, snapping index, weight cache),
     built on first use and kept on ``app.state.routers``."""
-    from app.routing.planner import RegionRouter
-
     state = request.app.state
     with state.routers_lock:
         rr = state.routers.get(region.name)

@@ -10,15 +10,24 @@ from __future__ import annotations
 import math
 from collections.abc import AsyncIterator
 from contextlib import asynccontextmanager
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any
 
 import numpy as np
 from fastapi import APIRouter, FastAPI, Query, Request
 
-from app.api.deps import Regions, region_by_name
+from app.api.deps import (
+    MaxAccelQuery,
+    PRedQuery,
+    Regions,
+    SignalsQuery,
+    region_by_name,
+    region_router,
+)
+from app.api.energy import vehicle_or_422
 from app.api.errors import InputError
 from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
 from app.graph.region import RegionGraph
+from app.routing.planner import J_PER_KWH, RouteOptions
 
 MAX_EDGE_FEATURES = 5000
 """Most features one ``GET /edges`` returns; a larger bbox is a 422 stating this cap
@@ -86,9 +95,9 @@ def list_edges(
     vehicle: Annotated[
         str | None, Query(description="adds energy_kwh and time_s per edge for this vehicle")
     ] = None,
-    max_accel: Annotated[float, Query(ge=0.3, le=6.0, description="m/s², with vehicle")] = 2.5,
-    signals: Annotated[Literal["red", "green", "expected"], Query()] = "expected",
-    p_red: Annotated[float, Query(ge=0.0, le=1.0)] = 0.5,
+    max_accel: MaxAccelQuery = 2.5,
+    signals: SignalsQuery = "expected",
+    p_red: PRedQuery = 0.5,
 ) -> dict[str, Any]:
     graph = region_by_name(regions, region)
     box = parse_bbox(bbox)
@@ -102,10 +111,6 @@ def list_edges(
         raise InputError("bbox", msg, location="query")
     features = _features(graph, idx)
     if vehicle is not None:
-        from app.api.deps import region_router
-        from app.api.energy import vehicle_or_422
-        from app.routing.planner import J_PER_KWH, RouteOptions
-
         veh = vehicle_or_422(vehicle)
         options = RouteOptions(max_accel_mps2=max_accel, signals=signals, p_red=p_red)
         w = region_router(request, graph).weights(veh, options).weights

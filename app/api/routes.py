@@ -12,9 +12,17 @@ import numpy as np
 from fastapi import APIRouter, Path, Query, Request
 from pydantic import BaseModel, Field
 
-from app.api.deps import Regions, region_by_name, region_router
+from app.api.deps import (
+    MaxAccelQuery,
+    PRedQuery,
+    Regions,
+    SignalsQuery,
+    region_by_name,
+    region_router,
+)
 from app.api.energy import vehicle_or_422
 from app.api.errors import InputError
+from app.api.synthesize import Samples
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
 from app.routing.planner import (
@@ -92,14 +100,7 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
         },
     }
     if with_profile and ev.profile is not None:
-        p = ev.profile
-        out["profile"] = {
-            "t_s": p.t_s.tolist(),
-            "x_m": p.x_m.tolist(),
-            "v_mps": p.v_mps.tolist(),
-            "a_mps2": p.a_mps2.tolist(),
-            "grade": p.grade.tolist(),
-        }
+        out["profile"] = Samples.of(ev.profile).model_dump()
     return out
 
 
@@ -238,9 +239,9 @@ def get_edge_energy(
     v: Annotated[int, Path(description="OSM id of the edge's end node")],
     region: Annotated[str, Query(description="region name")],
     vehicle: Annotated[str, Query(description="catalogue vehicle")] = "leaf-2013",
-    max_accel: Annotated[float, Query(ge=0.3, le=6.0, description="m/s²")] = 2.5,
-    signals: Annotated[Literal["red", "green", "expected"], Query()] = "expected",
-    p_red: Annotated[float, Query(ge=0.0, le=1.0)] = 0.5,
+    max_accel: MaxAccelQuery = 2.5,
+    signals: SignalsQuery = "expected",
+    p_red: PRedQuery = 0.5,
     key: Annotated[int | None, Query(description="parallel edge key (default: any)")] = None,
 ) -> dict[str, Any]:
     graph = region_by_name(regions, region)

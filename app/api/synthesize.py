@@ -74,6 +74,17 @@ class Samples(BaseModel):
     a_mps2: list[float]
     grade: list[float]
 
+    @classmethod
+    def of(cls, profile: SpeedProfile) -> Samples:
+        """The profile's sample arrays as JSON lists (also used by /route's ``profile``)."""
+        return cls(
+            t_s=profile.t_s.tolist(),
+            x_m=profile.x_m.tolist(),
+            v_mps=profile.v_mps.tolist(),
+            a_mps2=profile.a_mps2.tolist(),
+            grade=profile.grade.tolist(),
+        )
+
 
 class SynthesizeResponse(BaseModel):
     time_s: float
@@ -136,13 +147,7 @@ def _response(profile: SpeedProfile, cruise_mps: float | None) -> SynthesizeResp
         stops=int(profile.meta.get("stops", 0)),
         dwell_s=float(profile.meta.get("dwell_s", 0.0)),
         cruise_speed_kph=None if cruise_mps is None else cruise_mps * KPH_PER_MPS,
-        samples=Samples(
-            t_s=profile.t_s.tolist(),
-            x_m=profile.x_m.tolist(),
-            v_mps=profile.v_mps.tolist(),
-            a_mps2=profile.a_mps2.tolist(),
-            grade=profile.grade.tolist(),
-        ),
+        samples=Samples.of(profile),
     )
 
 
