@@ -1,12 +1,19 @@
-"""Synthesis throughput: route plans of 10–500 segments into 10 Hz profiles.
+"""Synthesis throughput: random route plans and real Andorra paths into 10 Hz profiles.
 
-Prints, per plan size, the median time to plan the plateaus and to sample the
-profile, over seeded random plans with real-world-like limits (30–130 km/h),
-lengths (10–800 m) and a stop every ~8 segments.
+Two cases:
+
+* seeded random plans of 10–500 segments with real-world-like limits
+  (30–130 km/h), lengths (10–800 m) and a stop every ~8 segments: the median
+  time to plan the plateaus and to synthesize the profile;
+* the router's case: ~200 seeded shortest paths of 30–150 edges on the
+  Andorra graph, planned with :func:`app.routing.plan.path_plan` (signals red)
+  and synthesized as ``POST /route`` does (2.5 m/s², 0.1 s, grade breaks
+  sampled): the median and p95 per call, each plan timed as the best of 3.
 """
 
 from __future__ import annotations
 
+import itertools
 import time
 
 import numpy as np
@@ -24,9 +31,65 @@ def _plan(rng: np.random.Generator, n: int) -> list[Segment]:
     ]
 
 
-def main() -> None:
+def andorra_paths(
+    n_paths: int = 200, *, min_edges: int = 30, max_edges: int = 150, seed: int = 11
+) -> list[list[int]]:
+    """Seeded shortest paths (edge indices, by length) of ``min_edges``–``max_edges`` edges."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    from app.graph import load_region
+
+    r = load_region("andorra")
+    u = np.asarray(r.edge_u, dtype=np.int64)
+    v = np.asarray(r.edge_v, dtype=np.int64)
+    length = np.asarray(r.edge_length_m, dtype=np.float64)
+    # The shortest edge between each node pair stands for the pair.
+    order = np.lexsort((length, v, u))
+    first = np.r_[True, (u[order][1:] != u[order][:-1]) | (v[order][1:] != v[order][:-1])]
+    best = order[first]
+    edge_of = {(int(u[e]), int(v[e])): int(e) for e in best}
+    graph = csr_matrix((length[best] + 1e-9, (u[best], v[best])), shape=(r.n_nodes, r.n_nodes))
+    rng = np.random.default_rng(seed)
+    paths: list[list[int]] = []
+    while len(paths) < n_paths:
+        src = int(rng.integers(r.n_nodes))
+        dist, pred = dijkstra(graph, indices=src, return_predecessors=True)
+        for dst in rng.permutation(np.flatnonzero(np.isfinite(dist)))[:20]:
+            nodes = [int(dst)]
+            while nodes[-1] != src:
+                nodes.append(int(pred[nodes[-1]]))
+            if min_edges <= len(nodes) - 1 <= max_edges:
+                nodes.reverse()
+                paths.append([edge_of[(a, b)] for a, b in itertools.pairwise(nodes)])
+                if len(paths) == n_paths:
+                    break
+    return paths
+
+
+def andorra_plans(n_paths: int = 200, *, seed: int = 11) -> list:
+    """:class:`~app.routing.plan.PathPlan` of each of :func:`andorra_paths` (signals red)."""
+    from app.graph import load_region
+    from app.routing.plan import path_plan
+
+    region = load_region("andorra")
+    return [path_plan(region, p, red=True) for p in andorra_paths(n_paths, seed=seed)]
+
+
+def synthesize_plan(plan, driver: DriverModel):
+    """The router's call (``app.routing.planner``): 0.1 s, grade breaks sampled."""
+    return synthesize_route(
+        plan.segments,
+        driver,
+        dt_s=0.1,
+        grade_breaks_m=plan.grade_breaks_m,
+        grade_values=plan.grade_values,
+        sample_grade_breaks=True,
+    )
+
+
+def _random_case(driver: DriverModel) -> None:
     rng = np.random.default_rng(7)
-    driver = DriverModel(2.5)
     print(f"{'segments':>8} {'plan ms':>9} {'synthesize ms':>14} {'samples':>9} {'µs/segment':>11}")
     for n in (10, 50, 100, 500):
         plans = [_plan(rng, n) for _ in range(20)]
@@ -45,6 +108,38 @@ def main() -> None:
             f"{n:>8} {np.median(t_plan) * 1e3:>9.2f} {med_full * 1e3:>14.2f} "
             f"{int(np.median(samples)):>9} {med_full / n * 1e6:>11.1f}"
         )
+
+
+def _andorra_case(driver: DriverModel, repeats: int = 3) -> None:
+    plans = andorra_plans()
+    for plan in plans[:10]:  # warm-up
+        synthesize_plan(plan, driver)
+    per_call, samples = [], []
+    for plan in plans:
+        best = np.inf
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            prof = synthesize_plan(plan, driver)
+            best = min(best, time.perf_counter() - t0)
+        per_call.append(best)
+        samples.append(prof.n_samples)
+    ms = np.array(per_call) * 1e3
+    edges = np.array([len(p.segments) for p in plans])
+    print(
+        f"\nAndorra paths: {len(plans)} plans of {edges.min()}–{edges.max()} edges "
+        f"(median {int(np.median(edges))}), median {int(np.median(samples))} samples"
+    )
+    print(
+        f"synthesize_route per call: median {np.median(ms):.2f} ms, "
+        f"p95 {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms "
+        f"(best of {repeats} per plan)"
+    )
+
+
+def main() -> None:
+    driver = DriverModel(2.5)
+    _random_case(driver)
+    _andorra_case(driver)
 
 
 if __name__ == "__main__":
