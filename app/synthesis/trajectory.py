@@ -39,6 +39,13 @@ class Trajectory:
                 self._a0.append(a0)
                 self._j.append(j)
 
+    def extend_arrays(self, dur: FloatArray, a0: FloatArray, j: FloatArray) -> None:
+        """:meth:`extend` with the pieces as three arrays (pieces of no duration are skipped)."""
+        keep = dur > 0.0
+        self._dur.extend(dur[keep].tolist())
+        self._a0.extend(a0[keep].tolist())
+        self._j.extend(j[keep].tolist())
+
     def hold(self, duration_s: float) -> None:
         """Stand (or roll on at constant speed) for ``duration_s``."""
         self.extend([(duration_s, 0.0, 0.0)])
@@ -63,8 +70,9 @@ class Trajectory:
     def times_at(self, x_m: FloatArray) -> FloatArray:
         """Times (s) at which the trajectory reaches the distances ``x_m`` (first passage).
 
-        Distance is non-decreasing in time: closed form on cruise pieces, Newton on
-        the others, bisection where Newton has not converged (vectorized).
+        Distance is non-decreasing in time: closed form on pieces of constant
+        acceleration (cruise, R2, standing), Newton on the others, bisection where
+        Newton has not converged (vectorized).
         """
         return self._times_at(self.arrays(), x_m)
 
@@ -75,10 +83,13 @@ class Trajectory:
         idx = np.clip(np.searchsorted(x_end, xs, side="left"), 0, p["dur"].size - 1)
         x0, v0, a0, j = p["x0"][idx], p["v0"][idx], p["a0"][idx], p["j"][idx]
         dur = p["dur"][idx]
-        # Most breaks fall on cruise pieces: closed form there, bisection elsewhere.
-        cruise = (a0 == 0.0) & (j == 0.0) & (v0 > 0.0)
-        tau = np.where(cruise, (xs - x0) / np.where(cruise, v0, 1.0), 0.0)
-        rest = np.flatnonzero(~cruise)
+        gap = np.maximum(xs - x0, 0.0)
+        # Constant acceleration (most breaks fall on cruise pieces): the stable root of
+        # x0 + v0·τ + a0·τ²/2 = x, which is gap / v0 on a cruise.
+        quad = (j == 0.0) & (v0 > 0.0)
+        root = np.sqrt(np.maximum(v0 * v0 + 2.0 * a0 * gap, 0.0))
+        tau = np.where(quad, 2.0 * gap / np.where(quad, v0 + root, 1.0), 0.0)
+        rest = np.flatnonzero(~quad)
         if rest.size:
             x0r, v0r, a0r, jr, xr, dr = x0[rest], v0[rest], a0[rest], j[rest], xs[rest], dur[rest]
 
@@ -147,12 +158,15 @@ class Trajectory:
             x_total = float(p["x1"][-1])
             xs = np.asarray(extra_x_m, dtype=np.float64)
             xs = xs[(xs > 1e-9) & (xs < x_total - 1e-9)]
-            t = np.sort(np.concatenate((t, self._times_at(p, xs))))
+            t = _merge_sorted(t, np.sort(self._times_at(p, xs)))
             t = t[np.concatenate(([True], np.diff(t) > 1e-9))]
-        idx = np.clip(np.searchsorted(p["t0"], t, side="right") - 1, 0, p["dur"].size - 1)
-        tau = np.minimum(t - p["t0"][idx], p["dur"][idx])
-        a0, j, v0 = p["a0"][idx], p["j"][idx], p["v0"][idx]
-        x = p["x0"][idx] + v0 * tau + 0.5 * a0 * tau**2 + j * tau**3 / 6.0
+        # The piece under each sample, searchsorted(t0, t, "right") - 1 inverted: t is
+        # sorted, so each piece covers the run of samples from the first one at or
+        # after its start (a search of the ~100 piece starts, not of the ~10⁴ samples).
+        counts = _run_lengths(np.searchsorted(t, p["t0"], side="left"), t.size)
+        t0, dur, v0, a0, j = (np.repeat(p[k], counts) for k in ("t0", "dur", "v0", "a0", "j"))
+        tau = np.minimum(t - t0, dur)
+        x = np.repeat(p["x0"], counts) + v0 * tau + 0.5 * a0 * tau**2 + j * tau**3 / 6.0
         v = v0 + a0 * tau + 0.5 * j * tau**2
         a = a0 + j * tau
         # Round-off at the end of a braking region can leave -1e-15 m/s.
@@ -186,13 +200,51 @@ class Trajectory:
         else:
             breaks = np.asarray(grade_breaks_m, dtype=np.float64)
             values = np.asarray(grade_values, dtype=np.float64)
-            gi = np.clip(np.searchsorted(breaks, x, side="right") - 1, 0, len(values) - 1)
-            g = values[gi]
-            # Height along the road: rise = sin(atan(grade)) per metre travelled, exact
-            # at every sample however the step falls across the grade pieces.
             rise = values / np.sqrt(1.0 + values * values)
             h_break = np.concatenate(([0.0], np.cumsum(rise[:-1] * np.diff(breaks))))
-            h = h_break[gi] + rise[gi] * (x - breaks[gi])
+            if (
+                breaks.size == values.size
+                and np.all(breaks[1:] >= breaks[:-1])
+                and np.all(x[1:] >= x[:-1])
+            ):
+                # The grade piece under each sample, as for the pieces in sample(): the
+                # ~10² breaks searched among the sorted samples rather than the reverse.
+                counts = _run_lengths(np.searchsorted(x, breaks, side="left"), x.size)
+                g, h_at, rise_at, start_at = (
+                    np.repeat(arr, counts) for arr in (values, h_break, rise, breaks)
+                )
+            else:
+                gi = np.clip(np.searchsorted(breaks, x, side="right") - 1, 0, len(values) - 1)
+                g, h_at, rise_at, start_at = values[gi], h_break[gi], rise[gi], breaks[gi]
+            # Height along the road: rise = sin(atan(grade)) per metre travelled, exact
+            # at every sample however the step falls across the grade pieces.
+            h = h_at + rise_at * (x - start_at)
         return SpeedProfile(
             t_s=t, x_m=x, v_mps=v, a_mps2=a, grade=g, meta=dict(meta or {}), elevation_m=h
         )
+
+
+def _run_lengths(starts: np.ndarray, n: int) -> np.ndarray:
+    """Samples per interval, given where each interval's run of ``n`` sorted samples starts.
+
+    ``np.repeat(np.arange(len(starts)), _run_lengths(starts, n))`` is then
+    ``clip(searchsorted(edges, samples, "right") - 1, 0, len(starts) - 1)`` for
+    ``starts = searchsorted(samples, edges, "left")`` (edges and samples sorted);
+    samples before the first edge go to the first interval.
+    """
+    counts = np.diff(starts, append=n)
+    counts[0] += starts[0]
+    return counts
+
+
+def _merge_sorted(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.sort(np.concatenate((a, b)))`` for sorted ``a`` and ``b`` (``b`` the short one)."""
+    if b.size == 0:
+        return a
+    pos = np.searchsorted(a, b, side="right") + np.arange(b.size)
+    out = np.empty(a.size + b.size)
+    from_a = np.ones(out.size, dtype=bool)
+    from_a[pos] = False
+    out[pos] = b
+    out[from_a] = a
+    return out
