@@ -22,6 +22,7 @@ solved, where numpy's per-call overhead would dominate.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -96,6 +97,141 @@ class DriverModel:
         return self.max_accel_mps2 * (1.0 + 1.0 / n) / (2.0 * k)
 
 
+class _Kinematics:
+    """A driver's constants for the closed forms below, computed once per driver.
+
+    Each is the very expression :func:`accel_pieces` evaluates, so the closed forms
+    give the same floats as integrating the pieces.
+    """
+
+    __slots__ = (
+        "a", "b0_const", "b1_const", "cubic_p", "cubic_q", "dv_full", "jerk", "n",
+        "n_jerk", "one_plus_n", "t1", "t3", "two_jerk",
+    )  # fmt: skip
+
+    def __init__(self, driver: DriverModel) -> None:
+        a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
+        self.a, self.n, self.jerk = a, n, jerk
+        self.n_jerk = n * jerk
+        self.two_jerk = 2.0 * jerk
+        self.one_plus_n = 1.0 + n
+        self.dv_full = driver.full_accel_speed_change_mps
+        # Full regime (Δv ≥ dv_full): R1 and R3 last t1 and t3 whatever Δv; the
+        # distance is b0(v_lo) + b1(v_lo)·t2 + a·t2²/2 with b0 = v_lo·(t1 + t3) +
+        # b0_const the distance at t2 = 0 and b1 = v_lo + b1_const the speed left
+        # to carry, where t2 is R2's duration.
+        self.t1, self.t3 = a / jerk, a / (n * jerk)
+        t1, t3 = self.t1, self.t3
+        self.b0_const = 0.5 * a * t1 * t3 + a * t1 * t1 / 6.0 + a * t3 * t3 / 3.0
+        self.b1_const = 0.5 * a * t1 + a * t3
+        # Reduced regime (Δv < dv_full): with t1 = peak/J and t3 = peak/(nJ) the
+        # distance is v_lo·peak·(1 + 1/n)/J + peak³·K/J², K = 1/6 + 1/(2n) + 1/(3n²):
+        # a depressed cubic in the peak, peak³ + cubic_p·v_lo·peak − cubic_q·L = 0.
+        big_k = 1.0 / 6.0 + 0.5 / n + 1.0 / (3.0 * n * n)
+        self.cubic_p = (1.0 + 1.0 / n) * jerk / big_k
+        self.cubic_q = jerk * jerk / big_k
+
+
+@functools.lru_cache(maxsize=32)
+def _kinematics(driver: DriverModel) -> _Kinematics:
+    return _Kinematics(driver)
+
+
+def _distance(k: _Kinematics, v_lo: float, v_hi: float) -> float:
+    """:func:`transition_distance_m` on a driver's constants (the innermost call of planning)."""
+    if v_hi <= v_lo:
+        return 0.0
+    # Closed form of pieces_distance_m(accel_pieces(...)). J·t1 = peak and
+    # n·J·t3 = peak keep it finite for the trapezoid (J = ∞, t1 = t3 = 0).
+    a = k.a
+    dv = v_hi - v_lo
+    if dv >= k.dv_full:
+        peak, t2 = a, (dv - k.dv_full) / a
+    else:
+        peak, t2 = math.sqrt(k.two_jerk * dv * k.n / k.one_plus_n), 0.0
+    t1 = peak / k.jerk
+    t3 = peak / k.n_jerk
+    v1 = v_lo + 0.5 * peak * t1
+    v2 = v1 + peak * t2
+    return (
+        v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+        + v2 * t3 + peak * t3 * t3 / 3.0
+    )  # fmt: skip
+
+
+def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float:
+    """The speed ``v_hi`` with ``_distance(k, v_lo, v_hi) == length_m`` (closed form)."""
+    b0 = v_lo * (k.t1 + k.t3) + k.b0_const
+    if length_m >= b0:
+        # Full regime: a·t2²/2 + b1·t2 − (L − b0) = 0, the positive root in its
+        # cancellation-free form.
+        b1 = v_lo + k.b1_const
+        rest = length_m - b0
+        t2 = 2.0 * rest / (b1 + math.sqrt(b1 * b1 + 2.0 * k.a * rest))
+        return v_lo + k.dv_full + k.a * t2
+    # Reduced regime: the one real root of peak³ + p·peak + q = 0 (p ≥ 0 > q) by
+    # Cardano, peak = u + w with u·w = −p/3, written as −q / (u² − u·w + w²) so that
+    # no two terms cancel.
+    p = k.cubic_p * v_lo
+    q = -k.cubic_q * length_m
+    u = math.cbrt(-0.5 * q + math.sqrt(0.25 * q * q + p * p * p / 27.0))
+    if u == 0.0:  # a length that underflows q: no speed gained
+        return v_lo
+    w = p / (3.0 * u)
+    peak = -q / (u * u + p / 3.0 + w * w)
+    return v_lo + peak * peak * k.one_plus_n / (k.two_jerk * k.n)
+
+
+def _max_plateau(k: _Kinematics, v_before: float, v_after: float, length_m: float, cap: float):
+    """:func:`max_plateau_mps` on a driver's constants."""
+    lo = min(v_before, v_after, cap)
+
+    def needed(p: float) -> float:
+        return _distance(k, v_before, p) + _distance(k, v_after, p)
+
+    if needed(cap) <= length_m:
+        return cap
+    if length_m <= 0.0:
+        return lo
+    # needed() is continuous and strictly increasing on [lo, cap]. Up to the higher
+    # neighbour (or with both neighbours at one speed) only one transition costs
+    # distance, and beyond both neighbours' full-acceleration speeds both are
+    # quadratic in the plateau: closed forms. The rest (two transitions of reduced
+    # acceleration) is Brent's method, ~8 closed-form calls. Either result is then
+    # moved to the feasible side, so the plateau always fits.
+    v_min, v_max = min(v_before, v_after), max(v_before, v_after)
+    root = math.nan
+    if v_max >= cap or needed(v_max) >= length_m:
+        root = _one_transition_speed(k, v_min, length_m)
+    elif v_min == v_max:
+        root = _one_transition_speed(k, v_min, 0.5 * length_m)
+    elif needed(v_max + k.dv_full) <= length_m:
+        # Both full: with u = t2 of the higher neighbour's transition and δ the time the
+        # lower one's R2 runs longer, a·u² + bq·u + c = 0 (c = needed(v_max + dv_full) − L).
+        delta = (v_max - v_min) / k.a
+        bq = v_min + k.b1_const + k.a * delta + v_max + k.b1_const
+        c = needed(v_max + k.dv_full) - length_m
+        u = -2.0 * c / (bq + math.sqrt(bq * bq - 4.0 * k.a * c))
+        root = v_max + k.dv_full + k.a * u
+    if lo <= root <= cap:
+        lo = root
+    else:
+        lo = float(brentq(lambda p: needed(p) - length_m, lo, cap, xtol=1e-10, rtol=1e-13))
+    while needed(lo) > length_m:
+        lo = max(lo - 1e-10 - 1e-13 * lo, min(v_before, v_after, cap))
+    # A transition distance grows like sqrt(Δv) for small Δv (the peak
+    # acceleration is lowered with it), so a plateau a hair above a neighbour
+    # costs a disproportionate distance and makes neighbours lower each other
+    # in ever smaller steps. Snapping to the neighbour's speed is
+    # feasible when needed() allows it, and costs under SNAP_MPS of speed.
+    close = [
+        v
+        for v in (v_before, v_after)
+        if abs(v - lo) < SNAP_MPS and v <= cap and needed(v) <= length_m
+    ]
+    return max(close) if close else lo
+
+
 def accel_pieces(dv_mps: float, driver: DriverModel) -> list[Piece]:
     """Regions R1–R3 that raise the speed by ``dv_mps`` from rest acceleration to rest acceleration.
 
@@ -147,28 +283,7 @@ def pieces_distance_m(v_start_mps: float, pieces: list[Piece]) -> tuple[float, f
 
 def transition_distance_m(v_lo_mps: float, v_hi_mps: float, driver: DriverModel) -> float:
     """Distance to change speed between ``v_lo`` and ``v_hi`` (the same either way, by symmetry)."""
-    if v_hi_mps <= v_lo_mps:
-        return 0.0
-    # Closed form of pieces_distance_m(accel_pieces(...)): this is the innermost call of
-    # route planning, evaluated ~10⁵ times per second of routing. J·t1 = peak and
-    # n·J·t3 = peak keep it finite for the trapezoid (J = ∞, t1 = t3 = 0).
-    a = driver.max_accel_mps2
-    dv = v_hi_mps - v_lo_mps
-    dv_full = driver.full_accel_speed_change_mps
-    if dv >= dv_full:
-        peak, t2 = a, (dv - dv_full) / a
-    else:
-        n = driver.taper_ratio
-        peak, t2 = math.sqrt(2.0 * driver.peak_jerk_mps3 * dv * n / (1.0 + n)), 0.0
-    jerk = driver.peak_jerk_mps3
-    t1 = peak / jerk
-    t3 = peak / (driver.taper_ratio * jerk)
-    v1 = v_lo_mps + 0.5 * peak * t1
-    v2 = v1 + peak * t2
-    return (
-        v_lo_mps * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
-        + v2 * t3 + peak * t3 * t3 / 3.0
-    )  # fmt: skip
+    return _distance(_kinematics(driver), v_lo_mps, v_hi_mps)
 
 
 def transition_duration_s(v_lo_mps: float, v_hi_mps: float, driver: DriverModel) -> float:
@@ -209,34 +324,7 @@ def max_plateau_mps(
     answer is never below ``min(v_before, v_after, v_cap)``, which needs no
     distance at all.
     """
-    lo = min(v_before_mps, v_after_mps, v_cap_mps)
-
-    def needed(p: float) -> float:
-        return transition_distance_m(v_before_mps, p, driver) + transition_distance_m(
-            v_after_mps, p, driver
-        )
-
-    if needed(v_cap_mps) <= length_m:
-        return v_cap_mps
-    if length_m <= 0.0:
-        return lo
-    # needed() is continuous and strictly increasing on [lo, cap]: Brent's method
-    # finds the root in ~8 closed-form calls (bisection needed ~40); the result is
-    # then moved to the feasible side, so the plateau always fits.
-    lo = float(brentq(lambda p: needed(p) - length_m, lo, v_cap_mps, xtol=1e-10, rtol=1e-13))
-    while needed(lo) > length_m:
-        lo = max(lo - 1e-10 - 1e-13 * lo, min(v_before_mps, v_after_mps, v_cap_mps))
-    # A transition distance grows like sqrt(Δv) for small Δv (the peak
-    # acceleration is lowered with it), so a plateau a hair above a neighbour
-    # costs a disproportionate distance and makes neighbours lower each other
-    # in ever smaller steps. Snapping to the neighbour's speed is
-    # feasible when needed() allows it, and costs under SNAP_MPS of speed.
-    close = [
-        v
-        for v in (v_before_mps, v_after_mps)
-        if abs(v - lo) < SNAP_MPS and v <= v_cap_mps and needed(v) <= length_m
-    ]
-    return max(close) if close else lo
+    return _max_plateau(_kinematics(driver), v_before_mps, v_after_mps, length_m, v_cap_mps)
 
 
 def _plateau_pieces(

@@ -17,6 +17,8 @@ from app.profile import FloatArray, SpeedProfile
 from app.synthesis.hill import Piece
 
 MAX_SAMPLES = 5_000_000
+END_TOL_M = 1e-9
+"""Distances this close to the end of a piece are reached at that end (see Trajectory.times_at)."""
 
 
 class ProfileTooLongError(ValueError):
@@ -71,8 +73,12 @@ class Trajectory:
         """Times (s) at which the trajectory reaches the distances ``x_m`` (first passage).
 
         Distance is non-decreasing in time: closed form on pieces of constant
-        acceleration (cruise, R2, standing), Newton on the others, bisection where
-        Newton has not converged (vectorized).
+        acceleration (cruise, R2), Newton on the others, bisection where Newton
+        has not converged (vectorized). A distance within :data:`END_TOL_M` (plus
+        1e-13 relative) of a piece's end is reached at that end: a grade break at
+        a stop is where the vehicle creeps its last nanometres at ~1e-7 m/s, and
+        the time of the exact distance there is arbitrary (a rounding-level
+        change of a length moves it by 1e-4 s, or past the dwell).
         """
         return self._times_at(self.arrays(), x_m)
 
@@ -80,16 +86,18 @@ class Trajectory:
     def _times_at(p: dict[str, FloatArray], x_m: FloatArray) -> FloatArray:
         x_end = p["x1"]
         xs = np.asarray(x_m, dtype=np.float64)
-        idx = np.clip(np.searchsorted(x_end, xs, side="left"), 0, p["dur"].size - 1)
+        tol = END_TOL_M + 1e-13 * np.abs(xs)
+        idx = np.clip(np.searchsorted(x_end, xs - tol, side="left"), 0, p["dur"].size - 1)
         x0, v0, a0, j = p["x0"][idx], p["v0"][idx], p["a0"][idx], p["j"][idx]
         dur = p["dur"][idx]
+        at_end = x_end[idx] <= xs + tol
         gap = np.maximum(xs - x0, 0.0)
         # Constant acceleration (most breaks fall on cruise pieces): the stable root of
         # x0 + v0·τ + a0·τ²/2 = x, which is gap / v0 on a cruise.
-        quad = (j == 0.0) & (v0 > 0.0)
+        quad = (j == 0.0) & (v0 > 0.0) & ~at_end
         root = np.sqrt(np.maximum(v0 * v0 + 2.0 * a0 * gap, 0.0))
-        tau = np.where(quad, 2.0 * gap / np.where(quad, v0 + root, 1.0), 0.0)
-        rest = np.flatnonzero(~quad)
+        tau = np.where(quad, 2.0 * gap / np.where(quad, v0 + root, 1.0), dur)
+        rest = np.flatnonzero(~quad & ~at_end)
         if rest.size:
             x0r, v0r, a0r, jr, xr, dr = x0[rest], v0[rest], a0[rest], j[rest], xs[rest], dur[rest]
 
