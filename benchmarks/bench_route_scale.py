@@ -8,16 +8,20 @@ osmnx drive filter, simplification, largest strongly connected component, speed
 imputation, DEM grades, turns), cached in a temporary folder, never in the
 project. What is real about it:
 
-- **Terrain**: its nodes lie on the Andorra SRTM tile (N42E001), in the
-  least steep ~20 km window of the tile (the Pyrenean foothills south of Foix),
-  and the builder samples its grades from the DEM like any region's.
-- **Which streets exist**: a grid laid straight over mountains would be far
-  steeper than real roads (mean |grade| ≈ 16 % in every window of the tile,
-  42 % of 50 m pieces beyond the 25 % clip; real roads in Andorra and Monaco:
-  7–9 %). Roads avoid slopes, so each grid segment is kept with a probability
-  proportional to (real road length at its grade) / (grid length at its grade),
-  histograms of mean |piece grade| measured on the Andorra and Monaco graphs;
-  steep hillsides become sparse and valleys dense.
+- **Terrain**: its nodes lie on the Andorra SRTM tile (N42E001), at the
+  tile's southern edge (pre-Pyrenees near Berga: of all ~20 km windows of the
+  tile, the one whose grid grades can follow real road grades with the most
+  segments kept), and the builder samples its grades from the DEM like any
+  region's.
+- **Which streets exist**: a grid laid straight over this terrain is far
+  steeper than real roads (mean |grade| 14–20 % in every window of the tile;
+  real roads in Andorra and Monaco: 7–9 %). Roads avoid slopes, so each grid
+  segment is kept with a probability proportional to (real road length at its
+  |grade|) / (grid length at its |grade|), capped at 1 and scaled so that
+  ``KEEP`` of the segments are kept (just above the square lattice's bond
+  percolation threshold, 0.5, so that a large connected component exists); the
+  histograms are of mean |piece grade| per edge, measured on the Andorra and
+  Monaco graphs. Steep hillsides become sparse and valleys dense.
 - **Road classes, speed limits, one-ways, stops**: per grid line a class drawn
   from the length share of each class in Andorra + Monaco; per way a
   ``maxspeed`` tag with that class's tagged share, its value drawn from the
@@ -267,7 +271,7 @@ def _way_tags(cls: str, mix: dict, rng: np.random.Generator) -> dict[str, str]:
     return tags
 
 
-def large_region():
+def large_region(rebuild: bool = False):
     """The synthetic region (built through the project's builder, cached in CACHE)."""
     mix = real_mix()
     osm = CACHE / f"grid{SIDE}.osm.pbf"
@@ -275,8 +279,9 @@ def large_region():
     dem = default_data_dir() / "dem" / "N42E001.hgt.zip"
     spec = region_from_files(f"grid{SIDE}", [osm], [dem], "AD")
     t = time.perf_counter()
-    region = load_region(spec, cache_dir=CACHE)
+    region = load_region(spec, cache_dir=CACHE, rebuild=rebuild)
     gen["load_or_build_s"] = time.perf_counter() - t
+    gen["rebuilt"] = rebuild
     return region, gen, mix
 
 
@@ -335,6 +340,7 @@ def measure(region, n: int, band_m) -> dict:
         "failed": failed,
         "init_s": init_s,
         "weights_s": weights_s,
+        "mean_ms": 1e3 * float(np.mean(lat)),
         "p50_ms": 1e3 * float(np.percentile(lat, 50)),
         "p95_ms": 1e3 * float(np.percentile(lat, 95)),
         "snap_ms": 1e3 * float(np.median(snap)),
@@ -363,7 +369,7 @@ def main(argv: list[str] | None = None) -> None:
     quick = "--quick" in argv
     n = 30 if quick else 150
     andorra = load_region("andorra")
-    large, gen, _mix = large_region()
+    large, gen, _mix = large_region(rebuild=not quick)
     graphs = {"andorra": andorra, large.name: large}
     lines = [
         "# Routing at 10× scale",
@@ -382,8 +388,14 @@ def main(argv: list[str] | None = None) -> None:
         f"{gen['ways']} ways with classes, maxspeed tags (or none, imputed), one-ways, "
         f"{gen['signals']} signal and {gen['mini_roundabouts']} mini-roundabout nodes drawn from "
         "the Andorra and Monaco graphs (see the module docstring). The builder keeps the largest "
-        "strongly connected component. Build (or cache load) of the large graph: "
-        f"{gen['load_or_build_s']:.1f} s.",
+        "strongly connected component. "
+        f"{'Build' if gen['rebuilt'] else 'Cache load'} of the large graph: "
+        f"{gen['load_or_build_s']:.1f} s. Its intersections are mostly 4-way, so it has "
+        f"{large.turn_from_edge.size / large.n_edges:.1f} turns per edge (Andorra "
+        f"{andorra.turn_from_edge.size / andorra.n_edges:.1f}) and fewer degree-2 nodes: "
+        f"{large.n_edges / andorra.n_edges:.1f}× Andorra's edges (the search graph's vertices), "
+        f"{large.turn_from_edge.size / andorra.turn_from_edge.size:.1f}× its turns (arcs), "
+        f"{large.n_nodes / andorra.n_nodes:.1f}× its nodes.",
         "",
         "## Graphs",
         "",
@@ -402,12 +414,13 @@ def main(argv: list[str] | None = None) -> None:
         f"{BAND_M[0] / 1e3:.0f}–{BAND_M[1] / 1e3:.0f} km, so that routes are comparable. "
         "Latency is `RegionRouter.route` (snapping excluded: its median per point is its own "
         "column; `/route` snaps two points). Shares: time in search / synthesis / energy "
-        "(bench_route._Timer) over route time. Router init and weights: a fresh "
+        "(bench_route._Timer) over total route time. Router init and weights: a fresh "
         "RegionRouter's first `weights()` (cold, once per vehicle and options).",
         "",
-        "| graph | pairs | crow-fly mean km | eco route mean km | p50 ms | p95 ms | search "
-        "| synthesis | energy | snap ms / point | router init s | weights build s | no route |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "| graph | pairs | crow-fly mean km | eco route mean km | p50 ms | p95 ms | mean ms "
+        "| search | synthesis | energy | snap ms / point | router init s | weights build s "
+        "| no route |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, band in (("all", (300.0, np.inf)), ("band", BAND_M)):
         for name, r in graphs.items():
@@ -415,7 +428,8 @@ def main(argv: list[str] | None = None) -> None:
             sh = m["shares"]
             lines.append(
                 f"| {name} ({label}) | {m['n']} | {m['crow_km']:.1f} | {m['route_km']:.1f} "
-                f"| {m['p50_ms']:.1f} | {m['p95_ms']:.1f} | {100 * sh['search']:.0f} % "
+                f"| {m['p50_ms']:.1f} | {m['p95_ms']:.1f} | {m['mean_ms']:.1f} "
+                f"| {100 * sh['search']:.0f} % "
                 f"| {100 * sh['synthesis']:.0f} % | {100 * sh['energy']:.0f} % "
                 f"| {m['snap_ms']:.1f} | {m['init_s']:.2f} | {m['weights_s']:.2f} "
                 f"| {m['failed']} |"
