@@ -6,28 +6,40 @@ Run: ``.venv/bin/python docs/calibrate_leaf.py > docs/calibrate_leaf.txt``
    fixed, the net wheel energy of a stop-to-stop mode is ``A·d + B·∫v² + C·∫v³``;
    the constrained 1.5 and 3.5 m/s² modes (d = 398.66 m, T = 35.49 s) must give
    110.4 and 93.4 kJ, two linear equations for A (→ rolling c0) and C (→ Cd).
-2. Powertrain (thesis §2.7, Appendix A): final-drive torque-loss fraction,
-   motor loss coefficients kc, ki, kw, C and the regeneration power limit are
-   fitted by least squares so that, over the thesis's matrix of modes
-   (1.5/2.5/3.5 m/s² × 40–110 km/h, 5 s cruise), the acceleration efficiency
-   spans 84.0–90.1 %, the deceleration efficiency 71.4–84.3 %, and the steady
-   cruise efficiency is 31.3 % at 10 km/h and 85.7 % at 120 km/h.
-3. The linear η_cruise(v) is then fitted to the calibrated model over 10–120 km/h.
+2. Powertrain (thesis §2.7, Appendix A): the motor loss coefficients kc, ki,
+   kw, C, the regeneration power cap and the regeneration minimum speed are
+   fitted (least squares in percentage points, all six targets weighted
+   equally, within physically plausible bounds) so that, over the thesis's
+   24-mode matrix (1.5/2.5/3.5 m/s² × 40–110 km/h, 5 s cruise, all modes), the
+   acceleration efficiency spans 84.0–90.1 %, the deceleration efficiency
+   71.4–84.3 %, and the steady cruise efficiency is 31.3 % at 10 km/h and
+   85.7 % at 120 km/h. The objective is not smooth (min/max over modes, the
+   minimum speed acts per time step), so a seeded differential evolution is
+   followed by a Nelder-Mead polish. Held fixed: the final-drive fraction at the
+   thesis's 0.012 (Eq. 2-7; its loss f·T_max·ω is, like ki·ω, proportional to
+   speed and independent of torque, so the two cannot be told apart), the
+   battery κ (terminal efficiencies do not depend on it, checked below) and the
+   300 W accessory (degenerate with C, checked below).
+3. Diagnostics: why the spans do not close (the structure's best accel span with
+   the cruise endpoints held; what a power-proportional loss would need).
+4. The linear η_cruise(v) is then fitted to the calibrated model over 10–120 km/h.
+5. The 505 study (docs/energy.md table) with the calibrated vehicle.
 """
 
 from __future__ import annotations
 
 import copy
+import dataclasses
 import sys
 from pathlib import Path
 
 import numpy as np
 import yaml
-from scipy.optimize import least_squares
+from scipy.optimize import differential_evolution, least_squares, minimize
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from app.energy import evaluate, load_cycle, vehicle_from_dict
+from app.energy import evaluate, load_cycle, run_powertrain, vehicle_from_dict
 from app.energy.analysis import (
     KPH,
     MATRIX_ACCELS_MPS2,
@@ -36,7 +48,11 @@ from app.energy.analysis import (
     fit_cruise_line,
     matrix_mode,
     mode_matrix,
+    state_efficiencies,
 )
+from app.energy.predictive import STATE_ACCEL, vehicle_state
+from app.energy.study505 import synthesize_505
+from app.energy.tractive import tractive_forces
 from app.energy.vehicle import G_MPS2, VEHICLES_DIR
 from app.synthesis import DriverModel, solve_cruise_speed, synthesize_mode
 
@@ -79,20 +95,53 @@ def calibrate_glider(data: dict) -> dict:
     return data
 
 
-PARAMS = ("fd_fraction", "kc", "ki", "kw", "const", "regen_max_power_w", "regen_min_speed_mps")
-X0 = np.log([0.012, 0.02, 1.0, 1e-7, 300.0, 60e3, 1.4])
+FD_FRACTION = 0.012
+"""Thesis Eq. 2-7 reads ".12" (a zero lost in the extraction): 0.012 of the peak motor torque."""
+MAX_CHARGE_W = 80e3
+"""Battery charge limit, set to the motor's 80 kW so that the fitted regeneration cap binds first
+(the thesis's regeneration is limited by the motor's torque, power and a minimum speed, §2.4)."""
+
+# Free powertrain constants with their plausible ranges (the fit's bounds) and fit scales.
+FREE = {
+    # copper loss kc·T²: 1.6–24 kW at the EM57's 280 N·m
+    "kc": (0.02, 0.3, 0.1),
+    # hysteresis (iron) loss ki·ω: 0.05–5 kW at 10 000 rpm
+    "ki": (0.05, 5.0, 1.0),
+    # windage kw·ω³: 0–1.1 kW at 10 000 rpm
+    "kw": (0.0, 1e-6, 1e-7),
+    # constant inverter/motor loss
+    "const": (100.0, 1500.0, 1000.0),
+    # no regeneration below this speed (2–16 km/h)
+    "regen_min_speed_mps": (0.5, 4.5, 1.0),
+    # mechanical regeneration power cap, at most the motor's 80 kW
+    "regen_max_power_w": (20e3, 80e3, 1e4),
+}
+SCALE = np.array([v[2] for v in FREE.values()])
+BOUNDS = [(lo / sc, hi / sc) for lo, hi, sc in FREE.values()]
 
 
-def with_params(data: dict, x: np.ndarray) -> dict:
+def with_params(data: dict, p: dict) -> dict:
+    """A copy of the vehicle data with powertrain constants replaced (keys of FREE and more)."""
     d = copy.deepcopy(data)
-    fd, kc, ki, kw, c, regen, vmin = np.exp(x)
-    d["final_drive"]["loss"]["fraction"]["value"] = float(fd)
     los = d["motor"]["losses"]
-    los["kc"]["value"], los["ki"]["value"] = float(kc), float(ki)
-    los["kw"]["value"], los["const"]["value"] = float(kw), float(c)
-    d["regen"]["max_power_w"]["value"] = float(regen)
-    d["regen"]["min_speed_mps"]["value"] = float(vmin)
+    setters = {
+        "kc": lambda v: los["kc"].__setitem__("value", v),
+        "ki": lambda v: los["ki"].__setitem__("value", v),
+        "kw": lambda v: los["kw"].__setitem__("value", v),
+        "const": lambda v: los["const"].__setitem__("value", v),
+        "regen_min_speed_mps": lambda v: d["regen"]["min_speed_mps"].__setitem__("value", v),
+        "regen_max_power_w": lambda v: d["regen"]["max_power_w"].__setitem__("value", v),
+        "fd_fraction": lambda v: d["final_drive"]["loss"]["fraction"].__setitem__("value", v),
+        "kappa_h": lambda v: d["battery"]["resistance_kappa_h"].__setitem__("value", v),
+        "accessory_w": lambda v: d["accessory_w"].__setitem__("value", v),
+    }
+    for k, v in p.items():
+        setters[k](float(v))
     return d
+
+
+def from_z(z: np.ndarray) -> dict:
+    return dict(zip(FREE, np.asarray(z) * SCALE, strict=True))
 
 
 def metrics(data: dict, modes) -> dict:
@@ -112,6 +161,214 @@ def metrics(data: dict, modes) -> dict:
     }
 
 
+def points(m: dict) -> np.ndarray:
+    """Model minus thesis, percentage points, in TARGETS order."""
+    return np.array([(m[k] - t) * 100 for k, t in TARGETS.items()])
+
+
+def fit_powertrain(data: dict, modes) -> dict:
+    def cost(z):
+        return float(np.sum(points(metrics(with_params(data, from_z(z)), modes)) ** 2))
+
+    de = differential_evolution(
+        cost, BOUNDS, seed=2, popsize=10, maxiter=60, tol=1e-8, polish=False
+    )
+    nm = minimize(
+        cost,
+        de.x,
+        method="Nelder-Mead",
+        bounds=BOUNDS,
+        options={"xatol": 1e-5, "fatol": 1e-4, "maxfev": 1500},
+    )
+    best = nm.x if nm.fun < de.fun else de.x
+    return from_z(best)
+
+
+# --------------------------------------------------------------------------- diagnostics
+def accel_and_cruise(veh, modes, column: str = "terminal_w") -> np.ndarray:
+    """(accel min, accel max, cruise 10, cruise 120) with efficiencies against ``column``."""
+    acc = []
+    for prof in modes:
+        r = evaluate(prof, veh)
+        st = vehicle_state(r.steps.a_mps2, veh.predictive.accel_deadband_mps2) == STATE_ACCEL
+        w = r.trace.wheel_w * r.steps.dt_s
+        t = (getattr(r.trace, column) - veh.accessory_w) * r.steps.dt_s
+        acc.append(w[st].sum() / t[st].sum())
+    v = np.array([10.0, 120.0]) * KPH
+    f = tractive_forces(v, np.zeros_like(v), np.zeros_like(v), veh.glider).total_n
+    cr = f * v / (getattr(run_powertrain(v, f, veh), column) - veh.accessory_w)
+    return np.array([min(acc), max(acc), cr[0], cr[1]])
+
+
+ACC_CRUISE_TARGETS = np.array(
+    [TARGETS[k] for k in ("accel_min", "accel_max", "cruise_10kph", "cruise_120kph")]
+)
+
+
+def fit_accel_cruise(build, z0, lo, hi, modes, column="terminal_w", weights=(1, 1, 1, 1)):
+    """Least squares of the accel span and cruise endpoints over ``build(z) -> Vehicle``."""
+    w = np.asarray(weights, float)
+
+    def resid(z):
+        return (accel_and_cruise(build(z), modes, column) - ACC_CRUISE_TARGETS) * 100 * w
+
+    sol = least_squares(resid, z0, bounds=(lo, hi), diff_step=0.01, max_nfev=300)
+    return sol.x, accel_and_cruise(build(sol.x), modes, column)
+
+
+def fmt4(v: np.ndarray) -> str:
+    return (
+        f"accel {v[0] * 100:.1f}-{v[1] * 100:.1f} %, cruise {v[2] * 100:.1f} / {v[3] * 100:.1f} %"
+    )
+
+
+def diagnostics(data: dict, modes, base: dict) -> None:
+    print("\n## 3. Diagnostics")
+    # (a) the battery constant does not enter terminal efficiencies
+    m3 = metrics(
+        with_params(data, {"kappa_h": 3 * data["battery"]["resistance_kappa_h"]["value"]}), modes
+    )
+    dk = np.abs(points(m3) - points(base)).max()
+    print(f"  (a) battery kappa x3: the six efficiencies change by at most {dk:.4f} points")
+    # (b) accessory counted in the terminal energy (thesis Eq. 2-13) with C lowered by it
+    acc_w = data["accessory_w"]["value"]
+    veh_b = vehicle_from_dict(
+        "leaf-2013", with_params(data, {"const": data["motor"]["losses"]["const"]["value"] - acc_w})
+    )
+    res = []
+    for prof in modes:
+        r = evaluate(prof, veh_b)
+        st = vehicle_state(r.steps.a_mps2, veh_b.predictive.accel_deadband_mps2)
+        dt = r.steps.dt_s
+        w, t = r.trace.wheel_w * dt, r.trace.terminal_w * dt
+        res.append((w[st == 1].sum() / t[st == 1].sum(), t[st == -1].sum() / w[st == -1].sum()))
+    res = np.array(res)
+    v = np.array([10.0, 120.0]) * KPH
+    f = tractive_forces(v, np.zeros_like(v), np.zeros_like(v), veh_b.glider).total_n
+    cr = f * v / run_powertrain(v, f, veh_b).terminal_w
+    mb = dict(
+        zip(
+            TARGETS,
+            [res[:, 0].min(), res[:, 0].max(), res[:, 1].min(), res[:, 1].max(), cr[0], cr[1]],
+            strict=True,
+        )
+    )
+    db = np.abs(points(mb) - points(base)).max()
+    print(
+        f"  (b) accessory counted in the terminal energy and C lowered by {acc_w:.0f} W:"
+        f" the six change by at most {db:.2f} points (degenerate: C = motor constant +"
+        " the accessory if the thesis counted it)"
+    )
+    # (c) what the loss structure allows: cruise endpoints held (weight 10), accel span free
+
+    def build_c(z):
+        kc, ki, kw, c = z * np.array([0.1, 1.0, 1e-7, 1000.0])
+        return vehicle_from_dict(
+            "leaf-2013", with_params(data, {"kc": kc, "ki": ki, "kw": kw, "const": c})
+        )
+
+    lo_c, hi_c = np.array([0.2, 0.05, 0.0, 0.1]), np.array([3.0, 5.0, 10.0, 1.5])
+    z0 = np.array([1.0, 1.0, 1.0, 0.6])
+    _, vc = fit_accel_cruise(build_c, z0, lo_c, hi_c, modes, weights=(1, 1, 10, 10))
+    print(
+        "  (c) thesis loss model (Eq. 2-7 torque-fraction final drive, Eq. 2-11 motor), cruise"
+        f" endpoints held: {fmt4(vc)}; the accel span cannot be narrower than"
+        f" {(vc[1] - vc[0]) * 100:.1f} points (thesis 6.1)"
+    )
+
+    def build_d(z):
+        eta, kc, ki, kw, c = z * np.array([1.0, 0.1, 1.0, 1e-7, 1000.0])
+        d = with_params(data, {"kc": kc, "ki": ki, "kw": kw, "const": c})
+        d["final_drive"]["loss"] = {
+            "form": "efficiency",
+            "efficiency": {"value": float(eta), "unit": "1", "source": "diagnostic"},
+        }
+        return vehicle_from_dict("leaf-2013", d)
+
+    zd, vd = fit_accel_cruise(
+        build_d,
+        np.array([0.97, 1.0, 1.0, 1.0, 0.6]),
+        np.array([0.85, 0.1, 0.05, 0.0, 0.1]),
+        np.array([1.0, 3.0, 5.0, 10.0, 1.5]),
+        modes,
+    )
+    print(
+        "  (d) a power-proportional loss instead: constant-efficiency final drive"
+        f" eta_fd = {zd[0]:.3f} (kc {zd[1] * 0.1:.4f}, ki {zd[2]:.3f}, kw {zd[3] * 1e-7:.3g},"
+        f" C {zd[4] * 1000:.0f} W) gives {fmt4(vd)}"
+    )
+
+    def build_e(z):
+        kc, ki, kw, c, kappa = z * np.array([0.1, 1.0, 1e-7, 1000.0, 0.01])
+        p = {"kc": kc, "ki": ki, "kw": kw, "const": c, "kappa_h": kappa}
+        return vehicle_from_dict("leaf-2013", with_params(data, p))
+
+    ze, ve = fit_accel_cruise(
+        build_e,
+        np.array([1.0, 1.0, 1.0, 0.6, 1.8]),
+        np.array([0.2, 0.05, 0.0, 0.1, 0.25]),
+        np.array([3.0, 5.0, 10.0, 1.5, 10.0]),
+        modes,
+        column="internal_w",
+    )
+    r_e = build_e(ze).battery.resistance_ohm
+    print(
+        "  (e) efficiencies against the *internal* battery energy (battery I²R loss included),"
+        f" kappa free: R = {r_e:.3f} ohm (kappa {ze[4] * 0.01:.4f} h) gives {fmt4(ve)}"
+    )
+
+
+def print_matrix(mm) -> None:
+    print("\n  mode matrix (accel / decel efficiency %; * = beyond the motor envelope)")
+    print("  km/h  " + "  ".join(f"{a:>11} m/s2" for a in MATRIX_ACCELS_MPS2))
+    for i, s in enumerate(MATRIX_SPEEDS_KPH):
+        cells = []
+        for j in range(len(MATRIX_ACCELS_MPS2)):
+            e = mm[j * len(MATRIX_SPEEDS_KPH) + i]
+            flag = " " if e.result.feasible else "*"
+            cells.append(f"{e.accel * 100:5.1f}/{e.decel * 100:5.1f}{flag}   ")
+        print(f"  {s:4d}  " + "  ".join(cells))
+    lo = min(mm, key=lambda e: e.decel)
+    hi = max(mm, key=lambda e: e.decel)
+    print(
+        f"  decel min at {lo.accel_mps2} m/s2 / {lo.cruise_kph} km/h,"
+        f" max at {hi.accel_mps2} m/s2 / {hi.cruise_kph} km/h;"
+        f" accel min at {min(mm, key=lambda e: e.accel).cruise_kph} km/h,"
+        f" max at {max(mm, key=lambda e: e.accel).cruise_kph} km/h"
+    )
+
+
+def study_505(veh) -> None:
+    print(
+        "\n## 5. The 505 (thesis Table 2.2: cycle 2562 kJ, synthesis 2489 kJ, predictive 2595 kJ)"
+    )
+    slope = (0.857 - 0.313) / (110 * KPH)  # the thesis's endpoint line, 31.3 % to 85.7 %
+    thesis_line = dataclasses.replace(
+        veh.predictive, cruise_intercept=0.313 - slope * 10 * KPH, cruise_slope_per_mps=slope
+    )
+    cyc = evaluate(load_cycle("udds505"), veh)
+    print(
+        "  trace                 net wheel  propel  terminal  predictive+acc  pred vs full  "
+        "pred+acc, thesis line"
+    )
+    for name, prof in (
+        ("cycle", load_cycle("udds505")),
+        ("synthesis (moving)", synthesize_505()[0]),
+        ("synthesis (rest-rest)", synthesize_505(moving_time=False)[0]),
+    ):
+        r = evaluate(prof, veh)
+        rt = evaluate(prof, veh, coeffs=thesis_line)
+        print(
+            f"  {name:21s} {r.tractive.net_j / 1e3:8.0f}  {r.tractive.propel_j / 1e3:6.0f}"
+            f"  {r.terminal_j / 1e3:8.0f}  {r.predicted_total_j / 1e3:14.0f}"
+            f"  {100 * (r.predicted_total_j / r.terminal_j - 1):+10.1f} %"
+            f"  {rt.predicted_total_j / 1e3:8.0f}"
+            f" ({100 * (rt.predicted_total_j / r.terminal_j - 1):+.1f} %)"
+            f"   terminal vs cycle {100 * (r.terminal_j / cyc.terminal_j - 1):+.1f} %"
+        )
+    print(f"  accessory {cyc.accessory_j / 1e3:.0f} kJ in each")
+
+
 def main() -> None:
     with (VEHICLES_DIR / "leaf-2013.yaml").open() as fh:
         data = yaml.safe_load(fh)
@@ -122,34 +379,29 @@ def main() -> None:
         print(f"  check {a} m/s2 constrained mode: net wheel {r.tractive.net_j / 1e3:.1f} kJ")
 
     modes = [matrix_mode(a, s) for a in MATRIX_ACCELS_MPS2 for s in MATRIX_SPEEDS_KPH]
-
-    def resid(x):
-        m = metrics(with_params(data, x), modes)
-        return np.array([(m[k] - t) / t for k, t in TARGETS.items()])
-
-    sol = least_squares(resid, X0, method="trf", diff_step=0.05, max_nfev=400)
-    data = with_params(data, sol.x)
+    data["final_drive"]["loss"]["fraction"]["value"] = FD_FRACTION
+    data["battery"]["max_charge_w"]["value"] = MAX_CHARGE_W
+    fitted = fit_powertrain(data, modes)
+    data = with_params(data, fitted)
     m = metrics(data, modes)
-    print("\n## 2. Powertrain constants (least squares on the thesis's efficiency targets)")
-    for k, v in zip(PARAMS, np.exp(sol.x), strict=True):
-        print(f"  {k:18s} = {v:.6g}")
-    print("\n  target          thesis   model")
+    print("\n## 2. Powertrain constants (fit to the thesis's six efficiency numbers, all 24 modes)")
+    print(
+        f"  fixed: fd_fraction = {FD_FRACTION} (thesis Eq. 2-7), battery max_charge_w ="
+        f" {MAX_CHARGE_W:.0f}, kappa = {data['battery']['resistance_kappa_h']['value']} h,"
+        f" accessory {data['accessory_w']['value']:.0f} W"
+    )
+    for k, v in fitted.items():
+        lo, hi, _ = FREE[k]
+        print(f"  {k:20s} = {v:.6g}   (bounds {lo:g} .. {hi:g})")
+    print("\n  target          thesis   model   model - thesis")
     for k, t in TARGETS.items():
-        print(f"  {k:14s}  {t * 100:6.1f} % {m[k] * 100:6.1f} %")
-    print("\n  mode matrix (accel / decel efficiency %; * = beyond the motor envelope)")
-    print("  km/h  " + "  ".join(f"{a:>11} m/s2" for a in MATRIX_ACCELS_MPS2))
-    mm = m["_matrix"]
-    for i, s in enumerate(MATRIX_SPEEDS_KPH):
-        cells = []
-        for j in range(len(MATRIX_ACCELS_MPS2)):
-            e = mm[j * len(MATRIX_SPEEDS_KPH) + i]
-            flag = " " if e.result.feasible else "*"
-            cells.append(f"{e.accel * 100:5.1f}/{e.decel * 100:5.1f}{flag}   ")
-        print(f"  {s:4d}  " + "  ".join(cells))
+        print(f"  {k:14s}  {t * 100:6.1f} % {m[k] * 100:6.1f} %   {(m[k] - t) * 100:+5.2f}")
+    print_matrix(m["_matrix"])
+    diagnostics(data, modes, m)
 
     veh = vehicle_from_dict("leaf-2013", data)
     b0, b1, res = fit_cruise_line(veh)
-    print("\n## 3. Linear cruise efficiency fitted to the model (10-120 km/h, 5 km/h steps)")
+    print("\n## 4. Linear cruise efficiency fitted to the model (10-120 km/h, 5 km/h steps)")
     print(f"  eta_cruise(v) = {b0:.5f} + {b1:.6f} * v[m/s]   ({b1 / 3.6:.6f} per km/h)")
     print(
         f"  residuals: max |r| = {np.abs(res).max() * 100:.2f} points,"
@@ -164,28 +416,33 @@ def main() -> None:
             f"  {s:4.0f}  {e * 100:5.1f}  {thesis * 100:5.1f}"
             f"        {(b0 + b1 * s * KPH) * 100:5.1f}"
         )
-
-    r = evaluate(load_cycle("udds505"), veh)
-    print("\n## 4. Check on the UDDS 505 (thesis Table 2.2: cycle terminal 2562 kJ)")
+    pr = data["predictive"]
+    pr["eta_cruise_intercept"]["value"] = round(float(b0), 5)
+    pr["eta_cruise_slope_per_mps"]["value"] = round(float(b1), 6)
+    mm = mode_matrix(vehicle_from_dict("leaf-2013", data), modes)
+    own = [state_efficiencies(e.result, veh) for e in mm]
     print(
-        f"  terminal {r.terminal_j / 1e3:.0f} kJ (accessory {r.accessory_j / 1e3:.0f} kJ), "
-        f"net wheel {r.tractive.net_j / 1e3:.0f} kJ,"
-        f" predictive+acc {r.predicted_total_j / 1e3:.0f} kJ"
+        "  full model's own accel / decel efficiency over the matrix (feasible modes, mean):"
+        f" {np.mean([o[0] for o in own]):.3f} / "
+        f"{np.mean([o[1] for o, e in zip(own, mm, strict=True) if e.result.feasible]):.3f}"
     )
+    study_505(vehicle_from_dict("leaf-2013", data))
 
+    los = data["motor"]["losses"]
     print("\n## YAML values")
     print(
         yaml.safe_dump(
             {
                 "rolling_c0": float(data["glider"]["rolling_c0"]["value"]),
                 "drag_coef": float(data["glider"]["drag_coef"]["value"]),
-                "fd_fraction": round(data["final_drive"]["loss"]["fraction"]["value"], 6),
-                "kc": float(f"{data['motor']['losses']['kc']['value']:.5g}"),
-                "ki": float(f"{data['motor']['losses']['ki']['value']:.5g}"),
-                "kw": float(f"{data['motor']['losses']['kw']['value']:.5g}"),
-                "const": round(data["motor"]["losses"]["const"]["value"], 2),
-                "regen_max_power_w": round(data["regen"]["max_power_w"]["value"], 0),
+                "fd_fraction": FD_FRACTION,
+                "kc": float(f"{los['kc']['value']:.5g}"),
+                "ki": float(f"{los['ki']['value']:.5g}"),
+                "kw": float(f"{los['kw']['value']:.5g}"),
+                "const": round(los["const"]["value"], 2),
+                "regen_max_power_w": round(data["regen"]["max_power_w"]["value"], -1),
                 "regen_min_speed_mps": round(data["regen"]["min_speed_mps"]["value"], 3),
+                "max_charge_w": MAX_CHARGE_W,
                 "eta_cruise_intercept_fit": round(float(b0), 5),
                 "eta_cruise_slope_per_mps_fit": round(float(b1), 6),
             },

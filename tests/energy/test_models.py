@@ -132,23 +132,125 @@ def test_trace_beyond_motor_power_is_flagged_not_clipped():
     assert r.tractive.propel_j > 0.5 * LEAF.glider.inertial_mass_kg * 27.8**2 * 0.99
 
 
-def test_leaf_efficiencies_against_thesis_ranges():
-    """Thesis §2.7/App. A: cruise 31.3 % at 10 km/h, 85.7 % at 120; accel 84.0–90.1 %;
-    regen 71.4–84.3 %.
+# Thesis §2.7 (p. 42, "The efficiency plots broken down by mode components in Appendix A"):
+# acceleration 84.0–90.1 %, deceleration 71.4–84.3 % over the 24-mode matrix
+# (1.5/2.5/3.5 m/s² × 40–110 km/h, 5 s cruise), cruise 31.3 % at 10 km/h and 85.7 % at 120 km/h.
+THESIS_EFFICIENCY = {
+    "accel_min": 0.840,
+    "accel_max": 0.901,
+    "decel_min": 0.714,
+    "decel_max": 0.843,
+    "cruise_10kph": 0.313,
+    "cruise_120kph": 0.857,
+}
 
-    The calibrated model (docs/calibrate_leaf.txt) reaches 31.3 / 84.4 % cruise, accel 83.9–92.1 %
-    and regen 76.9–87.8 % on the modes the motor can follow; these bounds pin that calibration.
-    """
-    cr = cruise_efficiency(LEAF, np.array([10.0, 120.0]) / 3.6)
-    assert cr[0] == pytest.approx(0.313, abs=0.003)
-    assert cr[1] == pytest.approx(0.857, abs=0.015)
-    mm = [e for e in mode_matrix(LEAF) if e.result.feasible]
+
+def leaf_efficiencies(vehicle=LEAF) -> dict:
+    mm = mode_matrix(vehicle)  # all 24 modes, also those beyond the motor envelope
     acc = [e.accel for e in mm]
     dec = [e.decel for e in mm]
-    assert min(acc) == pytest.approx(0.840, abs=0.005)
-    assert max(acc) == pytest.approx(0.901, abs=0.025)
-    assert 0.714 <= min(dec) <= 0.80
-    assert max(dec) == pytest.approx(0.843, abs=0.04)
+    cr = cruise_efficiency(vehicle, np.array([10.0, 120.0]) / 3.6)
+    return dict(
+        zip(
+            THESIS_EFFICIENCY,
+            [min(acc), max(acc), min(dec), max(dec), cr[0], cr[1]],
+            strict=True,
+        )
+    )
+
+
+# Largest |model − thesis| in points the calibration reaches (docs/calibrate_leaf.txt §2); the
+# accel span and the deceleration maximum cannot close with the thesis's loss model (§3c).
+CALIBRATION_TOLERANCE_PT = {
+    "accel_min": 1.5,
+    "accel_max": 1.5,
+    "decel_min": 1.2,
+    "decel_max": 2.6,
+    "cruise_10kph": 0.5,
+    "cruise_120kph": 1.0,
+}
+
+
+@pytest.mark.parametrize("key", list(THESIS_EFFICIENCY))
+def test_leaf_efficiencies_against_thesis(key):
+    """Each of the thesis's six efficiency numbers within the calibration's reach."""
+    got = leaf_efficiencies()[key]
+    assert abs(got - THESIS_EFFICIENCY[key]) * 100 <= CALIBRATION_TOLERANCE_PT[key], got
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="the thesis's Eq. 2-7/2-11 loss model with its cruise endpoints cannot narrow the "
+    "accel span below 8.6 points (thesis 6.1); docs/energy.md, docs/calibrate_leaf.txt §3",
+)
+def test_leaf_efficiencies_all_within_half_a_point():
+    """The issue's aim: every one of the six within 0.5 point of the thesis (not reached)."""
+    eff = leaf_efficiencies()
+    worst = max(abs(eff[k] - t) * 100 for k, t in THESIS_EFFICIENCY.items())
+    assert worst <= 0.5
+
+
+def test_terminal_efficiencies_do_not_depend_on_battery_resistance():
+    """The thesis's efficiencies are wheels vs battery *terminals* (§2.7, Fig. 2.13); the
+    internal resistance (Eq. 2-14…2-18) acts behind the terminals, so κ cannot be fitted to them."""
+    import copy
+
+    from app.energy import vehicle_from_dict
+
+    data = copy.deepcopy(LEAF.parameters)
+    data["battery"]["resistance_kappa_h"]["value"] *= 3
+    stiff = vehicle_from_dict("leaf-2013", data)
+    assert stiff.battery.resistance_ohm == pytest.approx(3 * LEAF.battery.resistance_ohm)
+    for key, value in leaf_efficiencies(stiff).items():
+        assert value == pytest.approx(leaf_efficiencies()[key], abs=1e-9), key
+    prof = synthesize_mode(800.0, 100 / 3.6, DriverModel(2.5), dt_s=0.1)
+    base, hi = evaluate(prof, LEAF), evaluate(prof, stiff)
+    assert hi.terminal_j == pytest.approx(base.terminal_j, rel=1e-12)
+    assert hi.internal_j > base.internal_j * 1.005  # while the battery's own loss does grow
+
+
+def test_leaf_file_matches_calibration_output():
+    """The Leaf's fitted constants are those docs/calibrate_leaf.py printed (calibrate_leaf.txt)."""
+    from pathlib import Path
+
+    import yaml
+
+    txt = (Path(__file__).parents[2] / "docs" / "calibrate_leaf.txt").read_text(encoding="utf-8")
+    out = yaml.safe_load(txt.split("## YAML values", 1)[1])
+    d = LEAF.parameters
+    los = d["motor"]["losses"]
+    pairs = {
+        "rolling_c0": d["glider"]["rolling_c0"],
+        "drag_coef": d["glider"]["drag_coef"],
+        "fd_fraction": d["final_drive"]["loss"]["fraction"],
+        "kc": los["kc"],
+        "ki": los["ki"],
+        "kw": los["kw"],
+        "const": los["const"],
+        "regen_max_power_w": d["regen"]["max_power_w"],
+        "regen_min_speed_mps": d["regen"]["min_speed_mps"],
+        "max_charge_w": d["battery"]["max_charge_w"],
+        "eta_cruise_intercept_fit": d["predictive"]["eta_cruise_intercept"],
+        "eta_cruise_slope_per_mps_fit": d["predictive"]["eta_cruise_slope_per_mps"],
+    }
+    for key, node in pairs.items():
+        assert node["value"] == pytest.approx(out[key], rel=1e-9), key
+
+
+def test_predictive_overcharges_steep_slow_climbs():
+    """docs/predictive_grade.txt: η_cruise(v) is fitted on level road, so on a steep slow
+    climb the predictive model charges far more than the full model, whose efficiency there
+    is above 80 %."""
+    from app.energy import run_powertrain
+    from app.energy.tractive import tractive_forces
+
+    v = np.array([20 / 3.6])
+    g = np.array([0.08])
+    f = tractive_forces(v, np.zeros(1), g, LEAF.glider).total_n
+    full = run_powertrain(v, f, LEAF).terminal_w[0] - LEAF.accessory_w
+    pred = predictive_power_w(v, 0.0, g, LEAF)[0]
+    assert f[0] * v[0] / full > 0.8
+    assert pred / full > 1.5
 
 
 def test_predictive_coefficient_by_state():
