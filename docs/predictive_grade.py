@@ -1,0 +1,80 @@
+"""Predictive vs full-model energy per km on grades, steady speed, 2013 Leaf.
+
+Run: ``.venv/bin/python docs/predictive_grade.py > docs/predictive_grade.txt``
+
+The predictive model (thesis §2.7) charges the tractive power ``P`` at
+``1/η_cruise(v)`` while cruising, with ``η_cruise(v)`` fitted on *level* road.
+On a climb ``P`` is several times the level-road power and the real powertrain
+works at a much better efficiency, so the predictive model over-charges; on a
+descent it credits ``η_cruise(v)·P`` where the full model recovers more (or, on
+a gentle descent, still draws power). Both columns are traction only (the
+accessory load excluded, as ``predictive_power_w`` is); the full model is the
+calibrated backward powertrain of ``app/energy/powertrain.py`` at constant speed
+and grade. ``full η`` is the full model's efficiency (wheel / terminal while
+propelling, terminal / wheel while regenerating).
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from app.energy import load_vehicle, predictive_power_w, run_powertrain
+from app.energy.analysis import KPH
+from app.energy.predictive import eta_cruise
+from app.energy.tractive import tractive_forces
+
+SPEEDS_KPH = (20.0, 50.0, 90.0)
+GRADES = np.arange(-0.08, 0.0801, 0.02)
+WH_PER_KM = 1000.0 / 3600.0  # J/m -> Wh/km
+
+
+def rows(vehicle, speed_kph: float):
+    v = np.full(GRADES.shape, speed_kph * KPH)
+    f = tractive_forces(v, np.zeros_like(v), GRADES, vehicle.glider).total_n
+    wheel_w = f * v
+    full_w = run_powertrain(v, f, vehicle).terminal_w - vehicle.accessory_w
+    pred_w = predictive_power_w(v, 0.0, GRADES, vehicle)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        eta_full = np.where(wheel_w > 0, wheel_w / full_w, full_w / wheel_w)
+    # a gentle descent where the powertrain still draws power has no efficiency
+    eta_full = np.where(wheel_w * full_w > 0, eta_full, np.nan)
+    return [
+        (g, p_w / v[0] * WH_PER_KM, e_w / v[0] * WH_PER_KM, pd_w / v[0] * WH_PER_KM, eta)
+        for g, p_w, e_w, pd_w, eta in zip(GRADES, wheel_w, full_w, pred_w, eta_full, strict=True)
+    ]
+
+
+def main() -> None:
+    veh = load_vehicle("leaf-2013")
+    c = veh.predictive
+    print("Predictive vs full model, 2013 Leaf, steady speed on a constant grade (traction only)")
+    print(
+        f"predictive: eta_cruise(v) = {c.cruise_intercept:.5f} + {c.cruise_slope_per_mps:.6f}·v"
+        " (the Leaf file's default, fitted on level road)"
+    )
+    print(f"accessory {veh.accessory_w:.0f} W excluded from both columns")
+    for s in SPEEDS_KPH:
+        eta_c = float(eta_cruise(s * KPH, c))
+        acc = veh.accessory_w / (s * KPH) * WH_PER_KM
+        print(
+            f"\n## {s:.0f} km/h  (eta_cruise = {eta_c * 100:.1f} %;"
+            f" accessory would add {acc:.1f} Wh/km to both)"
+        )
+        print("grade %   wheel Wh/km   full Wh/km   predictive Wh/km   pred - full   ratio  full η")
+        for g, wheel, full, pred, eta in rows(veh, s):
+            same_sign = pred * full > 0 and abs(full) > 5.0
+            ratio = f"{pred / full:5.2f}" if same_sign else "   --"
+            eta_s = f"{eta * 100:5.1f} %" if np.isfinite(eta) else "   --"
+            print(
+                f"{g * 100:+6.0f}   {wheel:11.1f}   {full:10.1f}   {pred:16.1f}"
+                f"   {pred - full:+11.1f}   {ratio}   {eta_s}"
+            )
+
+
+if __name__ == "__main__":
+    main()
