@@ -106,7 +106,7 @@ class _Kinematics:
 
     __slots__ = (
         "a", "b0_const", "b1_const", "cubic_p", "cubic_q", "dv_full", "jerk", "n",
-        "n_jerk", "one_plus_n", "t1", "t3", "two_jerk",
+        "n_jerk", "one_plus_n", "peak2_per_dv", "sigma1", "sigma3", "t1", "t3", "two_jerk",
     )  # fmt: skip
 
     def __init__(self, driver: DriverModel) -> None:
@@ -130,6 +130,10 @@ class _Kinematics:
         big_k = 1.0 / 6.0 + 0.5 / n + 1.0 / (3.0 * n * n)
         self.cubic_p = (1.0 + 1.0 / n) * jerk / big_k
         self.cubic_q = jerk * jerk / big_k
+        # The same as v_lo·sigma1·√Δv + sigma3·Δv^1.5 (peak = √(peak2_per_dv·Δv)), for slopes.
+        self.peak2_per_dv = 2.0 * jerk * n / (1.0 + n)
+        self.sigma1 = math.sqrt(self.peak2_per_dv) * (1.0 + 1.0 / n) / jerk
+        self.sigma3 = self.peak2_per_dv**1.5 * big_k / (jerk * jerk)
 
 
 @functools.lru_cache(maxsize=32)
@@ -182,6 +186,49 @@ def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float
     return v_lo + peak * peak * k.one_plus_n / (k.two_jerk * k.n)
 
 
+def _slope(k: _Kinematics, v_lo: float, dv: float) -> float:
+    """d/dΔv of ``_distance(k, v_lo, v_lo + Δv)`` for Δv > 0."""
+    if dv >= k.dv_full:
+        return (v_lo + k.b1_const + (dv - k.dv_full)) / k.a
+    root = math.sqrt(dv)
+    return 0.5 * k.sigma1 * v_lo / root + 1.5 * k.sigma3 * root
+
+
+def _two_transition_speed(
+    k: _Kinematics, v_min: float, v_max: float, length_m: float, top: float
+) -> float:
+    """The plateau ``p`` in (v_max, top) whose two transitions, from ``v_min`` and from
+    ``v_max``, add up to ``length_m``; ``top`` must need more than that (NaN if not found).
+
+    Newton's method in ``s = √(p − v_max)``: the distance is then smooth, increasing
+    and convex in ``s`` (the √Δv of the reduced regime becomes linear), so Newton
+    from ``top`` approaches the root monotonically from above.
+    """
+    delta = v_max - v_min
+    s = math.sqrt(top - v_max)
+    for _ in range(60):
+        u = s * s
+        p = v_max + u
+        miss = _distance(k, v_min, p) + _distance(k, v_max, p) - length_m
+        if u >= k.dv_full:
+            d_hi = 2.0 * s * _slope(k, v_max, u)
+        else:
+            d_hi = k.sigma1 * v_max + 3.0 * k.sigma3 * u
+        d_ds = 2.0 * s * _slope(k, v_min, u + delta) + d_hi  # d(distance)/ds
+        if miss <= 0.0:
+            # Reached, or crossed by round-off at convergence: accepted when p is then
+            # within Brent's tolerance of the root (−miss / (d/dp), d/dp = d/ds / 2s);
+            # a real overshoot (not expected: convex) is left to the caller's fallback.
+            return p if -miss * 2.0 * s <= (1e-10 + 1e-13 * p) * d_ds else math.nan
+        step = miss / d_ds
+        if not step > 0.0:
+            return math.nan
+        if 2.0 * s * step <= 1e-15 * p:  # converged to round-off (p may be a hair infeasible)
+            return p
+        s = max(s - step, 0.0)
+    return math.nan
+
+
 def _max_plateau(k: _Kinematics, v_before: float, v_after: float, length_m: float, cap: float):
     """:func:`max_plateau_mps` on a driver's constants."""
     lo = min(v_before, v_after, cap)
@@ -196,9 +243,10 @@ def _max_plateau(k: _Kinematics, v_before: float, v_after: float, length_m: floa
     # needed() is continuous and strictly increasing on [lo, cap]. Up to the higher
     # neighbour (or with both neighbours at one speed) only one transition costs
     # distance, and beyond both neighbours' full-acceleration speeds both are
-    # quadratic in the plateau: closed forms. The rest (two transitions of reduced
-    # acceleration) is Brent's method, ~8 closed-form calls. Either result is then
-    # moved to the feasible side, so the plateau always fits.
+    # quadratic in the plateau: closed forms. The rest (the higher neighbour's
+    # transition at reduced acceleration) is Newton's method; Brent's method is
+    # the fallback. The result is then moved to the feasible side, so the plateau
+    # always fits.
     v_min, v_max = min(v_before, v_after), max(v_before, v_after)
     root = math.nan
     if v_max >= cap or needed(v_max) >= length_m:
@@ -213,6 +261,8 @@ def _max_plateau(k: _Kinematics, v_before: float, v_after: float, length_m: floa
         c = needed(v_max + k.dv_full) - length_m
         u = -2.0 * c / (bq + math.sqrt(bq * bq - 4.0 * k.a * c))
         root = v_max + k.dv_full + k.a * u
+    else:
+        root = _two_transition_speed(k, v_min, v_max, length_m, min(cap, v_max + k.dv_full))
     if lo <= root <= cap:
         lo = root
     else:
@@ -325,25 +375,3 @@ def max_plateau_mps(
     distance at all.
     """
     return _max_plateau(_kinematics(driver), v_before_mps, v_after_mps, length_m, v_cap_mps)
-
-
-def _plateau_pieces(
-    distance_m: float,
-    v_in_mps: float,
-    plateau_mps: float,
-    v_out_mps: float,
-    driver: DriverModel,
-) -> list[Piece]:
-    up = accel_pieces(plateau_mps - v_in_mps, driver)
-    down = decel_pieces(plateau_mps - v_out_mps, driver)
-    d_up = pieces_distance_m(v_in_mps, up)[0]
-    d_down = pieces_distance_m(plateau_mps, down)[0]
-    cruise_m = distance_m - d_up - d_down
-    pieces = list(up)
-    # A plateau found by bisection may overshoot the length by ~1e-9 m; the
-    # cruise then vanishes. A plateau of zero speed with length left would
-    # never arrive, so it cannot occur: callers keep plateau > 0 when length > 0.
-    if cruise_m > 0.0 and plateau_mps > 0.0:
-        pieces.append((cruise_m / plateau_mps, 0.0, 0.0))
-    pieces.extend(down)
-    return pieces

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.profile import SpeedProfile
-from app.synthesis.hill import DriverModel, _plateau_pieces, max_plateau_mps
+from app.synthesis.hill import DriverModel, _Kinematics, _kinematics, _max_plateau
 from app.synthesis.trajectory import Trajectory
 
 KPH_PER_MPS = 3.6
@@ -91,18 +91,22 @@ class Segment:
 
 def plan_plateaus(segments: Sequence[Segment], driver: DriverModel) -> list[float]:
     """Plateau speed (m/s) of each segment in the greatest feasible plan (module docstring)."""
-    n = len(segments)
-    plateau = [s.speed_limit_mps for s in segments]
-    lengths = [s.length_m for s in segments]
+    return _plan(
+        [s.length_m for s in segments],
+        [s.speed_limit_mps for s in segments],
+        [s.stop_at_end for s in segments],
+        _kinematics(driver),
+    )
+
+
+def _plan(
+    lengths: list[float], limits: list[float], stops: list[bool], k: _Kinematics
+) -> list[float]:
+    """:func:`plan_plateaus` on plain lists: the work-queue fixed point."""
+    n = len(lengths)
+    plateau = list(limits)
     # A stop at the end of segment i separates i from i+1: each sees speed 0 there.
-    linked = [not segments[i].stop_at_end for i in range(n - 1)]
-
-    def before(i: int) -> float:
-        return plateau[i - 1] if i > 0 and linked[i - 1] else 0.0
-
-    def after(i: int) -> float:
-        return plateau[i + 1] if i < n - 1 and linked[i] else 0.0
-
+    linked = [not stops[i] for i in range(n - 1)]
     queue = deque(range(n))
     queued = [True] * n
     # Every update is a strict decrease to the largest feasible value; the cap
@@ -116,32 +120,104 @@ def plan_plateaus(segments: Sequence[Segment], driver: DriverModel) -> list[floa
         budget -= 1
         i = queue.popleft()
         queued[i] = False
-        best = max_plateau_mps(before(i), after(i), lengths[i], plateau[i], driver)
+        before = plateau[i - 1] if i > 0 and linked[i - 1] else 0.0
+        after = plateau[i + 1] if i < n - 1 and linked[i] else 0.0
+        best = _max_plateau(k, before, after, lengths[i], plateau[i])
         if best < plateau[i]:
             plateau[i] = best
-            for nb in (i - 1, i + 1):
-                if 0 <= nb < n and (linked[min(i, nb)]) and not queued[nb]:
-                    queue.append(nb)
-                    queued[nb] = True
+            if i > 0 and linked[i - 1] and not queued[i - 1]:
+                queue.append(i - 1)
+                queued[i - 1] = True
+            if i < n - 1 and linked[i] and not queued[i + 1]:
+                queue.append(i + 1)
+                queued[i + 1] = True
     return plateau
 
 
-def _merge_equal_limits(segments: Sequence[Segment]) -> list[tuple[float, float, bool, float]]:
-    """Runs of consecutive segments with one limit and no stop: (length, limit, stop, dwell).
+def _merge_equal_limits(
+    segments: Sequence[Segment],
+) -> tuple[list[float], list[float], list[bool], list[float]]:
+    """Runs of consecutive segments with one limit and no stop: lengths, limits, stops, dwells.
 
     Grade does not change how the profile is driven (the thesis's synthesis is
     grade-blind), so segments that differ only in grade are one stretch for
     planning; this also keeps a long road split into many short edges from
     being treated as many short, plateau-limited segments.
     """
-    runs: list[tuple[float, float, bool, float]] = []
+    lengths: list[float] = []
+    limits: list[float] = []
+    stops: list[bool] = []
+    dwells: list[float] = []
     for s in segments:
-        if runs and not runs[-1][2] and runs[-1][1] == s.speed_limit_mps:
-            length, limit, _, _ = runs[-1]
-            runs[-1] = (length + s.length_m, limit, s.stop_at_end, s.dwell_s)
+        if stops and not stops[-1] and limits[-1] == s.speed_limit_mps:
+            lengths[-1] += s.length_m
+            stops[-1] = s.stop_at_end
+            dwells[-1] = s.dwell_s
         else:
-            runs.append((s.length_m, s.speed_limit_mps, s.stop_at_end, s.dwell_s))
-    return runs
+            lengths.append(s.length_m)
+            limits.append(s.speed_limit_mps)
+            stops.append(s.stop_at_end)
+            dwells.append(s.dwell_s)
+    return lengths, limits, stops, dwells
+
+
+def _run_pieces(
+    length: np.ndarray,
+    v_in: np.ndarray,
+    plateau: np.ndarray,
+    v_out: np.ndarray,
+    dwell: np.ndarray,
+    driver: DriverModel,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Every run's mode ``v_in → plateau → v_out`` and dwell as pieces, all runs at once.
+
+    Row ``i`` holds run ``i``'s R1–R3 (:func:`~app.synthesis.hill.accel_pieces` of
+    ``plateau − v_in``), cruise, R5–R7 (:func:`~app.synthesis.hill.decel_pieces` of
+    ``plateau − v_out``) and dwell, each by the same arithmetic as those scalar
+    functions and ``pieces_distance_m``; pieces of no duration are dropped
+    (:meth:`Trajectory.extend_arrays`). Returns (duration, start accel, jerk),
+    each of shape (runs, 8).
+    """
+    a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
+    dv_full = driver.full_accel_speed_change_mps
+    r = length.size
+    dur, acc, jrk = np.zeros((r, 8)), np.zeros((r, 8)), np.zeros((r, 8))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        for dv, up in ((plateau - v_in, True), (plateau - v_out, False)):
+            active = dv > 0.0
+            if math.isinf(jerk):
+                # Trapezoid: one region of constant acceleration (accel_pieces).
+                dur[:, 1 if up else 5] = np.where(active, dv / a, 0.0)
+                acc[:, 1 if up else 5] = a if up else -a
+                continue
+            full = dv >= dv_full
+            reduced = np.where(full | ~active, 0.0, 2.0 * jerk * dv * n / (1.0 + n))
+            peak = np.where(full, a, np.sqrt(reduced))
+            t1 = np.where(active, peak / jerk, 0.0)
+            t2 = np.where(active & full, (dv - dv_full) / a, 0.0)
+            t3 = np.where(active, peak / (n * jerk), 0.0)
+            if up:  # R1–R3
+                dur[:, 0], jrk[:, 0] = t1, jerk
+                dur[:, 1], acc[:, 1] = t2, peak
+                dur[:, 2], acc[:, 2], jrk[:, 2] = t3, peak, -n * jerk
+            else:  # their time mirror: (τ, a0, j) → (τ, −(a0 + j·τ), j), in reverse order
+                dur[:, 4], acc[:, 4], jrk[:, 4] = t3, -(peak + (-n * jerk) * t3), -n * jerk
+                dur[:, 5], acc[:, 5] = t2, -(peak + 0.0 * t2)
+                dur[:, 6], acc[:, 6], jrk[:, 6] = t1, -(0.0 + jerk * t1), jerk
+        # pieces_distance_m of each half, piece by piece.
+        dist = []
+        for cols, v in (((0, 1, 2), v_in), ((4, 5, 6), plateau)):
+            x = np.zeros(r)
+            for c in cols:
+                tau, a0, j = dur[:, c], acc[:, c], jrk[:, c]
+                x = x + (v * tau + 0.5 * a0 * tau * tau + j * tau**3 / 6.0)
+                v = v + (a0 * tau + 0.5 * j * tau * tau)
+            dist.append(x)
+    cruise_m = length - dist[0] - dist[1]
+    cruise = (cruise_m > 0.0) & (plateau > 0.0)
+    dur[:, 3] = np.where(cruise, cruise_m / np.where(cruise, plateau, 1.0), 0.0)
+    dur[:, 7] = dwell
+    return dur, acc, jrk
 
 
 def _grade_breaks(segments: Sequence[Segment]) -> tuple[np.ndarray, np.ndarray]:
@@ -200,31 +276,27 @@ def synthesize_route(
     if not (math.isfinite(dt_s) and dt_s > 0):
         msg = f"dt_s must be a positive number, got {dt_s!r}"
         raise ValueError(msg)
-    runs = _merge_equal_limits(segments)
-    run_segments = [Segment(length, limit, stop_at_end=stop) for length, limit, stop, _ in runs]
-    plateau = plan_plateaus(run_segments, driver)
-    n = len(runs)
+    lengths, limits, stops, dwells = _merge_equal_limits(segments)
+    plateau = _plan(lengths, limits, stops, _kinematics(driver))
+    p = np.array(plateau)
+    stop = np.array(stops)
+    # Speeds at the run boundaries: the lower plateau of the two, 0 at a stop and the ends.
+    v_link = np.where(stop[:-1], 0.0, np.minimum(p[:-1], p[1:]))
+    v_in = np.concatenate(([0.0], v_link))
+    v_out = np.concatenate((v_link, [0.0]))
+    dwell = np.where(stop, np.array(dwells), 0.0)
     traj = Trajectory()
-    dwell_total = 0.0
-    stops = 0
-    for i, (length, _limit, stop, dwell) in enumerate(runs):
-        p = plateau[i]
-        linked_before = i > 0 and not runs[i - 1][2]
-        linked_after = i < n - 1 and not stop
-        v_in = min(plateau[i - 1], p) if linked_before else 0.0
-        v_out = min(plateau[i + 1], p) if linked_after else 0.0
-        traj.extend(_plateau_pieces(length, v_in, p, v_out, driver))
-        if stop or i == n - 1:
-            stops += 1
-        if stop and dwell > 0:
-            traj.hold(dwell)
-            dwell_total += dwell
+    traj.extend_arrays(
+        *(arr.ravel() for arr in _run_pieces(np.array(lengths), v_in, p, v_out, dwell, driver))
+    )
+    dwell_total = float(sum(d for d, s in zip(dwells, stops, strict=True) if s and d > 0))
+    stops_n = sum(stops) + (0 if stops[-1] else 1)
     if grade_breaks_m is None or grade_values is None:
         breaks, values = _grade_breaks(segments)
     else:
         breaks, values = np.asarray(grade_breaks_m), np.asarray(grade_values)
     meta = {
-        "stops": stops,
+        "stops": stops_n,
         "dwell_s": dwell_total,
         "plateau_mps": plateau,
         "route_length_m": float(sum(s.length_m for s in segments)),

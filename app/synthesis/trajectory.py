@@ -100,26 +100,29 @@ class Trajectory:
         rest = np.flatnonzero(~quad & ~at_end)
         if rest.size:
             x0r, v0r, a0r, jr, xr, dr = x0[rest], v0[rest], a0[rest], j[rest], xs[rest], dur[rest]
+            c0, a2, j2, j6 = x0r - xr, 0.5 * a0r, 0.5 * jr, jr / 6.0
 
-            def x_at(tt):
-                return x0r + v0r * tt + 0.5 * a0r * tt**2 + jr * tt**3 / 6.0
+            def miss(tt):  # x(τ) − x, by Horner
+                return c0 + tt * (v0r + tt * (a2 + tt * j6))
 
-            # Newton from the linear guess (distance is monotone and smooth in a piece),
-            # then bisection for any that did not converge (a start from rest, v ≈ 0).
+            # Newton from the linear guess (distance is monotone and smooth in a piece)
+            # until the steps are below 1e-12 s, then bisection for any that did not
+            # converge (a start from rest, v ≈ 0).
             span = np.maximum(x_end[idx][rest] - x0r, 1e-300)
             tt = np.clip(dr * (xr - x0r) / span, 0.0, dr)
             for _ in range(6):
-                v = v0r + a0r * tt + 0.5 * jr * tt**2
-                tt = np.clip(tt - (x_at(tt) - xr) / np.maximum(v, 1e-9), 0.0, dr)
-            bad = np.abs(x_at(tt) - xr) > 1e-9
+                v = v0r + tt * (a0r + tt * j2)
+                step = tt - np.clip(tt - miss(tt) / np.maximum(v, 1e-9), 0.0, dr)
+                tt = tt - step
+                if np.max(np.abs(step)) < 1e-12:
+                    break
+            bad = np.abs(miss(tt)) > 1e-9
             if np.any(bad):
                 lo, hi = np.zeros(int(bad.sum())), dr[bad].copy()
-                sub = (x0r[bad], v0r[bad], a0r[bad], jr[bad], xr[bad])
+                sub = (c0[bad], v0r[bad], a2[bad], j6[bad])
                 for _ in range(45):
                     mid = 0.5 * (lo + hi)
-                    below = (
-                        sub[0] + sub[1] * mid + 0.5 * sub[2] * mid**2 + sub[3] * mid**3 / 6 < sub[4]
-                    )
+                    below = sub[0] + mid * (sub[1] + mid * (sub[2] + mid * sub[3])) < 0.0
                     lo = np.where(below, mid, lo)
                     hi = np.where(below, hi, mid)
                 tt[bad] = hi
@@ -166,17 +169,19 @@ class Trajectory:
             x_total = float(p["x1"][-1])
             xs = np.asarray(extra_x_m, dtype=np.float64)
             xs = xs[(xs > 1e-9) & (xs < x_total - 1e-9)]
-            t = _merge_sorted(t, np.sort(self._times_at(p, xs)))
-            t = t[np.concatenate(([True], np.diff(t) > 1e-9))]
+            t = _merge_unique(t, np.sort(self._times_at(p, xs)), grid_step=dt_s)
         # The piece under each sample, searchsorted(t0, t, "right") - 1 inverted: t is
         # sorted, so each piece covers the run of samples from the first one at or
         # after its start (a search of the ~100 piece starts, not of the ~10⁴ samples).
+        # The pieces' polynomial coefficients are repeated over their samples in one go.
         counts = _run_lengths(np.searchsorted(t, p["t0"], side="left"), t.size)
-        t0, dur, v0, a0, j = (np.repeat(p[k], counts) for k in ("t0", "dur", "v0", "a0", "j"))
+        a0, j = p["a0"], p["j"]
+        coef = np.stack((p["t0"], p["dur"], p["x0"], p["v0"], a0, j, 0.5 * a0, 0.5 * j, j / 6.0))
+        t0, dur, x0, v0, a0, j, a2, j2, j6 = np.repeat(coef, counts, axis=1)
         tau = np.minimum(t - t0, dur)
-        x = np.repeat(p["x0"], counts) + v0 * tau + 0.5 * a0 * tau**2 + j * tau**3 / 6.0
-        v = v0 + a0 * tau + 0.5 * j * tau**2
-        a = a0 + j * tau
+        x = x0 + tau * (v0 + tau * (a2 + tau * j6))
+        v = v0 + tau * (a0 + tau * j2)
+        a = a0 + tau * j
         # Round-off at the end of a braking region can leave -1e-15 m/s.
         np.maximum(v, 0.0, out=v)
         return t, x, v, a
@@ -245,14 +250,27 @@ def _run_lengths(starts: np.ndarray, n: int) -> np.ndarray:
     return counts
 
 
-def _merge_sorted(a: FloatArray, b: FloatArray) -> FloatArray:
-    """``np.sort(np.concatenate((a, b)))`` for sorted ``a`` and ``b`` (``b`` the short one)."""
-    if b.size == 0:
-        return a
-    pos = np.searchsorted(a, b, side="right") + np.arange(b.size)
-    out = np.empty(a.size + b.size)
-    from_a = np.ones(out.size, dtype=bool)
-    from_a[pos] = False
-    out[pos] = b
-    out[from_a] = a
-    return out
+def _merge_unique(grid: FloatArray, extra: FloatArray, *, grid_step: float) -> FloatArray:
+    """Sorted union of a sorted uniform ``grid`` and sorted ``extra`` points, less near-duplicates.
+
+    The same as ``t = np.sort(np.concatenate((grid, extra)))`` followed by dropping
+    every ``t[i]`` within 1e-9 s of ``t[i - 1]``, with the work on the few extra
+    points: grid points are ``grid_step`` apart, so only pairs with an extra
+    point can be that close (the generic form is used for steps that are not).
+    """
+    if extra.size == 0:
+        return grid
+    pos = np.searchsorted(grid, extra, side="right") + np.arange(extra.size)
+    out = np.empty(grid.size + extra.size)
+    from_grid = np.ones(out.size, dtype=bool)
+    from_grid[pos] = False
+    out[pos] = extra
+    out[from_grid] = grid
+    if grid_step <= 1e-6:
+        return out[np.concatenate(([True], np.diff(out) > 1e-9))]
+    prev = pos[pos > 0]
+    after = pos[pos < out.size - 1] + 1
+    drop = np.concatenate(
+        (prev[out[prev] - out[prev - 1] <= 1e-9], after[out[after] - out[after - 1] <= 1e-9])
+    )
+    return np.delete(out, drop) if drop.size else out
