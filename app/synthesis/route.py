@@ -171,53 +171,45 @@ def _run_pieces(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Every run's mode ``v_in → plateau → v_out`` and dwell as pieces, all runs at once.
 
-    Row ``i`` holds run ``i``'s R1–R3 (:func:`~app.synthesis.hill.accel_pieces` of
-    ``plateau − v_in``), cruise, R5–R7 (:func:`~app.synthesis.hill.decel_pieces` of
-    ``plateau − v_out``) and dwell, each by the same arithmetic as those scalar
-    functions and ``pieces_distance_m``; pieces of no duration are dropped
-    (:meth:`Trajectory.extend_arrays`). Returns (duration, start accel, jerk),
-    each of shape (runs, 8).
+    Run ``i`` is pieces ``8i … 8i+7``: R1–R3 (:func:`~app.synthesis.hill.accel_pieces`
+    of ``plateau − v_in``), the cruise, R5–R7 (:func:`~app.synthesis.hill.decel_pieces`
+    of ``plateau − v_out``) and the dwell, by the same arithmetic as those functions;
+    the cruise covers what :func:`~app.synthesis.hill.transition_distance_m` leaves of
+    the length. Pieces of no duration are for :meth:`Trajectory.extend_arrays` to drop.
+    Returns (duration, start acceleration, jerk).
     """
     a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
     dv_full = driver.full_accel_speed_change_mps
     r = length.size
-    dur, acc, jrk = np.zeros((r, 8)), np.zeros((r, 8)), np.zeros((r, 8))
-    with np.errstate(invalid="ignore", divide="ignore"):
-        for dv, up in ((plateau - v_in, True), (plateau - v_out, False)):
-            active = dv > 0.0
-            if math.isinf(jerk):
-                # Trapezoid: one region of constant acceleration (accel_pieces).
-                dur[:, 1 if up else 5] = np.where(active, dv / a, 0.0)
-                acc[:, 1 if up else 5] = a if up else -a
-                continue
-            full = dv >= dv_full
-            reduced = np.where(full | ~active, 0.0, 2.0 * jerk * dv * n / (1.0 + n))
-            peak = np.where(full, a, np.sqrt(reduced))
-            t1 = np.where(active, peak / jerk, 0.0)
-            t2 = np.where(active & full, (dv - dv_full) / a, 0.0)
-            t3 = np.where(active, peak / (n * jerk), 0.0)
-            if up:  # R1–R3
-                dur[:, 0], jrk[:, 0] = t1, jerk
-                dur[:, 1], acc[:, 1] = t2, peak
-                dur[:, 2], acc[:, 2], jrk[:, 2] = t3, peak, -n * jerk
-            else:  # their time mirror: (τ, a0, j) → (τ, −(a0 + j·τ), j), in reverse order
-                dur[:, 4], acc[:, 4], jrk[:, 4] = t3, -(peak + (-n * jerk) * t3), -n * jerk
-                dur[:, 5], acc[:, 5] = t2, -(peak + 0.0 * t2)
-                dur[:, 6], acc[:, 6], jrk[:, 6] = t1, -(0.0 + jerk * t1), jerk
-        # pieces_distance_m of each half, piece by piece.
-        dist = []
-        for cols, v in (((0, 1, 2), v_in), ((4, 5, 6), plateau)):
-            x = np.zeros(r)
-            for c in cols:
-                tau, a0, j = dur[:, c], acc[:, c], jrk[:, c]
-                x = x + (v * tau + 0.5 * a0 * tau * tau + j * tau**3 / 6.0)
-                v = v + (a0 * tau + 0.5 * j * tau * tau)
-            dist.append(x)
-    cruise_m = length - dist[0] - dist[1]
-    cruise = (cruise_m > 0.0) & (plateau > 0.0)
-    dur[:, 3] = np.where(cruise, cruise_m / np.where(cruise, plateau, 1.0), 0.0)
-    dur[:, 7] = dwell
-    return dur, acc, jrk
+    # Both halves at once: the speed-up from v_in, then the slow-down to v_out.
+    v_lo = np.concatenate((v_in, v_out))
+    dv = np.concatenate((plateau, plateau)) - v_lo
+    active = dv > 0.0
+    full = dv >= dv_full
+    with np.errstate(invalid="ignore"):  # the trapezoid's J = ∞ times pieces of no duration
+        peak = np.where(full, a, np.sqrt(np.maximum(2.0 * jerk * dv * n / (1.0 + n), 0.0)))
+        t1 = np.where(active, peak / jerk, 0.0)
+        t2 = np.where(active & full, (dv - dv_full) / a, 0.0)
+        t3 = np.where(active, peak / (n * jerk), 0.0)
+        v1 = v_lo + 0.5 * peak * t1
+        v2 = v1 + peak * t2
+        dist = (
+            v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+            + v2 * t3 + peak * t3 * t3 / 3.0
+        )  # fmt: skip
+        cruise_m = length - dist[:r] - dist[r:]
+        cruise = (cruise_m > 0.0) & (plateau > 0.0)
+        pu, pd = peak[:r], peak[r:]
+        zero = np.zeros(r)
+        t_cruise = np.where(cruise, cruise_m / np.where(cruise, plateau, 1.0), 0.0)
+        dur = np.stack((t1[:r], t2[:r], t3[:r], t_cruise, t3[r:], t2[r:], t1[r:], dwell))
+        # The slow-down is the time mirror of a speed-up: (τ, a0, j) → (τ, −(a0 + j·τ), j).
+        acc = np.stack(
+            (zero, pu, pu, zero, -(pd + (-n * jerk) * t3[r:]), -(pd + 0.0 * t2[r:]),
+             -(0.0 + jerk * t1[r:]), zero)
+        )  # fmt: skip
+    jrk = np.array([jerk, 0.0, -n * jerk, 0.0, -n * jerk, 0.0, jerk, 0.0])
+    return dur.T.ravel(), acc.T.ravel(), np.tile(jrk, r)
 
 
 def _grade_breaks(segments: Sequence[Segment]) -> tuple[np.ndarray, np.ndarray]:
@@ -286,9 +278,7 @@ def synthesize_route(
     v_out = np.concatenate((v_link, [0.0]))
     dwell = np.where(stop, np.array(dwells), 0.0)
     traj = Trajectory()
-    traj.extend_arrays(
-        *(arr.ravel() for arr in _run_pieces(np.array(lengths), v_in, p, v_out, dwell, driver))
-    )
+    traj.extend_arrays(*_run_pieces(np.array(lengths), v_in, p, v_out, dwell, driver))
     dwell_total = float(sum(d for d, s in zip(dwells, stops, strict=True) if s and d > 0))
     stops_n = sum(stops) + (0 if stops[-1] else 1)
     if grade_breaks_m is None or grade_values is None:

@@ -87,19 +87,22 @@ class Trajectory:
         x_end = p["x1"]
         xs = np.asarray(x_m, dtype=np.float64)
         tol = END_TOL_M + 1e-13 * np.abs(xs)
-        idx = np.clip(np.searchsorted(x_end, xs - tol, side="left"), 0, p["dur"].size - 1)
-        x0, v0, a0, j = p["x0"][idx], p["v0"][idx], p["a0"][idx], p["j"][idx]
-        dur = p["dur"][idx]
-        at_end = x_end[idx] <= xs + tol
-        gap = np.maximum(xs - x0, 0.0)
+        idx = np.minimum(np.searchsorted(x_end, xs - tol, side="left"), x_end.size - 1)
+        # Each break's piece, all coefficients in one gather.
+        piece = np.stack((p["x0"], p["v0"], p["a0"], p["j"], p["dur"], x_end, p["t0"]))[:, idx]
+        x0, v0, a0, j, dur, x1, t0 = piece
+        at_end = x1 <= xs + tol
+        gap = xs - x0
         # Constant acceleration (most breaks fall on cruise pieces): the stable root of
         # x0 + v0·τ + a0·τ²/2 = x, which is gap / v0 on a cruise.
         quad = (j == 0.0) & (v0 > 0.0) & ~at_end
-        root = np.sqrt(np.maximum(v0 * v0 + 2.0 * a0 * gap, 0.0))
-        tau = np.where(quad, 2.0 * gap / np.where(quad, v0 + root, 1.0), dur)
-        rest = np.flatnonzero(~quad & ~at_end)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            root = np.sqrt(np.maximum(v0 * v0 + 2.0 * a0 * gap, 0.0))
+            tau = np.where(quad, 2.0 * gap / (v0 + root), dur)
+        rest = np.flatnonzero(~(quad | at_end))
         if rest.size:
-            x0r, v0r, a0r, jr, xr, dr = x0[rest], v0[rest], a0[rest], j[rest], xs[rest], dur[rest]
+            x0r, v0r, a0r, jr, dr, x1r, _ = piece[:, rest]
+            xr = xs[rest]
             c0, a2, j2, j6 = x0r - xr, 0.5 * a0r, 0.5 * jr, jr / 6.0
 
             def miss(tt):  # x(τ) − x, by Horner
@@ -108,13 +111,13 @@ class Trajectory:
             # Newton from the linear guess (distance is monotone and smooth in a piece)
             # until the steps are below 1e-12 s, then bisection for any that did not
             # converge (a start from rest, v ≈ 0).
-            span = np.maximum(x_end[idx][rest] - x0r, 1e-300)
-            tt = np.clip(dr * (xr - x0r) / span, 0.0, dr)
+            tt = dr * (-c0 / np.maximum(x1r - x0r, 1e-300))
             for _ in range(6):
                 v = v0r + tt * (a0r + tt * j2)
-                step = tt - np.clip(tt - miss(tt) / np.maximum(v, 1e-9), 0.0, dr)
-                tt = tt - step
-                if np.max(np.abs(step)) < 1e-12:
+                new = np.clip(tt - miss(tt) / np.maximum(v, 1e-9), 0.0, dr)
+                converged = np.max(np.abs(new - tt)) < 1e-12
+                tt = new
+                if converged:
                     break
             bad = np.abs(miss(tt)) > 1e-9
             if np.any(bad):
@@ -127,7 +130,7 @@ class Trajectory:
                     hi = np.where(below, hi, mid)
                 tt[bad] = hi
             tau[rest] = tt
-        return p["t0"][idx] + np.clip(tau, 0.0, dur)
+        return t0 + np.clip(tau, 0.0, dur)
 
     def sample(
         self,
