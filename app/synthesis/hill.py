@@ -229,17 +229,20 @@ def _two_transition_speed(
     return math.nan
 
 
-def _max_plateau(k: _Kinematics, v_before: float, v_after: float, length_m: float, cap: float):
+def _max_plateau(
+    k: _Kinematics, v_before: float, v_after: float, length_m: float, cap: float
+) -> float:
     """:func:`max_plateau_mps` on a driver's constants."""
+    # Most calls of a plan end here: the limit fits (the same sum as needed(cap)).
+    if _distance(k, v_before, cap) + _distance(k, v_after, cap) <= length_m:
+        return cap
     lo = min(v_before, v_after, cap)
+    if length_m <= 0.0:
+        return lo
 
     def needed(p: float) -> float:
         return _distance(k, v_before, p) + _distance(k, v_after, p)
 
-    if needed(cap) <= length_m:
-        return cap
-    if length_m <= 0.0:
-        return lo
     # needed() is continuous and strictly increasing on [lo, cap]. Up to the higher
     # neighbour (or with both neighbours at one speed) only one transition costs
     # distance, and beyond both neighbours' full-acceleration speeds both are

@@ -202,9 +202,9 @@ def _run_pieces(
         pu, pd = peak[:r], peak[r:]
         zero = np.zeros(r)
         t_cruise = np.where(cruise, cruise_m / np.where(cruise, plateau, 1.0), 0.0)
-        dur = np.stack((t1[:r], t2[:r], t3[:r], t_cruise, t3[r:], t2[r:], t1[r:], dwell))
+        dur = np.array((t1[:r], t2[:r], t3[:r], t_cruise, t3[r:], t2[r:], t1[r:], dwell))
         # The slow-down is the time mirror of a speed-up: (τ, a0, j) → (τ, −(a0 + j·τ), j).
-        acc = np.stack(
+        acc = np.array(
             (zero, pu, pu, zero, -(pd + (-n * jerk) * t3[r:]), -(pd + 0.0 * t2[r:]),
              -(0.0 + jerk * t1[r:]), zero)
         )  # fmt: skip

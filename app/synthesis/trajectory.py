@@ -89,7 +89,7 @@ class Trajectory:
         tol = END_TOL_M + 1e-13 * np.abs(xs)
         idx = np.minimum(np.searchsorted(x_end, xs - tol, side="left"), x_end.size - 1)
         # Each break's piece, all coefficients in one gather.
-        piece = np.stack((p["x0"], p["v0"], p["a0"], p["j"], p["dur"], x_end, p["t0"]))[:, idx]
+        piece = np.array((p["x0"], p["v0"], p["a0"], p["j"], p["dur"], x_end, p["t0"]))[:, idx]
         x0, v0, a0, j, dur, x1, t0 = piece
         at_end = x1 <= xs + tol
         gap = xs - x0
@@ -114,13 +114,13 @@ class Trajectory:
             tt = dr * (-c0 / np.maximum(x1r - x0r, 1e-300))
             for _ in range(6):
                 v = v0r + tt * (a0r + tt * j2)
-                new = np.clip(tt - miss(tt) / np.maximum(v, 1e-9), 0.0, dr)
-                converged = np.max(np.abs(new - tt)) < 1e-12
+                new = np.minimum(np.maximum(tt - miss(tt) / np.maximum(v, 1e-9), 0.0), dr)
+                converged = np.abs(new - tt).max() < 1e-12
                 tt = new
                 if converged:
                     break
             bad = np.abs(miss(tt)) > 1e-9
-            if np.any(bad):
+            if bad.any():
                 lo, hi = np.zeros(int(bad.sum())), dr[bad].copy()
                 sub = (c0[bad], v0r[bad], a2[bad], j6[bad])
                 for _ in range(45):
@@ -130,7 +130,7 @@ class Trajectory:
                     hi = np.where(below, hi, mid)
                 tt[bad] = hi
             tau[rest] = tt
-        return t0 + np.clip(tau, 0.0, dur)
+        return t0 + np.minimum(np.maximum(tau, 0.0), dur)
 
     def sample(
         self,
@@ -179,7 +179,7 @@ class Trajectory:
         # The pieces' polynomial coefficients are repeated over their samples in one go.
         counts = _run_lengths(np.searchsorted(t, p["t0"], side="left"), t.size)
         a0, j = p["a0"], p["j"]
-        coef = np.stack((p["t0"], p["dur"], p["x0"], p["v0"], a0, j, 0.5 * a0, 0.5 * j, j / 6.0))
+        coef = np.array((p["t0"], p["dur"], p["x0"], p["v0"], a0, j, 0.5 * a0, 0.5 * j, j / 6.0))
         t0, dur, x0, v0, a0, j, a2, j2, j6 = np.repeat(coef, counts, axis=1)
         tau = np.minimum(t - t0, dur)
         x = x0 + tau * (v0 + tau * (a2 + tau * j6))
@@ -220,8 +220,8 @@ class Trajectory:
             h_break = np.concatenate(([0.0], np.cumsum(rise[:-1] * np.diff(breaks))))
             if (
                 breaks.size == values.size
-                and np.all(breaks[1:] >= breaks[:-1])
-                and np.all(x[1:] >= x[:-1])
+                and (breaks[1:] >= breaks[:-1]).all()
+                and (x[1:] >= x[:-1]).all()
             ):
                 # The grade piece under each sample, as for the pieces in sample(): the
                 # ~10² breaks searched among the sorted samples rather than the reverse.
@@ -248,7 +248,9 @@ def _run_lengths(starts: np.ndarray, n: int) -> np.ndarray:
     ``starts = searchsorted(samples, edges, "left")`` (edges and samples sorted);
     samples before the first edge go to the first interval.
     """
-    counts = np.diff(starts, append=n)
+    counts = np.empty_like(starts)
+    counts[:-1] = starts[1:] - starts[:-1]
+    counts[-1] = n - starts[-1]
     counts[0] += starts[0]
     return counts
 
