@@ -226,8 +226,8 @@ class Trajectory:
                 # The grade piece under each sample, as for the pieces in sample(): the
                 # ~10² breaks searched among the sorted samples rather than the reverse.
                 counts = _run_lengths(np.searchsorted(x, breaks, side="left"), x.size)
-                g, h_at, rise_at, start_at = (
-                    np.repeat(arr, counts) for arr in (values, h_break, rise, breaks)
+                g, h_at, rise_at, start_at = np.repeat(
+                    np.array((values, h_break, rise, breaks)), counts, axis=1
                 )
             else:
                 gi = np.clip(np.searchsorted(breaks, x, side="right") - 1, 0, len(values) - 1)
