@@ -8,7 +8,8 @@ Two cases:
 * the router's case: ~200 seeded shortest paths of 30–150 edges on the
   Andorra graph, planned with :func:`app.routing.plan.path_plan` (signals red)
   and synthesized as ``POST /route`` does (2.5 m/s², 0.1 s, grade breaks
-  sampled): the median and p95 per call, each plan timed as the best of 3.
+  sampled): the median and p95 per call, each plan timed as the best of 3,
+  printed with the figures measured before the fast path (docs/synthesis.md).
 """
 
 from __future__ import annotations
@@ -134,6 +135,15 @@ def _andorra_case(driver: DriverModel, repeats: int = 3) -> None:
         f"p95 {np.percentile(ms, 95):.2f} ms, max {ms.max():.2f} ms "
         f"(best of {repeats} per plan)"
     )
+    print(BEFORE_FAST_PATH)
+
+
+BEFORE_FAST_PATH = (
+    "before the fast path (16cabc6, same case, same machine, alternating runs): "
+    "median 1.4-2.0 ms, p95 3.0-4.4 ms; interleaved in one process, "
+    "old / new per plan: 1.6x at the median, p95 3.0-3.4 -> 1.5-1.7 ms"
+)
+"""Recorded in docs/synthesis.md (Throughput); the old code is no longer in the tree."""
 
 
 def main() -> None:
