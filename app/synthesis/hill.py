@@ -100,8 +100,10 @@ class DriverModel:
 class _Kinematics:
     """A driver's constants for the closed forms below, computed once per driver.
 
-    Each is the very expression :func:`accel_pieces` evaluates, so the closed forms
-    give the same floats as integrating the pieces.
+    Those :func:`_distance` uses are the very expressions :func:`accel_pieces`
+    evaluates, so it gives the same floats as :func:`transition_distance_m` always
+    did; the others serve the plateau solves (for the trapezoid, J = ∞, only the
+    full-regime ones are meaningful, and only they are used).
     """
 
     __slots__ = (
