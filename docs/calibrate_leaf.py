@@ -7,22 +7,27 @@ Run: ``.venv/bin/python docs/calibrate_leaf.py > docs/calibrate_leaf.txt``
    the constrained 1.5 and 3.5 m/s² modes (d = 398.66 m, T = 35.49 s) must give
    110.4 and 93.4 kJ, two linear equations for A (→ rolling c0) and C (→ Cd).
 2. Powertrain (thesis §2.7, Appendix A): the motor loss coefficients kc, ki,
-   kw, C, the regeneration power cap and the regeneration minimum speed are
+   kw, C, the regeneration power cap, the regeneration minimum speed and the
+   battery resistance constant κ (R = κ·V²/E, bounded to 0.03–0.3 Ω) are
    fitted (least squares in percentage points, all six targets weighted
    equally, within physically plausible bounds) so that, over the thesis's
    24-mode matrix (1.5/2.5/3.5 m/s² × 40–110 km/h, 5 s cruise, all modes), the
    acceleration efficiency spans 84.0–90.1 %, the deceleration efficiency
    71.4–84.3 %, and the steady cruise efficiency is 31.3 % at 10 km/h and
-   85.7 % at 120 km/h. The objective is not smooth (min/max over modes, the
-   minimum speed acts per time step), so a seeded differential evolution is
+   85.7 % at 120 km/h, all read on the *internal* battery basis
+   (``app.energy.analysis.THESIS_BASIS``: wheel vs battery internal energy, the
+   I²R loss included; the module docstring gives the evidence). For
+   comparison the same fit is repeated on the *terminal* basis, where κ does
+   not enter. The objective is not smooth (min/max over modes, the minimum
+   speed acts per time step), so a seeded differential evolution is
    followed by a Nelder-Mead polish. Held fixed: the final-drive fraction at the
    thesis's 0.012 (Eq. 2-7; its loss f·T_max·ω is, like ki·ω, proportional to
-   speed and independent of torque, so the two cannot be told apart), the
-   battery κ (terminal efficiencies do not depend on it, checked below) and the
-   300 W accessory (degenerate with C, checked below).
+   speed and independent of torque, so the two can hardly be told apart) and
+   the 300 W accessory (degenerate with C, checked below).
 3. Diagnostics: why the spans do not close (the structure's best accel span with
    the cruise endpoints held; what a power-proportional loss would need).
-4. The linear η_cruise(v) is then fitted to the calibrated model over 10–120 km/h.
+4. The linear η_cruise(v) is then fitted to the calibrated model's cruise
+   efficiency over 10–120 km/h, on the same (internal) basis.
 5. The 505 study (docs/energy.md table) with the calibrated vehicle.
 """
 
@@ -44,6 +49,7 @@ from app.energy.analysis import (
     KPH,
     MATRIX_ACCELS_MPS2,
     MATRIX_SPEEDS_KPH,
+    THESIS_BASIS,
     cruise_efficiency,
     fit_cruise_line,
     matrix_mode,
@@ -115,9 +121,11 @@ FREE = {
     "regen_min_speed_mps": (0.5, 4.5, 1.0),
     # mechanical regeneration power cap, at most the motor's 80 kW
     "regen_max_power_w": (20e3, 80e3, 1e4),
+    # battery R = κ·V²/E: 0.03–0.3 Ω for the 24 kWh, 364.8 V pack (V²/E = 5.545 Ω/h)
+    "kappa_h": (0.03 / 5.5449, 0.3 / 5.5449, 0.01),
 }
-SCALE = np.array([v[2] for v in FREE.values()])
-BOUNDS = [(lo / sc, hi / sc) for lo, hi, sc in FREE.values()]
+TERMINAL_FREE = [k for k in FREE if k != "kappa_h"]
+"""On the terminal basis κ does not enter the six numbers, so it is not fitted there."""
 
 
 def with_params(data: dict, p: dict) -> dict:
@@ -140,16 +148,12 @@ def with_params(data: dict, p: dict) -> dict:
     return d
 
 
-def from_z(z: np.ndarray) -> dict:
-    return dict(zip(FREE, np.asarray(z) * SCALE, strict=True))
-
-
-def metrics(data: dict, modes) -> dict:
+def metrics(data: dict, modes, basis: str = THESIS_BASIS) -> dict:
     veh = vehicle_from_dict("leaf-2013", data)
-    mm = mode_matrix(veh, modes)
+    mm = mode_matrix(veh, modes, basis=basis)
     acc = np.array([e.accel for e in mm])
     dec = np.array([e.decel for e in mm])
-    cr = cruise_efficiency(veh, np.array([10.0, 120.0]) * KPH)
+    cr = cruise_efficiency(veh, np.array([10.0, 120.0]) * KPH, basis=basis)
     return {
         "accel_min": acc.min(),
         "accel_max": acc.max(),
@@ -166,19 +170,26 @@ def points(m: dict) -> np.ndarray:
     return np.array([(m[k] - t) * 100 for k, t in TARGETS.items()])
 
 
-def fit_powertrain(data: dict, modes) -> dict:
+def fit_powertrain(data: dict, modes, basis: str, free: list[str]) -> dict:
+    """Least squares (points) of the six targets on ``basis`` over the constants ``free``."""
+    scale = np.array([FREE[k][2] for k in free])
+    bounds = [(FREE[k][0] / FREE[k][2], FREE[k][1] / FREE[k][2]) for k in free]
+
+    def from_z(z):
+        return dict(zip(free, np.asarray(z) * scale, strict=True))
+
     def cost(z):
-        return float(np.sum(points(metrics(with_params(data, from_z(z)), modes)) ** 2))
+        return float(np.sum(points(metrics(with_params(data, from_z(z)), modes, basis)) ** 2))
 
     de = differential_evolution(
-        cost, BOUNDS, seed=2, popsize=10, maxiter=60, tol=1e-8, polish=False
+        cost, bounds, seed=2, popsize=15, maxiter=150, tol=1e-10, polish=False
     )
     nm = minimize(
         cost,
         de.x,
         method="Nelder-Mead",
-        bounds=BOUNDS,
-        options={"xatol": 1e-5, "fatol": 1e-4, "maxfev": 1500},
+        bounds=bounds,
+        options={"xatol": 1e-6, "fatol": 1e-6, "maxfev": 3000, "adaptive": True},
     )
     best = nm.x if nm.fun < de.fun else de.x
     return from_z(best)
@@ -224,28 +235,33 @@ def fmt4(v: np.ndarray) -> str:
 
 def diagnostics(data: dict, modes, base: dict) -> None:
     print("\n## 3. Diagnostics")
-    # (a) the battery constant does not enter terminal efficiencies
-    m3 = metrics(
-        with_params(data, {"kappa_h": 3 * data["battery"]["resistance_kappa_h"]["value"]}), modes
-    )
-    dk = np.abs(points(m3) - points(base)).max()
-    print(f"  (a) battery kappa x3: the six efficiencies change by at most {dk:.4f} points")
-    # (b) accessory counted in the terminal energy (thesis Eq. 2-13) with C lowered by it
+    # (a) the battery constant: no effect on the terminal basis, the lever on the internal one
+    kappa3 = {"kappa_h": 3 * data["battery"]["resistance_kappa_h"]["value"]}
+    for basis in ("terminal", "internal"):
+        ref = base if basis == THESIS_BASIS else metrics(data, modes, basis)
+        m3 = metrics(with_params(data, kappa3), modes, basis)
+        dk = points(m3) - points(ref)
+        print(
+            f"  (a) battery kappa x3, {basis} basis: the six change by"
+            f" {' '.join(f'{x:+.2f}' for x in dk)} points"
+        )
+    # (b) accessory counted in the battery energy (thesis Eq. 2-13) with C lowered by it
     acc_w = data["accessory_w"]["value"]
     veh_b = vehicle_from_dict(
         "leaf-2013", with_params(data, {"const": data["motor"]["losses"]["const"]["value"] - acc_w})
     )
+    column = f"{THESIS_BASIS}_w"
     res = []
     for prof in modes:
         r = evaluate(prof, veh_b)
         st = vehicle_state(r.steps.a_mps2, veh_b.predictive.accel_deadband_mps2)
         dt = r.steps.dt_s
-        w, t = r.trace.wheel_w * dt, r.trace.terminal_w * dt
+        w, t = r.trace.wheel_w * dt, getattr(r.trace, column) * dt
         res.append((w[st == 1].sum() / t[st == 1].sum(), t[st == -1].sum() / w[st == -1].sum()))
     res = np.array(res)
     v = np.array([10.0, 120.0]) * KPH
     f = tractive_forces(v, np.zeros_like(v), np.zeros_like(v), veh_b.glider).total_n
-    cr = f * v / run_powertrain(v, f, veh_b).terminal_w
+    cr = f * v / getattr(run_powertrain(v, f, veh_b), column)
     mb = dict(
         zip(
             TARGETS,
@@ -255,7 +271,7 @@ def diagnostics(data: dict, modes, base: dict) -> None:
     )
     db = np.abs(points(mb) - points(base)).max()
     print(
-        f"  (b) accessory counted in the terminal energy and C lowered by {acc_w:.0f} W:"
+        f"  (b) accessory counted in the {THESIS_BASIS} energy and C lowered by {acc_w:.0f} W:"
         f" the six change by at most {db:.2f} points (degenerate: C = motor constant +"
         " the accessory if the thesis counted it)"
     )
@@ -271,7 +287,8 @@ def diagnostics(data: dict, modes, base: dict) -> None:
     z0 = np.array([1.0, 1.0, 1.0, 0.6])
     _, vc = fit_accel_cruise(build_c, z0, lo_c, hi_c, modes, weights=(1, 1, 10, 10))
     print(
-        "  (c) thesis loss model (Eq. 2-7 torque-fraction final drive, Eq. 2-11 motor), cruise"
+        "  (c) terminal basis, thesis loss model (Eq. 2-7 torque-fraction final drive, Eq. 2-11"
+        " motor), cruise"
         f" endpoints held: {fmt4(vc)}; the accel span cannot be narrower than"
         f" {(vc[1] - vc[0]) * 100:.1f} points (thesis 6.1)"
     )
@@ -293,7 +310,7 @@ def diagnostics(data: dict, modes, base: dict) -> None:
         modes,
     )
     print(
-        "  (d) a power-proportional loss instead: constant-efficiency final drive"
+        "  (d) terminal basis, a power-proportional loss instead: constant-efficiency final drive"
         f" eta_fd = {zd[0]:.3f} (kc {zd[1] * 0.1:.4f}, ki {zd[2]:.3f}, kw {zd[3] * 1e-7:.3g},"
         f" C {zd[4] * 1000:.0f} W) gives {fmt4(vd)}"
     )
@@ -313,7 +330,7 @@ def diagnostics(data: dict, modes, base: dict) -> None:
     )
     r_e = build_e(ze).battery.resistance_ohm
     print(
-        "  (e) efficiencies against the *internal* battery energy (battery I²R loss included),"
+        "  (e) internal basis (battery I²R loss included), these four targets only,"
         f" kappa free: R = {r_e:.3f} ohm (kappa {ze[4] * 0.01:.4f} h) gives {fmt4(ve)}"
     )
 
@@ -348,8 +365,8 @@ def study_505(veh) -> None:
     )
     cyc = evaluate(load_cycle("udds505"), veh)
     print(
-        "  trace                 net wheel  propel  terminal  predictive+acc  pred vs full  "
-        "pred+acc, thesis line"
+        "  trace                 net wheel  propel  terminal  internal  predictive+acc"
+        "  pred vs internal  pred vs terminal  pred+acc, thesis line (vs internal)"
     )
     for name, prof in (
         ("cycle", load_cycle("udds505")),
@@ -360,10 +377,12 @@ def study_505(veh) -> None:
         rt = evaluate(prof, veh, coeffs=thesis_line)
         print(
             f"  {name:21s} {r.tractive.net_j / 1e3:8.0f}  {r.tractive.propel_j / 1e3:6.0f}"
-            f"  {r.terminal_j / 1e3:8.0f}  {r.predicted_total_j / 1e3:14.0f}"
-            f"  {100 * (r.predicted_total_j / r.terminal_j - 1):+10.1f} %"
+            f"  {r.terminal_j / 1e3:8.0f}  {r.internal_j / 1e3:8.0f}"
+            f"  {r.predicted_total_j / 1e3:14.0f}"
+            f"  {100 * (r.predicted_total_j / r.internal_j - 1):+14.1f} %"
+            f"  {100 * (r.predicted_total_j / r.terminal_j - 1):+14.1f} %"
             f"  {rt.predicted_total_j / 1e3:8.0f}"
-            f" ({100 * (rt.predicted_total_j / r.terminal_j - 1):+.1f} %)"
+            f" ({100 * (rt.predicted_total_j / r.internal_j - 1):+.1f} %)"
             f"   terminal vs cycle {100 * (r.terminal_j / cyc.terminal_j - 1):+.1f} %"
         )
     print(f"  accessory {cyc.accessory_j / 1e3:.0f} kJ in each")
@@ -381,34 +400,55 @@ def main() -> None:
     modes = [matrix_mode(a, s) for a in MATRIX_ACCELS_MPS2 for s in MATRIX_SPEEDS_KPH]
     data["final_drive"]["loss"]["fraction"]["value"] = FD_FRACTION
     data["battery"]["max_charge_w"]["value"] = MAX_CHARGE_W
-    fitted = fit_powertrain(data, modes)
+    # the same fit on the terminal basis, for comparison (kappa does not enter there)
+    fit_t = fit_powertrain(data, modes, "terminal", TERMINAL_FREE)
+    m_t = metrics(with_params(data, fit_t), modes, "terminal")
+    fitted = fit_powertrain(data, modes, THESIS_BASIS, list(FREE))
     data = with_params(data, fitted)
     m = metrics(data, modes)
+    r_ohm = vehicle_from_dict("leaf-2013", data).battery.resistance_ohm
     print("\n## 2. Powertrain constants (fit to the thesis's six efficiency numbers, all 24 modes)")
     print(
-        f"  fixed: fd_fraction = {FD_FRACTION} (thesis Eq. 2-7), battery max_charge_w ="
-        f" {MAX_CHARGE_W:.0f}, kappa = {data['battery']['resistance_kappa_h']['value']} h,"
-        f" accessory {data['accessory_w']['value']:.0f} W"
+        f"  basis: {THESIS_BASIS} (wheel vs battery internal energy, I2R loss included);"
+        f" fixed: fd_fraction = {FD_FRACTION} (thesis Eq. 2-7), battery max_charge_w ="
+        f" {MAX_CHARGE_W:.0f}, accessory {data['accessory_w']['value']:.0f} W"
     )
+    print("  constant               internal fit   terminal fit   bounds")
     for k, v in fitted.items():
         lo, hi, _ = FREE[k]
-        print(f"  {k:20s} = {v:.6g}   (bounds {lo:g} .. {hi:g})")
-    print("\n  target          thesis   model   model - thesis")
+        vt = f"{fit_t[k]:.6g}" if k in fit_t else "(no effect)"
+        print(f"  {k:20s}   {v:12.6g}   {vt:>12s}   {lo:g} .. {hi:g}")
+    print(f"  battery R = kappa V^2/E = {r_ohm:.4f} ohm (internal fit)")
+    print(
+        "\n  target          thesis   internal fit (model - thesis)   terminal fit (model - thesis)"
+    )
     for k, t in TARGETS.items():
-        print(f"  {k:14s}  {t * 100:6.1f} % {m[k] * 100:6.1f} %   {(m[k] - t) * 100:+5.2f}")
+        print(
+            f"  {k:14s}  {t * 100:6.1f} %   {m[k] * 100:6.1f} % ({(m[k] - t) * 100:+5.2f})"
+            f"               {m_t[k] * 100:6.1f} % ({(m_t[k] - t) * 100:+5.2f})"
+        )
+    for name, mm_ in (("internal", m), ("terminal", m_t)):
+        pt = points(mm_)
+        print(
+            f"  {name} fit: sum of squares {np.sum(pt**2):.2f} point2,"
+            f" worst |model - thesis| {np.abs(pt).max():.2f} points"
+        )
     print_matrix(m["_matrix"])
     diagnostics(data, modes, m)
 
     veh = vehicle_from_dict("leaf-2013", data)
-    b0, b1, res = fit_cruise_line(veh)
-    print("\n## 4. Linear cruise efficiency fitted to the model (10-120 km/h, 5 km/h steps)")
+    b0, b1, res = fit_cruise_line(veh, basis=THESIS_BASIS)
+    print(
+        f"\n## 4. Linear cruise efficiency fitted to the model ({THESIS_BASIS} basis,"
+        " 10-120 km/h, 5 km/h steps)"
+    )
     print(f"  eta_cruise(v) = {b0:.5f} + {b1:.6f} * v[m/s]   ({b1 / 3.6:.6f} per km/h)")
     print(
         f"  residuals: max |r| = {np.abs(res).max() * 100:.2f} points,"
         f" rms {np.sqrt(np.mean(res**2)) * 100:.2f}"
     )
     speeds = np.arange(10, 121, 10.0)
-    eff = cruise_efficiency(veh, speeds * KPH)
+    eff = cruise_efficiency(veh, speeds * KPH, basis=THESIS_BASIS)
     print("  km/h  model  thesis-line  fitted-line")
     for s, e in zip(speeds, eff, strict=True):
         thesis = 0.313 + (0.857 - 0.313) * (s - 10) / 110
@@ -420,7 +460,7 @@ def main() -> None:
     pr["eta_cruise_intercept"]["value"] = round(float(b0), 5)
     pr["eta_cruise_slope_per_mps"]["value"] = round(float(b1), 6)
     mm = mode_matrix(vehicle_from_dict("leaf-2013", data), modes)
-    own = [state_efficiencies(e.result, veh) for e in mm]
+    own = [state_efficiencies(e.result, veh, basis=THESIS_BASIS) for e in mm]
     print(
         "  full model's own accel / decel efficiency over the matrix (feasible modes, mean):"
         f" {np.mean([o[0] for o in own]):.3f} / "
@@ -443,6 +483,7 @@ def main() -> None:
                 "regen_max_power_w": round(data["regen"]["max_power_w"]["value"], -1),
                 "regen_min_speed_mps": round(data["regen"]["min_speed_mps"]["value"], 3),
                 "max_charge_w": MAX_CHARGE_W,
+                "kappa_h": float(f"{data['battery']['resistance_kappa_h']['value']:.4g}"),
                 "eta_cruise_intercept_fit": round(float(b0), 5),
                 "eta_cruise_slope_per_mps_fit": round(float(b1), 6),
             },
