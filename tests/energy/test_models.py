@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from app.energy import evaluate, load_cycle, load_vehicle, predictive_power_w, tractive_power_w
-from app.energy.analysis import cruise_efficiency, mode_matrix
+from app.energy.analysis import (
+    THESIS_BASIS,
+    accessory_battery_w,
+    cruise_efficiency,
+    mode_matrix,
+    state_efficiencies,
+)
 from app.energy.study505 import synthesize_505
 from app.energy.vehicle import G_MPS2
 from app.profile import SpeedProfile
@@ -110,16 +116,17 @@ def test_terminal_exceeds_tractive_while_propelling():
 
 
 def test_battery_current_by_hand():
-    """Leaf pack R = 0.0181·364.8²/24000 = 0.10036 Ω (Eq. 2-14); I = (V − √(V² − 4RP))/2R."""
+    """Leaf pack R = 0.01292·364.8²/24000 = 0.07164 Ω (Eq. 2-14, κ fitted by
+    docs/calibrate_leaf.py); I = (V − √(V² − 4RP))/2R."""
     v = np.array([20.0])
     from app.energy.powertrain import run_powertrain
 
     tr = run_powertrain(v, np.array([2000.0]), LEAF)
     p = tr.terminal_w[0]
-    r, volt = 0.0181 * 364.8**2 / 24000, 364.8
+    r, volt = 0.01292 * 364.8**2 / 24000, 364.8
     i = (volt - np.sqrt(volt**2 - 4 * r * p)) / (2 * r)
     assert tr.internal_w[0] == pytest.approx(volt * i)
-    assert LEAF.battery.resistance_ohm == pytest.approx(0.10036, abs=1e-5)
+    assert LEAF.battery.resistance_ohm == pytest.approx(0.07164, abs=1e-5)
 
 
 def test_trace_beyond_motor_power_is_flagged_not_clipped():
@@ -135,6 +142,8 @@ def test_trace_beyond_motor_power_is_flagged_not_clipped():
 # Thesis §2.7 (p. 42, "The efficiency plots broken down by mode components in Appendix A"):
 # acceleration 84.0–90.1 %, deceleration 71.4–84.3 % over the 24-mode matrix
 # (1.5/2.5/3.5 m/s² × 40–110 km/h, 5 s cruise), cruise 31.3 % at 10 km/h and 85.7 % at 120 km/h.
+# Read on the internal-battery basis (wheel vs battery internal energy, Eq. 2-18), the basis
+# app/energy/analysis.py documents as THESIS_BASIS.
 THESIS_EFFICIENCY = {
     "accel_min": 0.840,
     "accel_max": 0.901,
@@ -145,11 +154,11 @@ THESIS_EFFICIENCY = {
 }
 
 
-def leaf_efficiencies(vehicle=LEAF) -> dict:
-    mm = mode_matrix(vehicle)  # all 24 modes, also those beyond the motor envelope
+def leaf_efficiencies(vehicle=LEAF, basis=THESIS_BASIS) -> dict:
+    mm = mode_matrix(vehicle, basis=basis)  # all 24 modes, also those beyond the motor envelope
     acc = [e.accel for e in mm]
     dec = [e.decel for e in mm]
-    cr = cruise_efficiency(vehicle, np.array([10.0, 120.0]) / 3.6)
+    cr = cruise_efficiency(vehicle, np.array([10.0, 120.0]) / 3.6, basis=basis)
     return dict(
         zip(
             THESIS_EFFICIENCY,
@@ -159,15 +168,16 @@ def leaf_efficiencies(vehicle=LEAF) -> dict:
     )
 
 
-# Largest |model − thesis| in points the calibration reaches (docs/calibrate_leaf.txt §2); the
-# accel span and the deceleration maximum cannot close with the thesis's loss model (§3c).
+# Largest |model − thesis| in points the calibration reaches on the internal basis
+# (docs/calibrate_leaf.txt §2: −0.26, −0.52, −0.12, +2.01, −0.06, −0.88), rounded up to the next
+# 0.1 point. The deceleration maximum and the 120 km/h cruise do not close (docs/energy.md).
 CALIBRATION_TOLERANCE_PT = {
-    "accel_min": 1.5,
-    "accel_max": 1.5,
-    "decel_min": 1.2,
-    "decel_max": 2.6,
-    "cruise_10kph": 0.5,
-    "cruise_120kph": 1.0,
+    "accel_min": 0.3,
+    "accel_max": 0.6,
+    "decel_min": 0.2,
+    "decel_max": 2.1,
+    "cruise_10kph": 0.1,
+    "cruise_120kph": 0.9,
 }
 
 
@@ -180,8 +190,9 @@ def test_leaf_efficiencies_against_thesis(key):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="the thesis's Eq. 2-7/2-11 loss model with its cruise endpoints cannot narrow the "
-    "accel span below 8.6 points (thesis 6.1); docs/energy.md, docs/calibrate_leaf.txt §3",
+    reason="on the internal basis the fit leaves the deceleration maximum +2.0 points, the "
+    "120 km/h cruise -0.9 and the accel maximum -0.5 from the thesis; docs/energy.md, "
+    "docs/calibrate_leaf.txt §2",
 )
 def test_leaf_efficiencies_all_within_half_a_point():
     """The issue's aim: every one of the six within 0.5 point of the thesis (not reached)."""
@@ -190,9 +201,10 @@ def test_leaf_efficiencies_all_within_half_a_point():
     assert worst <= 0.5
 
 
-def test_terminal_efficiencies_do_not_depend_on_battery_resistance():
-    """The thesis's efficiencies are wheels vs battery *terminals* (§2.7, Fig. 2.13); the
-    internal resistance (Eq. 2-14…2-18) acts behind the terminals, so κ cannot be fitted to them."""
+def test_battery_resistance_enters_the_internal_basis_only():
+    """κ (thesis Eq. 2-14) is identifiable from the six numbers only on the internal basis: on
+    the terminal basis (wheels vs terminals, Fig. 2.13 read literally) it changes none of them,
+    on the internal one (Eq. 2-18, I²R loss included) a stiffer pack lowers every efficiency."""
     import copy
 
     from app.energy import vehicle_from_dict
@@ -201,12 +213,42 @@ def test_terminal_efficiencies_do_not_depend_on_battery_resistance():
     data["battery"]["resistance_kappa_h"]["value"] *= 3
     stiff = vehicle_from_dict("leaf-2013", data)
     assert stiff.battery.resistance_ohm == pytest.approx(3 * LEAF.battery.resistance_ohm)
+    base_t = leaf_efficiencies(basis="terminal")
+    for key, value in leaf_efficiencies(stiff, basis="terminal").items():
+        assert value == pytest.approx(base_t[key], abs=1e-9), key
+    base_i = leaf_efficiencies()
     for key, value in leaf_efficiencies(stiff).items():
-        assert value == pytest.approx(leaf_efficiencies()[key], abs=1e-9), key
+        if key != "cruise_10kph":  # 10 km/h draws ~1 kW: its I²R loss is tiny either way
+            assert value < base_i[key] - 0.005, key
     prof = synthesize_mode(800.0, 100 / 3.6, DriverModel(2.5), dt_s=0.1)
     base, hi = evaluate(prof, LEAF), evaluate(prof, stiff)
     assert hi.terminal_j == pytest.approx(base.terminal_j, rel=1e-12)
     assert hi.internal_j > base.internal_j * 1.005  # while the battery's own loss does grow
+
+
+def test_internal_basis_by_hand():
+    """Internal-basis efficiency = wheel / (V·I − the accessory's own V·I), I from Eq. 2-17."""
+    bat = LEAF.battery
+    r, volt = bat.resistance_ohm, bat.voltage_v
+
+    def internal_w(p):
+        return volt * (volt - np.sqrt(volt * volt - 4 * r * p)) / (2 * r)
+
+    assert accessory_battery_w(LEAF, "internal") == pytest.approx(internal_w(LEAF.accessory_w))
+    assert accessory_battery_w(LEAF, "terminal") == LEAF.accessory_w
+    prof = synthesize_mode(600.0, 70 / 3.6, DriverModel(2.5), dt_s=0.1)
+    res = evaluate(prof, LEAF)
+    acc_t, dec_t = state_efficiencies(res, LEAF, basis="terminal")
+    acc_i, dec_i = state_efficiencies(res, LEAF, basis="internal")
+    st = res.steps.a_mps2 > LEAF.predictive.accel_deadband_mps2
+    wheel = res.trace.wheel_w[st] @ res.steps.dt_s[st]
+    dt = res.steps.dt_s[st]
+    batt = (internal_w(res.trace.terminal_w[st]) - internal_w(LEAF.accessory_w)) @ dt
+    assert acc_i == pytest.approx(wheel / batt, rel=1e-9)
+    # the battery loss sits on the propulsion side's input and the regeneration side's output
+    assert acc_i < acc_t and dec_i < dec_t
+    with pytest.raises(ValueError):
+        accessory_battery_w(LEAF, "wheel")
 
 
 def test_leaf_file_matches_calibration_output():
@@ -230,6 +272,7 @@ def test_leaf_file_matches_calibration_output():
         "regen_max_power_w": d["regen"]["max_power_w"],
         "regen_min_speed_mps": d["regen"]["min_speed_mps"],
         "max_charge_w": d["battery"]["max_charge_w"],
+        "kappa_h": d["battery"]["resistance_kappa_h"],
         "eta_cruise_intercept_fit": d["predictive"]["eta_cruise_intercept"],
         "eta_cruise_slope_per_mps_fit": d["predictive"]["eta_cruise_slope_per_mps"],
     }

@@ -23,25 +23,25 @@ motor:
   max_power_w: {value: 80000.0, unit: W, source: "Nissan EM57 motor, 2013 Leaf specification"}
   losses:
     form: coefficients
-    kc: {value: 0.12587, unit: W/(N m)2, source: "fitted by docs/calibrate_leaf.py to the thesis's six efficiency numbers (copper loss, thesis Eq. 2-11); plausible range 0.02-0.3 (1.6-24 kW at 280 N m)"}
-    ki: {value: 0.69985, unit: W s, source: "fitted by docs/calibrate_leaf.py (hysteresis/iron loss, thesis Eq. 2-11); plausible range 0.05-5 (0.05-5 kW at 10 000 rpm)"}
-    kw: {value: 1.0291e-8, unit: W s3, source: "fitted by docs/calibrate_leaf.py (windage loss, thesis Eq. 2-11); plausible range 0-1e-6 (0-1.1 kW at 10 000 rpm); poorly identified, ~11 W at 10 000 rpm"}
-    const: {value: 595.12, unit: W, source: "fitted by docs/calibrate_leaf.py (constant inverter/motor loss, thesis Eq. 2-11), set by the 31.3 % cruise at 10 km/h; plausible range 100-1500 W. Degenerate with the accessory: if the thesis counted its accessory in the terminal energy (Eq. 2-13), its own C would be this minus the accessory (~295 W)"}
+    kc: {value: 0.09781, unit: W/(N m)2, source: "fitted by docs/calibrate_leaf.py to the thesis's six efficiency numbers on the internal-battery basis (app/energy/analysis.py THESIS_BASIS) (copper loss, thesis Eq. 2-11); plausible range 0.02-0.3 (1.6-24 kW at 280 N m)"}
+    ki: {value: 0.25253, unit: W s, source: "fitted by docs/calibrate_leaf.py (hysteresis/iron loss, thesis Eq. 2-11); plausible range 0.05-5 (0.05-5 kW at 10 000 rpm); with the fixed final-drive fraction 0.012 the speed-proportional loss is 0.25 + 3.36 W s"}
+    kw: {value: 5.8487e-17, unit: W s3, source: "fitted by docs/calibrate_leaf.py (windage loss, thesis Eq. 2-11); plausible range 0-1e-6 (0-1.1 kW at 10 000 rpm); at its lower bound (zero): the 120 km/h cruise wants no cubic loss"}
+    const: {value: 642.79, unit: W, source: "fitted by docs/calibrate_leaf.py (constant inverter/motor loss, thesis Eq. 2-11), set by the 31.3 % cruise at 10 km/h; plausible range 100-1500 W. Degenerate with the accessory: if the thesis counted its accessory in the battery energy (Eq. 2-13), its own C would be this minus the accessory (~343 W)"}
 battery:
   form: resistance
   capacity_wh: {value: 24000.0, unit: Wh, source: "Nissan 2013 Leaf specification, 24 kWh pack"}
   voltage_v: {value: 364.8, unit: V, source: "96 series cells × 3.8 V nominal (Nissan: 192 cells, 96s2p)"}
-  resistance_kappa_h: {value: 0.0181, unit: h, source: "chosen for R = 0.1 Ω (order of published 2013 Leaf pack DC resistance, plausible 0.05-0.3 Ω); not fitted: the thesis's efficiencies are at the terminals (§2.7, Fig. 2.13), which the internal resistance does not change (docs/calibrate_leaf.txt §3a)"}
+  resistance_kappa_h: {value: 0.01292, unit: h, source: "fitted by docs/calibrate_leaf.py with the motor constants (thesis Eq. 2-14, R = kappa V^2/E), bounded to R = 0.03-0.3 Ohm; gives R = 0.0716 Ohm (published 2013 Leaf pack DC resistance is of order 0.05-0.1 Ohm). Identifiable only on the internal basis, where the I2R loss is part of the efficiency (docs/calibrate_leaf.txt section 3a)"}
   max_discharge_w: {value: 90000.0, unit: W, source: "Leaf pack peak discharge ~90 kW (public data)"}
   max_charge_w: {value: 80000.0, unit: W, source: "assumed: set to the motor's 80 kW so that the fitted regen.max_power_w binds first (the thesis limits regeneration by the motor's torque, power and a minimum speed, §2.4; no battery charge limit is given); a 50 kW limit made the 3.5 m/s² high-speed modes recover 64 %, below the thesis's 71.4 % minimum"}
   soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
 accessory_w: {value: 300.0, unit: W, source: "assumed constant accessory load (lights, electronics, no HVAC), order of ANL D3 2013 Leaf auxiliary power"}
 regen:
-  min_speed_mps: {value: 3.332, unit: m/s, source: "fitted by docs/calibrate_leaf.py (12 km/h; friction brakes below it); plausible range 0.5-4.5 m/s (2-16 km/h). It sets the low-speed end of the thesis's 71.4-84.3 % deceleration span"}
-  max_power_w: {value: 61250.0, unit: W, source: "fitted by docs/calibrate_leaf.py (mechanical regeneration cap); plausible range 20-80 kW (at most the motor's 80 kW). It sets the deceleration efficiency of the 2.5/3.5 m/s² high-speed modes"}
+  min_speed_mps: {value: 3.327, unit: m/s, source: "fitted by docs/calibrate_leaf.py (12 km/h; friction brakes below it); plausible range 0.5-4.5 m/s (2-16 km/h). It sets the low-speed end of the thesis's 71.4-84.3 % deceleration span"}
+  max_power_w: {value: 64680.0, unit: W, source: "fitted by docs/calibrate_leaf.py (mechanical regeneration cap); plausible range 20-80 kW (at most the motor's 80 kW). It sets the deceleration efficiency of the 2.5/3.5 m/s² high-speed modes"}
 predictive:
   eta_accel: {value: 0.86, unit: "1", source: "thesis §2.7: acceleration efficiency"}
   eta_decel: {value: 0.74, unit: "1", source: "thesis §2.7: deceleration (regeneration) efficiency"}
-  eta_cruise_intercept: {value: 0.36738, unit: "1", source: "least-squares line to this file's full-model cruise efficiency, 10-120 km/h (docs/calibrate_leaf.txt §4); the thesis's endpoint line would be 0.26355"}
-  eta_cruise_slope_per_mps: {value: 0.01618, unit: s/m, source: "as eta_cruise_intercept (0.004494 per km/h); the thesis's endpoint line 31.3 % at 10 km/h to 85.7 % at 120 km/h has 0.017804 s/m"}
+  eta_cruise_intercept: {value: 0.37488, unit: "1", source: "least-squares line to this file's full-model cruise efficiency on the internal basis, 10-120 km/h (docs/calibrate_leaf.txt section 4); the thesis's endpoint line would be 0.26355"}
+  eta_cruise_slope_per_mps: {value: 0.016114, unit: s/m, source: "as eta_cruise_intercept (0.004476 per km/h); the thesis's endpoint line 31.3 % at 10 km/h to 85.7 % at 120 km/h has 0.017804 s/m"}
   accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project: dead band for the cruise state, see app/energy/predictive.py"}
