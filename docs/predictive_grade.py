@@ -10,8 +10,10 @@ descent it credits ``η_cruise(v)·P`` where the full model recovers more (or, o
 a gentle descent, still draws power). Both columns are traction only (the
 accessory load excluded, as ``predictive_power_w`` is); the full model is the
 calibrated backward powertrain of ``app/energy/powertrain.py`` at constant speed
-and grade. ``full η`` is the full model's efficiency (wheel / terminal while
-propelling, terminal / wheel while regenerating).
+and grade, read on the basis the Leaf's efficiencies and η_cruise are fitted on
+(``THESIS_BASIS``: the battery's internal power, I²R loss included). ``full η``
+is the full model's efficiency on that basis (wheel / battery while propelling,
+battery / wheel while regenerating).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from app.energy import load_vehicle, predictive_power_w, run_powertrain
-from app.energy.analysis import KPH
+from app.energy.analysis import KPH, THESIS_BASIS, traction_battery_w
 from app.energy.predictive import eta_cruise
 from app.energy.tractive import tractive_forces
 
@@ -37,7 +39,7 @@ def rows(vehicle, speed_kph: float):
     v = np.full(GRADES.shape, speed_kph * KPH)
     f = tractive_forces(v, np.zeros_like(v), GRADES, vehicle.glider).total_n
     wheel_w = f * v
-    full_w = run_powertrain(v, f, vehicle).terminal_w - vehicle.accessory_w
+    full_w = traction_battery_w(run_powertrain(v, f, vehicle), vehicle, THESIS_BASIS)
     pred_w = predictive_power_w(v, 0.0, GRADES, vehicle)
     with np.errstate(divide="ignore", invalid="ignore"):
         eta_full = np.where(wheel_w > 0, wheel_w / full_w, full_w / wheel_w)
@@ -57,7 +59,10 @@ def main() -> None:
         f"predictive: eta_cruise(v) = {c.cruise_intercept:.5f} + {c.cruise_slope_per_mps:.6f}·v"
         " (the Leaf file's default, fitted on level road)"
     )
-    print(f"accessory {veh.accessory_w:.0f} W excluded from both columns")
+    print(
+        f"accessory {veh.accessory_w:.0f} W excluded from both columns; full model on the"
+        f" {THESIS_BASIS} battery basis"
+    )
     for s in SPEEDS_KPH:
         eta_c = float(eta_cruise(s * KPH, c))
         acc = veh.accessory_w / (s * KPH) * WH_PER_KM
