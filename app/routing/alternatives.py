@@ -424,6 +424,9 @@ def via_alternatives(
     max_vias: int = 100,
     near_out: list[Path] | None = None,
     n_near: int = 0,
+    sidetrack_out: list[Path] | None = None,
+    n_sidetracks: int = 0,
+    sidetrack_slack: float = 0.0,
 ) -> list[Path]:
     """Diverse near-optimal routes from two shortest-path trees (the via-vertex method).
 
@@ -452,6 +455,15 @@ def via_alternatives(
         one (near-duplicates: a block's detour off a kept route), in cost order, are
         appended to ``near_out``: what an end-to-end ranking needs when the
         additive weights misjudge small differences.
+    sidetrack_out, n_sidetracks, sidetrack_slack
+        If given, up to ``n_sidetracks`` *sidetrack* routes are appended to
+        ``sidetrack_out``: for an arc ``(u, w)`` that is in neither tree, the forward
+        tree's path to ``u``, the arc, and the backward tree's path from ``w``, best
+        first, among those within ``sidetrack_slack`` (in weight units) of the best
+        route. Off the optimum, these are the candidates of the second-best path in
+        Yen's and Eppstein's algorithms (one deviation: a block's detour, another
+        approach to a junction); the via-vertex routes only ever leave the trees at
+        a vertex both share. All arcs are scored at once from the two trees.
 
     Returns
     -------
@@ -526,4 +538,42 @@ def via_alternatives(
         on_kept[verts] = True
         if len(kept) >= n_routes:
             break
+    if sidetrack_out is not None and n_sidetracks > 0 and order.size:
+        _sidetracks(
+            weighting, d_f, d_b, pred_f, pred_b, via[order[0]], s_map, t_map,
+            sidetrack_out, n_sidetracks, sidetrack_slack,
+        )  # fmt: skip
     return kept
+
+
+def _sidetracks(weighting, d_f, d_b, pred_f, pred_b, best, s_map, t_map, out, n_out, slack):
+    """Sidetrack routes of :func:`via_alternatives`, best first (its docstring)."""
+    g = weighting.graph
+    n = g.n_vertices
+    w = weighting._reduced_csr
+    u, v = g._src, g._dst
+    score = d_f[u] + w + d_b[v]
+    # Tree arcs give via-vertex routes: a sidetrack is in neither tree.
+    side = (pred_b[u] != v) & (pred_f[v] != u) & (score <= best + slack)
+    pos = np.flatnonzero(side)
+    pos = pos[np.argsort(score[pos], kind="stable")]
+    seen: set[tuple[int, ...]] = set()
+    for i in pos[: 8 * n_out].tolist():
+        head = [int(u[i])]
+        x = head[0]
+        while (x := int(pred_f[x])) not in (n, _NO_PRED):
+            head.append(x)
+        tail = [int(v[i])]
+        x = tail[0]
+        while (x := int(pred_b[x])) not in (n, _NO_PRED):
+            tail.append(x)
+        verts = np.array(head[::-1] + tail, dtype=np.int64)
+        key = tuple(verts.tolist())
+        if key in seen or np.unique(verts).size < verts.size:
+            continue
+        seen.add(key)
+        arcs = g._order[g._positions(verts)]
+        cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum()) + t_map[int(verts[-1])]
+        out.append(Path(vertices=verts, arcs=arcs, cost=cost))
+        if len(out) >= n_out:
+            break

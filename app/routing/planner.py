@@ -52,6 +52,11 @@ POOL_OVERLAP = 0.8
 """Largest shared fraction of length between two diverse candidates."""
 NEAR_POOL = 2
 """Near-duplicates of the diverse routes added to the re-synthesized pool."""
+SIDETRACK_POOL = 8
+"""Sidetrack routes (one deviation off the two shortest-path trees) added to the pool."""
+SIDETRACK_SLACK = 0.06
+"""Only sidetracks within this fraction of the optimum's additive energy (or of 0.1 kWh,
+whichever is larger) are re-synthesized: further off, the additive model is trusted."""
 
 
 @dataclass(frozen=True)
@@ -419,10 +424,14 @@ class RegionRouter:
             fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
                                     allow_single_vertex=False)  # fmt: skip
             near: list = []
+            side: list = []
+            slack = SIDETRACK_SLACK * max(abs(eco.cost), SAVING_FLOOR_J / J_PER_KWH)
             pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
                                     n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
-                                    near_out=near, n_near=NEAR_POOL, vertex_length_m=L)  # fmt: skip
-            found = [eco, *pool, *near, fastest]
+                                    near_out=near, n_near=NEAR_POOL, vertex_length_m=L,
+                                    sidetrack_out=side, n_sidetracks=SIDETRACK_POOL,
+                                    sidetrack_slack=slack)  # fmt: skip
+            found = [eco, *pool, *near, *side, fastest]
             # Widen the pool with what the fitted weights may misjudge (module docstring).
             shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)
             found.append(shortest)

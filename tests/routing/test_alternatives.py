@@ -24,6 +24,7 @@ from app.routing import (
     reweight,
     shortest_path,
 )
+from app.routing.alternatives import via_alternatives
 
 
 def grid_turn_graph(side: int, rng: np.random.Generator):
@@ -146,3 +147,38 @@ def test_alternative_inputs_are_checked(grid):
         alternatives(rw, 0, 5, vertex_length_m=length[:-1], k=2)
     with pytest.raises(ValueError, match="values but time"):
         pareto_mask([1.0, 2.0], [1.0])
+
+
+def test_sidetracks_hold_yens_second_path(grid):
+    """Sidetracks (one arc off both shortest-path trees) are simple, correctly costed,
+    best first, within the slack; and Yen's second-best path, the candidate an
+    independent search finds first, is among the via routes, their near-duplicates
+    or the sidetracks (on these seeded pairs; without the sidetracks 2 of 10 miss)."""
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    rng = np.random.default_rng(5)
+    found_second = 0
+    for _ in range(10):
+        s, t = (int(x) for x in rng.choice(g.n_vertices, size=2, replace=False))
+        side: list = []
+        near: list = []
+        via = via_alternatives(rw, s, t, vertex_length_m=length, n_routes=3, max_overlap=0.8,
+                               near_out=near, n_near=20, sidetrack_out=side, n_sidetracks=20,
+                               sidetrack_slack=np.inf)  # fmt: skip
+        assert side, "a grid always has detours"
+        costs = [p.cost for p in side]
+        assert costs == sorted(costs)
+        for p in side:
+            assert p.source == s and p.target == t
+            assert np.unique(p.vertices).size == p.vertices.size
+            assert p.cost == pytest.approx(rw.path_cost(p.vertices), abs=1e-12)
+        assert len({p.key() for p in side}) == len(side)
+        yen = k_shortest_simple_paths(rw, s, t, k=2)
+        keys = {p.key() for p in via + near + side}
+        found_second += yen[1].key() in keys
+        # A slack of zero keeps only sidetracks as good as the optimum (ties, if any).
+        tight: list = []
+        via_alternatives(rw, s, t, vertex_length_m=length, n_routes=1, sidetrack_out=tight,
+                         n_sidetracks=20, sidetrack_slack=0.0)  # fmt: skip
+        assert all(p.cost <= via[0].cost + 1e-9 for p in tight)
+    assert found_second == 10
