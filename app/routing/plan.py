@@ -51,7 +51,9 @@ class PathPlan:
     Attributes
     ----------
     segments
-        One synthesis segment per edge (the first and last possibly partial).
+        One synthesis segment per run of consecutive edges with the same speed limit
+        and no stop between them (the first and last edges possibly partial); the
+        grade is the run's mean, the route's own grade is in the two arrays below.
     grade_breaks_m, grade_values
         The route's grade, piecewise constant from each break (m from the start).
     stops
@@ -148,14 +150,22 @@ def path_plan(
 
     speed = np.asarray(region.edge_speed_kph[e], dtype=np.float64) / KPH_PER_MPS
     net_grade = np.asarray(region.edge_grade[e], dtype=np.float64)
+    # One segment per run of edges with one limit and no stop between them: the
+    # synthesis drives such a run as one stretch anyway (it merges them the same way),
+    # and a route of 100 edges then builds ~20 segments instead of 100.
+    ends = np.flatnonzero(np.append(stop[:-1] | (speed[1:] != speed[:-1]), True))
+    run = np.repeat(np.arange(ends.size), np.diff(np.concatenate(([-1], ends))))
+    run_len = np.bincount(run, weights=seg_len, minlength=ends.size)
+    rise = np.bincount(run, weights=seg_len * net_grade, minlength=ends.size)
+    run_grade = np.divide(rise, run_len, out=net_grade[ends].copy(), where=run_len > 0)
     segments = [
         Segment(
-            float(seg_len[i]),
-            float(speed[i]),
-            grade=float(net_grade[i]),
-            stop_at_end=bool(stop[i]),
-            dwell_s=float(dwell[i]),
+            float(run_len[i]),
+            float(speed[j]),
+            grade=float(run_grade[i]),
+            stop_at_end=bool(stop[j]),
+            dwell_s=float(dwell[j]),
         )
-        for i in range(n)
+        for i, j in enumerate(ends.tolist())
     ]
     return PathPlan(segments, breaks, grade, stops, float(seg_len.sum()))
