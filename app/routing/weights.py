@@ -23,7 +23,14 @@ leaves room on the edge for the launch from the slowest speed it can be
 entered at and the braking to the slowest speed it can be left at (0 where
 it stops). It is the route planner's plateau rule (:mod:`app.synthesis.route`)
 applied with the worst-case neighbours, solved as a fixed point over the
-whole graph. Then every path's weights describe a real, continuous speed
+whole graph. The rule applies to *forced chains* (:class:`Chains`): edges
+joined by turns that are the only way out of one and into the next, at one
+limit and without a stop, which every path drives in a row and the synthesis
+merges into one stretch; a launch or braking then fits in the chain, and the
+part of it past its edge is charged on the chain's next or previous edge, with
+that road's grades (on Andorra 1160 of 2785 edges are in chains of 2–10; the
+additive error against end-to-end synthesis fell from a median 3.0 % to
+2.2 %). Then every path's weights describe a real, continuous speed
 profile on that path's own geometry; and since the predictive energy of any
 real closed profile is at least its road load (MODEL.md §5), no cycle is
 negative and shortest paths are exact.
@@ -148,6 +155,81 @@ def _sample_launch(v_lo, v_hi, driver: DriverModel, n_samples: int):
     return dt, x, v, a, total
 
 
+# ---------------------------------------------------------------------- forced chains
+@dataclass(frozen=True)
+class Chains:
+    """Edges joined by *forced* turns, numbered in driving order.
+
+    A turn ``e → f`` is forced when it is the only turn out of ``e``, the only
+    turn into ``f``, both have the same speed limit and the vehicle does not stop
+    between them: every path that drives ``e`` drives ``f`` next, and the
+    synthesis merges the two into one stretch (:mod:`app.synthesis.route`). A
+    chain is a maximal run of such edges (most are one edge long).
+
+    Attributes
+    ----------
+    chain_of_edge
+        Chain id of every edge.
+    start_m
+        Each edge's start in a coordinate where the chains lie end to end
+        (chain ``c`` spans ``[base[c], base[c] + length[c]]``).
+    base, length
+        Start and length of each chain in that coordinate, m.
+    order
+        Edges sorted by ``start_m`` (chain by chain, in driving order).
+    forced_turn
+        Per turn id given to :func:`find_chains`: is it forced.
+    """
+
+    chain_of_edge: np.ndarray
+    start_m: np.ndarray
+    base: np.ndarray
+    length: np.ndarray
+    order: np.ndarray
+    forced_turn: np.ndarray
+
+
+def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndarray) -> Chains:
+    """The forced chains of ``region`` for the allowed ``turn_ids`` (see :class:`Chains`)."""
+    r = region
+    n = r.n_edges
+    frm = r.turn_from_edge[turn_ids]
+    to = r.turn_to_edge[turn_ids]
+    limit = np.asarray(r.edge_speed_kph)
+    out_deg = np.bincount(frm, minlength=n)
+    in_deg = np.bincount(to, minlength=n)
+    forced = (
+        (out_deg[frm] == 1) & (in_deg[to] == 1) & (limit[frm] == limit[to])
+        & ~stops_at_end[frm] & (frm != to)
+    )  # fmt: skip
+    nxt = np.full(n, -1)
+    nxt[frm[forced]] = to[forced]
+    has_prev = np.zeros(n, dtype=bool)
+    has_prev[to[forced]] = True
+    # Walk each chain from its head (by hand: a few thousand short walks, and the
+    # pure cycles, a loop of forced turns with no way out, need the same treatment).
+    chain = np.full(n, -1)
+    order: list[int] = []
+    n_chains = 0
+    for head in [*np.flatnonzero(~has_prev).tolist(), *range(n)]:
+        if chain[head] >= 0:
+            continue
+        x = head
+        while x >= 0 and chain[x] < 0:
+            chain[x] = n_chains
+            order.append(x)
+            x = int(nxt[x])
+        n_chains += 1
+    order_a = np.asarray(order, dtype=np.int64)
+    lengths = np.asarray(r.edge_length_m, dtype=np.float64)
+    cum = np.concatenate(([0.0], np.cumsum(lengths[order_a])))
+    start = np.empty(n)
+    start[order_a] = cum[:-1]
+    length = np.bincount(chain, weights=lengths, minlength=n_chains)
+    base = np.concatenate(([0.0], np.cumsum(length)[:-1]))
+    return Chains(chain, start, base, length, order_a, forced)
+
+
 # ---------------------------------------------------------------------- grades
 class _GradeLookup:
     """Grade at a position along an edge, from the region's grade-profile CSR."""
@@ -163,9 +245,22 @@ class _GradeLookup:
         self.has_pieces = n_pieces > 0
         self.edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
 
-    def at(self, edge, x_m):
-        """Grade on ``edge`` at ``x_m`` from its start (clamped to the edge), broadcasting."""
+    def at(self, edge, x_m, chains: Chains | None = None):
+        """Grade on ``edge`` at ``x_m`` from its start, broadcasting.
+
+        Without ``chains`` the position is clamped to the edge. With them, a position
+        before the edge's start or past its end is read on the edges of the same
+        forced chain (the only road a path can be on there), clamped to the chain.
+        """
         edge = np.asarray(edge)
+        if chains is not None:
+            c = chains.chain_of_edge[edge]
+            pos = np.clip(chains.start_m[edge] + x_m, chains.base[c],
+                          chains.base[c] + chains.length[c] * (1 - 1e-12))  # fmt: skip
+            k = np.clip(np.searchsorted(chains.start_m[chains.order], pos, side="right") - 1,
+                        0, chains.order.size - 1)  # fmt: skip
+            edge = chains.order[k]
+            x_m = pos - chains.start_m[edge]
         x = np.clip(x_m, 0.0, self.lengths[edge] * (1 - 1e-12))
         pos = self.edge_start[edge] + x
         i = np.clip(np.searchsorted(self.piece_start, pos, side="right") - 1, 0,
@@ -179,8 +274,14 @@ def sustainable_speeds(
     turn_ids: np.ndarray,
     stops_at_end: np.ndarray,
     driver: DriverModel,
+    chains: Chains | None = None,
 ) -> np.ndarray:
     """Cruise speed per edge (m/s) that fits its worst-case launch and braking (module doc).
+
+    With ``chains`` (:func:`find_chains`) the rule applies to whole forced chains, as
+    the synthesis drives them: one plateau per chain, whose launch and braking must
+    fit in the chain's length, with the worst-case neighbours of its first and last
+    edge. Without, every edge is its own chain.
 
     Parameters
     ----------
@@ -190,25 +291,32 @@ def sustainable_speeds(
         Per edge: the vehicle stops at its end (in the signal case at hand).
     """
     r = region
-    frm = r.turn_from_edge[turn_ids]
-    to = r.turn_to_edge[turn_ids]
-    length = np.asarray(r.edge_length_m, dtype=np.float64)
-    v = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
-    n = r.n_edges
+    if chains is None:
+        chains = find_chains(r, turn_ids, np.ones(r.n_edges, dtype=bool))  # no forced turns
+    cid = chains.chain_of_edge
+    n = chains.length.size
+    external = ~chains.forced_turn
+    frm = cid[r.turn_from_edge[turn_ids][external]]
+    to = cid[r.turn_to_edge[turn_ids][external]]
+    stop_turn = stops_at_end[r.turn_from_edge[turn_ids][external]]
+    tail_stops = np.zeros(n, dtype=bool)
+    tail_stops[cid[stops_at_end]] = True  # only a chain's last edge can stop
+    v = np.zeros(n)
+    v[cid] = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6  # one limit per chain
     for _ in range(FIXPOINT_ROUNDS):
-        # Slowest speed at each edge's start (over its predecessors) and end (successors).
-        node_speed = np.where(stops_at_end[frm], 0.0, np.minimum(v[frm], v[to]))
+        # Slowest speed at each chain's start (over its predecessors) and end (successors).
+        node_speed = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
         before = np.full(n, np.inf)
         np.minimum.at(before, to, node_speed)
-        after = np.where(stops_at_end, 0.0, np.inf)
+        after = np.where(tail_stops, 0.0, np.inf)
         np.minimum.at(after, frm, node_speed)
         before = np.where(np.isfinite(before), before, 0.0)  # no predecessor: from rest
         after = np.where(np.isfinite(after), after, 0.0)
-        best = _max_plateau(before, after, length, v, driver)
+        best = _max_plateau(before, after, chains.length, v, driver)
         if not np.any(best < v):
             break
         v = np.minimum(v, best)
-    return v
+    return v[cid]
 
 
 def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
@@ -244,13 +352,15 @@ def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
 
 def _transition_costs(
     v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
-    braking: bool, v_cruise,
+    braking: bool, v_cruise, chains: Chains | None = None,
 ):  # fmt: skip
     """Extra energy (J) and time (s) of launches (at an edge's start) or brakings (at its end).
 
     The transition runs between ``v_lo`` and ``v_hi`` on ``edge``, positioned at its start
     (launch) or ending at its end (braking); the extra is over cruising the same distance
-    at ``v_cruise`` (the edge's own cruise speed) on the same grades.
+    at ``v_cruise`` (the edge's own cruise speed) on the same grades. With ``chains``, a
+    transition longer than its edge runs on into (launch) or back over (braking) the
+    edge's forced chain, on that road's grades.
     """
     v_lo = np.asarray(v_lo, dtype=np.float64)
     v_hi = np.asarray(v_hi, dtype=np.float64)
@@ -270,7 +380,7 @@ def _transition_costs(
         pos = grades.lengths[ed][:, None] - dist[:, None] + x
     else:
         pos = x
-    g = grades.at(ed[:, None], pos)
+    g = grades.at(ed[:, None], pos, chains)
     e_trans = np.sum(power(v, a, g) * dt, axis=1)
     # Cruising the same stretch: each sample's distance v·dt at the cruise speed, same grade.
     e_cruise = np.sum(power(vc[:, None], np.zeros_like(v), g) * (v * dt) / vc[:, None], axis=1)
@@ -317,7 +427,8 @@ def _case_weights(
     # A U-turn (allowed at dead ends only) is a stop: every edge into a dead end stops.
     stops[r.turn_from_edge[turn_ids][r.turn_uturn[turn_ids]]] = True
 
-    v = sustainable_speeds(r, turn_ids, stops, driver)
+    chains = find_chains(r, turn_ids, stops)
+    v = sustainable_speeds(r, turn_ids, stops, driver, chains)
     grades = _GradeLookup(r)
     edge_energy = cruise_energy_j(r, v, power)
     edge_time = r.edge_length_m / v
@@ -326,10 +437,12 @@ def _case_weights(
     to = r.turn_to_edge
     stop_turn = stops[frm]
     node_v = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
-    e_brake, t_brake = _transition_costs(node_v, v[frm], frm, grades, power, driver,
-                                         braking=True, v_cruise=v[frm])  # fmt: skip
-    e_launch, t_launch = _transition_costs(node_v, v[to], to, grades, power, driver,
-                                           braking=False, v_cruise=v[to])  # fmt: skip
+    e_brake, t_brake = _transition_costs(
+        node_v, v[frm], frm, grades, power, driver, braking=True, v_cruise=v[frm], chains=chains
+    )
+    e_launch, t_launch = _transition_costs(
+        node_v, v[to], to, grades, power, driver, braking=False, v_cruise=v[to], chains=chains
+    )
     turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
     turn_e = e_brake + e_launch + turn_dwell * accessory_w
     turn_t = t_brake + t_launch + turn_dwell
@@ -337,9 +450,9 @@ def _case_weights(
     zeros = np.zeros(r.n_edges)
     edges = np.arange(r.n_edges)
     start_e, start_t = _transition_costs(zeros, v, edges, grades, power, driver,
-                                         braking=False, v_cruise=v)  # fmt: skip
+                                         braking=False, v_cruise=v, chains=chains)  # fmt: skip
     end_e, end_t = _transition_costs(zeros, v, edges, grades, power, driver,
-                                     braking=True, v_cruise=v)  # fmt: skip
+                                     braking=True, v_cruise=v, chains=chains)  # fmt: skip
     return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t)
 
 
