@@ -16,7 +16,7 @@ final_drive:
   ratio: {value: 7.05, unit: "1", source: "GM Bolt EV final drive ratio 7.05:1"}
   loss:
     form: torque_fraction
-    fraction: {value: 0.011577, unit: "1", source: "the Leaf's calibrated fraction (thesis scaling rule: a fraction of peak motor torque)"}
+    fraction: {value: 0.012, unit: "1", source: "the Leaf's fraction, the thesis's Eq. 2-7 value (thesis scaling rule: a fraction of peak motor torque)"}
 motor:
   max_torque_nm: {value: 360.0, unit: N m, source: "GM Bolt EV motor 360 N m"}
   max_power_w: {value: 150000.0, unit: W, source: "GM Bolt EV motor 150 kW"}
@@ -27,7 +27,7 @@ battery:
   form: resistance
   capacity_wh: {value: 60000.0, unit: Wh, source: "GM Bolt EV 60 kWh pack"}
   voltage_v: {value: 350.0, unit: V, source: "96 series cells × 3.65 V nominal (LG Chem pouch cells, 96s3p)"}
-  resistance_kappa_h: {value: 0.0181, unit: h, source: "the Leaf's value (thesis Eq. 2-14 scaling)"}
+  resistance_kappa_h: {value: 0.01292, unit: h, source: "the Leaf's fitted value (thesis Eq. 2-14 scaling: R = kappa V^2/E = 0.0265 Ohm for this pack)"}
   max_discharge_w: {value: 160000.0, unit: W, source: "assumed: motor rating plus margin"}
   max_charge_w: {value: 70000.0, unit: W, source: "assumed regeneration/charge limit"}
   soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
@@ -36,8 +36,8 @@ regen:
   min_speed_mps: {value: 1.4, unit: m/s, source: "assumed as for the Leaf"}
   max_power_w: {value: 70000.0, unit: W, source: "assumed regeneration limit (GM: up to 70 kW regen)"}
 predictive:
-  eta_accel: {value: 0.8652, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
-  eta_decel: {value: 0.8002, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
-  eta_cruise_intercept: {value: 0.2532, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
-  eta_cruise_slope_per_mps: {value: 0.018098, unit: s/m, source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_accel: {value: 0.8706, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_decel: {value: 0.8083, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_cruise_intercept: {value: 0.25577, unit: "1", source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
+  eta_cruise_slope_per_mps: {value: 0.018697, unit: s/m, source: "fitted to this file's full model by docs/fit_predictive.py (output docs/fit_predictive.txt)"}
   accel_deadband_mps2: {value: 0.05, unit: m/s2, source: "this project, see app/energy/predictive.py"}
