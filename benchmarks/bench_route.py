@@ -113,6 +113,7 @@ def latency(name: str, n: int) -> dict:
             except P.RouteNotFoundError:
                 continue
             lat.append(time.perf_counter() - t)
+    total = sum(lat)
     # Through HTTP (JSON in and out), same pairs.
     from fastapi.testclient import TestClient
 
@@ -146,8 +147,7 @@ def latency(name: str, n: int) -> dict:
         "p95_ms": 1e3 * float(np.percentile(lat, 95)),
         "http_p50_ms": 1e3 * float(np.percentile(http, 50)),
         "http_p95_ms": 1e3 * float(np.percentile(http, 95)),
-        # Thread time (candidates are re-synthesized on 2 threads), as shares of the three.
-        "shares": {g: v / sum(timer.acc.values()) for g, v in timer.acc.items()},
+        "shares": {g: v / total for g, v in timer.acc.items()},
         "weights_s": weights_s,
     }
 
@@ -265,9 +265,6 @@ def _replace_section(path: Path, section: list[str]) -> None:
 def _latency_section(n: int) -> list[str]:
     lines = [
         "## Latency of a warm /route, k = 3, signals expected",
-        "",
-        "search / synthesis / energy: shares of the time spent in each (thread time: "
-        "the candidates are re-synthesized on 2 threads).",
         "",
         "| region | pairs | p50 ms | p95 ms | HTTP p50 ms | HTTP p95 ms | search | synthesis "
         "| energy | weights build s |",

@@ -334,6 +334,7 @@ def measure(region, n: int, band_m) -> dict:
             snap.append((t1 - t) / 2)
             length.append(routes[0].distance_m)
             crow.append(dist)
+    total = sum(lat)
     return {
         "n": len(lat),
         "failed": failed,
@@ -345,8 +346,7 @@ def measure(region, n: int, band_m) -> dict:
         "snap_ms": 1e3 * float(np.median(snap)),
         "crow_km": float(np.mean(crow)) / 1e3,
         "route_km": float(np.mean(length)) / 1e3,
-        # Thread time (candidates are re-synthesized on 2 threads), as shares of the three.
-        "shares": {g: v / sum(timer.acc.values()) for g, v in timer.acc.items()},
+        "shares": {g: v / total for g, v in timer.acc.items()},
     }
 
 

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import threading
 from collections import OrderedDict
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -58,23 +57,6 @@ SIDETRACK_POOL = 8
 SIDETRACK_SLACK = 0.06
 """Only sidetracks within this fraction of the optimum's additive energy (or of 0.1 kWh,
 whichever is larger) are re-synthesized: further off, the additive model is trusted."""
-
-
-EVAL_THREADS = 2
-"""Threads re-synthesizing a query's candidates (this service's target machine has 2 cores)."""
-PARALLEL_MIN = 4
-"""Smallest pool worth handing to the threads."""
-_POOL: ThreadPoolExecutor | None = None
-_POOL_LOCK = threading.Lock()
-
-
-def _evaluation_pool() -> ThreadPoolExecutor:
-    """The process-wide executor for candidate re-synthesis (created on first use)."""
-    global _POOL
-    with _POOL_LOCK:
-        if _POOL is None:
-            _POOL = ThreadPoolExecutor(EVAL_THREADS, thread_name_prefix="ecoroute-eval")
-        return _POOL
 
 
 @dataclass(frozen=True)
@@ -459,10 +441,12 @@ class RegionRouter:
         if not paths:
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
-        unique = list(dict.fromkeys(tuple(edges) for edges in paths))
-
-        def resynthesize(key: tuple[int, ...]) -> EvaluatedRoute:
-            edges = list(key)
+        evaluated = []
+        seen: set[tuple[int, ...]] = set()
+        for edges in paths:
+            if tuple(edges) in seen:
+                continue
+            seen.add(tuple(edges))
             ev = self.evaluate_path(
                 edges,
                 vehicle,
@@ -474,14 +458,7 @@ class RegionRouter:
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
                 bundle, edges, s_offset[edges[0]], d_offset[edges[-1]]
             )
-            return ev
-
-        # Candidates are independent: numpy releases the GIL in its array work, so two
-        # threads re-synthesize a pool of ~10 in ~0.6x the time on a 2-core machine.
-        if len(unique) >= PARALLEL_MIN:
-            evaluated = list(_evaluation_pool().map(resynthesize, unique))
-        else:
-            evaluated = [resynthesize(key) for key in unique]
+            evaluated.append(ev)
         summary = route_summary(evaluated)
         chosen = select_routes(evaluated, options.k)
         for ev in chosen:  # only the routes returned need the full powertrain
