@@ -128,16 +128,16 @@ class TractiveEnergy:
 def tractive_energy(steps: Steps, glider: Glider) -> tuple[TractiveEnergy, FloatArray]:
     """Component energies and the per-step wheel power (W) of a stepped profile."""
     f = tractive_forces(steps.v_mps, steps.a_mps2, steps.grade, glider)
-    vdt = steps.v_mps * steps.dt_s
+    vdt = steps.v_mps * steps.dt_s  # sums by einsum, not a BLAS dot (app/routing/planner.py)
     p = f.total_n * steps.v_mps
     e = p * steps.dt_s
     return (
         TractiveEnergy(
-            rolling_const_j=float(f.rolling_const_n @ vdt),
-            rolling_linear_j=float(f.rolling_linear_n @ vdt),
-            drag_j=float(f.drag_n @ vdt),
-            inertia_j=float(f.inertia_n @ vdt),
-            grade_j=float(f.grade_n @ vdt),
+            rolling_const_j=float(np.einsum("i,i->", f.rolling_const_n, vdt)),
+            rolling_linear_j=float(np.einsum("i,i->", f.rolling_linear_n, vdt)),
+            drag_j=float(np.einsum("i,i->", f.drag_n, vdt)),
+            inertia_j=float(np.einsum("i,i->", f.inertia_n, vdt)),
+            grade_j=float(np.einsum("i,i->", f.grade_n, vdt)),
             propel_j=float(e[e > 0].sum()),
             brake_j=float(e[e < 0].sum()),
         ),

@@ -474,7 +474,11 @@ def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
     """
     steps = Steps.from_profile(profile)
     p_w = predictive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle)
-    return float(p_w @ steps.dt_s) + vehicle.accessory_w * profile.duration_s
+    # einsum, not ``@``: a threaded BLAS dot of 10⁴ elements took ~1.4 ms instead of
+    # ~10 µs while another process used the cores (app/__init__ pins BLAS to one thread,
+    # but only if this package is imported before numpy).
+    energy_j = float(np.einsum("i,i->", p_w, steps.dt_s))
+    return energy_j + vehicle.accessory_w * profile.duration_s
 
 
 def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRoute]:
