@@ -427,6 +427,7 @@ def via_alternatives(
     sidetrack_out: list[Path] | None = None,
     n_sidetracks: int = 0,
     sidetrack_slack: float = 0.0,
+    trees_out: dict | None = None,
 ) -> list[Path]:
     """Diverse near-optimal routes from two shortest-path trees (the via-vertex method).
 
@@ -464,6 +465,8 @@ def via_alternatives(
         Yen's and Eppstein's algorithms (one deviation: a block's detour, another
         approach to a junction); the via-vertex routes only ever leave the trees at
         a vertex both share. All arcs are scored at once from the two trees.
+    trees_out
+        If given, receives the two trees (for :func:`deviations`).
 
     Returns
     -------
@@ -543,7 +546,69 @@ def via_alternatives(
             weighting, d_f, d_b, pred_f, pred_b, via[order[0]], s_map, t_map,
             sidetrack_out, n_sidetracks, sidetrack_slack,
         )  # fmt: skip
+    if trees_out is not None:
+        trees_out.update(
+            d_f=d_f,
+            pred_f=pred_f,
+            d_b=d_b,
+            pred_b=pred_b,
+            s_red=dict(zip(srcs.tolist(), s_red.tolist(), strict=True)),
+            s_map=s_map,
+            t_map=t_map,
+        )
     return kept
+
+
+def deviations(weighting: Weighting, trees: dict, route: Path, *, n_routes: int, slack: float):
+    """Routes one arc away from ``route``: its head, an arc off it, the backward tree on.
+
+    For every vertex ``u`` of ``route`` and every arc ``u → w`` that leaves it, the
+    route's own path to ``u``, the arc, and the backward tree's path from ``w`` to the
+    destination (the candidates of Yen's next path after ``route``); scored at once
+    from the trees of :func:`via_alternatives` (``trees_out``), best first, simple paths
+    only, within ``slack`` (weight units) of ``route``'s own score. Used to search around
+    the route the end-to-end ranking preferred, which the additive trees may not favour.
+    """
+    g = weighting.graph
+    n = g.n_vertices
+    w = weighting._reduced_csr
+    d_b, pred_b = trees["d_b"], trees["pred_b"]
+    verts = np.asarray(route.vertices, dtype=np.int64)
+    if verts.size < 1 or int(verts[0]) not in trees["s_red"]:
+        return []
+    # Reduced cost of the route's prefix up to each of its vertices.
+    pos_on = g._positions(verts) if verts.size > 1 else np.zeros(0, dtype=np.int64)
+    prefix = trees["s_red"][int(verts[0])] + np.concatenate(([0.0], np.cumsum(w[pos_on])))
+    own = prefix[-1] + d_b[verts[-1]]  # the route's score, if it ends where the tree does
+    starts, stops = g._indptr[verts[:-1]], g._indptr[verts[:-1] + 1]
+    lens = (stops - starts).astype(np.int64)
+    arc_pos = np.concatenate([np.arange(a, b) for a, b in zip(starts, stops, strict=True)]
+                             ) if lens.sum() else np.zeros(0, dtype=np.int64)  # fmt: skip
+    at = np.repeat(np.arange(verts.size - 1), lens)
+    off = g._dst[arc_pos] != verts[1:][at]  # leaves the route
+    arc_pos, at = arc_pos[off], at[off]
+    score = prefix[at] + w[arc_pos] + d_b[g._dst[arc_pos]]
+    keep = np.isfinite(score) & (score <= own + slack)
+    arc_pos, at, score = arc_pos[keep], at[keep], score[keep]
+    out: list[Path] = []
+    seen: set[tuple[int, ...]] = {tuple(verts.tolist())}
+    for i in np.argsort(score, kind="stable")[: 8 * n_routes].tolist():
+        tail = [int(g._dst[arc_pos[i]])]
+        x = tail[0]
+        while (x := int(pred_b[x])) not in (n, _NO_PRED):
+            tail.append(x)
+        path = np.array([*verts[: at[i] + 1].tolist(), *tail], dtype=np.int64)
+        key = tuple(path.tolist())
+        if key in seen or np.unique(path).size < path.size:
+            continue
+        seen.add(key)
+        arcs = g._order[g._positions(path)]
+        cost = (trees["s_map"][int(path[0])] + float(weighting.weights[arcs].sum())
+                + trees["t_map"][int(path[-1])])  # fmt: skip
+        out.append(Path(vertices=path, arcs=arcs, cost=cost))
+        if len(out) >= n_routes:
+            break
+    return out
 
 
 def _sidetracks(weighting, d_f, d_b, pred_f, pred_b, best, s_map, t_map, out, n_out, slack):

@@ -22,10 +22,11 @@ from app.energy import Steps, Vehicle, evaluate, predictive_power_w
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
-from app.routing.alternatives import pareto_mask, via_alternatives
+from app.routing.alternatives import deviations, pareto_mask, via_alternatives
 from app.routing.plan import path_plan
 from app.routing.search import (
     NoRouteError,
+    Path,
     TurnGraph,
     Weighting,
     reweight,
@@ -57,6 +58,9 @@ SIDETRACK_POOL = 8
 SIDETRACK_SLACK = 0.06
 """Only sidetracks within this fraction of the optimum's additive energy (or of 0.1 kWh,
 whichever is larger) are re-synthesized: further off, the additive model is trusted."""
+DEVIATION_POOL = 4
+"""One-arc deviations of the end-to-end best candidate re-synthesized in a second round
+(within the same slack of its additive score)."""
 
 
 @dataclass(frozen=True)
@@ -418,6 +422,8 @@ class RegionRouter:
         # destination lies ahead of the origin on it; those are added directly.
         shared = sorted(set(s_offset) & set(d_offset))
         direct = [e for e in shared if d_offset[e] >= s_offset[e]]
+        trees: dict = {}  # the via method's shortest-path trees, for deviations
+        slack = 0.0
         try:
             eco = shortest_path(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
                                 allow_single_vertex=False)  # fmt: skip
@@ -430,7 +436,7 @@ class RegionRouter:
                                     n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
                                     near_out=near, n_near=NEAR_POOL, vertex_length_m=L,
                                     sidetrack_out=side, n_sidetracks=SIDETRACK_POOL,
-                                    sidetrack_slack=slack)  # fmt: skip
+                                    sidetrack_slack=slack, trees_out=trees)  # fmt: skip
             found = [eco, *pool, *near, *side, fastest]
             # Widen the pool with what the fitted weights may misjudge (module docstring).
             shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)
@@ -441,12 +447,8 @@ class RegionRouter:
         if not paths:
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
-        evaluated = []
-        seen: set[tuple[int, ...]] = set()
-        for edges in paths:
-            if tuple(edges) in seen:
-                continue
-            seen.add(tuple(edges))
+
+        def resynthesize(edges: list[int]) -> EvaluatedRoute:
             ev = self.evaluate_path(
                 edges,
                 vehicle,
@@ -458,7 +460,27 @@ class RegionRouter:
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
                 bundle, edges, s_offset[edges[0]], d_offset[edges[-1]]
             )
-            evaluated.append(ev)
+            return ev
+
+        evaluated = []
+        seen: set[tuple[int, ...]] = set()
+        for edges in paths:
+            if tuple(edges) in seen:
+                continue
+            seen.add(tuple(edges))
+            evaluated.append(resynthesize(edges))
+        # Search once more around the route the end-to-end ranking prefers: its one-arc
+        # deviations (Yen's next candidates after it) that the additive trees rank close.
+        best = min(evaluated, key=lambda ev: ev.energy_j)
+        if trees and DEVIATION_POOL > 0:
+            route_path = Path(vertices=np.asarray(best.edges, dtype=np.int64),
+                              arcs=np.zeros(0, dtype=np.int64), cost=0.0)  # fmt: skip
+            for dev in deviations(bundle.energy, trees, route_path, n_routes=DEVIATION_POOL,
+                                  slack=slack):  # fmt: skip
+                key = tuple(int(v) for v in dev.vertices)
+                if key not in seen:
+                    seen.add(key)
+                    evaluated.append(resynthesize(list(key)))
         summary = route_summary(evaluated)
         chosen = select_routes(evaluated, options.k)
         for ev in chosen:  # only the routes returned need the full powertrain

@@ -11,6 +11,8 @@ length ≤ 80 % of the shorter route.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -24,7 +26,7 @@ from app.routing import (
     reweight,
     shortest_path,
 )
-from app.routing.alternatives import via_alternatives
+from app.routing.alternatives import deviations, via_alternatives
 
 
 def grid_turn_graph(side: int, rng: np.random.Generator):
@@ -182,3 +184,32 @@ def test_sidetracks_hold_yens_second_path(grid):
                          n_sidetracks=20, sidetrack_slack=0.0)  # fmt: skip
         assert all(p.cost <= via[0].cost + 1e-9 for p in tight)
     assert found_second == 10
+
+
+def test_deviations_of_a_route(grid):
+    """Deviations of a route keep a prefix of it, leave it by one arc, then follow the
+    backward tree; best first, simple, correctly costed. Off the optimum, they are Yen's
+    candidates for the second path: it is among them on every one of these pairs."""
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    rng = np.random.default_rng(8)
+    hits = 0
+    for _ in range(10):
+        s, t = (int(x) for x in rng.choice(g.n_vertices, size=2, replace=False))
+        trees: dict = {}
+        via_alternatives(rw, s, t, vertex_length_m=length, n_routes=1, trees_out=trees)
+        best = shortest_path(rw, s, t)
+        devs = deviations(rw, trees, best, n_routes=30, slack=np.inf)
+        assert devs
+        costs = [p.cost for p in devs]
+        assert all(b >= a - 1e-12 for a, b in itertools.pairwise(costs))
+        for p in devs:
+            assert p.source == s and p.target == t
+            assert np.unique(p.vertices).size == p.vertices.size
+            assert p.cost == pytest.approx(rw.path_cost(p.vertices), abs=1e-12)
+            assert p.cost >= best.cost - 1e-12
+            pairs = zip(p.vertices, best.vertices, strict=False)
+            k = next(i for i, (a, b) in enumerate(pairs) if a != b)
+            assert k >= 1  # leaves the route after at least its first vertex
+        hits += k_shortest_simple_paths(rw, s, t, k=2)[1].key() in {p.key() for p in devs}
+    assert hits == 10
