@@ -566,8 +566,11 @@ def deviations(weighting: Weighting, trees: dict, route: Path, *, n_routes: int,
     route's own path to ``u``, the arc, and the backward tree's path from ``w`` to the
     destination (the candidates of Yen's next path after ``route``); scored at once
     from the trees of :func:`via_alternatives` (``trees_out``), best first, simple paths
-    only, within ``slack`` (weight units) of ``route``'s own score. Used to search around
-    the route the end-to-end ranking preferred, which the additive trees may not favour.
+    only, within ``slack`` (weight units) of ``route``'s own score; first, the route cut
+    where it passes another destination vertex, or started where it passes another
+    origin vertex (a block's loop to arrive or leave the other way round). Used to
+    search around the route the end-to-end ranking preferred, which the additive trees
+    may not favour.
     """
     g = weighting.graph
     n = g.n_vertices
@@ -592,6 +595,18 @@ def deviations(weighting: Weighting, trees: dict, route: Path, *, n_routes: int,
     arc_pos, at, score = arc_pos[keep], at[keep], score[keep]
     out: list[Path] = []
     seen: set[tuple[int, ...]] = {tuple(verts.tolist())}
+    # The route cut short where it already passes the other snapped edge of the
+    # destination (or starts late where it passes the origin's): a loop around a
+    # block to arrive in the other direction is then one candidate away.
+    t_map, s_map = trees["t_map"], trees["s_map"]
+    for i in range(1, verts.size - 1):
+        if int(verts[i]) in t_map:
+            out.append(_priced(weighting, verts[: i + 1], s_map, t_map))
+    for j in range(1, verts.size - 1):
+        if int(verts[j]) in s_map:
+            out.append(_priced(weighting, verts[j:], s_map, t_map))
+    for p in out:
+        seen.add(tuple(p.vertices.tolist()))
     for i in np.argsort(score, kind="stable")[: 8 * n_routes].tolist():
         tail = [int(g._dst[arc_pos[i]])]
         x = tail[0]
@@ -602,13 +617,17 @@ def deviations(weighting: Weighting, trees: dict, route: Path, *, n_routes: int,
         if key in seen or np.unique(path).size < path.size:
             continue
         seen.add(key)
-        arcs = g._order[g._positions(path)]
-        cost = (trees["s_map"][int(path[0])] + float(weighting.weights[arcs].sum())
-                + trees["t_map"][int(path[-1])])  # fmt: skip
-        out.append(Path(vertices=path, arcs=arcs, cost=cost))
+        out.append(_priced(weighting, path, s_map, t_map))
         if len(out) >= n_routes:
             break
     return out
+
+
+def _priced(weighting: Weighting, verts: np.ndarray, s_map: dict, t_map: dict) -> Path:
+    """A path with its cost in the original weights, endpoint costs included."""
+    arcs = weighting.graph._order[weighting.graph._positions(verts)]
+    cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum()) + t_map[int(verts[-1])]
+    return Path(vertices=np.asarray(verts, dtype=np.int64), arcs=arcs, cost=cost)
 
 
 def _sidetracks(weighting, d_f, d_b, pred_f, pred_b, best, s_map, t_map, out, n_out, slack):

@@ -61,6 +61,8 @@ whichever is larger) are re-synthesized: further off, the additive model is trus
 DEVIATION_POOL = 4
 """One-arc deviations of the end-to-end best candidate re-synthesized in a second round
 (within the same slack of its additive score)."""
+DEVIATION_ROUNDS = 3
+"""Most deviation rounds; a round runs only if the one before found a better route."""
 
 
 @dataclass(frozen=True)
@@ -470,9 +472,10 @@ class RegionRouter:
             seen.add(tuple(edges))
             evaluated.append(resynthesize(edges))
         # Search once more around the route the end-to-end ranking prefers: its one-arc
-        # deviations (Yen's next candidates after it) that the additive trees rank close.
+        # deviations (Yen's next candidates after it) that the additive trees rank close;
+        # again around a deviation that won, up to DEVIATION_ROUNDS times.
         best = min(evaluated, key=lambda ev: ev.energy_j)
-        if trees and DEVIATION_POOL > 0:
+        for _ in range(DEVIATION_ROUNDS if trees and DEVIATION_POOL > 0 else 0):
             route_path = Path(vertices=np.asarray(best.edges, dtype=np.int64),
                               arcs=np.zeros(0, dtype=np.int64), cost=0.0)  # fmt: skip
             for dev in deviations(bundle.energy, trees, route_path, n_routes=DEVIATION_POOL,
@@ -481,6 +484,10 @@ class RegionRouter:
                 if key not in seen:
                     seen.add(key)
                     evaluated.append(resynthesize(list(key)))
+            new_best = min(evaluated, key=lambda ev: ev.energy_j)
+            if new_best is best:
+                break
+            best = new_best
         summary = route_summary(evaluated)
         chosen = select_routes(evaluated, options.k)
         for ev in chosen:  # only the routes returned need the full powertrain
