@@ -213,3 +213,30 @@ def test_deviations_of_a_route(grid):
             assert k >= 1  # leaves the route after at least its first vertex
         hits += k_shortest_simple_paths(rw, s, t, k=2)[1].key() in {p.key() for p in devs}
     assert hits == 10
+
+
+def test_deviations_include_the_route_cut_at_another_target(grid):
+    """A route that passes another destination vertex (the snapped edge's twin, on a
+    real graph) has that shorter route among its deviations, priced with its own
+    target cost; likewise one that passes another origin vertex, started there."""
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    route = shortest_path(rw, 0, g.n_vertices - 1)
+    assert route.vertices.size > 6
+    mid = int(route.vertices[route.vertices.size // 2])
+    targets, t_costs = [mid, int(route.vertices[-1])], [0.25, 0.0]
+    trees: dict = {}
+    via_alternatives(rw, 0, targets, target_costs=t_costs, vertex_length_m=length,
+                     n_routes=1, trees_out=trees)  # fmt: skip
+    devs = deviations(rw, trees, route, n_routes=5, slack=np.inf)
+    cut = route.vertices[: route.vertices.size // 2 + 1]
+    match = [p for p in devs if p.key() == tuple(cut.tolist())]
+    assert len(match) == 1
+    assert match[0].cost == pytest.approx(rw.path_cost(cut) + 0.25, abs=1e-12)
+    sources = [0, int(route.vertices[2])]
+    trees = {}
+    via_alternatives(rw, sources, int(route.vertices[-1]), vertex_length_m=length,
+                     n_routes=1, trees_out=trees)  # fmt: skip
+    late = route.vertices[2:]
+    assert tuple(late.tolist()) in {p.key() for p in deviations(rw, trees, route, n_routes=5,
+                                                                slack=np.inf)}  # fmt: skip
