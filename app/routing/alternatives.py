@@ -510,15 +510,8 @@ def via_alternatives(
     for v in order.tolist():
         if on_kept[v]:
             continue
-        head = [v]
-        x = v
-        while (x := int(pred_f[x])) not in (n, _NO_PRED):
-            head.append(x)
-        tail = []
-        x = v
-        while (x := int(pred_b[x])) not in (n, _NO_PRED):
-            tail.append(x)
-        verts = np.array(head[::-1] + tail, dtype=np.int64)
+        verts = np.array(_tree_path(pred_f, v, n)[::-1] + _tree_path(pred_b, v, n)[1:],
+                         dtype=np.int64)  # fmt: skip
         if verts.size < 2 or np.unique(verts).size < verts.size:
             continue
         route = Path(vertices=verts, arcs=np.zeros(0, dtype=np.int64), cost=0.0)
@@ -529,14 +522,10 @@ def via_alternatives(
         ):
             if near_out is not None and n_near > 0:
                 n_near -= 1
-                arcs = g._order[g._positions(verts)]
-                cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum())
-                near_out.append(Path(vertices=verts, arcs=arcs, cost=cost + t_map[int(verts[-1])]))
+                near_out.append(_priced(weighting, verts, s_map, t_map))
             on_kept[verts] = True  # its vertices would give the same near-duplicates
             continue
-        arcs = g._order[g._positions(verts)]
-        cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum()) + t_map[int(verts[-1])]
-        kept.append(Path(vertices=verts, arcs=arcs, cost=cost))
+        kept.append(_priced(weighting, verts, s_map, t_map))
         kept_len.append(r_len)
         on_kept[verts] = True
         if len(kept) >= n_routes:
@@ -608,10 +597,7 @@ def deviations(weighting: Weighting, trees: dict, route: Path, *, n_routes: int,
     for p in out:
         seen.add(tuple(p.vertices.tolist()))
     for i in np.argsort(score, kind="stable")[: 8 * n_routes].tolist():
-        tail = [int(g._dst[arc_pos[i]])]
-        x = tail[0]
-        while (x := int(pred_b[x])) not in (n, _NO_PRED):
-            tail.append(x)
+        tail = _tree_path(pred_b, int(g._dst[arc_pos[i]]), n)
         path = np.array([*verts[: at[i] + 1].tolist(), *tail], dtype=np.int64)
         key = tuple(path.tolist())
         if key in seen or np.unique(path).size < path.size:
@@ -620,6 +606,15 @@ def deviations(weighting: Weighting, trees: dict, route: Path, *, n_routes: int,
         out.append(_priced(weighting, path, s_map, t_map))
         if len(out) >= n_routes:
             break
+    return out
+
+
+def _tree_path(pred: np.ndarray, start: int, n: int) -> list[int]:
+    """``start`` and its predecessors in a shortest-path tree, up to the virtual root ``n``."""
+    out = [start]
+    x = start
+    while (x := int(pred[x])) not in (n, _NO_PRED):
+        out.append(x)
     return out
 
 
@@ -643,21 +638,12 @@ def _sidetracks(weighting, d_f, d_b, pred_f, pred_b, best, s_map, t_map, out, n_
     pos = pos[np.argsort(score[pos], kind="stable")]
     seen: set[tuple[int, ...]] = set()
     for i in pos[: 8 * n_out].tolist():
-        head = [int(u[i])]
-        x = head[0]
-        while (x := int(pred_f[x])) not in (n, _NO_PRED):
-            head.append(x)
-        tail = [int(v[i])]
-        x = tail[0]
-        while (x := int(pred_b[x])) not in (n, _NO_PRED):
-            tail.append(x)
-        verts = np.array(head[::-1] + tail, dtype=np.int64)
+        head = _tree_path(pred_f, int(u[i]), n)
+        verts = np.array(head[::-1] + _tree_path(pred_b, int(v[i]), n), dtype=np.int64)
         key = tuple(verts.tolist())
         if key in seen or np.unique(verts).size < verts.size:
             continue
         seen.add(key)
-        arcs = g._order[g._positions(verts)]
-        cost = s_map[int(verts[0])] + float(weighting.weights[arcs].sum()) + t_map[int(verts[-1])]
-        out.append(Path(vertices=verts, arcs=arcs, cost=cost))
+        out.append(_priced(weighting, verts, s_map, t_map))
         if len(out) >= n_out:
             break
