@@ -41,14 +41,16 @@ REGIONS = ("andorra", "monaco")
 VEHICLE = "leaf-2013"
 
 
-def _pairs(region, rng: np.random.Generator, n: int) -> list[tuple[tuple, tuple]]:
+def pairs_in_band(region, rng: np.random.Generator, n: int, band_m=(300.0, np.inf)) -> list:
+    """(origin, destination, crow-fly m): graph nodes moved 5–20 m off the network, their
+    crow-fly distance within ``band_m``."""
     out = []
     lat0 = np.radians(float(np.mean(region.node_lat)))
     while len(out) < n:
         a, b = rng.integers(region.n_nodes, size=2)
         dx = (region.node_lon[b] - region.node_lon[a]) * 111_320 * np.cos(lat0)
         dy = (region.node_lat[b] - region.node_lat[a]) * 110_540
-        if np.hypot(dx, dy) < 300:
+        if not band_m[0] <= np.hypot(dx, dy) <= band_m[1]:
             continue
         pts = []
         for node in (a, b):
@@ -59,8 +61,13 @@ def _pairs(region, rng: np.random.Generator, n: int) -> list[tuple[tuple, tuple]
                     float(region.node_lat[node] + r * np.sin(th) / 110_540),
                 )
             )
-        out.append((pts[0], pts[1]))
+        out.append((pts[0], pts[1], float(np.hypot(dx, dy))))
     return out
+
+
+def _pairs(region, rng: np.random.Generator, n: int) -> list[tuple[tuple, tuple]]:
+    """Origin / destination pairs at least 300 m apart (module docstring)."""
+    return [(o, d) for o, d, _ in pairs_in_band(region, rng, n)]
 
 
 class _Timer:

@@ -64,7 +64,7 @@ from app.graph import STOP_ROUNDABOUT, STOP_SIGNAL, load_region, region_from_fil
 from app.graph.dem import load_dem  # noqa: E402
 from app.graph.regions import default_data_dir  # noqa: E402
 from app.routing import planner as P  # noqa: E402
-from benchmarks.bench_route import VEHICLE, _Timer  # noqa: E402
+from benchmarks.bench_route import VEHICLE, _Timer, pairs_in_band  # noqa: E402
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 CACHE = Path(tempfile.gettempdir()) / "ecoroute-bench-route-scale"
@@ -285,29 +285,6 @@ def large_region(rebuild: bool = False):
     return region, gen, mix
 
 
-def pairs(region, rng: np.random.Generator, n: int, band_m=(300.0, np.inf)) -> list:
-    """``bench_route._pairs`` with a crow-fly band: graph nodes moved 5–20 m off the network."""
-    out = []
-    lat0 = np.radians(float(np.mean(region.node_lat)))
-    while len(out) < n:
-        a, b = rng.integers(region.n_nodes, size=2)
-        dx = (region.node_lon[b] - region.node_lon[a]) * 111_320 * np.cos(lat0)
-        dy = (region.node_lat[b] - region.node_lat[a]) * 110_540
-        if not band_m[0] <= np.hypot(dx, dy) <= band_m[1]:
-            continue
-        pts = []
-        for node in (a, b):
-            r, th = rng.uniform(5, 20), rng.uniform(0, 2 * np.pi)
-            pts.append(
-                (
-                    float(region.node_lon[node] + r * np.cos(th) / (111_320 * np.cos(lat0))),
-                    float(region.node_lat[node] + r * np.sin(th) / 110_540),
-                )
-            )
-        out.append((pts[0], pts[1], float(np.hypot(dx, dy))))
-    return out
-
-
 def measure(region, n: int, band_m) -> dict:
     """Warm /route (k = 3, signals expected) over ``n`` seeded pairs in ``band_m``."""
     veh = load_vehicle(VEHICLE)
@@ -321,7 +298,7 @@ def measure(region, n: int, band_m) -> dict:
     lat, snap, length, crow = [], [], [], []
     failed = 0
     with _Timer() as timer:
-        for o, d, dist in pairs(region, np.random.default_rng(SEED), n, band_m):
+        for o, d, dist in pairs_in_band(region, np.random.default_rng(SEED), n, band_m):
             t = time.perf_counter()
             so, sd = rr.snap(*o), rr.snap(*d)
             t1 = time.perf_counter()
