@@ -177,6 +177,8 @@ class Chains:
         Start and length of each chain in that coordinate, m.
     order
         Edges sorted by ``start_m`` (chain by chain, in driving order).
+    order_start_m
+        ``start_m[order]`` (sorted, for lookups).
     forced_turn
         Per turn id given to :func:`find_chains`: is it forced.
     """
@@ -186,6 +188,7 @@ class Chains:
     base: np.ndarray
     length: np.ndarray
     order: np.ndarray
+    order_start_m: np.ndarray
     forced_turn: np.ndarray
 
 
@@ -227,7 +230,7 @@ def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndar
     start[order_a] = cum[:-1]
     length = np.bincount(chain, weights=lengths, minlength=n_chains)
     base = np.concatenate(([0.0], np.cumsum(length)[:-1]))
-    return Chains(chain, start, base, length, order_a, forced)
+    return Chains(chain, start, base, length, order_a, cum[:-1], forced)
 
 
 # ---------------------------------------------------------------------- grades
@@ -257,7 +260,7 @@ class _GradeLookup:
             c = chains.chain_of_edge[edge]
             pos = np.clip(chains.start_m[edge] + x_m, chains.base[c],
                           chains.base[c] + chains.length[c] * (1 - 1e-12))  # fmt: skip
-            k = np.clip(np.searchsorted(chains.start_m[chains.order], pos, side="right") - 1,
+            k = np.clip(np.searchsorted(chains.order_start_m, pos, side="right") - 1,
                         0, chains.order.size - 1)  # fmt: skip
             edge = chains.order[k]
             x_m = pos - chains.start_m[edge]
