@@ -79,7 +79,7 @@ class _Timer:
     GROUPS: ClassVar[dict[str, tuple[tuple[object, str], ...]]] = {
         "search": ((P, "shortest_path"), (P, "via_alternatives"), (P, "deviations")),
         "synthesis": ((S, "plan_edges"), (S, "synthesize_route"), (S, "join_sections")),
-        "energy": ((P, "evaluate"), (S, "cumulative_energy_j")),
+        "energy": ((P, "section_totals"), (S, "cumulative_energy_j")),
     }
 
     def __init__(self) -> None:

@@ -21,7 +21,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from app.energy import Vehicle, evaluate, predictive_power_w
+from app.energy import Vehicle, predictive_power_w
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
@@ -42,6 +42,7 @@ from app.routing.sections import (
     evaluate_sections,
     join_sections,
     path_summary,
+    section_totals,
 )
 from app.routing.snap import (
     MAX_SNAP_M,
@@ -344,7 +345,7 @@ class RegionRouter:
         end = length if end_offset_m is None else end_offset_m
         spec = PathSpec(list(edges), start_offset_m, end)
         (ev,) = self.evaluate_paths([spec], vehicle, options, sections=sections)
-        return self.complete(ev, vehicle) if full else ev
+        return self.complete(ev) if full else ev
 
     def evaluate_paths(
         self,
@@ -409,17 +410,21 @@ class RegionRouter:
         return [(options.p_red, True), (1.0 - options.p_red, False)]
 
     @staticmethod
-    def complete(ev: EvaluatedRoute, vehicle: Vehicle) -> EvaluatedRoute:
-        """Add the full-powertrain and tractive figures (and feasibility) to ``ev``."""
-        energy = full = tractive = 0.0
-        for weight, prof in ev.cases:
-            res = evaluate(prof, vehicle)
-            energy += weight * (res.predictive_j + res.accessory_j)
-            full += weight * res.terminal_j
-            tractive += weight * res.tractive.net_j
-            if not res.feasible:
-                ev.feasible, ev.message = False, res.message
-        ev.energy_j, ev.energy_full_j, ev.tractive_j = energy, full, tractive
+    def complete(ev: EvaluatedRoute) -> EvaluatedRoute:
+        """Add the full-powertrain and tractive figures (and feasibility) to ``ev``.
+
+        Summed over its sections (:func:`~app.routing.sections.section_totals`), whose
+        batches were synthesized for ``ev``'s vehicle: the figures of
+        :func:`~app.energy.evaluate` of its joined profile, without joining it.
+        """
+        full = tractive = 0.0
+        for weight, secs, _ in ev.case_sections:
+            terminal_j, net_j, feasible, message = section_totals(secs)
+            full += weight * terminal_j
+            tractive += weight * net_j
+            if not feasible:
+                ev.feasible, ev.message = False, message
+        ev.energy_full_j, ev.tractive_j = full, tractive
         return ev
 
     def endpoint_costs(
@@ -549,7 +554,7 @@ class RegionRouter:
         summary = route_summary(evaluated)
         chosen = select_routes(evaluated, options.k)
         for ev in chosen:  # only the routes returned need the full powertrain (and these)
-            self.complete(ev, vehicle)
+            self.complete(ev)
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
                 bundle, ev.edges, ev.start_offset_m, ev.end_offset_m
             )

@@ -30,17 +30,36 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.energy import Steps, Vehicle, predictive_power_w
+from app.energy.evaluate import RunningTotals, stretch_totals
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
 from app.routing.plan import edge_end_stops, plan_edges, stop_counts
-from app.synthesis import DriverModel, synthesize_route
+from app.synthesis import DriverModel, refill_grid, synthesize_route
 
 SectionKey = tuple[tuple[int, ...], float, float | None, float]
 
 
+class SectionBatch:
+    """Sections synthesized together: their one profile, and its full-model running
+    totals (:class:`~app.energy.evaluate.RunningTotals`), computed on first use: only
+    the batches that hold a returned route's sections need them."""
+
+    def __init__(self, profile: SpeedProfile, vehicle: Vehicle, dt_s: float) -> None:
+        self.profile = profile  # steady pieces sampled at their ends only
+        self.dt_s = dt_s
+        self._vehicle = vehicle
+        self._totals: RunningTotals | None = None
+
+    @property
+    def totals(self) -> RunningTotals:
+        if self._totals is None:
+            self._totals = RunningTotals.of(self.profile, self._vehicle)
+        return self._totals
+
+
 @dataclass(frozen=True)
 class Section:
-    """One stop-to-stop section's synthesis: a slice ``[i0, i1]`` of a batch profile.
+    """One stop-to-stop section's synthesis: samples ``i0 … i1`` of a batch profile.
 
     ``energy_j`` is the predictive traction plus accessory energy (the ranking
     metric), ``duration_s`` the time from leaving the first stop to leaving the
@@ -49,7 +68,7 @@ class Section:
 
     energy_j: float
     duration_s: float
-    batch: SpeedProfile
+    batch: SectionBatch
     i0: int
     i1: int
 
@@ -161,6 +180,7 @@ def _synthesize(
         grade_values=values,
         sample_grade_breaks=True,
         restart_grid_at_stops=True,
+        thin_steady_pieces=True,
     )
     # Section starts: restarts come only from the sections' final stops, in order; a
     # section of no duration shares its start with the next one (and gets no samples).
@@ -174,8 +194,16 @@ def _synthesize(
     cum_j = cumulative_energy_j(prof, vehicle)
     dur = ends_s - starts
     energy = cum_j[idx_end] - cum_j[idx] + vehicle.accessory_w * dur
+    batch = SectionBatch(prof, vehicle, dt_s)
     for m, key in enumerate(keys):
-        cache[key] = Section(float(energy[m]), float(dur[m]), prof, int(idx[m]), int(idx_end[m]))
+        cache[key] = Section(float(energy[m]), float(dur[m]), batch, int(idx[m]), int(idx_end[m]))
+
+
+def section_totals(sections: list[Section]) -> tuple[float, float, bool, str]:
+    """Full-model terminal energy (J, accessory included), net tractive energy (J),
+    feasibility and its message of the path made of ``sections``: what
+    :func:`~app.energy.evaluate` gives for their joined profile, summed per section."""
+    return stretch_totals([(s.batch.totals, s.i0, s.i1) for s in sections])
 
 
 def cumulative_energy_j(prof: SpeedProfile, vehicle: Vehicle) -> np.ndarray:
@@ -186,7 +214,9 @@ def cumulative_energy_j(prof: SpeedProfile, vehicle: Vehicle) -> np.ndarray:
 
 
 def join_sections(sections: list[Section], meta: dict | None = None) -> SpeedProfile:
-    """The end-to-end profile of a path from its sections (each shifted to where it starts).
+    """The end-to-end profile of a path from its sections (each shifted to where it starts),
+    on each section's full sample grid (:func:`~app.synthesis.refill_grid` puts back the
+    cruise and dwell samples the batch synthesis leaves out).
 
     Batch profiles come from :func:`~app.synthesis.synthesize_route`, which always
     gives ``elevation_m``.
@@ -194,12 +224,14 @@ def join_sections(sections: list[Section], meta: dict | None = None) -> SpeedPro
     parts = []
     t_at = x_at = h_at = 0.0
     for n, s in enumerate(sections):
-        b = s.batch
-        stop = s.i1 + 1 if n == len(sections) - 1 else s.i1  # a section's end is the next's start
-        sl = slice(s.i0, stop)
+        b = s.batch.profile
+        sl = slice(s.i0, s.i1 + 1)
         t0, x0, h0 = b.t_s[s.i0], b.x_m[s.i0], b.elevation_m[s.i0]
-        parts.append((b.t_s[sl] - t0 + t_at, b.x_m[sl] - x0 + x_at, b.v_mps[sl], b.a_mps2[sl],
-                      b.grade[sl], b.elevation_m[sl] - h0 + h_at))  # fmt: skip
+        t, x, v, a, g, h = refill_grid(b.t_s[sl], b.x_m[sl], b.v_mps[sl], b.a_mps2[sl],
+                                       b.grade[sl], b.elevation_m[sl], s.batch.dt_s)  # fmt: skip
+        stop = None if n == len(sections) - 1 else -1  # a section's end is the next's start
+        parts.append((t[:stop] - t0 + t_at, x[:stop] - x0 + x_at, v[:stop], a[:stop],
+                      g[:stop], h[:stop] - h0 + h_at))  # fmt: skip
         t_at += s.duration_s
         x_at += float(b.x_m[s.i1] - x0)
         h_at += float(b.elevation_m[s.i1] - h0)

@@ -25,7 +25,7 @@ from app.synthesis.hill import (
     transition_duration_s,
 )
 from app.synthesis.route import Segment, plan_plateaus, synthesize_mode, synthesize_route
-from app.synthesis.trajectory import Trajectory
+from app.synthesis.trajectory import Trajectory, refill_grid
 
 __all__ = [
     "DriverModel",
@@ -39,6 +39,7 @@ __all__ = [
     "max_plateau_mps",
     "mode_duration_s",
     "plan_plateaus",
+    "refill_grid",
     "solve_cruise_speed",
     "synthesize_mode",
     "synthesize_route",

@@ -237,6 +237,7 @@ def synthesize_route(
     grade_values: np.ndarray | None = None,
     sample_grade_breaks: bool = False,
     restart_grid_at_stops: bool = False,
+    thin_steady_pieces: bool = False,
 ) -> SpeedProfile:
     """Synthesize the speed profile of a route driven from rest to rest.
 
@@ -261,6 +262,10 @@ def synthesize_route(
         that every stop-to-stop section is sampled exactly as if synthesized on its own
         (the plan of one section never depends on another: each starts and ends at
         rest). ``meta["section_start_s"]`` then holds the sections' start times.
+    thin_steady_pieces
+        Sample cruises and dwells only at their ends (and grade breaks): the same
+        step-wise energies from a third of the samples, for the router
+        (:meth:`~app.synthesis.trajectory.Trajectory.sample`).
 
     Returns
     -------
@@ -315,6 +320,7 @@ def synthesize_route(
         sample_grade_breaks=sample_grade_breaks,
         restart_t_s=restart,
         restart_x_m=restart_x,
+        thin_steady_pieces=thin_steady_pieces,
     )
 
 

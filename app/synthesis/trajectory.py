@@ -21,6 +21,10 @@ END_TOL_M = 1e-9
 """Distances this close to the end of a piece are reached at that end (see Trajectory.times_at)."""
 
 
+REST_MPS = 1e-9
+"""A piece's start speed below this is rest (rounding of the pieces' speed changes)."""
+
+
 class ProfileTooLongError(ValueError):
     """Sampling would produce more samples than allowed (a memory guard)."""
 
@@ -59,6 +63,10 @@ class Trajectory:
         j = np.asarray(self._j, dtype=np.float64)
         dv = a0 * dur + 0.5 * j * dur**2
         v0 = self.v_start_mps + np.concatenate(([0.0], np.cumsum(dv)[:-1]))
+        # A piece that starts at rest starts at exactly 0: the running sum leaves ~1e-15
+        # m/s after a full stop, and a dwell "moving" at that speed would be charged the
+        # motor's spinning losses while it stands (and its holding torque on a grade).
+        v0[np.abs(v0) < REST_MPS] = 0.0
         dx = v0 * dur + 0.5 * a0 * dur**2 + j * dur**3 / 6.0
         x1 = np.cumsum(dx)
         x0 = np.concatenate(([0.0], x1[:-1]))
@@ -140,6 +148,7 @@ class Trajectory:
         extra_x_m: FloatArray | None = None,
         restart_t_s: FloatArray | None = None,
         restart_x_m: FloatArray | None = None,
+        thin_steady_pieces: bool = False,
     ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Evaluate on ``t = 0, dt, 2·dt, …`` plus the exact end time.
 
@@ -152,6 +161,14 @@ class Trajectory:
         caches them); ``restart_x_m``, the distances at those times, are then part ends
         too, where no extra sample is added (as at the trajectory's own ends). Raises
         :class:`ProfileTooLongError` past ``max_samples`` samples.
+
+        ``thin_steady_pieces`` keeps, of the grid points on a *steady* piece (constant
+        speed: a cruise or a dwell, 2/3 of a routed profile's samples), only the first
+        and the last: the steps in between all have one speed, zero acceleration and
+        (between the extra points, which stay) one grade, so any step-wise energy sum
+        over the thinned samples equals the one over the full grid (to rounding), and
+        every step that meets another piece is unchanged. :func:`refill_grid` puts the
+        dropped grid points back.
 
         Returns
         -------
@@ -178,6 +195,14 @@ class Trajectory:
                 t[-1] = total
         else:
             t = _restarting_grid(np.asarray(restart_t_s, dtype=np.float64), total, dt_s)
+        if thin_steady_pieces and t.size > 2:
+            piece = np.repeat(
+                np.arange(p["t0"].size), _run_lengths(np.searchsorted(t, p["t0"]), t.size)
+            )
+            steady = (p["a0"] == 0.0) & (p["j"] == 0.0)
+            mid = piece[1:-1]
+            inner = (mid == piece[:-2]) & (mid == piece[2:]) & steady[mid]
+            t = t[np.concatenate(([True], ~inner, [True]))]
         if extra_x_m is not None and len(extra_x_m):
             x_total = float(p["x1"][-1])
             xs = np.asarray(extra_x_m, dtype=np.float64)
@@ -211,11 +236,13 @@ class Trajectory:
         sample_grade_breaks: bool = False,
         restart_t_s: FloatArray | None = None,
         restart_x_m: FloatArray | None = None,
+        thin_steady_pieces: bool = False,
     ) -> SpeedProfile:
         """Sample into a :class:`SpeedProfile`; grade is piecewise constant in distance.
 
         ``restart_t_s`` restarts the sample grid at those times, reached at distances
-        ``restart_x_m`` (:meth:`sample`).
+        ``restart_x_m``; ``thin_steady_pieces`` samples cruises and dwells at their ends
+        only (:meth:`sample`).
 
         ``sample_grade_breaks`` adds a sample at every grade break, so that no step
         straddles a change of grade: the predictive model picks its coefficient by the
@@ -227,8 +254,9 @@ class Trajectory:
         """
         extra = grade_breaks_m if sample_grade_breaks else None
         t, x, v, a = self.sample(
-            dt_s, extra_x_m=extra, restart_t_s=restart_t_s, restart_x_m=restart_x_m
-        )
+            dt_s, extra_x_m=extra, restart_t_s=restart_t_s, restart_x_m=restart_x_m,
+            thin_steady_pieces=thin_steady_pieces,
+        )  # fmt: skip
         if grade_breaks_m is None or grade_values is None or len(grade_values) == 0:
             g = np.zeros_like(t)
             h = np.zeros_like(t)
@@ -257,6 +285,56 @@ class Trajectory:
         return SpeedProfile(
             t_s=t, x_m=x, v_mps=v, a_mps2=a, grade=g, meta=dict(meta or {}), elevation_m=h
         )
+
+
+def refill_grid(
+    t_s: FloatArray,
+    x_m: FloatArray,
+    v_mps: FloatArray,
+    a_mps2: FloatArray,
+    grade: FloatArray,
+    elevation_m: FloatArray,
+    dt_s: float,
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The samples of one part of a ``thin_steady_pieces`` profile (:meth:`Trajectory.sample`)
+    with the dropped grid points ``t[0] + k·dt`` put back.
+
+    Every dropped point lies inside a steady piece, between two kept samples ``p`` and
+    ``q`` with one speed, zero acceleration and (no grade break between them: breaks
+    are kept) one grade, so the point is ``x_p + v_p·(t − t_p)`` at ``v_p``, ``a = 0``,
+    the grade of that climb, with the height interpolated: what sampling the full grid
+    gives, to rounding. Hand-written because it inverts our own thinning (no library has it).
+    """
+    n = int(np.floor((t_s[-1] - t_s[0]) / dt_s + 1e-9))
+    grid = t_s[0] + np.arange(n + 1, dtype=np.float64) * dt_s
+    pos = np.searchsorted(t_s, grid)
+    nxt = np.abs(t_s[np.minimum(pos, t_s.size - 1)] - grid)
+    prv = np.abs(grid - t_s[np.maximum(pos - 1, 0)])
+    missing = grid[np.minimum(nxt, prv) > 1e-9 * max(1.0, float(t_s[-1]))]
+    if missing.size == 0:
+        return t_s, x_m, v_mps, a_mps2, grade, elevation_m
+    p = np.searchsorted(t_s, missing) - 1
+    q = p + 1
+    tau = missing - t_s[p]
+    frac = tau / (t_s[q] - t_s[p])
+    # The grade between p and q: from the climb when moving (a kept sample at a grade
+    # break may carry either side's value, to rounding of its distance), else p's.
+    dx, dh = x_m[q] - x_m[p], elevation_m[q] - elevation_m[p]
+    moving = dx > 1e-6
+    rise = np.clip(np.divide(dh, dx, out=np.zeros_like(dx), where=moving), -0.99, 0.99)
+    g = np.where(moving, rise / np.sqrt(1.0 - rise * rise), grade[p])
+    new = (missing, x_m[p] + v_mps[p] * tau, v_mps[p], np.zeros(missing.size), g,
+           elevation_m[p] + dh * frac)  # fmt: skip
+    at = q + np.arange(missing.size)  # where each new sample lands in the merged arrays
+    out = []
+    for old_arr, new_arr in zip((t_s, x_m, v_mps, a_mps2, grade, elevation_m), new, strict=True):
+        merged = np.empty(old_arr.size + missing.size)
+        keep = np.ones(merged.size, dtype=bool)
+        keep[at] = False
+        merged[at] = new_arr
+        merged[keep] = old_arr
+        out.append(merged)
+    return tuple(out)  # type: ignore[return-value]
 
 
 def _away_from(xs: FloatArray, points: FloatArray, tol: float) -> FloatArray:

@@ -11,7 +11,10 @@ Facts checked:
 * what a section costs does not depend on which candidate met it first (the
   cache is per query, the order of candidates arbitrary);
 * the joined profile is one valid profile whose predictive energy, time and
-  distance are the route's.
+  distance are the route's, and it is the whole route's synthesis sample for sample
+  (batches sample cruises and dwells at their ends only; joining refills them);
+* the full-model figures of a returned route, summed per section, are those of
+  ``evaluate`` on the whole route's profile (feasibility and its message included).
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.energy import load_vehicle
+from app.energy import evaluate, load_vehicle
 from app.routing.plan import path_plan
 from app.routing.planner import RegionRouter, RouteOptions, predictive_energy_j
 from app.routing.sections import SectionCache
@@ -63,6 +66,22 @@ def test_sections_are_the_whole_route_synthesis(request, name):
             whole = _whole(region, ev, opt, restart=True)
             assert ev.energy_j == pytest.approx(predictive_energy_j(whole, veh), rel=1e-9)
             assert ev.ttt_s == pytest.approx(whole.duration_s, rel=1e-9)
+            # The full-model figures summed per section are evaluate()'s of the whole.
+            res = evaluate(whole, veh)
+            assert ev.energy_full_j == pytest.approx(res.terminal_j, rel=1e-6)
+            assert ev.tractive_j == pytest.approx(res.tractive.net_j, rel=1e-6, abs=1.0)
+            assert (ev.feasible, ev.message) == (res.feasible, res.message)
+            # The joined profile (cruises and dwells refilled) is the whole one, sample
+            # for sample (the grade but at grade breaks and at rest: a sample at a break,
+            # or standing at a stop where one falls, may carry either side's value).
+            joined = ev.profile
+            for name_ in ("t_s", "x_m", "v_mps", "a_mps2", "elevation_m"):
+                np.testing.assert_allclose(getattr(joined, name_), getattr(whole, name_),
+                                           atol=1e-6)  # fmt: skip
+            g = whole.grade
+            inside = np.flatnonzero((g[1:-1] == g[:-2]) & (g[1:-1] == g[2:])) + 1
+            inside = inside[whole.v_mps[inside] > 1e-3]
+            np.testing.assert_allclose(joined.grade[inside], g[inside], atol=1e-6)
             plain = _whole(region, ev, opt, restart=False)
             assert ev.energy_j == pytest.approx(predictive_energy_j(plain, veh), rel=1e-3)
             n_sections.append(len(ev.case_sections[0][1]))

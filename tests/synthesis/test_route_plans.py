@@ -246,3 +246,85 @@ def test_restarted_grid_samples_each_stop_to_stop_part_as_if_alone(parts, accel)
         assert t.size == part.t_s.size
         np.testing.assert_allclose(t, part.t_s, atol=1e-9)
         np.testing.assert_allclose(whole.v_mps[idx[k] : idx[k + 1] + 1], part.v_mps, atol=1e-9)
+
+
+@settings(max_examples=40, deadline=None)
+@given(
+    parts=st.lists(
+        st.tuples(
+            st.floats(5.0, 900.0),
+            st.floats(20.0, 90.0),
+            st.floats(0.0, 30.0),
+            st.floats(-0.08, 0.08),
+        ),
+        min_size=1,
+        max_size=4,
+    ),
+    accel=st.floats(1.0, 3.5),
+)
+def test_thinned_steady_pieces_keep_every_step_energy_and_refill_to_the_grid(parts, accel):
+    """``thin_steady_pieces`` drops the grid points inside cruises and dwells (same speed,
+    zero acceleration, one grade between the kept points), so the predictive energy and
+    the full-model terminal energy over the thinned samples are those over the full grid
+    (to rounding), and ``refill_grid`` gives back the full grid's samples."""
+    from app.energy import evaluate, load_vehicle
+    from app.routing.planner import predictive_energy_j
+    from app.synthesis import refill_grid
+
+    driver = DriverModel(accel)
+    segs = []
+    for i, (length, kph, dwell, grade) in enumerate(parts):
+        last = i == len(parts) - 1
+        segs += [Segment(length, kph * KPH, grade_profile=((0.0, grade), (length / 2, -grade))),
+                 Segment(length / 3, 30 * KPH, grade=grade / 2, stop_at_end=not last,
+                         dwell_s=0.0 if last else dwell)]  # fmt: skip
+    kw = {"sample_grade_breaks": True, "restart_grid_at_stops": True}
+    full = synthesize_route(segs, driver, **kw)
+    thin = synthesize_route(segs, driver, thin_steady_pieces=True, **kw)
+    veh = load_vehicle("leaf-2013")
+    assert predictive_energy_j(thin, veh) == pytest.approx(
+        predictive_energy_j(full, veh), rel=1e-9, abs=1e-6
+    )
+    assert evaluate(thin, veh).terminal_j == pytest.approx(
+        evaluate(full, veh).terminal_j, rel=1e-9, abs=1e-6
+    )
+    assert thin.duration_s == pytest.approx(full.duration_s, abs=1e-12)
+    # Refilled part by part (each part's grid starts at its own start), the full grid.
+    starts = thin.meta["section_start_s"]
+    idx_t = np.append(np.searchsorted(thin.t_s, starts - 1e-9), thin.t_s.size - 1)
+    idx_f = np.append(np.searchsorted(full.t_s, starts - 1e-9), full.t_s.size - 1)
+    for k in range(len(starts)):
+        st_, sf = slice(idx_t[k], idx_t[k + 1] + 1), slice(idx_f[k], idx_f[k + 1] + 1)
+        arrays = (thin.t_s, thin.x_m, thin.v_mps, thin.a_mps2, thin.grade, thin.elevation_m)
+        got = refill_grid(*(arr[st_] for arr in arrays), 0.1)
+        want = (full.t_s, full.x_m, full.v_mps, full.a_mps2, full.grade, full.elevation_m)
+        for g, w in zip(got, want, strict=True):
+            np.testing.assert_allclose(g, w[sf], atol=1e-8)
+
+
+def test_thinning_drops_most_cruise_samples():
+    # 1 km at 50 km/h from rest to rest: ~72 s of cruise, so ~700 of ~1000 grid points
+    # lie inside the cruise; thinning keeps its two ends.
+    segs = [Segment.kph(1000.0, 50.0)]
+    full = synthesize_route(segs, DriverModel(2.5))
+    thin = synthesize_route(segs, DriverModel(2.5), thin_steady_pieces=True)
+    assert thin.t_s.size < 0.35 * full.t_s.size
+    assert np.count_nonzero((thin.a_mps2 == 0) & (thin.v_mps > 1)) == 2
+
+
+def test_a_dwell_stands_still_and_costs_only_the_accessory_load():
+    # After braking to rest the pieces' running speed sum leaves ~1e-15 m/s; a dwell at
+    # that "speed" on a 6 % grade was charged the motor's spinning loss (C = 654 W for
+    # the Leaf) and its holding torque, ~180 W in all, while it stood. At rest the
+    # powertrain draws the accessory load only (app/energy/powertrain.py).
+    from app.energy import evaluate, load_vehicle
+
+    leaf = load_vehicle("leaf-2013")
+    segs = [Segment.kph(133.7, 37.3, grade=0.06),
+            Segment.kph(66.85, 22.38, grade=0.06, stop_at_end=True, dwell_s=25.0),
+            Segment.kph(300.0, 50.0, grade=0.06)]  # fmt: skip
+    prof = synthesize_route(segs, DriverModel(2.5))
+    res = evaluate(prof, leaf)
+    standing = np.flatnonzero((prof.v_mps[1:] == 0.0) & (prof.v_mps[:-1] == 0.0))
+    assert res.steps.dt_s[standing].sum() == pytest.approx(25.0, abs=0.2)
+    np.testing.assert_allclose(res.trace.terminal_w[standing], leaf.accessory_w, rtol=1e-12)
