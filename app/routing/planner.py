@@ -431,14 +431,7 @@ class RegionRouter:
         to rest, minus the part of the edge beyond the offset (the arc into an edge
         charges all of it). So source + arcs + target is the additive cost of a route.
         """
-        e = np.asarray(edges, dtype=np.int64)
-        L = self.region.edge_length_m[e]
-        beyond = np.divide(L - np.asarray(offsets_m), L, out=np.zeros(e.size), where=L > 0)
-        if start:
-            return (w.start_energy_j[e] + beyond * w.edge_energy_j[e],
-                    w.start_time_s[e] + beyond * w.edge_time_s[e])  # fmt: skip
-        return (w.end_energy_j[e] - beyond * w.edge_energy_j[e],
-                w.end_time_s[e] - beyond * w.edge_time_s[e])  # fmt: skip
+        return w.endpoint(self.region, edges, offsets_m, start=start)
 
     def additive_cost(
         self, bundle: WeightBundle, edges: list[int], start_offset_m: float, end_offset_m: float

@@ -65,6 +65,9 @@ TRANSITION_SAMPLES = 48
 smooth but for the coefficient switching where the power changes sign)."""
 SNAP_MPS = 1e-6
 FIXPOINT_ROUNDS = 500
+ENDPOINT_OFFSETS = 5
+"""Offsets per edge (0, L/4, …, L) at which the launch from rest (the route's start) and the
+braking to rest (its end) are tabulated; a snapped point's are interpolated between them."""
 
 
 @dataclass(frozen=True)
@@ -72,7 +75,12 @@ class Weights:
     """Additive weights of every edge and turn (energies in J, times in s).
 
     ``turn_*`` are indexed like ``region.turn_from_edge``; ``edge_*``,
-    ``start_*``, ``end_*`` and ``cruise_speed_mps`` like the edges.
+    ``start_*``, ``end_*`` and ``cruise_speed_mps`` like the edges. ``start_*`` is the
+    launch from rest at an edge's start, ``end_*`` the braking to rest at its end;
+    ``start_at_*`` / ``end_at_*`` (edges × :data:`ENDPOINT_OFFSETS`) the same launch
+    starting, and braking ending, at offsets ``i·L/(ENDPOINT_OFFSETS − 1)`` (a route's
+    ends lie inside edges: :meth:`endpoint`), and ``piece_cruise_j`` the cruise energy
+    of every grade piece (``region.gp_*``), for the part of an end edge a route drives.
     """
 
     cruise_speed_mps: np.ndarray
@@ -84,6 +92,40 @@ class Weights:
     start_time_s: np.ndarray
     end_energy_j: np.ndarray
     end_time_s: np.ndarray
+    start_at_energy_j: np.ndarray
+    start_at_time_s: np.ndarray
+    end_at_energy_j: np.ndarray
+    end_at_time_s: np.ndarray
+    piece_cruise_j: np.ndarray
+
+    def endpoint(
+        self, region: RegionGraph, edges, offsets_m, *, start: bool
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Energy (J) and time (s) of a route's first (``start``) or last edges, at offsets.
+
+        Start: the launch from rest beginning at the offset, and cruising from the offset
+        to the edge's end. End: the braking to rest ending at the offset, minus cruising
+        from the offset to the edge's end (the arc into an edge charges all of it). So
+        start + arcs + end is the additive cost of a route between two snapped points.
+        The transitions are interpolated between the tabulated offsets; the cruise is
+        summed over the edge's grade pieces.
+        """
+        e = np.asarray(edges, dtype=np.int64)
+        L = np.asarray(region.edge_length_m[e], dtype=np.float64)
+        x = np.clip(np.asarray(offsets_m, dtype=np.float64), 0.0, L)
+        k = ENDPOINT_OFFSETS - 1
+        f = np.divide(x, L, out=np.zeros(e.size), where=L > 0) * k
+        i = np.minimum(f.astype(np.int64), k - 1)
+        w = f - i
+        tab_e = self.start_at_energy_j if start else self.end_at_energy_j
+        tab_t = self.start_at_time_s if start else self.end_at_time_s
+        trans_e = (1.0 - w) * tab_e[e, i] + w * tab_e[e, i + 1]
+        trans_t = (1.0 - w) * tab_t[e, i] + w * tab_t[e, i + 1]
+        rest_e = _cruise_beyond_j(region, self.piece_cruise_j, self.edge_energy_j, e, x)
+        rest_t = (L - x) / self.cruise_speed_mps[e]
+        if start:
+            return trans_e + rest_e, trans_t + rest_t
+        return trans_e - rest_e, trans_t - rest_t
 
     @staticmethod
     def blend(a: Weights, b: Weights, p: float) -> Weights:
@@ -355,7 +397,7 @@ def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
 
 def _transition_costs(
     v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
-    braking: bool, v_cruise, chains: Chains | None = None,
+    braking: bool, v_cruise, chains: Chains | None = None, at_m=None,
 ):  # fmt: skip
     """Extra energy (J) and time (s) of launches (at an edge's start) or brakings (at its end).
 
@@ -363,45 +405,53 @@ def _transition_costs(
     (launch) or ending at its end (braking); the extra is over cruising the same distance
     at ``v_cruise`` (the edge's own cruise speed) on the same grades. With ``chains``, a
     transition longer than its edge runs on into (launch) or back over (braking) the
-    edge's forced chain, on that road's grades.
+    edge's forced chain, on that road's grades. ``at_m`` (optional, shape ``(N, K)`` for
+    ``N`` transitions) moves the launch's start, or the braking's end, from the edge's
+    start or end to each of ``K`` offsets: the results are then ``(N, K)``.
     """
     v_lo = np.asarray(v_lo, dtype=np.float64)
     v_hi = np.asarray(v_hi, dtype=np.float64)
     active = v_hi > v_lo
-    e_out = np.zeros(v_lo.shape)
-    t_out = np.zeros(v_lo.shape)
-    if not np.any(active):
-        return e_out, t_out
-    idx = np.flatnonzero(active)
-    lo, hi, ed, vc = v_lo[idx], v_hi[idx], np.asarray(edge)[idx], np.asarray(v_cruise)[idx]
-    dt, x, v, a, total = _sample_launch(lo, hi, driver, TRANSITION_SAMPLES)
-    dist = transition_distance_m(lo, hi, driver)
-    if braking:
-        # Time mirror of the launch, ending at the edge's end.
-        v, a = v[:, ::-1], -a[:, ::-1]
-        x = dist[:, None] - x[:, ::-1]
-        pos = grades.lengths[ed][:, None] - dist[:, None] + x
+    if at_m is None:
+        ends = np.asarray(grades.lengths[edge] if braking else np.zeros(v_lo.shape))[:, None]
     else:
-        pos = x
-    g = grades.at(ed[:, None], pos, chains)
-    e_trans = np.sum(power(v, a, g) * dt, axis=1)
-    # Cruising the same stretch: each sample's distance v·dt at the cruise speed, same grade.
-    e_cruise = np.sum(power(vc[:, None], np.zeros_like(v), g) * (v * dt) / vc[:, None], axis=1)
-    e_out[idx] = e_trans - e_cruise
-    t_out[idx] = total - dist / vc
+        ends = np.asarray(at_m, dtype=np.float64)
+    e_out = np.zeros(ends.shape)
+    t_out = np.zeros(ends.shape)
+    if np.any(active):
+        idx = np.flatnonzero(active)
+        lo, hi, ed, vc = v_lo[idx], v_hi[idx], np.asarray(edge)[idx], np.asarray(v_cruise)[idx]
+        dt, x, v, a, total = _sample_launch(lo, hi, driver, TRANSITION_SAMPLES)
+        dist = transition_distance_m(lo, hi, driver)
+        if braking:
+            # Time mirror of the launch, ending at the edge's end (or at at_m).
+            v, a = v[:, ::-1], -a[:, ::-1]
+            x = dist[:, None] - x[:, ::-1]
+            x = x - dist[:, None]
+        # Samples (N, S) against offsets (N, K): positions (N, K, S).
+        pos = ends[idx][:, :, None] + x[:, None, :]
+        g = grades.at(ed[:, None, None], pos, chains)
+        v3, a3, dt3 = v[:, None, :], a[:, None, :], dt[:, None, :]
+        e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
+        # Cruising the same stretch: each sample's distance v·dt at the cruise speed, same grade.
+        vc3 = vc[:, None, None]
+        e_cruise = np.sum(power(vc3, np.zeros_like(g), g) * (v3 * dt3) / vc3, axis=2)
+        e_out[idx] = e_trans - e_cruise
+        t_out[idx] = (total - dist / vc)[:, None]
+    if at_m is None:
+        return e_out[:, 0], t_out[:, 0]
     return e_out, t_out
 
 
 def cruise_energy_j(region: RegionGraph, speed_mps: np.ndarray, power: PowerFn) -> np.ndarray:
     """Energy (J) of cruising every edge at ``speed_mps`` over its grade profile."""
-    ptr = region.gp_ptr
-    n_pieces = np.diff(ptr)
-    edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
-    nxt = np.append(region.gp_offset_m[1:], 0.0)
-    is_last = np.zeros(len(region.gp_offset_m), dtype=bool)
-    is_last[ptr[1:][n_pieces > 0] - 1] = True
-    end = np.where(is_last, region.edge_length_m[edge_of_piece], nxt)
-    piece_len = np.maximum(end - region.gp_offset_m, 0.0)
+    return _cruise_pieces_j(region, speed_mps, power)[0]
+
+
+def _cruise_pieces_j(region: RegionGraph, speed_mps: np.ndarray, power: PowerFn):
+    """Cruise energy (J) of every edge and of every grade piece at ``speed_mps``."""
+    n_pieces = np.diff(region.gp_ptr)
+    edge_of_piece, piece_len = _piece_lengths(region)
     v = speed_mps[edge_of_piece]
     e_piece = piece_len / v * power(v, np.zeros_like(v), np.asarray(region.gp_grade))
     energy = np.bincount(edge_of_piece, weights=e_piece, minlength=region.n_edges)
@@ -410,7 +460,35 @@ def cruise_energy_j(region: RegionGraph, speed_mps: np.ndarray, power: PowerFn) 
         vb = speed_mps[bare]
         energy[bare] = (region.edge_length_m[bare] / vb
                         * power(vb, np.zeros_like(vb), region.edge_grade[bare]))  # fmt: skip
-    return energy
+    return energy, e_piece
+
+
+def _piece_lengths(region: RegionGraph) -> tuple[np.ndarray, np.ndarray]:
+    """Edge of every grade piece and the piece's length, m."""
+    ptr = region.gp_ptr
+    n_pieces = np.diff(ptr)
+    edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
+    nxt = np.append(region.gp_offset_m[1:], 0.0)
+    is_last = np.zeros(len(region.gp_offset_m), dtype=bool)
+    is_last[ptr[1:][n_pieces > 0] - 1] = True
+    end = np.where(is_last, region.edge_length_m[edge_of_piece], nxt)
+    return edge_of_piece, np.maximum(end - region.gp_offset_m, 0.0)
+
+
+def _cruise_beyond_j(region: RegionGraph, piece_j, edge_j, e: np.ndarray, x: np.ndarray):
+    """Cruise energy (J) from ``x`` to the end of each edge ``e``, over its grade pieces."""
+    ptr = region.gp_ptr
+    _, piece_len = _piece_lengths(region)
+    L = np.asarray(region.edge_length_m[e], dtype=np.float64)
+    out = np.divide(L - x, L, out=np.zeros(e.size), where=L > 0) * edge_j[e]  # no pieces
+    for m in np.flatnonzero(ptr[e + 1] > ptr[e]):  # a route has two ends: a loop is fine
+        lo, hi = ptr[e[m]], ptr[e[m] + 1]
+        start = np.asarray(region.gp_offset_m[lo:hi], dtype=np.float64)
+        length = piece_len[lo:hi]
+        frac = np.divide(np.clip(start + length - x[m], 0.0, length), length,
+                         out=np.zeros(hi - lo), where=length > 0)  # fmt: skip
+        out[m] = float(np.dot(frac, piece_j[lo:hi]))
+    return out
 
 
 def _case_weights(
@@ -433,7 +511,7 @@ def _case_weights(
     chains = find_chains(r, turn_ids, stops)
     v = sustainable_speeds(r, turn_ids, stops, driver, chains)
     grades = _GradeLookup(r)
-    edge_energy = cruise_energy_j(r, v, power)
+    edge_energy, piece_energy = _cruise_pieces_j(r, v, power)
     edge_time = r.edge_length_m / v
 
     frm = r.turn_from_edge
@@ -452,11 +530,18 @@ def _case_weights(
 
     zeros = np.zeros(r.n_edges)
     edges = np.arange(r.n_edges)
-    start_e, start_t = _transition_costs(zeros, v, edges, grades, power, driver,
-                                         braking=False, v_cruise=v, chains=chains)  # fmt: skip
-    end_e, end_t = _transition_costs(zeros, v, edges, grades, power, driver,
-                                     braking=True, v_cruise=v, chains=chains)  # fmt: skip
-    return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t)
+    # The route's ends lie inside edges: the launch from rest starting, and the braking
+    # to rest ending, at ENDPOINT_OFFSETS offsets of every edge (a launch that runs past
+    # the edge's end reads its forced chain's grades, as any other).
+    at = np.linspace(0.0, 1.0, ENDPOINT_OFFSETS)[None, :] * r.edge_length_m[:, None]
+    sa_e, sa_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=False,
+                                   v_cruise=v, chains=chains, at_m=at)  # fmt: skip
+    ea_e, ea_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=True,
+                                   v_cruise=v, chains=chains, at_m=at)  # fmt: skip
+    start_e, start_t = sa_e[:, 0], sa_t[:, 0]  # at the edge's start
+    end_e, end_t = ea_e[:, -1], ea_t[:, -1]  # at its end
+    return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t,
+                   sa_e, sa_t, ea_e, ea_t, piece_energy)  # fmt: skip
 
 
 def compute_weights(
