@@ -478,16 +478,17 @@ def _piece_lengths(region: RegionGraph) -> tuple[np.ndarray, np.ndarray]:
 def _cruise_beyond_j(region: RegionGraph, piece_j, edge_j, e: np.ndarray, x: np.ndarray):
     """Cruise energy (J) from ``x`` to the end of each edge ``e``, over its grade pieces."""
     ptr = region.gp_ptr
-    _, piece_len = _piece_lengths(region)
     L = np.asarray(region.edge_length_m[e], dtype=np.float64)
     out = np.divide(L - x, L, out=np.zeros(e.size), where=L > 0) * edge_j[e]  # no pieces
     for m in np.flatnonzero(ptr[e + 1] > ptr[e]):  # a route has two ends: a loop is fine
         lo, hi = ptr[e[m]], ptr[e[m] + 1]
         start = np.asarray(region.gp_offset_m[lo:hi], dtype=np.float64)
-        length = piece_len[lo:hi]
+        # This edge's piece lengths, as _piece_lengths gives them (the last to its end):
+        # per query, only the few end edges' pieces, not the region's.
+        length = np.maximum(np.append(start[1:], L[m]) - start, 0.0)
         frac = np.divide(np.clip(start + length - x[m], 0.0, length), length,
                          out=np.zeros(hi - lo), where=length > 0)  # fmt: skip
-        out[m] = float(np.dot(frac, piece_j[lo:hi]))
+        out[m] = float(np.einsum("i,i->", frac, piece_j[lo:hi]))
     return out
 
 
