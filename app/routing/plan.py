@@ -124,20 +124,21 @@ def path_plan(
 
 
 def edge_end_stops(
-    region: RegionGraph, e: np.ndarray, *, red: bool
+    region: RegionGraph, e: np.ndarray, *, red: bool, last: np.ndarray | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """Does the vehicle stop at the end of each edge of path ``e``, and for how long (s).
 
     The stop rules of the module docstring, a U-turn included; the last edge's end is
-    the destination (no stop there).
+    the destination (no stop there). ``e`` may hold several paths one after another:
+    ``last`` then gives the index of each one's last edge (default: one path).
     """
     stops_tab, dwell_tab = dwell_table(red)
-    codes = np.asarray(region.edge_end_stop[e[:-1]], dtype=np.int64)
+    codes = np.asarray(region.edge_end_stop[e], dtype=np.int64)
     stop = np.zeros(e.size, dtype=bool)
-    dwell = np.zeros(e.size)
     uturn = region.edge_v[e[1:]] == region.edge_u[e[:-1]]  # a U-turn: stop and go back
-    stop[:-1] = stops_tab[codes] | uturn
-    dwell[:-1] = np.where(stop[:-1], dwell_tab[codes], 0.0)
+    stop[:-1] = stops_tab[codes[:-1]] | uturn
+    stop[e.size - 1 if last is None else last] = False
+    dwell = np.where(stop, dwell_tab[codes], 0.0)
     return stop, dwell
 
 
@@ -145,6 +146,19 @@ def stop_counts(region: RegionGraph, e: np.ndarray) -> dict[str, int]:
     """Count of each stop type met at the intermediate edge ends of path ``e``."""
     counts = np.bincount(region.edge_end_stop[e[:-1]], minlength=len(STOP_NAMES)).tolist()
     return {name: counts[i] for i, name in enumerate(STOP_NAMES) if name != "none"}
+
+
+def stop_counts_of_paths(region: RegionGraph, e: np.ndarray, last: np.ndarray) -> list[dict]:
+    """:func:`stop_counts` of several paths laid one after another in ``e`` (``last``: the
+    index of each one's last edge), in one pass."""
+    inner = np.ones(e.size, dtype=bool)
+    inner[last] = False
+    path_of = np.repeat(np.arange(last.size), np.diff(np.concatenate(([-1], last))))
+    k = len(STOP_NAMES)
+    flat = path_of[inner] * k + np.asarray(region.edge_end_stop[e[inner]], dtype=np.int64)
+    counts = np.bincount(flat, minlength=last.size * k).reshape(last.size, k).tolist()
+    names = [(i, name) for i, name in enumerate(STOP_NAMES) if name != "none"]
+    return [{name: row[i] for i, name in names} for row in counts]
 
 
 def plan_edges(

@@ -41,7 +41,7 @@ from app.routing.sections import (
     cumulative_energy_j,
     evaluate_sections,
     join_sections,
-    path_summary,
+    path_summaries,
     section_totals,
 )
 from app.routing.snap import (
@@ -373,11 +373,12 @@ class RegionRouter:
                                         dt_s=options.dt_s, cache=cache)  # fmt: skip
                 results.update({(i, red): o for i, o in zip(idx, out, strict=True)})
         evaluated = []
+        summaries = path_summaries(r, paths) if paths else []
         for i, p in enumerate(paths):
             cases = cases_of[i]
             case_sections = []
             energy_j = ttt_s = 0.0
-            summary = path_summary(r, p)
+            summary = summaries[i]
             for weight, red in cases:
                 secs, dwell_s = results[(i, red)]
                 meta = {"stops": len(secs), "dwell_s": dwell_s,

@@ -33,7 +33,7 @@ from app.energy import Steps, Vehicle, predictive_power_w
 from app.energy.evaluate import RunningTotals, stretch_totals
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
-from app.routing.plan import edge_end_stops, plan_edges, stop_counts
+from app.routing.plan import edge_end_stops, plan_edges, stop_counts_of_paths
 from app.synthesis import DriverModel, refill_grid, synthesize_route
 
 SectionKey = tuple[tuple[int, ...], float, float | None, float]
@@ -102,9 +102,9 @@ def evaluate_sections(
     vectorized call over their edges and synthesized in one call (one sampling, one
     energy pass: the per-call overhead is most of a short section's cost), each on its
     own restarting sample grid. Also returns, per path, its total dwell in s
-    (:func:`path_summary` gives its length and stops).
+    (:func:`path_summaries` gives its length and stops).
     """
-    layouts = [_layout(region, p, red=red) for p in paths]
+    layouts = _layouts(region, paths, red=red)
     # Sections missing from the cache, each once (dict: ordered, no repeats).
     todo = dict.fromkeys(k for keys, _ in layouts for k in keys if k not in cache)
     if todo:
@@ -112,34 +112,55 @@ def evaluate_sections(
     return [([cache[k] for k in keys], dwell_s) for keys, dwell_s in layouts]
 
 
-def _layout(region: RegionGraph, p: PathSpec, *, red: bool) -> tuple[list[SectionKey], float]:
-    """A path's section keys, in driving order, and its total dwell (s)."""
-    edges = p.edges
-    n = len(edges)
-    stop, dwell = edge_end_stops(region, np.asarray(edges, dtype=np.int64), red=red)
-    ends = np.append(np.flatnonzero(stop[:-1]), n - 1)  # a section's last edge
+def _concat(paths: list[PathSpec]) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """The paths' edges one after another (as a list and an array), and the index of each
+    path's last edge."""
+    flat = [x for p in paths for x in p.edges]
+    last = np.cumsum([len(p.edges) for p in paths]) - 1
+    return flat, np.asarray(flat, dtype=np.int64), last
+
+
+def _layouts(
+    region: RegionGraph, paths: list[PathSpec], *, red: bool
+) -> list[tuple[list[SectionKey], float]]:
+    """Each path's section keys, in driving order, and its total dwell (s): the stops of
+    all paths found in one vectorized pass (the per-path numpy calls were a tenth of a
+    query), the keys cut from them."""
+    flat, e, last = _concat(paths)
+    stop, dwell = edge_end_stops(region, e, red=red, last=last)
+    ends = np.union1d(np.flatnonzero(stop), last)  # every section's last edge
     lows = np.concatenate(([0], ends[:-1] + 1))
-    keys: list[SectionKey] = [
-        (tuple(edges[lo:hi + 1]), p.start_offset_m if lo == 0 else 0.0,
-         p.end_offset_m if hi == n - 1 else None, float(dwell[hi]) if hi < n - 1 else 0.0)
-        for lo, hi in zip(lows.tolist(), ends.tolist(), strict=True)
-    ]  # fmt: skip
-    return keys, float(dwell[ends[:-1]].sum())
+    path_of = np.searchsorted(last, ends)
+    first = np.concatenate(([0], last[:-1] + 1))
+    is_first = (lows == first[path_of]).tolist()
+    is_last = (ends == last[path_of]).tolist()
+    dwell_end = np.where(ends == last[path_of], 0.0, dwell[ends]).tolist()  # none at the end
+    keys: list[list[SectionKey]] = [[] for _ in paths]
+    for m, (lo, hi, pi) in enumerate(zip(lows.tolist(), ends.tolist(), path_of.tolist(),
+                                         strict=True)):  # fmt: skip
+        p = paths[pi]
+        keys[pi].append((tuple(flat[lo:hi + 1]), p.start_offset_m if is_first[m] else 0.0,
+                         p.end_offset_m if is_last[m] else None, dwell_end[m]))  # fmt: skip
+    total = np.bincount(path_of, weights=dwell_end, minlength=len(paths)).tolist()
+    return list(zip(keys, total, strict=True))
 
 
-def path_summary(region: RegionGraph, p: PathSpec) -> dict:
-    """A path's ``length_m`` (as path_plan measures it: each edge from its start, the
+def path_summaries(region: RegionGraph, paths: list[PathSpec]) -> list[dict]:
+    """Each path's ``length_m`` (as path_plan measures it: each edge from its start, the
     origin's offset on the first, to its end, the destination's offset on the last) and
-    ``stops`` (counts of each stop type at intermediate edge ends, as PathPlan)."""
-    e = np.asarray(p.edges, dtype=np.int64)
+    ``stops`` (counts of each stop type at intermediate edge ends, as PathPlan), all paths
+    in one pass."""
+    _, e, last = _concat(paths)
     length = np.asarray(region.edge_length_m[e], dtype=np.float64)
-    start = min(max(p.start_offset_m, 0.0), float(length[0]))
-    end = min(max(p.end_offset_m, 0.0), float(length[-1]))
-    if e.size == 1:
-        total = max(end - start, 0.0)
-    else:
-        total = float(length[1:-1].sum()) + max(float(length[0]) - start, 0.0) + max(end, 0.0)
-    return {"length_m": total, "stops": stop_counts(region, e)}
+    first = np.concatenate(([0], last[:-1] + 1))
+    start = np.minimum(np.maximum([p.start_offset_m for p in paths], 0.0), length[first])
+    end = np.minimum(np.maximum([p.end_offset_m for p in paths], 0.0), length[last])
+    total = np.add.reduceat(length, first) - length[last] - start + end
+    # One edge: from the origin's offset to the destination's (never negative).
+    one = first == last
+    total[one] = np.maximum(end[one] - start[one], 0.0)
+    stops = stop_counts_of_paths(region, e, last)
+    return [{"length_m": float(t), "stops": c} for t, c in zip(total.tolist(), stops, strict=True)]
 
 
 def _synthesize(
