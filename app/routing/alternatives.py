@@ -10,7 +10,6 @@ from dataclasses import dataclass
 
 import networkx as nx
 import numpy as np
-import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from app.routing.search import (
@@ -20,6 +19,7 @@ from app.routing.search import (
     Weighting,
     _endpoint_costs,
     shortest_path,
+    virtual_source_csr,
 )
 
 __all__ = [
@@ -487,16 +487,8 @@ def via_alternatives(
     s_red = s_red - s_red.min()
     t_red = t_cost + p[tgts]
     t_red = t_red - t_red.min()
-    fwd = sp.csr_matrix(
-        (np.concatenate((w, s_red)),
-         (np.concatenate((g._src, np.full(srcs.size, n))), np.concatenate((g._dst, srcs)))),
-        shape=(n + 1, n + 1),
-    )  # fmt: skip
-    bwd = sp.csr_matrix(
-        (np.concatenate((w, t_red)),
-         (np.concatenate((g._dst, np.full(tgts.size, n))), np.concatenate((g._src, tgts)))),
-        shape=(n + 1, n + 1),
-    )  # fmt: skip
+    fwd = virtual_source_csr(g, w, srcs, s_red)
+    bwd = virtual_source_csr(g, w, tgts, t_red, reverse=True)
     d_f, pred_f = dijkstra(fwd, directed=True, indices=n, return_predecessors=True)
     d_b, pred_b = dijkstra(bwd, directed=True, indices=n, return_predecessors=True)
     via = d_f[:n] + d_b[:n]

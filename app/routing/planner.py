@@ -31,6 +31,7 @@ from app.routing.search import (
     Path,
     TurnGraph,
     Weighting,
+    path_in_tree,
     reweight,
     shortest_path,
 )
@@ -491,16 +492,18 @@ class RegionRouter:
         trees: dict = {}  # the via method's shortest-path trees, for deviations
         slack = 0.0
         try:
-            eco = shortest_path(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
-                                allow_single_vertex=False)  # fmt: skip
-            fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
-                                    allow_single_vertex=False)  # fmt: skip
             near: list = []
-            slack = DEVIATION_SLACK * max(abs(eco.cost), SAVING_FLOOR_J / J_PER_KWH)
             pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
                                     n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
                                     near_out=near, n_near=NEAR_POOL, vertex_length_m=L,
                                     trees_out=trees)  # fmt: skip
+            # The energy optimum, exact, from the via method's forward tree (one search).
+            eco = path_in_tree(bundle.energy, trees["d_f"], trees["pred_f"], src, dst,
+                               source_costs=s_e, target_costs=t_e,
+                               allow_single_vertex=False)  # fmt: skip
+            fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
+                                    allow_single_vertex=False)  # fmt: skip
+            slack = DEVIATION_SLACK * max(abs(eco.cost), SAVING_FLOOR_J / J_PER_KWH)
             found = [eco, *pool, *near, fastest]
             # Widen the pool with what the fitted weights may misjudge (module docstring).
             shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)

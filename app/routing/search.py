@@ -151,6 +151,8 @@ class TurnGraph:
         self._in_pos = np.argsort(self._dst, kind="stable")
         in_counts = np.bincount(self._dst, minlength=n_vertices)
         self._in_indptr = np.concatenate(([0], np.cumsum(in_counts)))
+        # The reversed graph in CSR form (arcs grouped by head), for backward trees.
+        self._in_indices = self._src[self._in_pos].astype(np.int32)
 
     def __repr__(self) -> str:
         return f"TurnGraph(n_vertices={self.n_vertices}, n_arcs={self.n_arcs})"
@@ -653,17 +655,13 @@ def _search(
     bound_paths=(),
 ) -> Path:
     g = weighting.graph
-    n = g.n_vertices
     p = weighting.potential
     # Virtual source S = vertex n, arcs S -> s of reduced weight s_cost - p(s) + c >= 0.
     # Then dist(v) = (true cost to v) - p(v) + c for every v, so a target's total is
     # dist(t) + p(t) + t_cost - c: the constant c does not change the argmin.
     s_red = s_cost - p[srcs]
     s_red = s_red - s_red.min()
-    data = np.concatenate((w, s_red))
-    indices = np.concatenate((g._indices, srcs.astype(np.int32)))
-    indptr = np.concatenate((g._indptr, [g._indptr[-1] + srcs.size])).astype(np.int32)
-    mat = sp.csr_matrix((data, indices, indptr), shape=(n + 1, n + 1))
+    mat = virtual_source_csr(g, w, srcs, s_red)
     t_extra = p[tgts] + t_cost
     # Any known route bounds the optimum's score, so Dijkstra may stop at the radius
     # that route would need (``limit``): exact, and it skips the far side of the graph.
@@ -678,7 +676,60 @@ def _search(
     if np.isfinite(limit):
         # Slack for summation order (relative) and the cancellation of p(t) (absolute).
         limit = max(limit, 0.0) * (1.0 + 1e-9) + 1e3 * weighting.tolerance + 1e-300
-    dist, pred = dijkstra(mat, directed=True, indices=n, return_predecessors=True, limit=limit)
+    dist, pred = dijkstra(mat, directed=True, indices=g.n_vertices, return_predecessors=True,
+                          limit=limit)  # fmt: skip
+    return _tree_best(weighting, w, dist, pred, srcs, s_cost, tgts, t_cost, allow_single_vertex)
+
+
+def virtual_source_csr(
+    g: TurnGraph, w: np.ndarray, vertices: np.ndarray, w_virtual: np.ndarray, *,
+    reverse: bool = False,
+) -> sp.csr_matrix:  # fmt: skip
+    """The turn graph (``reverse``: its arcs reversed) as a CSR matrix of reduced weights
+    ``w`` (CSR order), plus a virtual vertex ``n`` with arcs to ``vertices`` of weights
+    ``w_virtual``: built from the graph's own CSR arrays (the row of ``n`` appended), not
+    from coordinates, which scipy would sort for every query."""
+    if reverse:
+        data, indices, indptr = w[g._in_pos], g._in_indices, g._in_indptr
+    else:
+        data, indices, indptr = w, g._indices, g._indptr
+    n = g.n_vertices
+    return sp.csr_matrix(
+        (np.concatenate((data, w_virtual)),
+         np.concatenate((indices, np.asarray(vertices, dtype=np.int32))),
+         np.append(indptr, indptr[-1] + len(vertices)).astype(np.int32)),
+        shape=(n + 1, n + 1),
+    )  # fmt: skip
+
+
+def path_in_tree(
+    weighting: Weighting,
+    dist: np.ndarray,
+    pred: np.ndarray,
+    sources,
+    targets,
+    *,
+    source_costs=None,
+    target_costs=None,
+    allow_single_vertex: bool = True,
+) -> Path:
+    """:func:`shortest_path` read off a shortest-path tree already grown from the same
+    sources and source costs (``dist``, ``pred`` of a Dijkstra from the virtual vertex
+    ``n`` on the reduced weights, as :func:`~app.routing.alternatives.via_alternatives`
+    grows its forward tree): the same path, without a second search."""
+    n = weighting.graph.n_vertices
+    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
+    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
+    w = weighting._reduced_csr
+    return _tree_best(weighting, w, dist, pred, srcs, s_cost, tgts, t_cost, allow_single_vertex)
+
+
+def _tree_best(weighting, w, dist, pred, srcs, s_cost, tgts, t_cost, allow_single_vertex):
+    """The least-cost route to a target in the tree ``dist``/``pred`` (grown from the
+    virtual vertex ``n``), its cost in the original weights, endpoints included."""
+    g = weighting.graph
+    n = g.n_vertices
+    t_extra = weighting.potential[tgts] + t_cost
     if allow_single_vertex:
         score = dist[tgts] + t_extra
         best = int(np.argmin(score))

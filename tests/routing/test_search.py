@@ -390,3 +390,35 @@ def test_bad_inputs_name_the_value():
         reweight(g, [np.nan])
     with pytest.raises(ValueError, match="no arc from vertex 1 to vertex 0"):
         g.arc_ids([1, 0])
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_path_read_off_the_via_forward_tree_is_the_optimum(seed):
+    """The planner takes the energy optimum from via_alternatives's forward tree
+    (path_in_tree) instead of a second Dijkstra: on random graphs with negative arcs it
+    is the brute-force optimum, with and without single-vertex routes."""
+    from app.routing.alternatives import via_alternatives
+    from app.routing.search import path_in_tree
+
+    rng = np.random.default_rng(1700 + seed)
+    g, w, h = _random_graph(rng, 9, 0.35)
+    sources, targets = [0, 1], [1, 2]
+    s_cost, t_cost = np.array([0.5, -0.2]), np.array([0.3, 0.1])
+    rw = reweight(g, w, phi=1.6 * h)
+    trees: dict = {}
+    via_alternatives(rw, sources, targets, source_costs=s_cost, target_costs=t_cost,
+                     vertex_length_m=np.ones(9), n_routes=3, trees_out=trees)  # fmt: skip
+    for single in (True, False):
+        if single:
+            expected, _ = _brute_force(g, w, sources, targets, s_cost, t_cost)
+        else:
+            expected = _brute_force_at_least_one_arc(g, w, sources, targets, s_cost, t_cost)
+        if np.isinf(expected):
+            continue
+        path = path_in_tree(rw, trees["d_f"], trees["pred_f"], sources, targets,
+                            source_costs=s_cost, target_costs=t_cost,
+                            allow_single_vertex=single)  # fmt: skip
+        assert path.cost == pytest.approx(expected, abs=TOL)
+        direct = shortest_path(rw, sources, targets, source_costs=s_cost, target_costs=t_cost,
+                               allow_single_vertex=single)  # fmt: skip
+        assert path.vertices.tolist() == direct.vertices.tolist()
