@@ -60,26 +60,42 @@ def _feasibility(steps: Steps, trace: PowertrainTrace, t0_s: float) -> tuple[boo
     """Whether the trace is within the motor's envelope and the battery's power, and if
     not, where it first fails and for how long (in seconds, not steps: a router's
     profile samples its cruises at their ends only)."""
-    bad = trace.over_motor | trace.over_battery
-    if not np.any(bad):
+    over = (trace.over_motor, trace.over_battery)
+    if not (np.any(over[0]) or np.any(over[1])):
         return True, ""
     dt = steps.dt_s
     t_start = t0_s + np.cumsum(dt) - dt
+    failures = []
+    for bad in over:
+        i = int(np.argmax(bad))
+        failures.append(_failure(float(dt[bad].sum()), float(t_start[i]), steps, trace, i)
+                        if bad[i] else None)  # fmt: skip
+    return False, _infeasible_message(*failures)
+
+
+def _failure(seconds: float, t_s: float, steps: Steps, trace: PowertrainTrace, i: int) -> dict:
+    """One limit's failure: seconds beyond it, and the time, speed and powers of the first
+    step beyond it (step ``i``)."""
+    return {"seconds": seconds, "t_s": t_s, "kph": float(steps.v_mps[i]) * 3.6,
+            "mech_kw": float(trace.motor_mech_w[i]) / 1000,
+            "terminal_kw": float(trace.terminal_w[i]) / 1000}  # fmt: skip
+
+
+def _infeasible_message(motor: dict | None, battery: dict | None) -> str:
+    """The message of an infeasible trace, from its motor and battery :func:`_failure`."""
     parts = []
-    if np.any(trace.over_motor):
-        i = int(np.argmax(trace.over_motor))
+    if motor is not None:
         parts.append(
-            f"beyond the motor's torque/power envelope for {dt[trace.over_motor].sum():.1f} s, "
-            f"first at t = {t_start[i]:.1f} s ({steps.v_mps[i] * 3.6:.1f} km/h, "
-            f"{trace.motor_mech_w[i] / 1000:.1f} kW needed)"
+            f"beyond the motor's torque/power envelope for {motor['seconds']:.1f} s, "
+            f"first at t = {motor['t_s']:.1f} s ({motor['kph']:.1f} km/h, "
+            f"{motor['mech_kw']:.1f} kW needed)"
         )
-    if np.any(trace.over_battery):
-        i = int(np.argmax(trace.over_battery))
+    if battery is not None:
         parts.append(
-            f"beyond the battery's discharge power for {dt[trace.over_battery].sum():.1f} s, "
-            f"first at t = {t_start[i]:.1f} s ({trace.terminal_w[i] / 1000:.1f} kW needed)"
+            f"beyond the battery's discharge power for {battery['seconds']:.1f} s, "
+            f"first at t = {battery['t_s']:.1f} s ({battery['terminal_kw']:.1f} kW needed)"
         )
-    return False, "the vehicle cannot follow this trace: " + "; ".join(parts)
+    return "the vehicle cannot follow this trace: " + "; ".join(parts)
 
 
 def _powertrain(steps: Steps, wheel_w: FloatArray, vehicle: Vehicle) -> PowertrainTrace:
@@ -107,7 +123,9 @@ class RunningTotals:
 
     terminal_j: FloatArray
     tractive_net_j: FloatArray
-    infeasible_steps: NDArray[np.int64]
+    elapsed_s: FloatArray
+    over_motor_s: FloatArray
+    over_battery_s: FloatArray
     steps: Steps = field(repr=False)
     trace: PowertrainTrace = field(repr=False)
 
@@ -116,11 +134,13 @@ class RunningTotals:
         steps = Steps.from_profile(profile)
         wheel_w = tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle.glider)
         trace = _powertrain(steps, wheel_w, vehicle)
-        bad = trace.over_motor | trace.over_battery
+        dt = steps.dt_s
         return cls(
-            terminal_j=_running(trace.terminal_w * steps.dt_s),
-            tractive_net_j=_running(wheel_w * steps.dt_s),
-            infeasible_steps=np.concatenate(([0], np.cumsum(bad, dtype=np.int64))),
+            terminal_j=_running(trace.terminal_w * dt),
+            tractive_net_j=_running(wheel_w * dt),
+            elapsed_s=_running(dt),
+            over_motor_s=_running(np.where(trace.over_motor, dt, 0.0)),
+            over_battery_s=_running(np.where(trace.over_battery, dt, 0.0)),
             steps=steps,
             trace=trace,
         )
@@ -135,20 +155,21 @@ def stretch_totals(
     that joined profile (``terminal_j``, ``tractive.net_j``, ``feasible``, ``message``)."""
     terminal = sum(float(r.terminal_j[i1] - r.terminal_j[i0]) for r, i0, i1 in stretches)
     tractive = sum(float(r.tractive_net_j[i1] - r.tractive_net_j[i0]) for r, i0, i1 in stretches)
-    if all(r.infeasible_steps[i1] == r.infeasible_steps[i0] for r, i0, i1 in stretches):
+    failures = []
+    for kind, over in (("over_motor_s", "over_motor"), ("over_battery_s", "over_battery")):
+        secs = [float(getattr(r, kind)[i1] - getattr(r, kind)[i0]) for r, i0, i1 in stretches]
+        k = next((m for m, x in enumerate(secs) if x > 0), None)  # the first that fails
+        if k is None:
+            failures.append(None)
+            continue
+        r, i0, i1 = stretches[k]
+        i = i0 + int(np.argmax(getattr(r.trace, over)[i0:i1]))
+        t_before = sum(float(q.elapsed_s[j1] - q.elapsed_s[j0]) for q, j0, j1 in stretches[:k])
+        t_first = t_before + float(r.elapsed_s[i] - r.elapsed_s[i0])  # that step's start
+        failures.append(_failure(sum(secs), t_first, r.steps, r.trace, i))
+    if failures == [None, None]:
         return terminal, tractive, True, ""
-
-    # Rare: the steps of the joined profile, for the message of the first failure.
-    def cat(of, cls):
-        return cls(**{
-            f: np.concatenate([getattr(of(r), f)[i0:i1] for r, i0, i1 in stretches])
-            for f in cls.__dataclass_fields__
-        })  # fmt: skip
-
-    steps = cat(lambda r: r.steps, Steps)
-    trace = cat(lambda r: r.trace, PowertrainTrace)
-    feasible, message = _feasibility(steps, trace, 0.0)
-    return terminal, tractive, feasible, message
+    return terminal, tractive, False, _infeasible_message(*failures)
 
 
 def evaluate(
