@@ -501,12 +501,16 @@ class RegionRouter:
             eco = path_in_tree(bundle.energy, trees["d_f"], trees["pred_f"], src, dst,
                                source_costs=s_e, target_costs=t_e,
                                allow_single_vertex=False)  # fmt: skip
+            # The routes found so far bound the time and length searches' radius (exact:
+            # Dijkstra stops at the radius the best of them would need).
             fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
-                                    allow_single_vertex=False)  # fmt: skip
+                                    allow_single_vertex=False,
+                                    bound_paths=[eco, *pool])  # fmt: skip
             slack = DEVIATION_SLACK * max(abs(eco.cost), SAVING_FLOOR_J / J_PER_KWH)
             found = [eco, *pool, *near, fastest]
             # Widen the pool with what the fitted weights may misjudge (module docstring).
-            shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False)
+            shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False,
+                                     bound_paths=[eco, fastest, *pool])  # fmt: skip
             found.append(shortest)
         except NoRouteError:
             found = []
