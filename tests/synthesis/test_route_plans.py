@@ -210,18 +210,15 @@ def test_grade_breaks_can_be_samples():
     assert nearest.max() < 1e-9
 
 
+# One stop-to-stop part: length m, limit km/h, dwell s at its stop, grade.
+stop_part_st = st.tuples(
+    st.floats(5.0, 900.0), st.floats(20.0, 90.0), st.floats(0.0, 30.0), st.floats(-0.08, 0.08)
+)
+
+
 @settings(max_examples=40, deadline=None)
 @given(
-    parts=st.lists(
-        st.tuples(
-            st.floats(5.0, 900.0),
-            st.floats(20.0, 90.0),
-            st.floats(0.0, 30.0),
-            st.floats(-0.08, 0.08),
-        ),
-        min_size=2,
-        max_size=5,
-    ),
+    parts=st.lists(stop_part_st, min_size=2, max_size=5),
     accel=st.floats(1.0, 3.5),
 )
 def test_restarted_grid_samples_each_stop_to_stop_part_as_if_alone(parts, accel):
@@ -250,16 +247,7 @@ def test_restarted_grid_samples_each_stop_to_stop_part_as_if_alone(parts, accel)
 
 @settings(max_examples=40, deadline=None)
 @given(
-    parts=st.lists(
-        st.tuples(
-            st.floats(5.0, 900.0),
-            st.floats(20.0, 90.0),
-            st.floats(0.0, 30.0),
-            st.floats(-0.08, 0.08),
-        ),
-        min_size=1,
-        max_size=4,
-    ),
+    parts=st.lists(stop_part_st, min_size=1, max_size=4),
     accel=st.floats(1.0, 3.5),
 )
 def test_thinned_steady_pieces_keep_every_step_energy_and_refill_to_the_grid(parts, accel):
