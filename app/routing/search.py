@@ -45,6 +45,7 @@ __all__ = [
     "Path",
     "TurnGraph",
     "Weighting",
+    "negative_cycles",
     "reweight",
     "shortest_path",
 ]
@@ -415,6 +416,89 @@ def _bellman_ford_potential(
             break
         frontier_arcs = _concat_ranges(starts, lens)
     return d, rounds
+
+
+def negative_cycles(graph: TurnGraph, weights, *, check_every: int = 8) -> list[np.ndarray]:
+    """Negative cycles of a weight set, several at once (empty when there is none).
+
+    Frontier Bellman–Ford from a virtual source (as :func:`reweight`), but instead of
+    stopping at the first sign of a negative cycle it looks, every ``check_every``
+    rounds, for cycles in the predecessor graph, each of which is negative (every
+    predecessor arc satisfies ``d(v) >= d(u) + w(u, v)``, strictly for the last one
+    set), and returns all of them; a caller can then repair every cycle found in one
+    go. An empty list means the pass converged: no negative cycle exists.
+
+    Returns
+    -------
+    list of numpy.ndarray
+        Each the turn-graph vertices of one negative cycle, in order.
+    """
+    n = graph.n_vertices
+    w_in = _check_weights(weights, n_arcs=graph.n_arcs, name="weights")
+    w = w_in[graph._order]
+    indptr, src, dst = graph._indptr, graph._src, graph._dst
+    finite = w[np.isfinite(w)]
+    tol = ROUND_OFF_RTOL * (float(np.abs(finite).max()) if finite.size else 0.0)
+    d = np.zeros(n)
+    pred = np.full(n, -1, dtype=np.int64)
+    frontier_arcs = np.flatnonzero(w < -tol)
+    rounds = 0
+    while frontier_arcs.size:
+        rounds += 1
+        cand = d[src[frontier_arcs]] + w[frontier_arcs]
+        heads = dst[frontier_arcs]
+        better = cand < d[heads] - tol
+        if not better.any():
+            return []
+        arcs_b, cand_b, heads_b = frontier_arcs[better], cand[better], heads[better]
+        order = np.lexsort((cand_b, heads_b))
+        heads_s = heads_b[order]
+        first = np.ones(heads_s.size, dtype=bool)
+        first[1:] = heads_s[1:] != heads_s[:-1]
+        sel = order[first]
+        changed = heads_b[sel]
+        d[changed] = cand_b[sel]
+        pred[changed] = arcs_b[sel]
+        if rounds % check_every == 0 or rounds > n:
+            cycles = _predecessor_cycles(graph, pred, w, tol)
+            if cycles or rounds > n:
+                return cycles
+        starts, stops = indptr[changed], indptr[changed + 1]
+        lens = stops - starts
+        if int(lens.sum()) == 0:
+            return []
+        frontier_arcs = _concat_ranges(starts, lens)
+    return []
+
+
+def _predecessor_cycles(
+    graph: TurnGraph, pred: np.ndarray, w: np.ndarray, tol: float
+) -> list[np.ndarray]:
+    """The cycles of the predecessor graph (vertex -> tail of the arc that set it)."""
+    n = graph.n_vertices
+    p = np.where(pred >= 0, graph._src[np.maximum(pred, 0)], -1)
+    jump = p.copy()
+    span = 1
+    while span < n:  # jump = p^(2^k): a vertex n or more steps up lies on a cycle
+        jump = np.where(jump >= 0, jump[np.maximum(jump, 0)], -1)
+        span *= 2
+    cycles = []
+    seen = np.zeros(n, dtype=bool)
+    for x in np.unique(jump[jump >= 0]).tolist():
+        if seen[x]:
+            continue
+        walk = [x]
+        seen[x] = True
+        y = int(p[x])
+        while y != x:
+            walk.append(y)
+            seen[y] = True
+            y = int(p[y])
+        cyc = np.array(walk[::-1], dtype=np.int64)
+        weight = float(w[graph._positions(np.concatenate((cyc, cyc[:1])))].sum())
+        if weight < -tol:
+            cycles.append(cyc)
+    return cycles
 
 
 def _concat_ranges(starts: np.ndarray, lens: np.ndarray) -> np.ndarray:

@@ -30,6 +30,7 @@ from app.routing import (
     reweight,
     shortest_path,
 )
+from app.routing.search import negative_cycles
 
 TOL = 1e-9
 
@@ -348,6 +349,23 @@ def test_slightly_negative_long_cycle_raises():
     with pytest.raises(NegativeCycleError) as err:
         reweight(g, w, phi=np.arange(n, dtype=float))
     assert err.value.cycle_weight == pytest.approx(-1e-6, abs=1e-9)
+
+
+def test_negative_cycles_finds_every_one_at_once():
+    """Hand graph: 0→1→2→0 weighs 1 + 1 − 3 = −1, 3→4→3 weighs 2 − 2.5 = −0.5, 5→6→5
+    weighs −1 + 2 = +1 (not negative); 2→3 and 4→5 join them. Both negative cycles
+    come back from one call; the same graph with 2→0 at −1 (cycle +1) gives one."""
+    frm = [0, 1, 2, 2, 3, 4, 4, 5, 6]
+    to = [1, 2, 0, 3, 4, 3, 5, 6, 5]
+    g = TurnGraph(frm, to, n_vertices=7)
+    w = np.array([1.0, 1.0, -3.0, 1.0, 2.0, -2.5, 1.0, -1.0, 2.0])
+    cycles = sorted(sorted(c.tolist()) for c in negative_cycles(g, w))
+    assert cycles == [[0, 1, 2], [3, 4]]
+    w[2] = -1.0
+    assert [sorted(c.tolist()) for c in negative_cycles(g, w)] == [[3, 4]]
+    w[5] = -1.0
+    assert negative_cycles(g, w) == []
+    reweight(g, w)  # and reweight agrees: no cycle is negative
 
 
 def test_negative_self_loop_raises():
