@@ -13,35 +13,45 @@ MODEL.md §5: a route's synthesized energy is, to good accuracy, the sum of
 * a *start* (launch from rest) and an *end* (brake to rest) weight per edge,
   for the route's two ends.
 
-**Cruise speeds that fit.** An edge shorter than the transitions it must
-hold can never be driven at its limit (a 10 m edge of a mini-roundabout at
-"65 km/h"). Charging its transitions anyway is not only inaccurate: the sum
-around a small loop then describes no real speed profile, and can be
-negative, which makes exact search impossible. So every edge gets a
-*sustainable* cruise speed: the highest plateau, at most its limit, that
-leaves room on the edge for the launch from the slowest speed it can be
-entered at and the braking to the slowest speed it can be left at (0 where
-it stops). It is the route planner's plateau rule (:mod:`app.synthesis.route`)
-applied with the worst-case neighbours, solved as a fixed point over the
-whole graph. The rule applies to *forced chains* (:class:`Chains`): edges
-joined by turns that are the only way out of one and into the next, at one
-limit and without a stop, which every path drives in a row and the synthesis
-merges into one stretch; a launch or braking then fits in the chain, and the
-part of it past its edge is charged on the chain's next or previous edge, with
-that road's grades (on Andorra 1160 of 2785 edges are in chains of 2–10; the
-additive error against end-to-end synthesis fell from a median 3.0 % to
-2.2 %). Then every path's weights describe a real, continuous speed
-profile on that path's own geometry; and since the predictive energy of any
-real closed profile is at least its road load (MODEL.md §5), no cycle is
-negative and shortest paths are exact.
+**Cruise speeds: the likely run, checked.** The synthesis merges consecutive
+same-limit edges without a stop into one stretch and lowers its plateau only
+where the stretch is too short for its launch and braking
+(:mod:`app.synthesis.route`). An arc ``a → b`` knows only ``a`` and ``b``, so
+every edge is given a *likely continuation* both ways (:func:`continuations`:
+among its turns, one at the same limit, then the least heading change; on the
+Monaco benchmark routes it is the route's own next edge at 79 % of turns), and
+cruises at the plateau of the run it would be merged into along them
+(:func:`likely_run_speeds`, the planner's plateau rule); a transition longer
+than its edge runs on over the likely next edges (a launch) or back over the
+likely previous ones (a braking), on their grades, as the synthesis places it
+past a junction. (On fixed Monaco routes: 3.40 % median error with the
+worst-case speeds and transitions clamped to their edge or forced chain, 3.33 %
+at the limits so clamped, 1.94 % at the limits with likely spills, 1.64 % with
+likely runs too; 0.56 % if the continuations were the route's own.)
+
+Such weights are no longer a proof against negative cycles: on a small
+roundabout, launches and brakings too long for 10 m edges of ±20 % grade,
+charged on the guessed continuation, can sum to less than nothing around the
+loop, and exact search needs none. So they are *checked*: every edge on a
+negative cycle (:func:`app.routing.search.negative_cycles`, all those one
+Bellman–Ford pass finds) falls back to its *sustainable* speed, the highest
+plateau, at most its limit, that leaves room on the edge (or its forced chain,
+:class:`Chains`) for the launch from the slowest speed it can be entered at and
+the braking to the slowest speed it can be left at (0 where it stops), solved
+as a fixed point over the graph (:func:`sustainable_speeds`); the check repeats
+until no negative cycle is left (Monaco 14 edges in 2 rounds, Andorra 63 in 8,
+Helsinki none). It ends: a cycle whose edges are all at sustainable speeds
+describes a real, continuous profile on its own geometry (its transitions fit
+without spilling), whose predictive energy is at least its road load
+(MODEL.md §5), so it is not negative; and the weights returned have passed the
+check.
 
 Transitions are evaluated on the profile itself: each is sampled at
 :data:`TRANSITION_SAMPLES` mid-step points, with the grade read from the
 edge's grade profile at the position of each sample, all turns at once.
 
 The planner still re-synthesizes every candidate end to end with the true
-limits (so a short edge between two fast ones is driven as the path
-allows, not as its worst neighbour would force) and ranks by that.
+limits and ranks by that.
 """
 
 from __future__ import annotations
@@ -53,6 +63,7 @@ import numpy as np
 
 from app.graph.region import RegionGraph
 from app.routing.plan import dwell_table
+from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
 
 # Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
@@ -65,6 +76,9 @@ TRANSITION_SAMPLES = 48
 smooth but for the coefficient switching where the power changes sign)."""
 SNAP_MPS = 1e-6
 FIXPOINT_ROUNDS = 500
+MAX_SPILL_HOPS = 64
+RUN_CAP_M = 5000.0
+REPAIR_ROUNDS = 50
 ENDPOINT_OFFSETS = 5
 """Offsets per edge (0, L/4, …, L) at which the launch from rest (the route's start) and the
 braking to rest (its end) are tabulated; a snapped point's are interpolated between them."""
@@ -275,6 +289,79 @@ def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndar
     return Chains(chain, start, base, length, order_a, cum[:-1], forced)
 
 
+# ---------------------------------------------------------------------- continuations
+@dataclass(frozen=True)
+class Continuations:
+    """Per edge, the edge a transition running past its end (``next_edge``) or before its
+    start (``prev_edge``) is read on, and the run it is merged into continues on: -1
+    where there is none (:func:`continuations`)."""
+
+    next_edge: np.ndarray
+    prev_edge: np.ndarray
+
+
+def continuations(region: RegionGraph, turn_ids: np.ndarray) -> Continuations:
+    """The likely continuation of every edge, both ways (module docstring): among its
+    allowed turns other than U-turns, one at the same speed limit if there is one, then
+    the least heading change. A forced chain's next edge is its only continuation."""
+    r = region
+    n = r.n_edges
+    frm = r.turn_from_edge[turn_ids]
+    to = r.turn_to_edge[turn_ids]
+    keep = ~r.turn_uturn[turn_ids] & (frm != to)
+    frm, to = frm[keep], to[keep]
+    limit = np.asarray(r.edge_speed_kph, dtype=np.float64)
+    score = np.abs(np.asarray(r.turn_angle_deg[turn_ids][keep], dtype=np.float64)) + np.where(
+        limit[frm] == limit[to], 0.0, 1000.0
+    )
+    nxt = np.full(n, -1)
+    prv = np.full(n, -1)
+    for own, other, out in ((frm, to, nxt), (to, frm, prv)):
+        o = np.lexsort((score, own))
+        first = np.r_[True, own[o][1:] != own[o][:-1]]
+        out[own[o][first]] = other[o][first]
+    return Continuations(nxt, prv)
+
+
+def likely_run_speeds(
+    region: RegionGraph, stops_at_end: np.ndarray, cont: Continuations, driver: DriverModel
+) -> np.ndarray:
+    """Plateau (m/s) of every edge on the run the synthesis would merge it into if the
+    route went on along the likely continuations both ways (same limit, no stop)."""
+    r = region
+    n = r.n_edges
+    lim = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
+    L = np.asarray(r.edge_length_m, dtype=np.float64)
+    nxt, prv = cont.next_edge, cont.prev_edge
+    ns, ps = np.maximum(nxt, 0), np.maximum(prv, 0)
+    jf = (nxt >= 0) & ~stops_at_end & (lim[ns] == lim)
+    jb = (prv >= 0) & ~stops_at_end[ps] & (lim[ps] == lim)
+    fwd, back = L.copy(), L.copy()
+    tail, head = np.arange(n), np.arange(n)
+    for _ in range(MAX_SPILL_HOPS):
+        fwd_new = L + np.where(jf, fwd[ns], 0.0)
+        back_new = L + np.where(jb, back[ps], 0.0)
+        tail = np.where(jf, tail[ns], tail)
+        head = np.where(jb, head[ps], head)
+        if np.array_equal(fwd_new, fwd) and np.array_equal(back_new, back):
+            break
+        fwd, back = np.minimum(fwd_new, RUN_CAP_M), np.minimum(back_new, RUN_CAP_M)
+    run_len = fwd + back - L
+    after_e = nxt[tail]
+    before_e = prv[head]
+    out_stop = stops_at_end[tail] | (after_e < 0)
+    in_stop = (before_e < 0) | stops_at_end[np.maximum(before_e, 0)]
+    v = lim.copy()
+    for _ in range(FIXPOINT_ROUNDS):
+        v_in = np.where(in_stop, 0.0, np.minimum(v[np.maximum(before_e, 0)], v))
+        v_out = np.where(out_stop, 0.0, np.minimum(v[np.maximum(after_e, 0)], v))
+        best = _max_plateau(v_in, v_out, run_len, v, driver)
+        if not np.any(best < v - 1e-12):
+            break
+        v = np.minimum(v, best)
+    return v
+
+
 # ---------------------------------------------------------------------- grades
 class _GradeLookup:
     """Grade at a position along an edge, from the region's grade-profile CSR."""
@@ -290,15 +377,35 @@ class _GradeLookup:
         self.has_pieces = n_pieces > 0
         self.edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
 
-    def at(self, edge, x_m, chains: Chains | None = None):
+    def at(self, edge, x_m, chains: Chains | None = None, cont: Continuations | None = None):
         """Grade on ``edge`` at ``x_m`` from its start, broadcasting.
 
         Without ``chains`` the position is clamped to the edge. With them, a position
         before the edge's start or past its end is read on the edges of the same
         forced chain (the only road a path can be on there), clamped to the chain.
+        With ``cont`` (:func:`continuations`), it is read on the likely next (or
+        previous) edges, hop by hop, clamped where there is none.
         """
         edge = np.asarray(edge)
-        if chains is not None:
+        if cont is not None:
+            edge, x_m = np.broadcast_arrays(edge, np.asarray(x_m, dtype=np.float64))
+            shape = edge.shape
+            edge, x_m = edge.ravel().copy(), x_m.ravel().copy()
+            idx = np.flatnonzero((x_m < 0.0) | (x_m >= self.lengths[edge]))
+            for _ in range(MAX_SPILL_HOPS):  # only the samples off their edge, hop by hop
+                e, x = edge[idx], x_m[idx]
+                fwd = (x >= self.lengths[e]) & (cont.next_edge[e] >= 0)
+                back = (x < 0.0) & (cont.prev_edge[e] >= 0)
+                idx, e, x, fwd = idx[fwd | back], e[fwd | back], x[fwd | back], fwd[fwd | back]
+                if idx.size == 0:
+                    break
+                pe = np.where(fwd, cont.next_edge[e], cont.prev_edge[e])
+                x = np.where(fwd, x - self.lengths[e], x + self.lengths[pe])
+                edge[idx], x_m[idx] = pe, x
+                still = (x < 0.0) | (x >= self.lengths[pe])
+                idx = idx[still]
+            edge, x_m = edge.reshape(shape), x_m.reshape(shape)
+        elif chains is not None:
             c = chains.chain_of_edge[edge]
             pos = np.clip(chains.start_m[edge] + x_m, chains.base[c],
                           chains.base[c] + chains.length[c] * (1 - 1e-12))  # fmt: skip
@@ -398,6 +505,7 @@ def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
 def _transition_costs(
     v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
     braking: bool, v_cruise, chains: Chains | None = None, at_m=None,
+    cont: Continuations | None = None,
 ):  # fmt: skip
     """Extra energy (J) and time (s) of launches (at an edge's start) or brakings (at its end).
 
@@ -405,7 +513,8 @@ def _transition_costs(
     (launch) or ending at its end (braking); the extra is over cruising the same distance
     at ``v_cruise`` (the edge's own cruise speed) on the same grades. With ``chains``, a
     transition longer than its edge runs on into (launch) or back over (braking) the
-    edge's forced chain, on that road's grades. ``at_m`` (optional, shape ``(N, K)`` for
+    edge's forced chain, on that road's grades; with ``cont`` (:func:`continuations`),
+    over the likely next or previous edges, hop by hop. ``at_m`` (optional, shape ``(N, K)`` for
     ``N`` transitions) moves the launch's start, or the braking's end, from the edge's
     start or end to each of ``K`` offsets: the results are then ``(N, K)``.
     """
@@ -430,7 +539,7 @@ def _transition_costs(
             x = x - dist[:, None]
         # Samples (N, S) against offsets (N, K): positions (N, K, S).
         pos = ends[idx][:, :, None] + x[:, None, :]
-        g = grades.at(ed[:, None, None], pos, chains)
+        g = grades.at(ed[:, None, None], pos, chains, cont)
         v3, a3, dt3 = v[:, None, :], a[:, None, :], dt[:, None, :]
         e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
         # Cruising the same stretch: each sample's distance v·dt at the cruise speed, same grade.
@@ -491,6 +600,22 @@ def _cruise_beyond_j(region: RegionGraph, piece_j, edge_j, e: np.ndarray, x: np.
     return out
 
 
+def _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver, accessory_w):
+    """Energy (J) and time (s) of the region's ``turns`` at cruise speeds ``v``."""
+    frm = r.turn_from_edge[turns]
+    to = r.turn_to_edge[turns]
+    stop_turn = stops[frm]
+    node_v = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
+    e_brake, t_brake = _transition_costs(
+        node_v, v[frm], frm, grades, power, driver, braking=True, v_cruise=v[frm], cont=cont
+    )
+    e_launch, t_launch = _transition_costs(
+        node_v, v[to], to, grades, power, driver, braking=False, v_cruise=v[to], cont=cont
+    )
+    turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
+    return e_brake + e_launch + turn_dwell * accessory_w, t_brake + t_launch + turn_dwell
+
+
 def _case_weights(
     region: RegionGraph,
     turn_ids: np.ndarray,
@@ -509,24 +634,36 @@ def _case_weights(
     stops[r.turn_from_edge[turn_ids][r.turn_uturn[turn_ids]]] = True
 
     chains = find_chains(r, turn_ids, stops)
-    v = sustainable_speeds(r, turn_ids, stops, driver, chains)
+    cont = continuations(r, turn_ids)
     grades = _GradeLookup(r)
-    edge_energy, piece_energy = _cruise_pieces_j(r, v, power)
+    # Run speeds, checked for negative cycles; an edge on one falls back to its
+    # sustainable speed (module docstring), until none is left.
+    v_safe = sustainable_speeds(r, turn_ids, stops, driver, chains)
+    v_run = np.maximum(likely_run_speeds(r, stops, cont, driver), v_safe)
+    graph = TurnGraph(r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids], n_vertices=r.n_edges)
+    v = v_run.copy()
+    turns = np.arange(r.turn_from_edge.size)
+    turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
+                                   accessory_w)  # fmt: skip
+    for _ in range(REPAIR_ROUNDS):
+        edge_energy, piece_energy = _cruise_pieces_j(r, v, power)
+        arc_e = turn_e[turn_ids] + edge_energy[r.turn_to_edge[turn_ids]]
+        cycles = negative_cycles(graph, arc_e)
+        if not cycles:
+            break
+        on_cycle = np.zeros(r.n_edges, dtype=bool)
+        on_cycle[np.concatenate(cycles)] = True
+        v = np.where(on_cycle, v_safe, v)
+        # Only the turns into or out of a lowered edge change.
+        redo = np.flatnonzero(on_cycle[r.turn_from_edge] | on_cycle[r.turn_to_edge])
+        turn_e[redo], turn_t[redo] = _turn_weights(r, v, redo, stops, dwell, grades, cont, power,
+                                                   driver, accessory_w)  # fmt: skip
+    else:  # not seen: the all-sustainable weights have no negative cycle (module docstring)
+        v = v_safe
+        edge_energy, piece_energy = _cruise_pieces_j(r, v, power)
+        turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
+                                       accessory_w)  # fmt: skip
     edge_time = r.edge_length_m / v
-
-    frm = r.turn_from_edge
-    to = r.turn_to_edge
-    stop_turn = stops[frm]
-    node_v = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
-    e_brake, t_brake = _transition_costs(
-        node_v, v[frm], frm, grades, power, driver, braking=True, v_cruise=v[frm], chains=chains
-    )
-    e_launch, t_launch = _transition_costs(
-        node_v, v[to], to, grades, power, driver, braking=False, v_cruise=v[to], chains=chains
-    )
-    turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
-    turn_e = e_brake + e_launch + turn_dwell * accessory_w
-    turn_t = t_brake + t_launch + turn_dwell
 
     zeros = np.zeros(r.n_edges)
     edges = np.arange(r.n_edges)
@@ -535,9 +672,9 @@ def _case_weights(
     # the edge's end reads its forced chain's grades, as any other).
     at = np.linspace(0.0, 1.0, ENDPOINT_OFFSETS)[None, :] * r.edge_length_m[:, None]
     sa_e, sa_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=False,
-                                   v_cruise=v, chains=chains, at_m=at)  # fmt: skip
+                                   v_cruise=v, at_m=at, cont=cont)  # fmt: skip
     ea_e, ea_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=True,
-                                   v_cruise=v, chains=chains, at_m=at)  # fmt: skip
+                                   v_cruise=v, at_m=at, cont=cont)  # fmt: skip
     start_e, start_t = sa_e[:, 0], sa_t[:, 0]  # at the edge's start
     end_e, end_t = ea_e[:, -1], ea_t[:, -1]  # at its end
     return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t,

@@ -5,8 +5,10 @@ Expected facts and their sources:
 * optimality: against brute force (every simple path of a local subgraph,
   each evaluated by ``POST /route/evaluate``), the eco route is the least-energy
   path (issue 5 target: worse by > 0.5 % on under 2 % of pairs);
-* no negative cycles although many arcs are negative (MODEL.md §5: a real
-  closed profile's predictive energy is at least its road load);
+* no negative cycles although many arcs are negative: the run-speed weights are
+  checked and the edges of any negative cycle lowered to their sustainable speeds
+  (a real closed profile's predictive energy is at least its road load, MODEL.md
+  §5), and reweight() verifies the result; most edges keep their run speeds;
 * ``expected`` signals are the p_red blend of all-red and all-green (MODEL.md §5);
 * a red signal costs its 25 s dwell (thesis §2.8) plus the stop's braking and launch.
 """
@@ -23,8 +25,12 @@ from fastapi.testclient import TestClient
 from app.energy import load_vehicle
 from app.graph import STOP_SIGNAL
 from app.main import create_app
+from app.routing.plan import dwell_table
 from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.search import negative_cycles
+from app.routing.weights import find_chains, sustainable_speeds
 from app.settings import Settings
+from app.synthesis import DriverModel
 
 
 @pytest.fixture(scope="module")
@@ -97,6 +103,19 @@ def test_weights_have_negative_arcs_but_no_negative_cycle(request, name, signals
     bundle = rr.weights(load_vehicle("leaf-2013"), RouteOptions(signals=signals))
     # reweight() raises NegativeCycleError otherwise; every reduced weight is >= 0.
     assert np.all(bundle.energy.reduced >= 0)
+    assert negative_cycles(rr.graph, bundle.energy.weights) == []
+    # A check, not a proof: most edges whose worst-case sustainable speed is below
+    # their limit cruise faster (red: Monaco 152 of 176, Andorra 812 of 969, Helsinki
+    # 242 of 290); only those on a negative cycle fell back (Monaco 14, Andorra 63).
+    r = rr.region
+    stops = dwell_table(signals != "green")[0][r.edge_end_stop].copy()
+    stops[r.turn_from_edge[rr.turn_ids][r.turn_uturn[rr.turn_ids]]] = True
+    v_safe = sustainable_speeds(r, rr.turn_ids, stops, DriverModel(2.5),
+                                find_chains(r, rr.turn_ids, stops))  # fmt: skip
+    v = bundle.weights.cruise_speed_mps
+    lowered = v_safe < r.edge_speed_kph / 3.6 - 1e-6
+    assert np.count_nonzero(v > v_safe + 1e-6) > 0.5 * np.count_nonzero(lowered)
+    assert np.all(v >= v_safe - 1e-9)
     if region.has_elevation:
         assert bundle.energy.n_negative > 100  # downhill and braking regenerate
     assert np.all(bundle.time.weights > 0)
