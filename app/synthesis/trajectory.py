@@ -222,8 +222,10 @@ class Trajectory:
         x = x0 + tau * (v0 + tau * (a2 + tau * j6))
         v = v0 + tau * (a0 + tau * j2)
         a = a0 + tau * j
-        # Round-off at the end of a braking region can leave -1e-15 m/s.
-        np.maximum(v, 0.0, out=v)
+        # Round-off at the end of a braking region can leave -1e-15 m/s, and a sample at
+        # a launch's start a hair inside it 1e-26 m/s: rest is rest (the powertrain charges
+        # a spinning motor's losses at any speed above 0).
+        v[v < REST_MPS] = 0.0
         return t, x, v, a
 
     def to_profile(
