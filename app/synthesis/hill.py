@@ -17,7 +17,9 @@ braking starts gently and ends sharply.
 
 Everything here is scalar closed-form arithmetic on Python floats: a route has
 tens of transitions, and each is evaluated many times while a route plan is
-solved, where numpy's per-call overhead would dominate.
+solved, where numpy's per-call overhead would dominate. The one exception,
+``_distances``, is ``_distance`` over arrays, for the first look at all of a
+plan's segments at once.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import functools
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from scipy.optimize import brentq
 
 SNAP_MPS = 1e-6
@@ -163,6 +166,24 @@ def _distance(k: _Kinematics, v_lo: float, v_hi: float) -> float:
         v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
         + v2 * t3 + peak * t3 * t3 / 3.0
     )  # fmt: skip
+
+
+def _distances(k: _Kinematics, v_lo: np.ndarray, v_hi: np.ndarray) -> np.ndarray:
+    """:func:`_distance` over arrays, by the same expressions (the same floats)."""
+    dv = v_hi - v_lo
+    full = dv >= k.dv_full
+    with np.errstate(invalid="ignore"):
+        peak = np.where(full, k.a, np.sqrt(np.maximum(k.two_jerk * dv * k.n / k.one_plus_n, 0.0)))
+    t2 = np.where(full, (dv - k.dv_full) / k.a, 0.0)
+    t1 = peak / k.jerk
+    t3 = peak / k.n_jerk
+    v1 = v_lo + 0.5 * peak * t1
+    v2 = v1 + peak * t2
+    d = (
+        v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+        + v2 * t3 + peak * t3 * t3 / 3.0
+    )  # fmt: skip
+    return np.where(v_hi <= v_lo, 0.0, d)
 
 
 def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float:

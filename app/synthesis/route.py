@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.profile import SpeedProfile
-from app.synthesis.hill import DriverModel, _Kinematics, _kinematics, _max_plateau
+from app.synthesis.hill import DriverModel, _distances, _Kinematics, _kinematics, _max_plateau
 from app.synthesis.trajectory import Trajectory
 
 KPH_PER_MPS = 3.6
@@ -107,8 +107,19 @@ def _plan(
     plateau = list(limits)
     # A stop at the end of segment i separates i from i+1: each sees speed 0 there.
     linked = [not stops[i] for i in range(n - 1)]
-    queue = deque(range(n))
-    queued = [True] * n
+    # The first look at every segment, vectorized: one whose limit fits between its
+    # neighbours' limits (_max_plateau's own first test, by the same floats, with a
+    # margin) is left alone until a neighbour is lowered; only the others are queued.
+    # The work queue then finds the same greatest fixed point (most of a routed
+    # batch's ~50 segments fit; the scalar first look was half of planning).
+    lim = np.asarray(limits, dtype=np.float64)
+    link = ~np.asarray(stops[:-1], dtype=bool)
+    before = np.concatenate(([0.0], np.where(link, lim[:-1], 0.0)))
+    after = np.concatenate((np.where(link, lim[1:], 0.0), [0.0]))
+    length = np.asarray(lengths, dtype=np.float64)
+    need = _distances(k, before, lim) + _distances(k, after, lim)
+    queued = (need > length - 1e-9 * (1.0 + length)).tolist()
+    queue = deque(i for i in range(n) if queued[i])
     # Every update is a strict decrease to the largest feasible value; the cap
     # only guards against a pathological slow approach (never seen in tests).
     budget = 200 * n + 1000
