@@ -78,7 +78,7 @@ class _Timer:
 
     GROUPS: ClassVar[dict[str, tuple[tuple[object, str], ...]]] = {
         "search": ((P, "shortest_path"), (P, "via_alternatives"), (P, "deviations")),
-        "synthesis": ((S, "plan_edges"), (S, "synthesize_route"), (S, "join_sections")),
+        "synthesis": ((S, "plan_runs"), (S, "synthesize_runs"), (S, "join_sections")),
         "energy": ((P, "section_totals"), (S, "cumulative_energy_j")),
     }
 

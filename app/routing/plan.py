@@ -176,6 +176,42 @@ def plan_edges(
     call, each ending in a stop). Returns the segments, the grade breaks and values
     (m from the first edge's start), the length (m) and each segment's last edge.
     """
+    runs = plan_runs(region, e, start, end, stop, dwell)
+    segments = [
+        Segment(length_m, limit_mps, grade=grade, stop_at_end=stop_at, dwell_s=dwell_s)
+        for length_m, limit_mps, grade, stop_at, dwell_s in zip(
+            runs.lengths_m, runs.limits_mps, runs.grades, runs.stops, runs.dwells_s, strict=True
+        )
+    ]
+    return segments, runs.breaks_m, runs.grade_values, runs.length_m, runs.ends
+
+
+@dataclass(frozen=True)
+class Runs:
+    """:func:`plan_edges`'s segments as plain lists (each a run of edges with one limit
+    and no stop inside), for :func:`~app.synthesis.route.synthesize_runs`; with the
+    grade breaks and values, the total length (m) and each run's last edge."""
+
+    lengths_m: list[float]
+    limits_mps: list[float]
+    grades: list[float]
+    stops: list[bool]
+    dwells_s: list[float]
+    breaks_m: np.ndarray
+    grade_values: np.ndarray
+    length_m: float
+    ends: np.ndarray
+
+
+def plan_runs(
+    region: RegionGraph,
+    e: np.ndarray,
+    start: np.ndarray,
+    end: np.ndarray,
+    stop: np.ndarray,
+    dwell: np.ndarray,
+) -> Runs:
+    """:func:`plan_edges` without :class:`Segment` objects (the router's batches)."""
     n = e.size
     seg_len = np.maximum(end - start, 0.0)
     route_start = np.concatenate(([0.0], np.cumsum(seg_len)[:-1]))
@@ -195,10 +231,14 @@ def plan_edges(
     nxt[np.append(seg_of[1:] != seg_of[:-1], True)] = np.inf
     keep = (nxt > start[seg_of]) & (offset < end[seg_of])
     first_of_seg = np.r_[True, seg_of[1:] != seg_of[:-1]]
-    keep |= first_of_seg & (n_pieces[seg_of] > 0) & ~np.isin(seg_of, seg_of[keep])
+    # (Membership by boolean masks over the edges: np.isin / setdiff1d sort per call.)
+    has_kept = np.zeros(n, dtype=bool)
+    has_kept[seg_of[keep]] = True
+    keep |= first_of_seg & (n_pieces[seg_of] > 0) & ~has_kept[seg_of]
     breaks = route_start[seg_of] + np.maximum(offset - start[seg_of], 0.0)
     breaks, grade, seg_kept = breaks[keep], grade[keep], seg_of[keep]
-    bare = np.setdiff1d(np.arange(n), seg_kept)  # edges without a grade profile
+    has_kept[seg_kept] = True
+    bare = np.flatnonzero(~has_kept)  # edges without a grade profile
     if bare.size:
         breaks = np.concatenate((breaks, route_start[bare]))
         grade = np.concatenate((grade, np.asarray(region.edge_grade[e[bare]], dtype=np.float64)))
@@ -215,14 +255,6 @@ def plan_edges(
     run_len = np.bincount(run, weights=seg_len, minlength=ends.size)
     rise = np.bincount(run, weights=seg_len * net_grade, minlength=ends.size)
     run_grade = np.divide(rise, run_len, out=net_grade[ends].copy(), where=run_len > 0)
-    segments = [
-        Segment(
-            float(run_len[i]),
-            float(speed[j]),
-            grade=float(run_grade[i]),
-            stop_at_end=bool(stop[j]),
-            dwell_s=float(dwell[j]),
-        )
-        for i, j in enumerate(ends.tolist())
-    ]
-    return segments, breaks, grade, float(seg_len.sum()), ends
+    return Runs(run_len.tolist(), speed[ends].tolist(), run_grade.tolist(),
+                stop[ends].tolist(), dwell[ends].tolist(), breaks, grade,
+                float(seg_len.sum()), ends)  # fmt: skip

@@ -33,8 +33,8 @@ from app.energy import Steps, Vehicle, predictive_power_w
 from app.energy.evaluate import RunningTotals, stretch_totals
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
-from app.routing.plan import edge_end_stops, plan_edges, stop_counts_of_paths
-from app.synthesis import DriverModel, refill_grid, synthesize_route
+from app.routing.plan import edge_end_stops, plan_runs, stop_counts_of_paths
+from app.synthesis import DriverModel, refill_grid, synthesize_runs
 
 SectionKey = tuple[tuple[int, ...], float, float | None, float]
 
@@ -192,13 +192,16 @@ def _synthesize(
     stop[last] = True
     dwell = np.zeros(e.size)
     dwell[last] = [k[3] for k in keys]
-    segments, breaks, values, _, _ = plan_edges(region, e, start, end, stop, dwell)
-    prof = synthesize_route(
-        segments,
+    runs = plan_runs(region, e, start, end, stop, dwell)
+    prof = synthesize_runs(
+        runs.lengths_m,
+        runs.limits_mps,
+        runs.stops,
+        runs.dwells_s,
         driver,
         dt_s=dt_s,
-        grade_breaks_m=breaks,
-        grade_values=values,
+        grade_breaks_m=runs.breaks_m,
+        grade_values=runs.grade_values,
         sample_grade_breaks=True,
         restart_grid_at_stops=True,
         thin_steady_pieces=True,
@@ -239,7 +242,7 @@ def join_sections(sections: list[Section], meta: dict | None = None) -> SpeedPro
     on each section's full sample grid (:func:`~app.synthesis.refill_grid` puts back the
     cruise and dwell samples the batch synthesis leaves out).
 
-    Batch profiles come from :func:`~app.synthesis.synthesize_route`, which always
+    Batch profiles come from :func:`~app.synthesis.synthesize_runs`, which always
     gives ``elevation_m``.
     """
     parts = []

@@ -24,7 +24,13 @@ from app.synthesis.hill import (
     transition_distance_m,
     transition_duration_s,
 )
-from app.synthesis.route import Segment, plan_plateaus, synthesize_mode, synthesize_route
+from app.synthesis.route import (
+    Segment,
+    plan_plateaus,
+    synthesize_mode,
+    synthesize_route,
+    synthesize_runs,
+)
 from app.synthesis.trajectory import Trajectory, refill_grid
 
 __all__ = [
@@ -43,6 +49,7 @@ __all__ = [
     "solve_cruise_speed",
     "synthesize_mode",
     "synthesize_route",
+    "synthesize_runs",
     "transition_distance_m",
     "transition_duration_s",
 ]

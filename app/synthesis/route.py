@@ -287,10 +287,39 @@ def synthesize_route(
     if not segments:
         msg = "a route needs at least one segment"
         raise ValueError(msg)
+    lengths, limits, stops, dwells = _merge_equal_limits(segments)
+    if grade_breaks_m is None or grade_values is None:
+        grade_breaks_m, grade_values = _grade_breaks(segments)
+    return synthesize_runs(
+        lengths, limits, stops, dwells, driver, dt_s=dt_s, grade_breaks_m=grade_breaks_m,
+        grade_values=grade_values, sample_grade_breaks=sample_grade_breaks,
+        restart_grid_at_stops=restart_grid_at_stops, thin_steady_pieces=thin_steady_pieces,
+    )  # fmt: skip
+
+
+def synthesize_runs(
+    lengths: list[float],
+    limits: list[float],
+    stops: list[bool],
+    dwells: list[float],
+    driver: DriverModel,
+    *,
+    dt_s: float,
+    grade_breaks_m: np.ndarray,
+    grade_values: np.ndarray,
+    sample_grade_breaks: bool = False,
+    restart_grid_at_stops: bool = False,
+    thin_steady_pieces: bool = False,
+) -> SpeedProfile:
+    """:func:`synthesize_route` of segments already merged into runs (one limit and no
+    stop inside each, as :func:`_merge_equal_limits` gives them), as plain lists: the
+    router plans its batches as such runs (``app.routing.plan.plan_runs``) and needs no
+    :class:`Segment` objects. The grade is the arrays', the options
+    :func:`synthesize_route`'s.
+    """
     if not (math.isfinite(dt_s) and dt_s > 0):
         msg = f"dt_s must be a positive number, got {dt_s!r}"
         raise ValueError(msg)
-    lengths, limits, stops, dwells = _merge_equal_limits(segments)
     plateau = _plan(lengths, limits, stops, _kinematics(driver))
     p = np.array(plateau)
     stop = np.array(stops)
@@ -310,23 +339,19 @@ def synthesize_route(
         restart_x = np.cumsum(lengths)[:-1][stop[:-1]]
     dwell_total = float(sum(d for d, s in zip(dwells, stops, strict=True) if s and d > 0))
     stops_n = sum(stops) + (0 if stops[-1] else 1)
-    if grade_breaks_m is None or grade_values is None:
-        breaks, values = _grade_breaks(segments)
-    else:
-        breaks, values = np.asarray(grade_breaks_m), np.asarray(grade_values)
     meta = {
         "stops": stops_n,
         "dwell_s": dwell_total,
         "plateau_mps": plateau,
-        "route_length_m": float(sum(s.length_m for s in segments)),
+        "route_length_m": float(sum(lengths)),
         "max_accel_mps2": driver.max_accel_mps2,
     }
     if restart is not None:
         meta["section_start_s"] = np.concatenate(([0.0], restart))
     return traj.to_profile(
         dt_s,
-        grade_breaks_m=breaks,
-        grade_values=values,
+        grade_breaks_m=np.asarray(grade_breaks_m),
+        grade_values=np.asarray(grade_values),
         meta=meta,
         sample_grade_breaks=sample_grade_breaks,
         restart_t_s=restart,
