@@ -503,10 +503,10 @@ def via_alternatives(
     for v in order.tolist():
         if on_kept[v]:
             continue
-        verts = np.array(_tree_path(pred_f_list, v, n)[::-1] + _tree_path(pred_b_list, v, n)[1:],
-                         dtype=np.int64)  # fmt: skip
-        if verts.size < 2 or np.unique(verts).size < verts.size:
+        walk = _tree_path(pred_f_list, v, n)[::-1] + _tree_path(pred_b_list, v, n)[1:]
+        if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path
             continue
+        verts = np.array(walk, dtype=np.int64)
         route = Path(vertices=verts, arcs=np.zeros(0, dtype=np.int64), cost=0.0)
         r_len = _route_length_m(route, length)
         if any(
