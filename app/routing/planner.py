@@ -441,16 +441,29 @@ class RegionRouter:
         return w.endpoint(self.region, edges, offsets_m, start=start)
 
     def additive_cost(
-        self, bundle: WeightBundle, edges: list[int], start_offset_m: float, end_offset_m: float
+        self,
+        bundle: WeightBundle,
+        edges: list[int],
+        start_offset_m: float,
+        end_offset_m: float,
+        *,
+        ends: tuple[tuple[float, float], tuple[float, float]] | None = None,
     ) -> tuple[float, float]:
-        """The additive model's energy (J) and time (s) of a path, for comparison."""
+        """The additive model's energy (J) and time (s) of a path, for comparison.
+
+        ``ends``: the path's start and end weights ((J, s), (J, s)) at those offsets, if
+        the caller has them (:meth:`route` computed them for its query's snapped edges).
+        """
         w = bundle.weights
         try:
             turns = self.turn_ids[self.graph.arc_ids(edges)]
         except ValueError:  # a turn the router does not take (a U-turn away from a dead end)
             return float("nan"), float("nan")
-        (s_e,), (s_t,) = self.endpoint_costs(w, edges[:1], [start_offset_m], start=True)
-        (t_e,), (t_t,) = self.endpoint_costs(w, edges[-1:], [end_offset_m], start=False)
+        if ends is None:
+            (s_e,), (s_t,) = self.endpoint_costs(w, edges[:1], [start_offset_m], start=True)
+            (t_e,), (t_t,) = self.endpoint_costs(w, edges[-1:], [end_offset_m], start=False)
+        else:
+            (s_e, s_t), (t_e, t_t) = ends
         entered = np.asarray(edges[1:], dtype=np.int64)
         energy = s_e + t_e + w.turn_energy_j[turns].sum() + w.edge_energy_j[entered].sum()
         time = s_t + t_t + w.turn_time_s[turns].sum() + w.edge_time_s[entered].sum()
@@ -482,6 +495,10 @@ class RegionRouter:
         dst = np.asarray(destination.edges, dtype=np.int64)
         s_e, s_t = self.endpoint_costs(bundle.weights, src, origin.offsets_m, start=True)
         t_e, t_t = self.endpoint_costs(bundle.weights, dst, destination.offsets_m, start=False)
+        # The same start and end weights (J, s) per snapped edge, for the additive costs.
+        s_ends = dict(zip(origin.edges, zip(s_e.tolist(), s_t.tolist(), strict=True), strict=True))
+        d_ends = dict(zip(destination.edges, zip(t_e.tolist(), t_t.tolist(), strict=True),
+                          strict=True))  # fmt: skip
         s_e, t_e = s_e / J_PER_KWH, t_e / J_PER_KWH  # the energy weighting is in kWh
         s_offset = dict(zip(origin.edges, origin.offsets_m, strict=True))
         d_offset = dict(zip(destination.edges, destination.offsets_m, strict=True))
@@ -557,8 +574,9 @@ class RegionRouter:
         for ev in chosen:  # only the routes returned need the full powertrain (and these)
             self.complete(ev)
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
-                bundle, ev.edges, ev.start_offset_m, ev.end_offset_m
-            )
+                bundle, ev.edges, ev.start_offset_m, ev.end_offset_m,
+                ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
+            )  # fmt: skip
         return chosen, summary
 
 
