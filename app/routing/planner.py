@@ -248,8 +248,8 @@ class RegionRouter:
     def node_ids(self, edges: list[int]) -> list[int]:
         """OSM node ids along a path: the first edge's start, then every edge's end."""
         r = self.region
-        idx = [int(r.edge_u[edges[0]]), *(int(r.edge_v[e]) for e in edges)]
-        return [int(r.node_osmid[i]) for i in idx]
+        e = np.asarray(edges, dtype=np.int64)
+        return r.node_osmid[np.concatenate((r.edge_u[e[:1]], r.edge_v[e]))].tolist()
 
     def path_coordinates(
         self, edges: list[int], start_offset_m: float, end_offset_m: float

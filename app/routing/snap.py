@@ -183,9 +183,6 @@ def edge_coords_between(
             float(index.lat0[j] + t * (index.lat1[j] - index.lat0[j])),
         )
 
-    inner = [
-        (float(index.lon0[lo + i]), float(index.lat0[lo + i]))
-        for i in range(hi - lo)
-        if from_m < off[i] < to_m
-    ]
+    mid = np.flatnonzero((off > from_m) & (off < to_m)) + lo
+    inner = list(zip(index.lon0[mid].tolist(), index.lat0[mid].tolist(), strict=True))
     return [point(from_m), *inner, point(to_m)]
