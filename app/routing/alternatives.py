@@ -500,10 +500,21 @@ def via_alternatives(
     kept_len: list[float] = []
     on_kept = np.zeros(n, dtype=bool)
     pred_f_list, pred_b_list = pred_f.tolist(), pred_b.tolist()
+    # Tree paths by their end vertex, walked once per query (shared with deviations):
+    # heads[v] the forward tree's path to v (origin first), tails[v] the backward
+    # tree's from v. Lists shared, never mutated.
+    heads: dict[int, list[int]] = {}
+    tails: dict[int, list[int]] = {}
     for v in order.tolist():
         if on_kept[v]:
             continue
-        walk = _tree_path(pred_f_list, v, n)[::-1] + _tree_path(pred_b_list, v, n)[1:]
+        head = heads.get(v)
+        if head is None:
+            head = heads[v] = _tree_path(pred_f_list, v, n)[::-1]
+        tail = tails.get(v)
+        if tail is None:
+            tail = tails[v] = _tree_path(pred_b_list, v, n)
+        walk = head + tail[1:]
         if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path
             continue
         verts = np.array(walk, dtype=np.int64)
@@ -536,6 +547,8 @@ def via_alternatives(
             pred_b=pred_b,
             pred_f_list=pred_f_list,
             pred_b_list=pred_b_list,
+            head_paths=heads,
+            tail_paths=tails,
             s_red=dict(zip(srcs.tolist(), s_red.tolist(), strict=True)),
             s_map=s_map,
             t_map=t_map,
@@ -572,6 +585,10 @@ def deviations(
     n = g.n_vertices
     w = weighting._reduced_csr
     d_b, pred_b = trees["d_b"], trees["pred_b_list"]
+    # Tree paths already walked (via_alternatives's, and the rounds around one query's
+    # routes meet the same arcs): walked once per query. Lists shared, never mutated.
+    tails = trees.setdefault("tail_paths", {})
+    heads = trees.setdefault("head_paths", {})
     verts = np.asarray(route.vertices, dtype=np.int64)
     if verts.size < 1 or int(verts[0]) not in trees["s_red"]:
         return []
@@ -618,7 +635,10 @@ def deviations(
     for i in np.argsort(score, kind="stable")[: 8 * n_routes].tolist():
         if n_dev >= n_routes and n_det >= n_routes:
             break
-        tail = _tree_path(pred_b, int(g._dst[arc_pos[i]]), n)
+        w_head = int(g._dst[arc_pos[i]])
+        tail = tails.get(w_head)
+        if tail is None:
+            tail = tails[w_head] = _tree_path(pred_b, w_head, n)
         head = route_list[: at[i] + 1]
         if n_dev < n_routes and (p := take(tuple(head + tail))) is not None:
             found.append(p)
@@ -645,7 +665,10 @@ def deviations(
         for i in np.argsort(score_in, kind="stable")[: 8 * n_in_max].tolist():
             if n_in >= n_in_max:
                 break
-            head = _tree_path(pred_f, int(g._src[pos_in[i]]), n)[::-1]
+            u_tail = int(g._src[pos_in[i]])
+            head = heads.get(u_tail)
+            if head is None:
+                head = heads[u_tail] = _tree_path(pred_f, u_tail, n)[::-1]
             if head[0] not in s_map:
                 continue
             if (p := take(tuple(head + route_list[at_in[i] :]))) is not None:
