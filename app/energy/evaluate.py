@@ -130,8 +130,11 @@ class RunningTotals:
     trace: PowertrainTrace = field(repr=False)
 
     @classmethod
-    def of(cls, profile: SpeedProfile, vehicle: Vehicle) -> RunningTotals:
-        steps = Steps.from_profile(profile)
+    def of(
+        cls, profile: SpeedProfile, vehicle: Vehicle, steps: Steps | None = None
+    ) -> RunningTotals:
+        """``steps``: the profile's :meth:`Steps.from_profile`, if the caller has it."""
+        steps = Steps.from_profile(profile) if steps is None else steps
         wheel_w = tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle.glider)
         trace = _powertrain(steps, wheel_w, vehicle)
         dt = steps.dt_s

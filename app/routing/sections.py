@@ -44,16 +44,17 @@ class SectionBatch:
     totals (:class:`~app.energy.evaluate.RunningTotals`), computed on first use: only
     the batches that hold a returned route's sections need them."""
 
-    def __init__(self, profile: SpeedProfile, vehicle: Vehicle, dt_s: float) -> None:
+    def __init__(self, profile: SpeedProfile, vehicle: Vehicle, dt_s: float, steps: Steps) -> None:
         self.profile = profile  # steady pieces sampled at their ends only
         self.dt_s = dt_s
         self._vehicle = vehicle
+        self._steps = steps  # the profile's, from the predictive pass
         self._totals: RunningTotals | None = None
 
     @property
     def totals(self) -> RunningTotals:
         if self._totals is None:
-            self._totals = RunningTotals.of(self.profile, self._vehicle)
+            self._totals = RunningTotals.of(self.profile, self._vehicle, self._steps)
         return self._totals
 
 
@@ -215,10 +216,11 @@ def _synthesize(
     ends_s = np.append(starts[1:], float(prof.t_s[-1]))
     idx = np.searchsorted(prof.t_s, starts - 1e-9)  # a restart within 1e-9 s is merged
     idx_end = np.append(idx[1:], prof.t_s.size - 1)
-    cum_j = cumulative_energy_j(prof, vehicle)
+    steps = Steps.from_profile(prof)
+    cum_j = cumulative_energy_j(prof, vehicle, steps)
     dur = ends_s - starts
     energy = cum_j[idx_end] - cum_j[idx] + vehicle.accessory_w * dur
-    batch = SectionBatch(prof, vehicle, dt_s)
+    batch = SectionBatch(prof, vehicle, dt_s, steps)
     for m, key in enumerate(keys):
         cache[key] = Section(float(energy[m]), float(dur[m]), batch, int(idx[m]), int(idx_end[m]))
 
@@ -230,9 +232,12 @@ def section_totals(sections: list[Section]) -> tuple[float, float, bool, str]:
     return stretch_totals([(s.batch.totals, s.i0, s.i1) for s in sections])
 
 
-def cumulative_energy_j(prof: SpeedProfile, vehicle: Vehicle) -> np.ndarray:
-    """Predictive traction energy from the first sample to each sample, J (accessory apart)."""
-    steps = Steps.from_profile(prof)
+def cumulative_energy_j(
+    prof: SpeedProfile, vehicle: Vehicle, steps: Steps | None = None
+) -> np.ndarray:
+    """Predictive traction energy from the first sample to each sample, J (accessory apart).
+    ``steps``: the profile's :meth:`~app.energy.Steps.from_profile`, if the caller has it."""
+    steps = Steps.from_profile(prof) if steps is None else steps
     step_j = predictive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle) * steps.dt_s
     return np.concatenate(([0.0], np.cumsum(step_j)))
 
