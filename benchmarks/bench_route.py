@@ -114,16 +114,28 @@ def latency(name: str, n: int) -> dict:
     opt = P.RouteOptions(k=3, signals="expected")
     rr.weights(veh, opt)  # warm
     pairs = _pairs(region, np.random.default_rng(2024), n)
-    lat = []
-    with _Timer() as timer:
+
+    def one_pass() -> list[float]:
+        out = []
         for o, d in pairs:
             t = time.perf_counter()
             try:
                 rr.route(rr.snap(*o), rr.snap(*d), veh, opt)
             except P.RouteNotFoundError:
+                out.append(np.nan)
                 continue
-            lat.append(time.perf_counter() - t)
+            out.append(time.perf_counter() - t)
+        return out
+
+    with _Timer() as timer:
+        first = one_pass()
+    lat = [x for x in first if np.isfinite(x)]
     total = sum(lat)
+    # The same pairs twice more, each pair's best of the three passes: what a query costs
+    # when no other tenant of this shared machine takes the core meanwhile (timeit's
+    # reading); the first pass alone is the plain figure.
+    best = np.fmin(np.fmin(first, one_pass()), one_pass())
+    best = best[np.isfinite(best)]
     http = _http_latency(name, pairs)
     t_w = time.perf_counter()
     P.RegionRouter(region).weights(veh, opt)
@@ -133,6 +145,8 @@ def latency(name: str, n: int) -> dict:
         "n": len(lat),
         "p50_ms": 1e3 * float(np.percentile(lat, 50)),
         "p95_ms": 1e3 * float(np.percentile(lat, 95)),
+        "best_p50_ms": 1e3 * float(np.percentile(best, 50)),
+        "best_p95_ms": 1e3 * float(np.percentile(best, 95)),
         "http_p50_ms": 1e3 * float(np.percentile(http, 50)),
         "http_p95_ms": 1e3 * float(np.percentile(http, 95)),
         "shares": {g: v / total for g, v in timer.acc.items()},
@@ -293,15 +307,19 @@ def _latency_section(n: int) -> list[str]:
     lines = [
         "## Latency of a warm /route, k = 3, signals expected",
         "",
-        "| region | pairs | p50 ms | p95 ms | HTTP p50 ms | HTTP p95 ms | search | synthesis "
-        "| energy | weights build s |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "p50 / p95: one pass over the pairs; *best of 3*: each pair's least time over three "
+        "passes (other tenants of this shared machine take cores at times).",
+        "",
+        "| region | pairs | p50 ms | p95 ms | best of 3: p50 ms | p95 ms | HTTP p50 ms "
+        "| HTTP p95 ms | search | synthesis | energy | weights build s |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name in REGIONS:
         r = latency(name, n)
         sh = r["shares"]
         lines.append(
-            f"| {name} | {r['n']} | {r['p50_ms']:.1f} | {r['p95_ms']:.1f} | {r['http_p50_ms']:.1f} "
+            f"| {name} | {r['n']} | {r['p50_ms']:.1f} | {r['p95_ms']:.1f} | "
+            f"{r['best_p50_ms']:.1f} | {r['best_p95_ms']:.1f} | {r['http_p50_ms']:.1f} "
             f"| {r['http_p95_ms']:.1f} | {100 * sh['search']:.0f} % | "
             f"{100 * sh['synthesis']:.0f} % | {100 * sh['energy']:.0f} % | {r['weights_s']:.2f} |"
         )
