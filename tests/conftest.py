@@ -25,3 +25,27 @@ def monaco(graph_cache):
 @pytest.fixture(scope="session")
 def helsinki(graph_cache):
     return load_region("helsinki", cache_dir=graph_cache)
+
+
+def _routes_between_random_nodes(rr, vehicle, options, seed):
+    """The returned routes of ``rr.route`` between node pairs drawn with ``seed``, without
+    end (pairs with no route are skipped)."""
+    import numpy as np
+
+    region = rr.region
+    rng = np.random.default_rng(seed)
+    while True:
+        a, b = rng.integers(region.n_nodes, size=2)
+        o = rr.snap(float(region.node_lon[a]), float(region.node_lat[a]))
+        d = rr.snap(float(region.node_lon[b]), float(region.node_lat[b]))
+        try:
+            routes, _ = rr.route(o, d, vehicle, options)
+        except LookupError:
+            continue
+        yield routes
+
+
+@pytest.fixture(scope="session")
+def routes_between_random_nodes():
+    """A generator function: routes between seeded random node pairs (routing tests)."""
+    return _routes_between_random_nodes

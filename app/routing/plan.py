@@ -119,8 +119,9 @@ def path_plan(
     if end_offset_m is not None:
         end[-1] = min(max(end_offset_m, 0.0), length[-1])
     stop, dwell = edge_end_stops(region, e, red=red)
-    segments, breaks, grade, length_m, ends = plan_edges(region, e, start, end, stop, dwell)
-    return PathPlan(segments, breaks, grade, stop_counts(region, e), length_m, ends)
+    runs = plan_runs(region, e, start, end, stop, dwell)
+    return PathPlan(runs.segments(), runs.breaks_m, runs.grade_values, stop_counts(region, e),
+                    runs.length_m, runs.ends)  # fmt: skip
 
 
 def edge_end_stops(
@@ -161,36 +162,12 @@ def stop_counts_of_paths(region: RegionGraph, e: np.ndarray, last: np.ndarray) -
     return [{name: row[i] for i, name in names} for row in counts]
 
 
-def plan_edges(
-    region: RegionGraph,
-    e: np.ndarray,
-    start: np.ndarray,
-    end: np.ndarray,
-    stop: np.ndarray,
-    dwell: np.ndarray,
-) -> tuple[list[Segment], np.ndarray, np.ndarray, float, np.ndarray]:
-    """Segments and grade of driving edges ``e``, each from ``start`` to ``end`` (m).
-
-    ``stop``/``dwell``: does the vehicle stop at each edge's end, and for how long; the
-    edges need not form one path (the router plans many stop-to-stop sections in one
-    call, each ending in a stop). Returns the segments, the grade breaks and values
-    (m from the first edge's start), the length (m) and each segment's last edge.
-    """
-    runs = plan_runs(region, e, start, end, stop, dwell)
-    segments = [
-        Segment(length_m, limit_mps, grade=grade, stop_at_end=stop_at, dwell_s=dwell_s)
-        for length_m, limit_mps, grade, stop_at, dwell_s in zip(
-            runs.lengths_m, runs.limits_mps, runs.grades, runs.stops, runs.dwells_s, strict=True
-        )
-    ]
-    return segments, runs.breaks_m, runs.grade_values, runs.length_m, runs.ends
-
-
 @dataclass(frozen=True)
 class Runs:
-    """:func:`plan_edges`'s segments as plain lists (each a run of edges with one limit
-    and no stop inside), for :func:`~app.synthesis.route.synthesize_runs`; with the
-    grade breaks and values, the total length (m) and each run's last edge."""
+    """A plan's segments as plain lists (each a run of edges with one limit and no stop
+    inside), for :func:`~app.synthesis.route.synthesize_runs`; with the grade breaks and
+    values (m from the first edge's start), the total length (m) and each run's last
+    edge."""
 
     lengths_m: list[float]
     limits_mps: list[float]
@@ -202,6 +179,16 @@ class Runs:
     length_m: float
     ends: np.ndarray
 
+    def segments(self) -> list[Segment]:
+        """The runs as :class:`Segment` objects (for :class:`PathPlan`)."""
+        return [
+            Segment(length_m, limit_mps, grade=grade, stop_at_end=stop_at, dwell_s=dwell_s)
+            for length_m, limit_mps, grade, stop_at, dwell_s in zip(
+                self.lengths_m, self.limits_mps, self.grades, self.stops, self.dwells_s,
+                strict=True,
+            )
+        ]  # fmt: skip
+
 
 def plan_runs(
     region: RegionGraph,
@@ -211,7 +198,12 @@ def plan_runs(
     stop: np.ndarray,
     dwell: np.ndarray,
 ) -> Runs:
-    """:func:`plan_edges` without :class:`Segment` objects (the router's batches)."""
+    """The runs and grade of driving edges ``e``, each from ``start`` to ``end`` (m).
+
+    ``stop``/``dwell``: does the vehicle stop at each edge's end, and for how long; the
+    edges need not form one path (the router plans many stop-to-stop sections in one
+    call, each ending in a stop).
+    """
     n = e.size
     seg_len = np.maximum(end - start, 0.0)
     route_start = np.concatenate(([0.0], np.cumsum(seg_len)[:-1]))

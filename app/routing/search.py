@@ -381,7 +381,6 @@ def _bellman_ford_potential(
     ``n_vertices`` rounds) proves a negative cycle.
     """
     n = graph.n_vertices
-    indptr, src, dst = graph._indptr, graph._src, graph._dst
     d = np.zeros(n)
     pred = np.full(n, -1, dtype=np.int64)  # CSR position of the arc that set d
     finite = np.isfinite(w)
@@ -392,32 +391,41 @@ def _bellman_ford_potential(
     rounds = 0
     while frontier_arcs.size:
         rounds += 1
-        cand = d[src[frontier_arcs]] + w[frontier_arcs]
-        heads = dst[frontier_arcs]
-        better = cand < d[heads]
-        if not better.any():
+        changed = _relax(graph, w, d, pred, frontier_arcs, 0.0)
+        if changed is None:
             break
-        arcs_b, cand_b, heads_b = frontier_arcs[better], cand[better], heads[better]
-        # Keep the best candidate per head vertex.
-        order = np.lexsort((cand_b, heads_b))
-        heads_s = heads_b[order]
-        first = np.ones(heads_s.size, dtype=bool)
-        first[1:] = heads_s[1:] != heads_s[:-1]
-        sel = order[first]
-        changed = heads_b[sel]
-        d[changed] = cand_b[sel]
-        pred[changed] = arcs_b[sel]
         if d[changed].min() < floor or rounds > n:
             start = int(changed[np.argmin(d[changed])])
             raise _negative_cycle_error(graph, pred, start, w_orig)
-        # Next frontier: all arcs leaving the changed vertices.
-        starts, stops = indptr[changed], indptr[changed + 1]
-        lens = stops - starts
-        total = int(lens.sum())
-        if total == 0:
-            break
-        frontier_arcs = _concat_ranges(starts, lens)
+        frontier_arcs = _arcs_out_of(graph, changed)
     return d, rounds
+
+
+def _relax(graph: TurnGraph, w, d, pred, frontier_arcs, tol: float) -> np.ndarray | None:
+    """One frontier Bellman–Ford round: relax ``frontier_arcs`` (CSR positions) at once,
+    keeping the best candidate per head; ``d``, ``pred`` updated in place. Returns the
+    vertices whose distance dropped by more than ``tol``, or None if none did."""
+    cand = d[graph._src[frontier_arcs]] + w[frontier_arcs]
+    heads = graph._dst[frontier_arcs]
+    better = cand < d[heads] - tol
+    if not better.any():
+        return None
+    arcs_b, cand_b, heads_b = frontier_arcs[better], cand[better], heads[better]
+    order = np.lexsort((cand_b, heads_b))
+    heads_s = heads_b[order]
+    first = np.ones(heads_s.size, dtype=bool)
+    first[1:] = heads_s[1:] != heads_s[:-1]
+    sel = order[first]
+    changed = heads_b[sel]
+    d[changed] = cand_b[sel]
+    pred[changed] = arcs_b[sel]
+    return changed
+
+
+def _arcs_out_of(graph: TurnGraph, vertices: np.ndarray) -> np.ndarray:
+    """CSR positions of every arc leaving ``vertices`` (the next Bellman–Ford frontier)."""
+    starts = graph._indptr[vertices]
+    return _concat_ranges(starts, graph._indptr[vertices + 1] - starts)
 
 
 def negative_cycles(graph: TurnGraph, weights, *, check_every: int = 8) -> list[np.ndarray]:
@@ -438,7 +446,6 @@ def negative_cycles(graph: TurnGraph, weights, *, check_every: int = 8) -> list[
     n = graph.n_vertices
     w_in = _check_weights(weights, n_arcs=graph.n_arcs, name="weights")
     w = w_in[graph._order]
-    indptr, src, dst = graph._indptr, graph._src, graph._dst
     finite = w[np.isfinite(w)]
     tol = ROUND_OFF_RTOL * (float(np.abs(finite).max()) if finite.size else 0.0)
     d = np.zeros(n)
@@ -447,29 +454,14 @@ def negative_cycles(graph: TurnGraph, weights, *, check_every: int = 8) -> list[
     rounds = 0
     while frontier_arcs.size:
         rounds += 1
-        cand = d[src[frontier_arcs]] + w[frontier_arcs]
-        heads = dst[frontier_arcs]
-        better = cand < d[heads] - tol
-        if not better.any():
+        changed = _relax(graph, w, d, pred, frontier_arcs, tol)
+        if changed is None:
             return []
-        arcs_b, cand_b, heads_b = frontier_arcs[better], cand[better], heads[better]
-        order = np.lexsort((cand_b, heads_b))
-        heads_s = heads_b[order]
-        first = np.ones(heads_s.size, dtype=bool)
-        first[1:] = heads_s[1:] != heads_s[:-1]
-        sel = order[first]
-        changed = heads_b[sel]
-        d[changed] = cand_b[sel]
-        pred[changed] = arcs_b[sel]
         if rounds % check_every == 0 or rounds > n:
             cycles = _predecessor_cycles(graph, pred, w, tol)
             if cycles or rounds > n:
                 return cycles
-        starts, stops = indptr[changed], indptr[changed + 1]
-        lens = stops - starts
-        if int(lens.sum()) == 0:
-            return []
-        frontier_arcs = _concat_ranges(starts, lens)
+        frontier_arcs = _arcs_out_of(graph, changed)
     return []
 
 

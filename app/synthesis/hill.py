@@ -17,9 +17,9 @@ braking starts gently and ends sharply.
 
 Everything here is scalar closed-form arithmetic on Python floats: a route has
 tens of transitions, and each is evaluated many times while a route plan is
-solved, where numpy's per-call overhead would dominate. The one exception,
-``_distances``, is ``_distance`` over arrays, for the first look at all of a
-plan's segments at once.
+solved, where numpy's per-call overhead would dominate. The exception,
+``_transition_arrays``, is the same arithmetic over arrays: for the first look at
+all of a plan's segments at once, and for the pieces of all its runs.
 """
 
 from __future__ import annotations
@@ -168,22 +168,33 @@ def _distance(k: _Kinematics, v_lo: float, v_hi: float) -> float:
     )  # fmt: skip
 
 
+def _transition_arrays(
+    k: _Kinematics, v_lo: np.ndarray, v_hi: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Peak acceleration, the R1/R2/R3 durations and the distance of every speed-up
+    ``v_lo → v_hi`` over arrays (durations and distance 0 where ``v_hi <= v_lo``), by
+    :func:`_distance`'s and :func:`accel_pieces`'s expressions (the same floats); a
+    slow-down is the time mirror of the speed-up between the same speeds."""
+    dv = v_hi - v_lo
+    active = dv > 0.0
+    full = dv >= k.dv_full
+    with np.errstate(invalid="ignore"):  # the trapezoid's J = ∞ times pieces of no duration
+        peak = np.where(full, k.a, np.sqrt(np.maximum(k.two_jerk * dv * k.n / k.one_plus_n, 0.0)))
+        t1 = np.where(active, peak / k.jerk, 0.0)
+        t2 = np.where(active & full, (dv - k.dv_full) / k.a, 0.0)
+        t3 = np.where(active, peak / k.n_jerk, 0.0)
+        v1 = v_lo + 0.5 * peak * t1
+        v2 = v1 + peak * t2
+        dist = (
+            v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+            + v2 * t3 + peak * t3 * t3 / 3.0
+        )  # fmt: skip
+    return peak, t1, t2, t3, dist
+
+
 def _distances(k: _Kinematics, v_lo: np.ndarray, v_hi: np.ndarray) -> np.ndarray:
     """:func:`_distance` over arrays, by the same expressions (the same floats)."""
-    dv = v_hi - v_lo
-    full = dv >= k.dv_full
-    with np.errstate(invalid="ignore"):
-        peak = np.where(full, k.a, np.sqrt(np.maximum(k.two_jerk * dv * k.n / k.one_plus_n, 0.0)))
-    t2 = np.where(full, (dv - k.dv_full) / k.a, 0.0)
-    t1 = peak / k.jerk
-    t3 = peak / k.n_jerk
-    v1 = v_lo + 0.5 * peak * t1
-    v2 = v1 + peak * t2
-    d = (
-        v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
-        + v2 * t3 + peak * t3 * t3 / 3.0
-    )  # fmt: skip
-    return np.where(v_hi <= v_lo, 0.0, d)
+    return _transition_arrays(k, v_lo, v_hi)[4]
 
 
 def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float:

@@ -31,7 +31,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.profile import SpeedProfile
-from app.synthesis.hill import DriverModel, _distances, _Kinematics, _kinematics, _max_plateau
+from app.synthesis.hill import (
+    DriverModel,
+    _distances,
+    _Kinematics,
+    _kinematics,
+    _max_plateau,
+    _transition_arrays,
+)
 from app.synthesis.trajectory import Trajectory
 
 KPH_PER_MPS = 3.6
@@ -189,25 +196,13 @@ def _run_pieces(
     the length. Pieces of no duration are for :meth:`Trajectory.extend_arrays` to drop.
     Returns (duration, start acceleration, jerk).
     """
-    a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
-    dv_full = driver.full_accel_speed_change_mps
+    n, jerk = driver.taper_ratio, driver.peak_jerk_mps3
     r = length.size
     # Both halves at once: the speed-up from v_in, then the slow-down to v_out.
-    v_lo = np.concatenate((v_in, v_out))
-    dv = np.concatenate((plateau, plateau)) - v_lo
-    active = dv > 0.0
-    full = dv >= dv_full
+    peak, t1, t2, t3, dist = _transition_arrays(
+        _kinematics(driver), np.concatenate((v_in, v_out)), np.concatenate((plateau, plateau))
+    )
     with np.errstate(invalid="ignore"):  # the trapezoid's J = ∞ times pieces of no duration
-        peak = np.where(full, a, np.sqrt(np.maximum(2.0 * jerk * dv * n / (1.0 + n), 0.0)))
-        t1 = np.where(active, peak / jerk, 0.0)
-        t2 = np.where(active & full, (dv - dv_full) / a, 0.0)
-        t3 = np.where(active, peak / (n * jerk), 0.0)
-        v1 = v_lo + 0.5 * peak * t1
-        v2 = v1 + peak * t2
-        dist = (
-            v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
-            + v2 * t3 + peak * t3 * t3 / 3.0
-        )  # fmt: skip
         cruise_m = length - dist[:r] - dist[r:]
         cruise = (cruise_m > 0.0) & (plateau > 0.0)
         pu, pd = peak[:r], peak[r:]

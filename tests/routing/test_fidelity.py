@@ -20,21 +20,19 @@ from app.routing.planner import RegionRouter, RouteOptions
 
 
 @pytest.mark.parametrize(("name", "limit"), [("monaco", 0.0225), ("andorra", 0.013)])
-def test_additive_energy_of_returned_routes_is_within_two_percent(request, name, limit):
+def test_additive_energy_of_returned_routes_is_close_to_their_synthesis(
+    request, routes_between_random_nodes, name, limit
+):
+    """Limits a little above the measured medians (module docstring): they fail with the
+    earlier weights; the 2 % target itself is the benchmark's, over its 300 routes."""
     region = request.getfixturevalue(name)
     rr = RegionRouter(region)
     veh = load_vehicle("leaf-2013")
     opt = RouteOptions(k=3, signals="red")
-    rng = np.random.default_rng(7)
     err, terr = [], []
-    while len(err) < 60:
-        a, b = rng.integers(region.n_nodes, size=2)
-        o = rr.snap(float(region.node_lon[a]), float(region.node_lat[a]))
-        d = rr.snap(float(region.node_lon[b]), float(region.node_lat[b]))
-        try:
-            routes, _ = rr.route(o, d, veh, opt)
-        except LookupError:
-            continue
+    for routes in routes_between_random_nodes(rr, veh, opt, seed=7):
+        if len(err) >= 60:
+            break
         for ev in routes:
             if ev.additive_energy_j is not None and np.isfinite(ev.additive_energy_j):
                 err.append((ev.additive_energy_j - ev.energy_j) / max(abs(ev.energy_j), 3.6e5))

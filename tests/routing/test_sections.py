@@ -29,22 +29,16 @@ from app.routing.sections import SectionCache
 from app.synthesis import DriverModel, synthesize_route
 
 
-def _routes(region, n_pairs: int, seed: int, signals: str = "red"):
+def _routes(region, n_pairs: int, seed: int, signals: str = "red", *, pairs):
     rr = RegionRouter(region)
     veh = load_vehicle("leaf-2013")
     opt = RouteOptions(k=3, signals=signals)
-    rng = np.random.default_rng(seed)
     out = []
-    while len(out) < n_pairs:
-        a, b = rng.integers(region.n_nodes, size=2)
-        o = rr.snap(float(region.node_lon[a]), float(region.node_lat[a]))
-        d = rr.snap(float(region.node_lon[b]), float(region.node_lat[b]))
-        try:
-            routes, _ = rr.route(o, d, veh, opt)
-        except LookupError:
-            continue
+    for routes in pairs(rr, veh, opt, seed):
         if routes[0].distance_m > 500:
             out.append(routes)
+        if len(out) == n_pairs:
+            break
     return rr, veh, opt, out
 
 
@@ -57,9 +51,9 @@ def _whole(region, ev, opt, *, restart: bool):
 
 
 @pytest.mark.parametrize("name", ["monaco", "andorra"])
-def test_sections_are_the_whole_route_synthesis(request, name):
+def test_sections_are_the_whole_route_synthesis(request, routes_between_random_nodes, name):
     region = request.getfixturevalue(name)
-    _rr, veh, opt, found = _routes(region, 6, seed=5)
+    _rr, veh, opt, found = _routes(region, 6, seed=5, pairs=routes_between_random_nodes)
     n_sections = []
     for routes in found:
         for ev in routes:
@@ -89,9 +83,11 @@ def test_sections_are_the_whole_route_synthesis(request, name):
 
 
 @pytest.mark.parametrize("name", ["monaco", "andorra"])
-def test_a_section_costs_the_same_whoever_meets_it_first(request, name):
+def test_a_section_costs_the_same_whoever_meets_it_first(
+    request, routes_between_random_nodes, name
+):
     region = request.getfixturevalue(name)
-    rr, veh, opt, found = _routes(region, 4, seed=9)
+    rr, veh, opt, found = _routes(region, 4, seed=9, pairs=routes_between_random_nodes)
     for routes in found:
         evs = [(ev.edges, ev.start_offset_m, ev.end_offset_m) for ev in routes]
         shared = SectionCache()
@@ -106,8 +102,10 @@ def test_a_section_costs_the_same_whoever_meets_it_first(request, name):
             assert late.energy_j == pytest.approx(f, rel=1e-9)
 
 
-def test_joined_profile_is_the_route(monaco):
-    _rr, veh, _opt, found = _routes(monaco, 4, seed=3, signals="expected")
+def test_joined_profile_is_the_route(monaco, routes_between_random_nodes):
+    _rr, veh, _opt, found = _routes(
+        monaco, 4, seed=3, signals="expected", pairs=routes_between_random_nodes
+    )
     for routes in found:
         for ev in routes:
             energy = sum(w * predictive_energy_j(p, veh) for w, p in ev.cases)
