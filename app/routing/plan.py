@@ -61,8 +61,6 @@ class PathPlan:
         Count of each stop type met at intermediate edge ends (stopped at or not).
     length_m
         Route length, m.
-    segment_last_edge
-        Position in the path of each segment's last edge.
     """
 
     segments: list[Segment]
@@ -70,7 +68,6 @@ class PathPlan:
     grade_values: np.ndarray
     stops: dict[str, int]
     length_m: float
-    segment_last_edge: np.ndarray
 
 
 @functools.cache
@@ -121,7 +118,7 @@ def path_plan(
     stop, dwell = edge_end_stops(region, e, red=red)
     runs = plan_runs(region, e, start, end, stop, dwell)
     return PathPlan(runs.segments(), runs.breaks_m, runs.grade_values, stop_counts(region, e),
-                    runs.length_m, runs.ends)  # fmt: skip
+                    runs.length_m)  # fmt: skip
 
 
 def edge_end_stops(
@@ -166,8 +163,7 @@ def stop_counts_of_paths(region: RegionGraph, e: np.ndarray, last: np.ndarray) -
 class Runs:
     """A plan's segments as plain lists (each a run of edges with one limit and no stop
     inside), for :func:`~app.synthesis.route.synthesize_runs`; with the grade breaks and
-    values (m from the first edge's start), the total length (m) and each run's last
-    edge."""
+    values (m from the first edge's start) and the total length (m)."""
 
     lengths_m: list[float]
     limits_mps: list[float]
@@ -177,7 +173,6 @@ class Runs:
     breaks_m: np.ndarray
     grade_values: np.ndarray
     length_m: float
-    ends: np.ndarray
 
     def segments(self) -> list[Segment]:
         """The runs as :class:`Segment` objects (for :class:`PathPlan`)."""
@@ -249,4 +244,4 @@ def plan_runs(
     run_grade = np.divide(rise, run_len, out=net_grade[ends].copy(), where=run_len > 0)
     return Runs(run_len.tolist(), speed[ends].tolist(), run_grade.tolist(),
                 stop[ends].tolist(), dwell[ends].tolist(), breaks, grade,
-                float(seg_len.sum()), ends)  # fmt: skip
+                float(seg_len.sum()))  # fmt: skip

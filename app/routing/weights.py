@@ -377,14 +377,13 @@ class _GradeLookup:
         self.has_pieces = n_pieces > 0
         self.edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
 
-    def at(self, edge, x_m, chains: Chains | None = None, cont: Continuations | None = None):
+    def at(self, edge, x_m, cont: Continuations | None = None):
         """Grade on ``edge`` at ``x_m`` from its start, broadcasting.
 
-        Without ``chains`` the position is clamped to the edge. With them, a position
-        before the edge's start or past its end is read on the edges of the same
-        forced chain (the only road a path can be on there), clamped to the chain.
-        With ``cont`` (:func:`continuations`), it is read on the likely next (or
-        previous) edges, hop by hop, clamped where there is none.
+        Without ``cont`` the position is clamped to the edge. With it
+        (:func:`continuations`), a position before the edge's start or past its end is
+        read on the likely previous (or next) edges, hop by hop, clamped where there is
+        none; along a forced chain those are the chain's own edges (its only road).
         """
         edge = np.asarray(edge)
         if cont is not None:
@@ -405,14 +404,6 @@ class _GradeLookup:
                 still = (x < 0.0) | (x >= self.lengths[pe])
                 idx = idx[still]
             edge, x_m = edge.reshape(shape), x_m.reshape(shape)
-        elif chains is not None:
-            c = chains.chain_of_edge[edge]
-            pos = np.clip(chains.start_m[edge] + x_m, chains.base[c],
-                          chains.base[c] + chains.length[c] * (1 - 1e-12))  # fmt: skip
-            k = np.clip(np.searchsorted(chains.order_start_m, pos, side="right") - 1,
-                        0, chains.order.size - 1)  # fmt: skip
-            edge = chains.order[k]
-            x_m = pos - chains.start_m[edge]
         x = np.clip(x_m, 0.0, self.lengths[edge] * (1 - 1e-12))
         pos = self.edge_start[edge] + x
         i = np.clip(np.searchsorted(self.piece_start, pos, side="right") - 1, 0,
@@ -504,19 +495,18 @@ def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
 
 def _transition_costs(
     v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
-    braking: bool, v_cruise, chains: Chains | None = None, at_m=None,
-    cont: Continuations | None = None,
+    braking: bool, v_cruise, at_m=None, cont: Continuations | None = None,
 ):  # fmt: skip
     """Extra energy (J) and time (s) of launches (at an edge's start) or brakings (at its end).
 
     The transition runs between ``v_lo`` and ``v_hi`` on ``edge``, positioned at its start
     (launch) or ending at its end (braking); the extra is over cruising the same distance
-    at ``v_cruise`` (the edge's own cruise speed) on the same grades. With ``chains``, a
-    transition longer than its edge runs on into (launch) or back over (braking) the
-    edge's forced chain, on that road's grades; with ``cont`` (:func:`continuations`),
-    over the likely next or previous edges, hop by hop. ``at_m`` (optional, shape ``(N, K)`` for
-    ``N`` transitions) moves the launch's start, or the braking's end, from the edge's
-    start or end to each of ``K`` offsets: the results are then ``(N, K)``.
+    at ``v_cruise`` (the edge's own cruise speed) on the same grades. With ``cont``
+    (:func:`continuations`), a transition longer than its edge runs on into (launch) or
+    back over (braking) the likely next or previous edges, on their grades. ``at_m``
+    (optional, shape ``(N, K)`` for ``N`` transitions) moves the launch's start, or the
+    braking's end, from the edge's start or end to each of ``K`` offsets: the results
+    are then ``(N, K)``.
     """
     v_lo = np.asarray(v_lo, dtype=np.float64)
     v_hi = np.asarray(v_hi, dtype=np.float64)
@@ -539,7 +529,7 @@ def _transition_costs(
             x = x - dist[:, None]
         # Samples (N, S) against offsets (N, K): positions (N, K, S).
         pos = ends[idx][:, :, None] + x[:, None, :]
-        g = grades.at(ed[:, None, None], pos, chains, cont)
+        g = grades.at(ed[:, None, None], pos, cont)
         v3, a3, dt3 = v[:, None, :], a[:, None, :], dt[:, None, :]
         e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
         # Cruising the same stretch: each sample's distance v·dt at the cruise speed, same grade.

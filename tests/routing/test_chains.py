@@ -17,6 +17,7 @@ from app.routing import planner as P
 from app.routing.plan import dwell_table
 from app.routing.weights import (
     _GradeLookup,
+    continuations,
     find_chains,
     sustainable_speeds,
     transition_distance_m,
@@ -52,16 +53,19 @@ def test_forced_turns_are_the_only_way_on(setup):
 
 
 def test_grades_past_an_edge_are_read_on_its_chain(setup):
-    """5 m before a chain edge's start is 5 m before its predecessor's end, and so on."""
+    """5 m before a chain edge's start is 5 m before its predecessor's end, and so on: a
+    forced chain's neighbour is always an edge's likely continuation (its only one)."""
     rr, r, _, ch = setup
     g = _GradeLookup(r)
+    cont = continuations(r, rr.turn_ids)
     f = r.turn_from_edge[rr.turn_ids][ch.forced_turn]
     t = r.turn_to_edge[rr.turn_ids][ch.forced_turn]
+    assert np.array_equal(cont.next_edge[f], t) and np.array_equal(cont.prev_edge[t], f)
     x = np.full(f.size, 5.0)
     ok = (r.edge_length_m[f] > 6.0) & (r.edge_length_m[t] > 6.0)
     f, t, x = f[ok], t[ok], x[ok]
-    assert np.array_equal(g.at(t, -x, ch), g.at(f, r.edge_length_m[f] - x))
-    assert np.array_equal(g.at(f, r.edge_length_m[f] + x, ch), g.at(t, x))
+    assert np.array_equal(g.at(t, -x, cont), g.at(f, r.edge_length_m[f] - x))
+    assert np.array_equal(g.at(f, r.edge_length_m[f] + x, cont), g.at(t, x))
     # Without chains the position is clamped to the edge itself.
     assert np.array_equal(g.at(t, -x), g.at(t, np.zeros_like(x)))
 
