@@ -17,6 +17,7 @@ from app.routing.search import (
     NoRouteError,
     Path,
     Weighting,
+    _csr_runs,
     _endpoint_costs,
     shortest_path,
     virtual_source_csr,
@@ -508,13 +509,8 @@ def via_alternatives(
     for v in order.tolist():
         if on_kept[v]:
             continue
-        head = heads.get(v)
-        if head is None:
-            head = heads[v] = _tree_path(pred_f_list, v, n)[::-1]
-        tail = tails.get(v)
-        if tail is None:
-            tail = tails[v] = _tree_path(pred_b_list, v, n)
-        walk = head + tail[1:]
+        head = _memo_tree_path(heads, pred_f_list, v, n, root_first=True)
+        walk = head + _memo_tree_path(tails, pred_b_list, v, n, root_first=False)[1:]
         if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path
             continue
         verts = np.array(walk, dtype=np.int64)
@@ -635,10 +631,7 @@ def deviations(
     for i in np.argsort(score, kind="stable")[: 8 * n_routes].tolist():
         if n_dev >= n_routes and n_det >= n_routes:
             break
-        w_head = int(g._dst[arc_pos[i]])
-        tail = tails.get(w_head)
-        if tail is None:
-            tail = tails[w_head] = _tree_path(pred_b, w_head, n)
+        tail = _memo_tree_path(tails, pred_b, int(g._dst[arc_pos[i]]), n, root_first=False)
         head = route_list[: at[i] + 1]
         if n_dev < n_routes and (p := take(tuple(head + tail))) is not None:
             found.append(p)
@@ -665,10 +658,7 @@ def deviations(
         for i in np.argsort(score_in, kind="stable")[: 8 * n_in_max].tolist():
             if n_in >= n_in_max:
                 break
-            u_tail = int(g._src[pos_in[i]])
-            head = heads.get(u_tail)
-            if head is None:
-                head = heads[u_tail] = _tree_path(pred_f, u_tail, n)[::-1]
+            head = _memo_tree_path(heads, pred_f, int(g._src[pos_in[i]]), n, root_first=True)
             if head[0] not in s_map:
                 continue
             if (p := take(tuple(head + route_list[at_in[i] :]))) is not None:
@@ -677,14 +667,16 @@ def deviations(
     return out + sorted(found, key=lambda p: p.cost)
 
 
-def _csr_runs(indptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Positions ``indptr[r] … indptr[r + 1] - 1`` of every row ``r`` in ``rows``, and the
-    index in ``rows`` each position belongs to (the rows' runs, concatenated)."""
-    lo = np.asarray(indptr[rows], dtype=np.int64)
-    cnt = np.asarray(indptr[rows + 1], dtype=np.int64) - lo
-    first = np.concatenate(([0], np.cumsum(cnt)[:-1]))
-    pos = np.repeat(lo - first, cnt) + np.arange(int(cnt.sum()))
-    return pos, np.repeat(np.arange(rows.size), cnt)
+def _memo_tree_path(
+    memo: dict[int, list[int]], pred: list[int], start: int, n: int, *, root_first: bool
+) -> list[int]:
+    """:func:`_tree_path` of ``start`` (reversed, root side first, if ``root_first``),
+    walked once per query: ``memo`` keeps it by ``start`` (lists shared, never mutated)."""
+    path = memo.get(start)
+    if path is None:
+        path = _tree_path(pred, start, n)
+        path = memo[start] = path[::-1] if root_first else path
+    return path
 
 
 def _tree_path(pred: list[int], start: int, n: int) -> list[int]:

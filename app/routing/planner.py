@@ -340,7 +340,7 @@ class RegionRouter:
         additive model's accuracy, independent of the others); ``profile`` is the
         more likely of the two. ``full=False`` computes the predictive energy
         only (the ranking metric; full-model and tractive figures stay NaN until
-        :meth:`complete` adds them, reusing the synthesized profiles).
+        :meth:`complete` adds them from the synthesized sections).
         """
         length = float(self.region.edge_length_m[edges[-1]])
         end = length if end_offset_m is None else end_offset_m

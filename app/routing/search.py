@@ -424,8 +424,7 @@ def _relax(graph: TurnGraph, w, d, pred, frontier_arcs, tol: float) -> np.ndarra
 
 def _arcs_out_of(graph: TurnGraph, vertices: np.ndarray) -> np.ndarray:
     """CSR positions of every arc leaving ``vertices`` (the next Bellman–Ford frontier)."""
-    starts = graph._indptr[vertices]
-    return _concat_ranges(starts, graph._indptr[vertices + 1] - starts)
+    return _csr_runs(graph._indptr, vertices)[0]
 
 
 def negative_cycles(graph: TurnGraph, weights, *, check_every: int = 8) -> list[np.ndarray]:
@@ -500,6 +499,14 @@ def _concat_ranges(starts: np.ndarray, lens: np.ndarray) -> np.ndarray:
     total = int(lens.sum())
     offsets = np.repeat(starts - np.concatenate(([0], np.cumsum(lens)[:-1])), lens)
     return np.arange(total) + offsets
+
+
+def _csr_runs(indptr: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Positions ``indptr[r] … indptr[r + 1] - 1`` of every row ``r`` in ``rows``, and the
+    index in ``rows`` each position belongs to (the rows' runs, concatenated)."""
+    lo = np.asarray(indptr[rows], dtype=np.int64)
+    cnt = np.asarray(indptr[rows + 1], dtype=np.int64) - lo
+    return _concat_ranges(lo, cnt), np.repeat(np.arange(len(rows)), cnt)
 
 
 def _negative_cycle_error(
@@ -815,13 +822,11 @@ def _tree_best(weighting, w, dist, pred, srcs, s_cost, tgts, t_cost, allow_singl
         last, via = int(tgts[best]), None
     else:
         # Arrive at a target through one of its incoming arcs (at least one turn).
-        starts, stops = g._in_indptr[tgts], g._in_indptr[tgts + 1]
-        lens = stops - starts
-        if lens.sum() == 0:
+        slots, owner = _csr_runs(g._in_indptr, tgts)
+        if slots.size == 0:
             msg = "no target vertex has an incoming turn"
             raise NoRouteError(msg)
-        owner = np.repeat(np.arange(tgts.size), lens)
-        pos = g._in_pos[_concat_ranges(starts, lens)]
+        pos = g._in_pos[slots]
         score = dist[g._src[pos]] + w[pos] + t_extra[owner]
         best = int(np.argmin(score))
         if not np.isfinite(score[best]):

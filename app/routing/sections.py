@@ -133,9 +133,9 @@ def _layouts(
     lows = np.concatenate(([0], ends[:-1] + 1))
     path_of = np.searchsorted(last, ends)
     first = np.concatenate(([0], last[:-1] + 1))
-    is_first = (lows == first[path_of]).tolist()
-    is_last = (ends == last[path_of]).tolist()
-    dwell_end = np.where(ends == last[path_of], 0.0, dwell[ends]).tolist()  # none at the end
+    at_end = ends == last[path_of]
+    is_first, is_last = (lows == first[path_of]).tolist(), at_end.tolist()
+    dwell_end = np.where(at_end, 0.0, dwell[ends]).tolist()  # none at the path's end
     keys: list[list[SectionKey]] = [[] for _ in paths]
     for m, (lo, hi, pi) in enumerate(zip(lows.tolist(), ends.tolist(), path_of.tolist(),
                                          strict=True)):  # fmt: skip
