@@ -66,6 +66,8 @@ class Trajectory:
         # A piece that starts at rest starts at exactly 0: the running sum leaves ~1e-15
         # m/s after a full stop, and a dwell "moving" at that speed would be charged the
         # motor's spinning losses while it stands (and its holding torque on a grade).
+        # (Here, not only on the samples below: the dwell must also not creep, or its
+        # samples' grade at a break on the stop line would depend on the rounding.)
         v0[np.abs(v0) < REST_MPS] = 0.0
         dx = v0 * dur + 0.5 * a0 * dur**2 + j * dur**3 / 6.0
         x1 = np.cumsum(dx)
