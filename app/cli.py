@@ -31,20 +31,29 @@ def _tqdm_progress(name: str):
         if bar.n >= bar.total:
             bar.close()
 
+    def close() -> None:  # before an error message, so it gets a line of its own
+        if bar is not None:
+            bar.close()
+
+    step.close = close  # type: ignore[attr-defined]
     return step
 
 
 def _load(name: str, settings: Settings, *, rebuild: bool = False):
     from app.graph import load_region
 
-    return load_region(
-        name,
-        cache_dir=settings.cache_dir,
-        data_dir=settings.data_dir,
-        regions_file=settings.regions_file,
-        rebuild=rebuild,
-        progress=_tqdm_progress(name),
-    )
+    progress = _tqdm_progress(name)
+    try:
+        return load_region(
+            name,
+            cache_dir=settings.cache_dir,
+            data_dir=settings.data_dir,
+            regions_file=settings.regions_file,
+            rebuild=rebuild,
+            progress=progress,
+        )
+    finally:
+        progress.close()
 
 
 def _settings(args: argparse.Namespace, regions: tuple[str, ...] = ()) -> Settings:
@@ -68,24 +77,37 @@ def _cmd_build(args: argparse.Namespace) -> int:
     try:
         if args.osm:
             spec = region_from_files(args.region, args.osm, args.dem or [], args.country or "")
-            region = load_or_build(
-                spec,
-                settings.cache_dir or default_cache_dir(),
-                rebuild=args.force,
-                progress=_tqdm_progress(args.region),
-            )
+            progress = _tqdm_progress(args.region)
+            try:
+                region = load_or_build(
+                    spec,
+                    settings.cache_dir or default_cache_dir(),
+                    rebuild=args.force,
+                    progress=progress,
+                )
+            finally:
+                progress.close()
         else:
             region = _load(args.region, settings, rebuild=args.force)
     except (KeyError, ValueError, FileNotFoundError) as exc:
         print(f"ecoroute build: {exc.args[0] if exc.args else exc}", file=sys.stderr)
         return 2
     s = region.summary()
+    elev = s["elevation"]
     print(
         f"{s['name']}: {s['nodes']} nodes, {s['edges']} edges, stops {s['stops']}, "
-        f"grade {s['grade']}, speed limits {s['speed_limit_source']}, "
-        f"clipped pieces {region.meta.get('clipped_pieces')}"
+        f"grade {s['grade']}, speed limits {s['speed_limit_source']} by source "
+        f"{s['speed_source']}, clipped pieces {region.meta.get('clipped_pieces')}, "
+        f"elevation coverage {100 * elev.get('coverage', 0.0):.1f} % of nodes "
+        f"{elev.get('nodes', {})}"
     )
+    _print_warnings("build", region)
     return 0
+
+
+def _print_warnings(command: str, region) -> None:
+    for text in region.meta.get("warnings", []):
+        print(f"ecoroute {command}: warning: {text}", file=sys.stderr)
 
 
 def _cmd_fetch(args: argparse.Namespace) -> int:
@@ -119,6 +141,8 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     except (KeyError, ValueError, FileNotFoundError) as exc:
         print(f"ecoroute serve: {exc.args[0] if exc.args else exc}", file=sys.stderr)
         return 2
+    for region in app.state.regions.values():
+        _print_warnings("serve", region)
     uvicorn.run(app, host=args.host, port=args.port, log_level=args.log_level)
     return 0
 

@@ -59,7 +59,10 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
 router = APIRouter(tags=["regions"], lifespan=lifespan)
 
 
-@router.get("/regions", summary="Loaded regions with counts, bbox, stops, grades, speed sources")
+@router.get(
+    "/regions",
+    summary="Loaded regions with counts, bbox, stops, grades, speed sources, elevation coverage",
+)
 def list_regions(regions: Regions) -> list[dict[str, Any]]:
     return [regions[name].summary() for name in sorted(regions)]
 
@@ -124,6 +127,7 @@ def list_edges(
 def _features(g: RegionGraph, idx: np.ndarray) -> list[dict[str, Any]]:
     a = g.arrays
     hw = g.highway_names
+    speed_names = g.meta.get("speed_source_names", [])
     ids = a["node_osmid"]
     ptr, lon, lat = a["geom_ptr"], a["geom_lon"], a["geom_lat"]
     out = []
@@ -144,6 +148,7 @@ def _features(g: RegionGraph, idx: np.ndarray) -> list[dict[str, Any]]:
                     "length_m": float(a["edge_length_m"][e]),
                     "speed_kph": float(a["edge_speed_kph"][e]),
                     "speed_tagged": bool(a["edge_speed_tagged"][e]),
+                    "speed_source": speed_names[int(a["edge_speed_source"][e])],
                     "grade": float(a["edge_grade"][e]),
                     "rise_m": float(a["edge_rise_m"][e]),
                     "fall_m": float(a["edge_fall_m"][e]),

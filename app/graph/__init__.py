@@ -72,7 +72,8 @@ def load_region(
     Parameters
     ----------
     name_or_spec
-        A built-in or configured region name, or a :class:`RegionSpec`.
+        A built-in or configured region name, a region built before into ``cache_dir``
+        (e.g. by ``ecoroute build NAME --osm FILE``), or a :class:`RegionSpec`.
     cache_dir
         Cache folder (default ``$ECOROUTE_CACHE_DIR`` or ``<project>/graph_cache``).
     data_dir
@@ -84,13 +85,20 @@ def load_region(
     progress
         Optional callable taking a step description, called during a build.
     """
-    from app.graph.cache import load_or_build
+    from app.graph.cache import cached_spec, load_or_build
 
+    cache = Path(cache_dir) if cache_dir else default_cache_dir()
     if isinstance(name_or_spec, RegionSpec):
         spec = name_or_spec
     else:
-        spec = get_region(
-            name_or_spec, Path(data_dir) if data_dir else None, regions_file=regions_file
-        )
-    cache = Path(cache_dir) if cache_dir else default_cache_dir()
+        try:
+            spec = get_region(
+                name_or_spec, Path(data_dir) if data_dir else None, regions_file=regions_file
+            )
+        except KeyError:
+            # A region built from files (`ecoroute build NAME --osm ...`) is known by the
+            # spec remembered with its cache.
+            spec = cached_spec(cache, name_or_spec)
+            if spec is None:
+                raise
     return load_or_build(spec, cache, rebuild=rebuild, verify=verify, progress=progress)

@@ -2,14 +2,16 @@
 
 Pipeline: read drivable ways (osmnx drive filter) -> osmnx graph, unsimplified ->
 per-segment stop, crossing, speed and structure attributes -> osmnx
-simplification keeping stop nodes -> largest strongly connected component ->
-roundabout entries -> osmnx speed imputation -> arrays: geometry, DEM grade
-profile, turns.
+simplification keeping stop nodes -> largest strongly connected component (its
+share of the drivable length kept) -> roundabout entries -> speed limits (tags,
+else the country's legal default in or out of town) -> arrays: geometry, DEM grade
+profile (smoothed along the road, no height made up), turns.
 """
 
 from __future__ import annotations
 
 import itertools
+import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -17,11 +19,32 @@ from typing import Any
 
 import numpy as np
 
+from app.graph.dem import (
+    HEIGHT_MEASURED,
+    HEIGHT_NONE,
+    HEIGHT_SOURCE_NAMES,
+    HEIGHT_VOID_FILLED,
+    load_dem,
+)
 from app.graph.osm import WAY_TAG_KEYS, OsmData, read_drivable
-from app.graph.regions import RegionSpec
-from app.graph.speed import DEFAULT_FALLBACK_KPH, DEFAULT_HWY_KPH, parse_maxspeed_kph
+from app.graph.regions import InputFileError, RegionSpec
+from app.graph.speed import (
+    DEFAULT_FALLBACK_KPH,
+    DEFAULT_HWY_KPH,
+    LEGAL_DEFAULT_KPH,
+    legal_default_kph,
+    parse_maxspeed_kph,
+)
+from app.graph.urban import (
+    RESIDENTIAL_HIGHWAYS,
+    URBAN_MIN_SHARE,
+    BuiltUp,
+    built_up_share,
+    read_built_up,
+    tagged_context,
+)
 
-BUILDER_VERSION = "2"
+BUILDER_VERSION = "3"
 
 # Stop codes (node_stop, edge_end_stop). Order = priority when two apply at one edge end.
 STOP_NONE, STOP_GIVE_WAY, STOP_SIGNAL, STOP_ROUNDABOUT, STOP_STOP = 0, 1, 2, 3, 4
@@ -160,13 +183,65 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> None:
                 d["end_stop"] = code
 
 
+SCC_WARN_DROP = 0.20
+"""Warn when the largest strongly connected component keeps less than 80 % of the
+drivable length (one-way ends at a clip border, islands, access-restricted pockets)."""
+
+
+def _largest_scc(G: Any, spec: RegionSpec) -> Any:
+    """osmnx's largest strongly connected component, with the share of drivable length it
+    keeps in ``G.graph["scc"]`` and a warning in ``G.graph["warnings"]`` past SCC_WARN_DROP."""
+    import osmnx as ox
+
+    total_m = float(sum(d["length"] for *_, d in G.edges(data=True)))
+    H = ox.truncate.largest_component(G, strongly=True)
+    kept_m = float(sum(d["length"] for *_, d in H.edges(data=True)))
+    share = kept_m / total_m if total_m > 0 else 1.0
+    H.graph["scc"] = {
+        "kept_length_share": share, "kept_length_km": kept_m / 1000,
+        "drivable_length_km": total_m / 1000, "kept_nodes": len(H), "drivable_nodes": len(G),
+    }  # fmt: skip
+    warnings = list(G.graph.get("warnings", []))
+    if 1.0 - share > SCC_WARN_DROP:
+        warnings.append(
+            f"region {spec.name!r}: the largest strongly connected road network keeps only "
+            f"{100 * share:.0f} % of the drivable length ({kept_m / 1000:.1f} of "
+            f"{total_m / 1000:.1f} km); the rest cannot be both reached and left by car "
+            "(one-way roads cut at the extract's border, islands): clip the extract wider"
+        )
+    H.graph["warnings"] = warnings
+    return H
+
+
+def _read_osm(spec: RegionSpec) -> OsmData:
+    """:func:`read_drivable`, its errors (libosmium's RuntimeError on a truncated or
+    non-OSM file) turned into a one-line :class:`InputFileError` naming the file."""
+    try:
+        return read_drivable(spec.osm_files)
+    except (RuntimeError, OSError, ValueError) as exc:
+        bad = spec.osm_files[0]
+        for path in spec.osm_files if len(spec.osm_files) > 1 else ():
+            try:  # which file: read each alone (on the error path only)
+                read_drivable((path,))
+            except (RuntimeError, OSError, ValueError):
+                bad = path
+                break
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputFileError(
+            bad,
+            f"cannot be read as OSM data ({reason})",
+            "it may be truncated or not an OSM file (PBF, .osm, .osm.gz, .osm.bz2): "
+            "download it again",
+        ) from exc
+
+
 def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
     """The simplified, strongly connected osmnx MultiDiGraph of ``spec`` (no elevation)."""
     import osmnx as ox
 
     say = progress or (lambda _s: None)
     say("reading OSM")
-    data = read_drivable(spec.osm_files)
+    data = _read_osm(spec)
     if not data.ways:
         msg = f"region {spec.name!r}: no drivable ways in {[str(p) for p in spec.osm_files]}"
         raise ValueError(msg)
@@ -188,10 +263,12 @@ def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
         edge_attrs_differ=["highway", "maxspeed", "structure", "junction"],
         edge_attr_aggs={"length": sum, "end_stop": max, "crossings": sum},
     )
-    G = ox.truncate.largest_component(G, strongly=True)
+    G = _largest_scc(G, spec)
     _mark_roundabout_entries(G)
     say("speed limits")
-    _add_speeds(G)
+    country = spec.country.upper()
+    built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
+    _add_speeds(G, data, country, built)
     G.graph["crossing_nodes_raw"] = sum(
         1 for t in data.node_tags.values() if t.get("highway") == "crossing"
     )
@@ -208,17 +285,92 @@ def _mark_roundabout_entries(G: Any) -> None:
                 G.nodes[v]["eco_stop"] = STOP_ROUNDABOUT
 
 
-def _add_speeds(G: Any) -> None:
+SPEED_TAG, SPEED_URBAN, SPEED_RURAL, SPEED_ROAD_CLASS, SPEED_REGION_MEAN, SPEED_TABLE = range(6)
+SPEED_SOURCE_NAMES = (
+    "tag", "rule_urban", "rule_rural", "rule_road_class", "regional_mean", "fallback_table",
+)  # fmt: skip
+"""Where each edge's speed limit comes from (``edge_speed_source``): its own tags; the
+country's legal default inside / outside a built-up area, or for its road class
+(motorway, expressway, living street) wherever it lies; and, for a country without a
+legal table, the region's mean of tagged edges of its highway type or the fill-in table."""
+
+
+def _speed_context(
+    tags: dict[str, str], highway: str, urban_share: float, country: str
+) -> tuple[str, int]:
+    """The :data:`~app.graph.speed.LEGAL_DEFAULT_KPH` context of an untagged edge, and
+    the speed source code that names it."""
+    if highway in ("motorway", "motorway_link"):
+        return "motorway", SPEED_ROAD_CLASS
+    if highway == "living_street":
+        return "living_street", SPEED_ROAD_CLASS
+    if tags.get("motorroad") == "yes" or tags.get("expressway") == "yes":
+        return "motorroad", SPEED_ROAD_CLASS
+    context = tagged_context(tags)
+    if context is None:
+        urban = urban_share >= URBAN_MIN_SHARE or highway in RESIDENTIAL_HIGHWAYS
+        context = "urban" if urban else "rural"
+    oneway = tags.get("oneway") in ("yes", "true", "1", "-1")
+    ring = tags.get("junction") in ("roundabout", "circular")
+    if context == "urban":
+        try:
+            lanes = int(tags.get("lanes", "0"))
+        except ValueError:
+            lanes = 0
+        multi = lanes >= (2 if oneway else 4)
+        return ("urban_multilane" if multi else "urban"), SPEED_URBAN
+    prefix = re.match(r"[A-Za-z]*", tags.get("ref", "")).group(0).upper()
+    if prefix and f"ref:{prefix}" in LEGAL_DEFAULT_KPH.get(country.upper(), {}):
+        return f"ref:{prefix}", SPEED_RURAL
+    dual = tags.get("dual_carriageway") == "yes" or (
+        oneway and not ring and highway in ("trunk", "primary")
+    )
+    return ("rural_dual" if dual else "rural"), SPEED_RURAL
+
+
+def _add_speeds(G: Any, data: OsmData, country: str, built: BuiltUp | None) -> None:
+    """``speed_kph``, ``speed_tagged`` and ``speed_source`` of every edge.
+
+    Tagged limits stand. Untagged edges take the country's legal default for their
+    context (:func:`_speed_context`, :mod:`app.graph.urban`); only for a country
+    without a legal table does osmnx impute the region's mean per highway type.
+    """
     import osmnx as ox
 
-    tagged_types = {d["highway"] for _, _, d in G.edges(data=True) if d.get("maxspeed") is not None}
-    all_types = {d["highway"] for _, _, d in G.edges(data=True)}
+    edges = list(G.edges(keys=True, data=True))
+    for *_, d in edges:
+        d["speed_tagged"] = d.get("maxspeed") is not None
+    tagged_types = {d["highway"] for *_, d in edges if d["speed_tagged"]}
+    all_types = {d["highway"] for *_, d in edges}
     # osmnx imputes a type's missing limits by the mean of its tagged edges; types with
     # no tagged edge in the region get the default table instead of the global mean.
     hwy_speeds = {t: DEFAULT_HWY_KPH.get(t, DEFAULT_FALLBACK_KPH) for t in all_types - tagged_types}
-    for _, _, d in G.edges(data=True):
-        d["speed_tagged"] = d.get("maxspeed") is not None
     ox.add_edge_speeds(G, hwy_speeds=hwy_speeds, fallback=DEFAULT_FALLBACK_KPH)
+    untagged = [(u, v, d) for u, v, _k, d in edges if not d["speed_tagged"]]
+    for *_, d in edges:
+        d["speed_source"] = (
+            SPEED_TAG if d["speed_tagged"]
+            else SPEED_REGION_MEAN if d["highway"] in tagged_types else SPEED_TABLE
+        )  # fmt: skip
+    if country.upper() not in LEGAL_DEFAULT_KPH or not untagged:
+        return
+    lines = [_edge_lonlat(G, u, v, d) for u, v, d in untagged]
+    lat0 = float(np.mean([G.nodes[n]["y"] for n in G.nodes]))
+    share = built_up_share(built, lines, lat0) if built is not None else np.zeros(len(lines))
+    for (_u, _v, d), sh in zip(untagged, share, strict=True):
+        wid = _first(d["osmid"])
+        tags = data.ways[int(wid)][1]
+        context, source = _speed_context(tags, str(_first(d["highway"])), float(sh), country)
+        d["speed_kph"] = legal_default_kph(country, context)
+        d["speed_source"] = source
+        d["speed_context"] = context
+
+
+def _edge_lonlat(G: Any, u: int, v: int, d: dict) -> np.ndarray:
+    geom = d.get("geometry")
+    if geom is None:
+        return np.array([[G.nodes[u]["x"], G.nodes[u]["y"]], [G.nodes[v]["x"], G.nodes[v]["y"]]])
+    return np.asarray(geom.coords)[:, :2]
 
 
 def _first(value: Any) -> Any:
@@ -258,6 +410,7 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
         "edge_length_m": np.array([d["length"] for d in ds], dtype=np.float64),
         "edge_speed_kph": np.array([d["speed_kph"] for d in ds], dtype=np.float64),
         "edge_speed_tagged": np.array([bool(d["speed_tagged"]) for d in ds], dtype=bool),
+        "edge_speed_source": np.array([int(d.get("speed_source", 0)) for d in ds], np.uint8),
         "edge_structure": np.array([int(_first(d["structure"])) for d in ds], dtype=np.uint8),
         "edge_highway": np.array([hw_index[str(_first(d["highway"]))] for d in ds], np.int16),
         "edge_end_stop": np.array([int(d["end_stop"]) for d in ds], dtype=np.uint8),
@@ -301,17 +454,87 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
         "structure_names": list(STRUCTURE_NAMES),
         "crossing_nodes_raw": int(G.graph.get("crossing_nodes_raw", 0)),
         **elev_meta,
+        "speed_source_names": list(SPEED_SOURCE_NAMES),
+        "country": spec.country.upper(),
+        "scc": G.graph.get("scc", {}),
+        "warnings": [*G.graph.get("warnings", []), *elev_meta.get("warnings", [])],
     }
     return {"arrays": arrays, "meta": meta}
+
+
+SMOOTH_WINDOW_M = 300.0
+"""Moving-average window (m) of DEM heights along each edge before grades are taken, the
+end nodes keeping their own (0 = none). SRTM sampled along mountain roads climbs and
+dips by the terrain beside the road; docs/graph.md measures the window on Andorra."""
+
+_DENSE_M = 10.0  # spacing (m) of the height samples the along-road smoothing averages
+
+
+def _no_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec, P: int) -> dict[str, Any]:
+    N, E = len(arrays["node_lon"]), len(arrays["edge_length_m"])
+    arrays["node_elev_m"] = np.zeros(N)
+    arrays["node_elev_source"] = np.zeros(N, dtype=np.uint8)
+    arrays["gp_grade"] = np.zeros(P)
+    for name in ("edge_grade", "edge_rise_m", "edge_fall_m"):
+        arrays[name] = np.zeros(E)
+    msg = (
+        f"region {spec.name!r} has no elevation (no DEM file): every road is taken as flat; "
+        "build it with --dem FILE (SRTM .hgt/.hgt.zip or GeoTIFF) for grades"
+    )
+    return {
+        "has_elevation": False, "clipped_pieces": 0, "clipped_edges": 0,
+        "max_abs_grade_clip": MAX_ABS_GRADE,
+        "elevation": _coverage_meta(arrays["node_elev_source"], [], 0, 0, SMOOTH_WINDOW_M),
+        "warnings": [msg],
+    }  # fmt: skip
+
+
+def _coverage_meta(
+    node_src: np.ndarray, files: list[str], voids_filled: int, voids_left: int, window_m: float
+) -> dict[str, Any]:
+    counts = np.bincount(node_src, minlength=len(HEIGHT_SOURCE_NAMES))
+    n = max(len(node_src), 1)
+    return {
+        "nodes": {name: int(counts[i]) for i, name in enumerate(HEIGHT_SOURCE_NAMES)},
+        "coverage": float((counts[HEIGHT_MEASURED] + counts[HEIGHT_VOID_FILLED]) / n),
+        "measured_share": float(counts[HEIGHT_MEASURED] / n),
+        "dem_files": files,
+        "void_pixels_filled": voids_filled,
+        "void_pixels_left": voids_left,
+        "smoothing_window_m": window_m,
+    }
+
+
+def _smooth_along_edges(
+    h: np.ndarray, known: np.ndarray, edge: np.ndarray, ptr: np.ndarray, spacing_m: np.ndarray,
+    window_m: float,
+) -> np.ndarray:  # fmt: skip
+    """Moving average of equally spaced samples within each edge over known samples only:
+    a centred window of ``window_m``, shrunk symmetrically near the ends, so the end
+    samples (the nodes) keep their DEM height and the profile meets them without a step."""
+    idx = np.arange(len(h)) - ptr[edge]
+    n = np.diff(ptr)[edge]
+    k = np.floor(0.5 * window_m / spacing_m[edge]).astype(np.int64)
+    k = np.minimum(k, np.minimum(idx, n - 1 - idx))  # symmetric: shrinks to the fixed ends
+    lo = ptr[edge] + idx - k
+    hi = ptr[edge] + idx + k
+    csum = np.concatenate([[0.0], np.cumsum(np.where(known, h, 0.0))])
+    ccnt = np.concatenate([[0], np.cumsum(known)])
+    cnt = ccnt[hi + 1] - ccnt[lo]
+    out = np.where(cnt > 0, (csum[hi + 1] - csum[lo]) / np.maximum(cnt, 1), h)
+    return np.where(known, out, h)
 
 
 def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str, Any]:
     """Node heights, per-edge grade profile (CSR), net grade, rise and fall.
 
-    Heights are DEM samples (bilinear) at piece boundaries placed along each edge's
-    geometry by metric distance; bridges and tunnels take a straight line between
-    their end heights instead of the terrain. Piece grades are clipped to
-    ±MAX_ABS_GRADE; rise, fall and net grade are sums over the clipped pieces.
+    Heights are DEM samples (bilinear, on the tiles' own grid) at piece boundaries
+    placed along each edge's geometry by metric distance; bridges and tunnels take a
+    straight line between their end heights instead of the terrain. A piece with an
+    end where the DEM has no height is flat (grade 0): no height is made up. Piece
+    grades are clipped to ±MAX_ABS_GRADE; rise, fall and net grade are sums over the
+    clipped pieces. Nodes without a height take, in ``node_elev_m`` only, the height
+    of the nearest node with one along the roads (``node_elev_source`` says which).
     """
     import shapely
     from pyproj import Transformer
@@ -328,22 +551,33 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     arrays["gp_offset_m"] = piece_k * piece_len
 
     if not spec.has_elevation:
-        arrays["node_elev_m"] = np.zeros(len(arrays["node_lon"]))
-        arrays["gp_grade"] = np.zeros(P)
-        for name in ("edge_grade", "edge_rise_m", "edge_fall_m"):
-            arrays[name] = np.zeros(E)
-        return {"has_elevation": False, "clipped_pieces": 0, "clipped_edges": 0,
-                "voids_filled": 0, "max_abs_grade_clip": MAX_ABS_GRADE}  # fmt: skip
-
-    from app.graph.dem import load_dem
+        return _no_elevation(arrays, spec, P)
 
     lon, lat = arrays["node_lon"], arrays["node_lat"]
     bounds = (float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max()))
     dem = load_dem(spec.dem_files, bounds)
-    arrays["node_elev_m"] = dem.sample(lon, lat).astype(np.float64)
+    node_h, node_src = dem.sample(lon, lat)
+    n_known = int((node_src != HEIGHT_NONE).sum())
+    if n_known == 0:
+        msg = (
+            f"region {spec.name!r}: the DEM file(s) {', '.join(map(str, spec.dem_files))} "
+            f"hold no height at any of its {len(lon)} nodes (region bbox {bounds}); "
+            "pass the tiles that cover it, or none for a flat region"
+        )
+        raise ValueError(msg)
 
-    # Boundaries: n_pieces + 1 per edge, at equal metric spacing along the geometry
-    # (local azimuthal equidistant projection, so fractions of length are metres).
+    # Samples: m_e per piece (spacing <= _DENSE_M when smoothing, else the boundaries
+    # only), at equal metric spacing along the geometry (local azimuthal equidistant
+    # projection, so fractions of length are metres).
+    per_piece = (
+        np.maximum(1, np.ceil(piece_len[gp_ptr[:-1]] / _DENSE_M)).astype(np.int64)
+        if SMOOTH_WINDOW_M > 0
+        else np.ones(E, dtype=np.int64)
+    )
+    n_s = n_pieces * per_piece + 1
+    s_ptr = np.concatenate([[0], np.cumsum(n_s)])
+    s_edge = np.repeat(np.arange(E), n_s)
+    s_frac = (np.arange(int(s_ptr[-1])) - s_ptr[s_edge]) / (n_s[s_edge] - 1)
     lon0, lat0 = (bounds[0] + bounds[2]) / 2, (bounds[1] + bounds[3]) / 2
     fwd = Transformer.from_crs(
         "EPSG:4326", f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84", always_xy=True
@@ -351,24 +585,33 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     gx, gy = fwd.transform(arrays["geom_lon"], arrays["geom_lat"])
     vertex_edge = np.repeat(np.arange(E), np.diff(arrays["geom_ptr"]))
     lines = shapely.linestrings(np.column_stack([gx, gy]), indices=vertex_edge)
-    n_b = n_pieces + 1
-    b_ptr = np.concatenate([[0], np.cumsum(n_b)])
-    b_edge = np.repeat(np.arange(E), n_b)
-    b_frac = (np.arange(int(b_ptr[-1])) - b_ptr[b_edge]) / n_pieces[b_edge]
-    pts = shapely.line_interpolate_point(lines[b_edge], b_frac, normalized=True)
-    bx, by = shapely.get_coordinates(pts).T
-    blon, blat = fwd.transform(bx, by, direction="INVERSE")
-    h = dem.sample(blon, blat).astype(np.float64)
+    pts = shapely.line_interpolate_point(lines[s_edge], s_frac, normalized=True)
+    sx, sy = shapely.get_coordinates(pts).T
+    slon, slat = fwd.transform(sx, sy, direction="INVERSE")
+    h, src = dem.sample(slon, slat)
+    known = src != HEIGHT_NONE
+    if SMOOTH_WINDOW_M > 0:
+        spacing = length / (n_s - 1)
+        h = _smooth_along_edges(h, known, s_edge, s_ptr, spacing, SMOOTH_WINDOW_M)
+    # The piece boundaries among the samples.
+    b_sel = ((np.arange(len(h)) - s_ptr[s_edge]) % per_piece[s_edge]) == 0
+    h, known, b_edge = h[b_sel], known[b_sel], s_edge[b_sel]
+    b_frac = s_frac[b_sel]
+    b_ptr = np.concatenate([[0], np.cumsum(n_pieces + 1)])
 
     # Bridges and tunnels: straight between the end heights (the DEM shows the valley
     # under a bridge and the mountain over a tunnel).
     structure = arrays["edge_structure"][b_edge] != STRUCT_NONE
-    h_start = h[b_ptr[:-1]][b_edge]
-    h_end = h[b_ptr[1:] - 1][b_edge]
-    h = np.where(structure, h_start + b_frac * (h_end - h_start), h)
+    first, last = b_ptr[:-1][b_edge], b_ptr[1:][b_edge] - 1
+    ends_known = known[first] & known[last]
+    h_line = h[first] + b_frac * (h[last] - h[first])
+    straight = structure & ends_known
+    h = np.where(straight, h_line, h)
+    known = np.where(structure, ends_known, known)
 
     lo = np.arange(P) + piece_edge  # boundary index of each piece's start
-    grade = (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9)
+    piece_known = known[lo] & known[lo + 1]
+    grade = np.where(piece_known, (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9), 0.0)
     over = np.abs(grade) > MAX_ABS_GRADE
     grade = np.clip(grade, -MAX_ABS_GRADE, MAX_ABS_GRADE)
     arrays["gp_grade"] = grade
@@ -378,13 +621,56 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     arrays["edge_rise_m"] = rise
     arrays["edge_fall_m"] = fall
     arrays["edge_grade"] = (rise - fall) / np.maximum(length, 1e-9)
+    arrays["node_elev_m"] = _heights_for_potential(arrays, node_h, node_src != HEIGHT_NONE)
+    arrays["node_elev_source"] = node_src
+    elevation = _coverage_meta(
+        node_src, [str(p) for p in spec.dem_files], dem.voids_filled, dem.voids_left,
+        SMOOTH_WINDOW_M,
+    )  # fmt: skip
+    elevation["flat_pieces_without_height"] = int((~piece_known).sum())
+    warnings = []
+    if elevation["coverage"] < 1.0:
+        n = len(node_src)
+        warnings.append(
+            f"region {spec.name!r}: the DEM covers {100 * elevation['coverage']:.1f} % of the "
+            f"nodes ({n_known} of {n}); roads where it has no height are taken as flat "
+            "(grade 0): add the missing DEM tiles for true grades there"
+        )
     return {
         "has_elevation": True,
         "clipped_pieces": int(over.sum()),
         "clipped_edges": int(np.unique(piece_edge[over]).size),
         "voids_filled": dem.voids_filled,
         "max_abs_grade_clip": MAX_ABS_GRADE,
+        "elevation": elevation,
+        "warnings": warnings,
     }
+
+
+def _heights_for_potential(
+    arrays: dict[str, np.ndarray], node_h: np.ndarray, known: np.ndarray
+) -> np.ndarray:
+    """Node heights with the unknown ones set to the nearest known node's along the roads
+    (the router's height potential needs a number at every node; grades never use it)."""
+    if known.all():
+        return node_h.astype(np.float64)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    N = len(node_h)
+    u, v, w = arrays["edge_u"], arrays["edge_v"], arrays["edge_length_m"]
+    order = np.lexsort((w, v, u))  # the shortest of parallel edges first
+    _, first = np.unique(np.column_stack([u[order], v[order]]), axis=0, return_index=True)
+    keep = order[first]
+    graph = coo_matrix((w[keep], (u[keep], v[keep])), shape=(N, N)).tocsr()
+    _, _, source = dijkstra(graph, directed=False, indices=np.flatnonzero(known),
+                            min_only=True, return_predecessors=True)  # fmt: skip
+    out = node_h.astype(np.float64).copy()
+    fill = ~known
+    reach = fill & (source >= 0)
+    out[reach] = node_h[source[reach]]
+    out[fill & ~reach] = float(np.mean(node_h[known]))
+    return out
 
 
 def _add_turns(arrays: dict[str, np.ndarray]) -> None:
@@ -416,12 +702,6 @@ def _add_turns(arrays: dict[str, np.ndarray]) -> None:
 
 def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
     """Build ``spec`` from its files: ``{"arrays": {...}, "meta": {...}}``."""
-    missing = spec.missing_files()
-    if missing:
-        msg = (
-            f"region {spec.name!r}: missing input file(s) {', '.join(map(str, missing))}; "
-            f"run `ecoroute data fetch {spec.name}` or set ECOROUTE_DATA_DIR"
-        )
-        raise FileNotFoundError(msg)
+    spec.check_files()
     G = build_graph(spec, progress)
     return graph_to_arrays(G, spec, progress)

@@ -7,7 +7,9 @@ A build writes into ``<cache>/.tmp-<region>-*`` and renames the finished
 directory into place (atomic on POSIX); a per-region file lock
 (``<region>.lock``) makes a second builder wait and then load the first one's
 result. Arrays are opened with ``mmap_mode="r"``: every server worker shares
-the same pages.
+the same pages. ``meta.json`` also remembers the region's spec (its input files and
+country), so a region built from files on the command line is served by name, and a
+cache whose inputs are gone is served as it is (:func:`load_or_build`).
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ from filelock import FileLock
 
 from app.graph.build import BUILDER_VERSION, build_arrays
 from app.graph.region import ARRAY_DTYPES, RegionGraph
-from app.graph.regions import RegionSpec
+from app.graph.regions import InputFileError, RegionSpec
 
 META = "meta.json"
 LOCK_TIMEOUT_S = 600.0
@@ -80,6 +82,7 @@ def write_region(cache_dir: Path, spec: RegionSpec, key: str, built: dict[str, A
             "region": spec.name,
             "key": key,
             "builder_version": BUILDER_VERSION,
+            "spec": spec.to_dict(),
             "arrays": specs,
         }
         with (tmp / META).open("w") as fh:
@@ -140,6 +143,52 @@ def _cleanup(cache_dir: Path, spec: RegionSpec, keep: Path | None) -> None:
         shutil.rmtree(p, ignore_errors=True)
 
 
+def cached_regions(cache_dir: Path) -> dict[str, Path]:
+    """The newest complete cache directory of each region this builder wrote, by name."""
+    found: dict[str, tuple[float, Path]] = {}
+    for meta_path in Path(cache_dir).glob("*/" + META):
+        try:
+            meta = json.loads(meta_path.read_text())
+        except (OSError, ValueError):
+            continue
+        if meta.get("builder_version") != BUILDER_VERSION or "region" not in meta:
+            continue
+        name, mtime = str(meta["region"]), meta_path.stat().st_mtime
+        if meta_path.parent.name.startswith(f"{name}.") and mtime > found.get(name, (-1, None))[0]:
+            found[name] = (mtime, meta_path.parent)
+    return {name: d for name, (_, d) in found.items()}
+
+
+def cached_spec(cache_dir: Path, name: str) -> RegionSpec | None:
+    """The spec remembered with the cached region ``name`` (None when there is none)."""
+    directory = cached_regions(cache_dir).get(name)
+    if directory is None:
+        return None
+    raw = json.loads((directory / META).read_text()).get("spec")
+    return RegionSpec.from_dict(raw) if raw else None
+
+
+def _serve_without_inputs(
+    spec: RegionSpec, cache_dir: Path, missing: InputFileError, verify: bool
+) -> RegionGraph:
+    """The cached build of ``spec`` when its inputs are gone (it cannot be checked against
+    them: the meta says so), or the one-line error about the first missing input."""
+    directory = cached_regions(cache_dir).get(spec.name)
+    if directory is None:
+        raise missing
+    try:
+        region = read_region(directory, verify=verify)
+    except CacheError as exc:
+        msg = f"input of region {spec.name!r} is missing and its cached build is damaged ({exc})"
+        raise InputFileError(missing.path, msg) from exc
+    note = (
+        f"region {spec.name!r}: served from the cache {directory.name} without its input "
+        f"files ({missing.path} is not there), so it is not checked against them"
+    )
+    region.meta["warnings"] = [*region.meta.get("warnings", []), note]
+    return region
+
+
 def load_or_build(
     spec: RegionSpec,
     cache_dir: Path,
@@ -148,8 +197,19 @@ def load_or_build(
     verify: bool = True,
     progress: Callable[[str], None] | None = None,
 ) -> RegionGraph:
-    """Load ``spec`` from the cache, building it first when missing, stale or damaged."""
+    """Load ``spec`` from the cache, building it first when missing, stale or damaged.
+
+    Without its input files (missing or empty), a region still loads from the newest
+    cache this builder wrote for its name; with neither, :class:`InputFileError` names
+    the first missing file.
+    """
     cache_dir = Path(cache_dir)
+    try:
+        spec.check_files()
+    except InputFileError as missing:
+        if rebuild:
+            raise
+        return _serve_without_inputs(spec, cache_dir, missing, verify)
     key = cache_key(spec)
     final = _region_dir(cache_dir, spec, key)
     if not rebuild and (final / META).exists():

@@ -13,6 +13,7 @@ from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
 ARRAY_DTYPES: dict[str, str] = {
     "node_osmid": "int64", "node_lon": "float64", "node_lat": "float64",
     "node_elev_m": "float64", "node_stop": "uint8", "node_out_ptr": "int64",
+    "node_elev_source": "uint8", "edge_speed_source": "uint8",
     "edge_u": "int32", "edge_v": "int32", "edge_key": "int32", "edge_osmid": "int64",
     "edge_length_m": "float64", "edge_speed_kph": "float64", "edge_speed_tagged": "bool",
     "edge_grade": "float64", "edge_rise_m": "float64", "edge_fall_m": "float64",
@@ -38,6 +39,8 @@ class RegionGraph:
         Region name.
     has_elevation
         False for regions without DEM (every grade 0, node_elev_m 0).
+    elevation
+        Coverage of the DEM (share of nodes with a measured or void-filled height).
     meta
         Build metadata: ``highway_names``, ``stop_names``, clipping counts, cache key.
     """
@@ -101,7 +104,22 @@ class RegionGraph:
                 "max_abs": float(g.max()) if g.size else 0.0,
             },
             "speed_limit_source": {"tagged": tagged, "imputed": self.n_edges - tagged},
+            "speed_source": self.speed_source_counts(),
+            "elevation": self.elevation,
+            "warnings": list(self.meta.get("warnings", [])),
         }
+
+    @property
+    def elevation(self) -> dict[str, Any]:
+        """Elevation coverage (``GET /regions``): nodes by height source, the share with a
+        height (``coverage``), the DEM files, voids filled and left, the smoothing window."""
+        return dict(self.meta.get("elevation", {}))
+
+    def speed_source_counts(self) -> dict[str, int]:
+        """Edges per speed-limit source (``edge_speed_source``: tag, country rule, fallback)."""
+        names = self.meta.get("speed_source_names", [])
+        counts = np.bincount(self.arrays["edge_speed_source"], minlength=len(names))
+        return {n: int(counts[i]) for i, n in enumerate(names)}
 
     def edges_in_bbox(self, bbox: tuple[float, float, float, float]) -> np.ndarray:
         """Indices of edges whose geometry's bounding box meets ``bbox``."""
@@ -122,8 +140,9 @@ class RegionGraph:
         return np.column_stack([a["geom_lon"][lo:hi], a["geom_lat"][lo:hi]])
 
     def to_networkx(self) -> Any:
-        """An osmnx-style MultiDiGraph (node ids = OSM ids; x, y, elevation; edge
-        length, speed_kph, grade, geometry, ...), e.g. for osmnx routing or plotting."""
+        """An osmnx-style MultiDiGraph (node ids = OSM ids; x, y, elevation, NaN where the
+        DEM has no height; edge length, speed_kph, speed_source, grade, geometry, ...),
+        e.g. for osmnx routing or plotting."""
         import networkx as nx
         from shapely import LineString
 
@@ -135,10 +154,13 @@ class RegionGraph:
                 int(ids[i]),
                 x=float(a["node_lon"][i]),
                 y=float(a["node_lat"][i]),
-                elevation=float(a["node_elev_m"][i]),
+                elevation=(
+                    float(a["node_elev_m"][i]) if a["node_elev_source"][i] else float("nan")
+                ),
                 stop=STOP_NAMES[a["node_stop"][i]],
             )
         hw = self.highway_names
+        speed_names = self.meta.get("speed_source_names", [])
         for e in range(self.n_edges):
             G.add_edge(
                 int(ids[a["edge_u"][e]]),
@@ -148,6 +170,7 @@ class RegionGraph:
                 length=float(a["edge_length_m"][e]),
                 speed_kph=float(a["edge_speed_kph"][e]),
                 speed_tagged=bool(a["edge_speed_tagged"][e]),
+                speed_source=speed_names[a["edge_speed_source"][e]],
                 grade=float(a["edge_grade"][e]),
                 rise_m=float(a["edge_rise_m"][e]),
                 fall_m=float(a["edge_fall_m"][e]),

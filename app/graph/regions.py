@@ -21,6 +21,15 @@ REGIONS_FILE_ENV = "ECOROUTE_REGIONS_FILE"
 _PROJECT_DIR = Path(__file__).resolve().parents[2]
 
 
+class InputFileError(ValueError):
+    """An input file is missing, truncated or unreadable: one line naming it and what to do."""
+
+    def __init__(self, path: str | Path, problem: str, todo: str | None = None) -> None:
+        self.path = Path(path)
+        todo = todo or "download it again (a built-in region: `ecoroute data fetch NAME`)"
+        super().__init__(f"{path}: {problem}; {todo}")
+
+
 @dataclass(frozen=True)
 class RemoteFile:
     """Where ``data fetch`` downloads a data file from (public sources, see docs/graph.md)."""
@@ -61,16 +70,53 @@ class RegionSpec:
     def missing_files(self) -> list[Path]:
         return [p for p in (*self.osm_files, *self.dem_files) if not p.is_file()]
 
+    def check_files(self) -> None:
+        """Raise :class:`InputFileError` naming the first input that is missing or empty."""
+        fetch = (
+            f"run `ecoroute data fetch {self.name}` or set {DATA_DIR_ENV}"
+            if self.remote
+            else "check the path given to --osm/--dem or in the regions file"
+        )
+        for path in (*self.osm_files, *self.dem_files):
+            if not path.exists():
+                raise InputFileError(path, f"input of region {self.name!r} is missing", fetch)
+            if not path.is_file():
+                raise InputFileError(path, "is not a file", fetch)
+            if path.stat().st_size == 0:
+                raise InputFileError(path, "is empty", fetch)
+
     def input_digest(self) -> str:
         """SHA-256 over the region's rules and the *contents* of its input files."""
+        self.check_files()
         h = hashlib.sha256()
         h.update(f"{self.name}|{self.country}|{len(self.osm_files)}|{len(self.dem_files)}".encode())
         for path in (*self.osm_files, *self.dem_files):
             h.update(path.name.encode())
-            with path.open("rb") as fh:
-                for chunk in iter(lambda: fh.read(1 << 20), b""):
-                    h.update(chunk)
+            try:
+                with path.open("rb") as fh:
+                    for chunk in iter(lambda fh=fh: fh.read(1 << 20), b""):
+                        h.update(chunk)
+            except OSError as exc:
+                raise InputFileError(path, f"cannot be read ({exc.strerror or exc})") from exc
         return h.hexdigest()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The spec as written beside its cache (``meta.json``), for :meth:`from_dict`."""
+        return {
+            "name": self.name,
+            "osm": [str(p) for p in self.osm_files],
+            "dem": [str(p) for p in self.dem_files],
+            "country": self.country,
+        }
+
+    @classmethod
+    def from_dict(cls, raw: dict[str, Any]) -> RegionSpec:
+        return cls(
+            name=str(raw["name"]),
+            osm_files=tuple(Path(p) for p in raw.get("osm", [])),
+            dem_files=tuple(Path(p) for p in raw.get("dem", [])),
+            country=str(raw.get("country", "")),
+        )
 
 
 def default_data_dir() -> Path:
@@ -210,6 +256,9 @@ def get_region(
 ) -> RegionSpec:
     regions = all_regions(data_dir, regions_file)
     if name not in regions:
-        msg = f"unknown region {name!r}; known: {', '.join(sorted(regions))}"
+        msg = (
+            f"unknown region {name!r}; known: {', '.join(sorted(regions))}; build a new one "
+            f"with `ecoroute build {name} --osm FILE [--dem FILE] --country CC`"
+        )
         raise KeyError(msg)
     return regions[name]

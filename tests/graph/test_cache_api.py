@@ -141,7 +141,7 @@ def test_get_regions(client, andorra):
     assert [r["name"] for r in body] == ["andorra", "helsinki", "monaco"]
     a = body[0]
     assert set(a) == {"name", "nodes", "edges", "bbox", "has_elevation", "stops", "grade",
-                      "speed_limit_source"}  # fmt: skip
+                      "speed_limit_source", "speed_source", "elevation", "warnings"}  # fmt: skip
     assert a["nodes"] == andorra.n_nodes and a["edges"] == andorra.n_edges
     assert set(a["stops"]) == {"signal", "stop", "give_way", "roundabout"}
     assert set(a["grade"]) == {"mean_abs", "p95_abs", "max_abs"}
