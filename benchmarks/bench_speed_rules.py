@@ -23,7 +23,7 @@ import numpy as np
 import app.graph.build as B
 from app.graph import region_from_files
 from app.graph.regions import builtin_regions, default_data_dir
-from app.graph.speed import legal_default_kph, parse_maxspeed_kph
+from app.graph.speed import SPEED_SOURCE_NAMES, legal_default_kph, parse_maxspeed_kph, speed_context
 from app.graph.urban import CONTEXT_KEYS, built_up_share, read_built_up, tagged_context
 
 CITY_EXTRACTS = ("monaco", "helsinki", "moscow")
@@ -41,7 +41,7 @@ def _specs() -> dict:
 def study(spec) -> dict:
     G = B.build_graph(spec)
     sources = np.bincount([d["speed_source"] for *_, d in G.edges(data=True)],
-                          minlength=len(B.SPEED_SOURCE_NAMES))  # fmt: skip
+                          minlength=len(SPEED_SOURCE_NAMES))  # fmt: skip
     data = B.read_drivable(spec.osm_files)
     built = read_built_up(spec.osm_files)
     edges = list(G.edges(data=True))
@@ -52,7 +52,7 @@ def study(spec) -> dict:
         tags = data.ways[int(B._first(d["osmid"]))][1]
         hw = str(B._first(d["highway"]))
         bare = {k: v for k, v in tags.items() if k not in CONTEXT_KEYS}
-        context, _ = B._speed_context(bare, hw, float(sh), spec.country)
+        context, _ = speed_context(bare, hw, float(sh), spec.country)
         signed = parse_maxspeed_kph(tags.get("maxspeed"), spec.country)
         numeric = signed is not None and str(tags.get("maxspeed", "")).strip()[:1].isdigit()
         rows.append(
@@ -85,7 +85,7 @@ def _old_mean_loo(rows: list[dict]) -> np.ndarray:
 
 def main() -> None:
     specs = _specs()
-    print(f"{'region':9} " + " ".join(f"{n:>15}" for n in B.SPEED_SOURCE_NAMES))
+    print(f"{'region':9} " + " ".join(f"{n:>15}" for n in SPEED_SOURCE_NAMES))
     results = {}
     for name in ("andorra", "monaco", "helsinki", "moscow", "krems"):
         results[name] = res = study(specs[name])

@@ -11,7 +11,6 @@ profile (smoothed along the road, no height made up), turns.
 from __future__ import annotations
 
 import itertools
-import re
 import tempfile
 from collections.abc import Callable
 from pathlib import Path
@@ -32,17 +31,15 @@ from app.graph.speed import (
     DEFAULT_FALLBACK_KPH,
     DEFAULT_HWY_KPH,
     LEGAL_DEFAULT_KPH,
+    SPEED_REGION_MEAN,
+    SPEED_SOURCE_NAMES,
+    SPEED_TABLE,
+    SPEED_TAG,
     legal_default_kph,
     parse_maxspeed_kph,
+    speed_context,
 )
-from app.graph.urban import (
-    RESIDENTIAL_HIGHWAYS,
-    URBAN_MIN_SHARE,
-    BuiltUp,
-    built_up_share,
-    read_built_up,
-    tagged_context,
-)
+from app.graph.urban import BuiltUp, built_up_share, read_built_up
 
 BUILDER_VERSION = "3"
 
@@ -285,49 +282,6 @@ def _mark_roundabout_entries(G: Any) -> None:
                 G.nodes[v]["eco_stop"] = STOP_ROUNDABOUT
 
 
-SPEED_TAG, SPEED_URBAN, SPEED_RURAL, SPEED_ROAD_CLASS, SPEED_REGION_MEAN, SPEED_TABLE = range(6)
-SPEED_SOURCE_NAMES = (
-    "tag", "rule_urban", "rule_rural", "rule_road_class", "regional_mean", "fallback_table",
-)  # fmt: skip
-"""Where each edge's speed limit comes from (``edge_speed_source``): its own tags; the
-country's legal default inside / outside a built-up area, or for its road class
-(motorway, expressway, living street) wherever it lies; and, for a country without a
-legal table, the region's mean of tagged edges of its highway type or the fill-in table."""
-
-
-def _speed_context(
-    tags: dict[str, str], highway: str, urban_share: float, country: str
-) -> tuple[str, int]:
-    """The :data:`~app.graph.speed.LEGAL_DEFAULT_KPH` context of an untagged edge, and
-    the speed source code that names it."""
-    if highway in ("motorway", "motorway_link"):
-        return "motorway", SPEED_ROAD_CLASS
-    if highway == "living_street":
-        return "living_street", SPEED_ROAD_CLASS
-    if tags.get("motorroad") == "yes" or tags.get("expressway") == "yes":
-        return "motorroad", SPEED_ROAD_CLASS
-    context = tagged_context(tags)
-    if context is None:
-        urban = urban_share >= URBAN_MIN_SHARE or highway in RESIDENTIAL_HIGHWAYS
-        context = "urban" if urban else "rural"
-    oneway = tags.get("oneway") in ("yes", "true", "1", "-1")
-    ring = tags.get("junction") in ("roundabout", "circular")
-    if context == "urban":
-        try:
-            lanes = int(tags.get("lanes", "0"))
-        except ValueError:
-            lanes = 0
-        multi = lanes >= (2 if oneway else 4)
-        return ("urban_multilane" if multi else "urban"), SPEED_URBAN
-    prefix = re.match(r"[A-Za-z]*", tags.get("ref", "")).group(0).upper()
-    if prefix and f"ref:{prefix}" in LEGAL_DEFAULT_KPH.get(country.upper(), {}):
-        return f"ref:{prefix}", SPEED_RURAL
-    dual = tags.get("dual_carriageway") == "yes" or (
-        oneway and not ring and highway in ("trunk", "primary")
-    )
-    return ("rural_dual" if dual else "rural"), SPEED_RURAL
-
-
 def _add_speeds(G: Any, data: OsmData, country: str, built: BuiltUp | None) -> None:
     """``speed_kph``, ``speed_tagged`` and ``speed_source`` of every edge.
 
@@ -360,7 +314,7 @@ def _add_speeds(G: Any, data: OsmData, country: str, built: BuiltUp | None) -> N
     for (_u, _v, d), sh in zip(untagged, share, strict=True):
         wid = _first(d["osmid"])
         tags = data.ways[int(wid)][1]
-        context, source = _speed_context(tags, str(_first(d["highway"])), float(sh), country)
+        context, source = speed_context(tags, str(_first(d["highway"])), float(sh), country)
         d["speed_kph"] = legal_default_kph(country, context)
         d["speed_source"] = source
         d["speed_context"] = context
@@ -509,29 +463,34 @@ def _smooth_along_edges(
     h: np.ndarray, known: np.ndarray, edge: np.ndarray, ptr: np.ndarray, spacing_m: np.ndarray,
     window_m: float,
 ) -> np.ndarray:  # fmt: skip
-    """Moving average of equally spaced samples within each edge over known samples only:
-    a centred window of ``window_m``, shrunk symmetrically near the ends, so the end
-    samples (the nodes) keep their DEM height and the profile meets them without a step."""
+    """Moving average of equally spaced samples within each edge over known samples only
+    (a centred window of ``window_m``, cut at the edge's ends), tilted linearly so that it
+    meets the end samples (the nodes, which keep their DEM height): the gap between a
+    node and the smoothed road beside it is spread over the edge, not over its ends."""
     idx = np.arange(len(h)) - ptr[edge]
     n = np.diff(ptr)[edge]
     k = np.floor(0.5 * window_m / spacing_m[edge]).astype(np.int64)
-    k = np.minimum(k, np.minimum(idx, n - 1 - idx))  # symmetric: shrinks to the fixed ends
-    lo = ptr[edge] + idx - k
-    hi = ptr[edge] + idx + k
+    lo = ptr[edge] + np.maximum(idx - k, 0)
+    hi = ptr[edge] + np.minimum(idx + k, n - 1)
     csum = np.concatenate([[0.0], np.cumsum(np.where(known, h, 0.0))])
     ccnt = np.concatenate([[0], np.cumsum(known)])
     cnt = ccnt[hi + 1] - ccnt[lo]
-    out = np.where(cnt > 0, (csum[hi + 1] - csum[lo]) / np.maximum(cnt, 1), h)
-    return np.where(known, out, h)
+    smooth = np.where(cnt > 0, (csum[hi + 1] - csum[lo]) / np.maximum(cnt, 1), h)
+    first, last = ptr[:-1][edge], ptr[1:][edge] - 1
+    frac = idx / np.maximum(n - 1, 1)
+    tilt = (1 - frac) * (h[first] - smooth[first]) + frac * (h[last] - smooth[last])
+    ends_known = known[first] & known[last]
+    return np.where(known & ends_known, smooth + tilt, h)
 
 
 def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str, Any]:
     """Node heights, per-edge grade profile (CSR), net grade, rise and fall.
 
-    Heights are DEM samples (bilinear, on the tiles' own grid) at piece boundaries
-    placed along each edge's geometry by metric distance; bridges and tunnels take a
-    straight line between their end heights instead of the terrain. A piece with an
-    end where the DEM has no height is flat (grade 0): no height is made up. Piece
+    Heights are DEM samples (bilinear, on the tiles' own grid) placed along each edge's
+    geometry by metric distance, smoothed along the edge (SMOOTH_WINDOW_M, end nodes
+    fixed) and read at the piece boundaries; bridges and tunnels take a straight line
+    between their end heights instead of the terrain. A piece with an end where the
+    DEM has no height is flat (grade 0): no height is made up. Piece
     grades are clipped to ±MAX_ABS_GRADE; rise, fall and net grade are sums over the
     clipped pieces. Nodes without a height take, in ``node_elev_m`` only, the height
     of the nearest node with one along the roads (``node_elev_source`` says which).

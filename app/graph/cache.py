@@ -183,7 +183,7 @@ def _serve_without_inputs(
         raise InputFileError(missing.path, msg) from exc
     note = (
         f"region {spec.name!r}: served from the cache {directory.name} without its input "
-        f"files ({missing.path} is not there), so it is not checked against them"
+        f"files ({missing.path} {missing.problem}), so it is not checked against them"
     )
     region.meta["warnings"] = [*region.meta.get("warnings", []), note]
     return region

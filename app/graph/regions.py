@@ -26,6 +26,7 @@ class InputFileError(ValueError):
 
     def __init__(self, path: str | Path, problem: str, todo: str | None = None) -> None:
         self.path = Path(path)
+        self.problem = problem
         todo = todo or "download it again (a built-in region: `ecoroute data fetch NAME`)"
         super().__init__(f"{path}: {problem}; {todo}")
 
@@ -79,7 +80,7 @@ class RegionSpec:
         )
         for path in (*self.osm_files, *self.dem_files):
             if not path.exists():
-                raise InputFileError(path, f"input of region {self.name!r} is missing", fetch)
+                raise InputFileError(path, "is missing", f"region {self.name!r} needs it: {fetch}")
             if not path.is_file():
                 raise InputFileError(path, "is not a file", fetch)
             if path.stat().st_size == 0:

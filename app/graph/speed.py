@@ -13,6 +13,8 @@ import re
 
 import numpy as np
 
+from app.graph.urban import RESIDENTIAL_HIGHWAYS, URBAN_MIN_SHARE, tagged_context
+
 MPH_TO_KPH = 1.609344
 KNOT_TO_KPH = 1.852
 
@@ -207,3 +209,47 @@ def _implicit(country: str, key: str) -> float | None:
     table = _IMPLICIT_KPH.get(country, {})
     speed = table.get(key, _IMPLICIT_KPH[""].get(key))
     return None if speed is None else float(speed)
+
+
+SPEED_TAG, SPEED_URBAN, SPEED_RURAL, SPEED_ROAD_CLASS, SPEED_REGION_MEAN, SPEED_TABLE = range(6)
+SPEED_SOURCE_NAMES = (
+    "tag", "rule_urban", "rule_rural", "rule_road_class", "regional_mean", "fallback_table",
+)  # fmt: skip
+"""Where each edge's speed limit comes from (``edge_speed_source``): its own tags; the
+country's legal default inside / outside a built-up area, or for its road class
+(motorway, expressway, living street) wherever it lies; and, for a country without a
+legal table, the region's mean of tagged edges of its highway type or the fill-in table."""
+
+
+def speed_context(
+    tags: dict[str, str], highway: str, urban_share: float, country: str
+) -> tuple[str, int]:
+    """The :data:`LEGAL_DEFAULT_KPH` context of an untagged road (its way's ``tags``, its
+    ``highway`` and the share of it in a built-up area), and the speed source code
+    that names it (:data:`SPEED_SOURCE_NAMES`)."""
+    if highway in ("motorway", "motorway_link"):
+        return "motorway", SPEED_ROAD_CLASS
+    if highway == "living_street":
+        return "living_street", SPEED_ROAD_CLASS
+    if tags.get("motorroad") == "yes" or tags.get("expressway") == "yes":
+        return "motorroad", SPEED_ROAD_CLASS
+    context = tagged_context(tags)
+    if context is None:
+        urban = urban_share >= URBAN_MIN_SHARE or highway in RESIDENTIAL_HIGHWAYS
+        context = "urban" if urban else "rural"
+    oneway = tags.get("oneway") in ("yes", "true", "1", "-1")
+    ring = tags.get("junction") in ("roundabout", "circular")
+    if context == "urban":
+        try:
+            lanes = int(tags.get("lanes", "0"))
+        except ValueError:
+            lanes = 0
+        multi = lanes >= (2 if oneway else 4)
+        return ("urban_multilane" if multi else "urban"), SPEED_URBAN
+    prefix = re.match(r"[A-Za-z]*", tags.get("ref", "")).group(0).upper()
+    if prefix and f"ref:{prefix}" in LEGAL_DEFAULT_KPH.get(country.upper(), {}):
+        return f"ref:{prefix}", SPEED_RURAL
+    dual = tags.get("dual_carriageway") == "yes" or (
+        oneway and not ring and highway in ("trunk", "primary")
+    )
+    return ("rural_dual" if dual else "rural"), SPEED_RURAL

@@ -146,6 +146,12 @@ def test_get_regions(client, andorra):
     assert set(a["stops"]) == {"signal", "stop", "give_way", "roundabout"}
     assert set(a["grade"]) == {"mean_abs", "p95_abs", "max_abs"}
     assert a["has_elevation"] is True and body[1]["has_elevation"] is False
+    # Where heights and speed limits come from (issue 12).
+    assert a["elevation"]["coverage"] == 1.0 and body[1]["elevation"]["coverage"] == 0.0
+    assert any("no elevation" in w for w in body[1]["warnings"])
+    for r in body:
+        assert sum(r["speed_source"].values()) == r["edges"]
+        assert r["speed_source"]["tag"] == r["speed_limit_source"]["tagged"]
     w, s, e, n = a["bbox"]
     assert 1.4 < w < e < 1.8 and 42.4 < s < n < 42.7
 
@@ -157,8 +163,14 @@ def test_get_edges(client):
     assert fc["type"] == "FeatureCollection" and len(fc["features"]) > 10
     props = fc["features"][0]["properties"]
     for key in ("u", "v", "key", "length_m", "speed_kph", "grade", "rise_m", "fall_m",
-                "structure", "highway", "end_stop"):  # fmt: skip
+                "structure", "highway", "end_stop", "speed_source"):  # fmt: skip
         assert key in props
+    sources = {f["properties"]["speed_source"] for f in fc["features"]}
+    assert sources <= {"tag", "rule_urban", "rule_rural", "rule_road_class"}
+    assert all(
+        f["properties"]["speed_tagged"] == (f["properties"]["speed_source"] == "tag")
+        for f in fc["features"]
+    )
     assert fc["features"][0]["geometry"]["type"] == "LineString"
     stops = {f["properties"]["end_stop"] for f in fc["features"]}
     assert stops <= {None, "signal", "stop", "give_way", "roundabout"}

@@ -220,8 +220,8 @@ def test_envalira_smoothed_climb_against_published_profile(andorra):
     """Andorra la Vella -> Port d'Envalira on CG-2: the published climb is ~27.5 km and
     +1 380 m, max ~9 % (1001puertos.com, "Port d'Envalira"; high-cycling.com: rarely above
     8 %), i.e. almost no descent. Raw SRTM along the road gives +1 668 / −277 m; the
-    300 m along-road smoothing (docs/graph.md) must keep the ascent within 10 % of the
-    published one and the spurious descent under 120 m."""
+    300 m along-road smoothing (docs/graph.md: +1 450 / −52 m) must keep the ascent
+    within 8 % of the published one and the spurious descent under 80 m."""
     import networkx as nx
 
     r = andorra
@@ -239,4 +239,4 @@ def test_envalira_smoothed_climb_against_published_profile(andorra):
     es = [G[u][v]["e"] for u, v in itertools.pairwise(path)]
     ascent, descent = r.edge_rise_m[es].sum(), r.edge_fall_m[es].sum()
     print(f"Envalira: ascent {ascent:.0f} m, descent {descent:.0f} m")
-    assert ascent <= 1.10 * 1380 and descent < 120
+    assert ascent <= 1.08 * 1380 and descent < 80

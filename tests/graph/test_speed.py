@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.graph.speed import LEGAL_SOURCES, legal_default_kph, parse_maxspeed_kph
+from app.graph.speed import LEGAL_SOURCES, legal_default_kph, parse_maxspeed_kph, speed_context
 
 
 @pytest.mark.parametrize(
@@ -103,7 +103,7 @@ def test_krems_urban_rural_call_against_context_tags(krems_spec):
         if truth is None:
             continue
         bare = {k: v for k, v in tags.items() if k not in CONTEXT_KEYS}
-        context, _ = B._speed_context(bare, str(B._first(d["highway"])), float(sh), "AT")
+        context, _ = speed_context(bare, str(B._first(d["highway"])), float(sh), "AT")
         right.append(("urban" if context.startswith("urban") else "rural") == truth)
     print(f"krems: {len(right)} labelled edges, {np.mean(right):.2f} called right")
     assert len(right) > 150 and np.mean(right) >= 0.90
