@@ -164,7 +164,8 @@ def write_grid_osm(path: Path, mix: dict, rng: np.random.Generator) -> dict:
     plon = flon[seg_a] + t * (flon[seg_b] - flon[seg_a])
     plat = flat[seg_a] + t * (flat[seg_b] - flat[seg_a])
     seg_len = np.hypot((flon[seg_b] - flon[seg_a]) * mlon, (flat[seg_b] - flat[seg_a]) * M_LAT)
-    seg_grade = np.abs(np.diff(dem.sample(plon, plat), axis=0)).mean(axis=0) / (seg_len / 4)
+    heights, _source = dem.sample(plon, plat)
+    seg_grade = np.abs(np.diff(heights, axis=0)).mean(axis=0) / (seg_len / 4)
     bins = _abs_grade_bins()
     b = np.clip(np.digitize(np.minimum(seg_grade, 0.25), bins) - 1, 0, len(bins) - 2)
     grid_hist = np.bincount(b, minlength=len(bins) - 1) / b.size
