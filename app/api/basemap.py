@@ -16,7 +16,7 @@ from fastapi.responses import Response
 from app.api.deps import Regions, region_by_name
 from app.api.errors import InputError
 from app.graph.basemap import load_basemap
-from app.graph.regions import default_cache_dir, get_region
+from app.graph.regions import RegionSpec, default_cache_dir, get_region
 
 router = APIRouter(tags=["map"])
 
@@ -34,7 +34,7 @@ def get_basemap(
     regions: Regions,
     region: Annotated[str, Query(description="region name, as listed by GET /regions")],
 ) -> Response:
-    region_by_name(regions, region)
+    graph = region_by_name(regions, region)
     state = request.app.state
     with state.routers_lock:  # the app's lock for lazily built per-region state
         if not hasattr(state, "basemaps"):
@@ -44,11 +44,16 @@ def get_basemap(
     if data is None:
         settings = state.settings
         try:
-            spec = get_region(
-                region,
-                getattr(settings, "data_dir", None),
-                regions_file=getattr(settings, "regions_file", None),
-            )
+            try:
+                spec = get_region(
+                    region,
+                    getattr(settings, "data_dir", None),
+                    regions_file=getattr(settings, "regions_file", None),
+                )
+            except KeyError:  # a region built from files: its spec is kept with its cache
+                if "spec" not in graph.meta:
+                    raise
+                spec = RegionSpec.from_dict(graph.meta["spec"])
             data = load_basemap(spec, getattr(settings, "cache_dir", None) or default_cache_dir())
         except (KeyError, FileNotFoundError) as exc:
             msg = f"no OSM extract to draw region {region!r} from: {exc.args[0]}"

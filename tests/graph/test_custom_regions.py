@@ -54,12 +54,14 @@ def test_build_then_serve_by_name(tmp_path, capsys):
     proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
         body = _poll(f"http://127.0.0.1:{port}/regions", proc)
+        basemap = httpx.get(f"http://127.0.0.1:{port}/basemap?region=krems", timeout=120.0)
     finally:
         proc.terminate()
         proc.wait(timeout=30)
     (krems,) = body
     assert krems["name"] == "krems" and krems["edges"] == r.n_edges
     assert krems["elevation"]["coverage"] == 0.0 and krems["speed_source"]["rule_urban"] > 0
+    assert basemap.status_code == 200 and basemap.json()["region"] == "krems"
 
 
 def _free_port() -> int:

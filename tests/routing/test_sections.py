@@ -76,12 +76,18 @@ def test_sections_are_the_whole_route_synthesis(request, routes_between_random_n
             assert (ev.feasible, ev.message) == (res.feasible, res.message)
             # The joined profile (cruises and dwells refilled) is the whole one, sample
             # for sample (the grade but at grade breaks and at rest: a sample at a break,
-            # or standing at a stop where one falls, may carry either side's value).
+            # or standing at a stop where one falls, may carry either side's value; so
+            # may the acceleration at a break where the vehicle's limit binds, since the
+            # limit changes with the grade there: seen at a 17 -> 20 % break in Andorra).
             joined = ev.profile
-            for name_ in ("t_s", "x_m", "v_mps", "a_mps2", "elevation_m"):
+            for name_ in ("t_s", "x_m", "v_mps", "elevation_m"):
                 np.testing.assert_allclose(getattr(joined, name_), getattr(whole, name_),
                                            atol=1e-6)  # fmt: skip
             g = whole.grade
+            at_break = np.zeros(len(g), dtype=bool)
+            at_break[1:-1] = (g[1:-1] != g[:-2]) | (g[1:-1] != g[2:])
+            np.testing.assert_allclose(joined.a_mps2[~at_break], whole.a_mps2[~at_break],
+                                       atol=1e-6)  # fmt: skip
             inside = np.flatnonzero((g[1:-1] == g[:-2]) & (g[1:-1] == g[2:])) + 1
             inside = inside[whole.v_mps[inside] > 1e-3]
             np.testing.assert_allclose(joined.grade[inside], g[inside], atol=1e-6)
