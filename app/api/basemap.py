@@ -51,7 +51,7 @@ def get_basemap(
                     regions_file=getattr(settings, "regions_file", None),
                 )
             except KeyError:  # a region built from files: its spec is kept with its cache
-                if "spec" not in graph.meta:
+                if graph.meta.get("spec", {}).get("name") != region:
                     raise
                 spec = RegionSpec.from_dict(graph.meta["spec"])
             data = load_basemap(spec, getattr(settings, "cache_dir", None) or default_cache_dir())
