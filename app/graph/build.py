@@ -41,7 +41,7 @@ from app.graph.speed import (
 )
 from app.graph.urban import BuiltUp, built_up_share, read_built_up
 
-BUILDER_VERSION = "3"
+BUILDER_VERSION = "4"
 
 # Stop codes (node_stop, edge_end_stop). Order = priority when two apply at one edge end.
 STOP_NONE, STOP_GIVE_WAY, STOP_SIGNAL, STOP_ROUNDABOUT, STOP_STOP = 0, 1, 2, 3, 4
@@ -65,7 +65,8 @@ STRUCTURE_NAMES = (None, "bridge", "tunnel")
 
 MAX_ABS_GRADE = 0.25
 """Grades beyond ±25 % are DEM artefacts on public roads (the steepest streets
-are ~35 % over a few tens of metres, below the ~90 m SRTM3 resolution); clipped."""
+are ~35 % over a few tens of metres, below the ~90 m SRTM3 resolution); clipped,
+in a way that keeps heights a potential (:func:`_consistent_node_heights`)."""
 
 PIECE_MAX_M = 50.0
 """Grade profile pieces: an edge of length L is cut into ceil(L / 50 m) equal pieces
@@ -489,11 +490,14 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     Heights are DEM samples (bilinear, on the tiles' own grid) placed along each edge's
     geometry by metric distance, smoothed along the edge (SMOOTH_WINDOW_M, end nodes
     fixed) and read at the piece boundaries; bridges and tunnels take a straight line
-    between their end heights instead of the terrain. A piece with an end where the
-    DEM has no height is flat (grade 0): no height is made up. Piece
-    grades are clipped to ±MAX_ABS_GRADE; rise, fall and net grade are sums over the
-    clipped pieces. Nodes without a height take, in ``node_elev_m`` only, the height
-    of the nearest node with one along the roads (``node_elev_source`` says which).
+    between their end heights instead of the terrain. No height is made up along a road
+    the DEM does not cover: nodes without a height take one height per connected patch
+    of them (:func:`_patch_heights`), and an edge with a sample without height is a
+    straight line between its nodes, flat inside a patch. Node heights are then brought
+    within ±MAX_ABS_GRADE of each other along every edge (:func:`_consistent_node_heights`);
+    piece grades are clipped to ±MAX_ABS_GRADE keeping each edge's net height change
+    (:func:`_clip_keeping_net`), so heights stay a potential: every loop climbs as much
+    as it descends. Rise, fall and net grade are sums over the clipped pieces.
     """
     import shapely
     from pyproj import Transformer
@@ -525,6 +529,13 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
         )
         raise ValueError(msg)
 
+    # The nodes' heights: the DEM's, one per patch of nodes without, then brought within
+    # ±MAX_ABS_GRADE of each other along every edge (heights stay a potential).
+    node_g, moved = _consistent_node_heights(
+        _patch_heights(arrays, node_h, node_src != HEIGHT_NONE),
+        arrays["edge_u"], arrays["edge_v"], length,
+    )  # fmt: skip
+
     # Samples: m_e per piece (spacing <= _DENSE_M when smoothing, else the boundaries
     # only), at equal metric spacing along the geometry (local azimuthal equidistant
     # projection, so fractions of length are metres).
@@ -548,31 +559,35 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     sx, sy = shapely.get_coordinates(pts).T
     slon, slat = fwd.transform(sx, sy, direction="INVERSE")
     h, src = dem.sample(slon, slat)
+    # Every edge starts and ends at its nodes' heights; one with a sample the DEM has no
+    # height for is a straight line between them (no height is made up along it).
+    first, last = s_ptr[:-1], s_ptr[1:] - 1
+    h[first], h[last] = node_g[arrays["edge_u"]], node_g[arrays["edge_v"]]
     known = src != HEIGHT_NONE
+    known[first] = known[last] = True
+    gap = np.bincount(s_edge, weights=~known, minlength=E) > 0
     if SMOOTH_WINDOW_M > 0:
         spacing = length / (n_s - 1)
         h = _smooth_along_edges(h, known, s_edge, s_ptr, spacing, SMOOTH_WINDOW_M)
+    line = h[first][s_edge] + s_frac * (h[last] - h[first])[s_edge]
+    h = np.where(gap[s_edge], line, h)
     # The piece boundaries among the samples.
     b_sel = ((np.arange(len(h)) - s_ptr[s_edge]) % per_piece[s_edge]) == 0
-    h, known, b_edge = h[b_sel], known[b_sel], s_edge[b_sel]
+    h, b_edge = h[b_sel], s_edge[b_sel]
     b_frac = s_frac[b_sel]
     b_ptr = np.concatenate([[0], np.cumsum(n_pieces + 1)])
 
     # Bridges and tunnels: straight between the end heights (the DEM shows the valley
     # under a bridge and the mountain over a tunnel).
     structure = arrays["edge_structure"][b_edge] != STRUCT_NONE
-    first, last = b_ptr[:-1][b_edge], b_ptr[1:][b_edge] - 1
-    ends_known = known[first] & known[last]
-    h_line = h[first] + b_frac * (h[last] - h[first])
-    straight = structure & ends_known
-    h = np.where(straight, h_line, h)
-    known = np.where(structure, ends_known, known)
+    h_start, h_end = h[b_ptr[:-1]][b_edge], h[b_ptr[1:] - 1][b_edge]
+    h = np.where(structure, h_start + b_frac * (h_end - h_start), h)
 
     lo = np.arange(P) + piece_edge  # boundary index of each piece's start
-    piece_known = known[lo] & known[lo + 1]
-    grade = np.where(piece_known, (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9), 0.0)
+    grade = (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9)
     over = np.abs(grade) > MAX_ABS_GRADE
-    grade = np.clip(grade, -MAX_ABS_GRADE, MAX_ABS_GRADE)
+    net_m = node_g[arrays["edge_v"]] - node_g[arrays["edge_u"]]
+    grade = _clip_keeping_net(grade, piece_len, piece_edge, net_m, E)
     arrays["gp_grade"] = grade
     dz = grade * piece_len
     rise = np.bincount(piece_edge, weights=np.maximum(dz, 0.0), minlength=E)
@@ -580,20 +595,20 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     arrays["edge_rise_m"] = rise
     arrays["edge_fall_m"] = fall
     arrays["edge_grade"] = (rise - fall) / np.maximum(length, 1e-9)
-    arrays["node_elev_m"] = _heights_for_potential(arrays, node_h, node_src != HEIGHT_NONE)
+    arrays["node_elev_m"] = node_g
     arrays["node_elev_source"] = node_src
     elevation = _coverage_meta(
         node_src, [str(p) for p in spec.dem_files], dem.voids_filled, dem.voids_left,
         SMOOTH_WINDOW_M,
     )  # fmt: skip
-    elevation["flat_pieces_without_height"] = int((~piece_known).sum())
+    elevation["edges_without_height"] = int(gap.sum())
     warnings = []
     if elevation["coverage"] < 1.0:
         n = len(node_src)
         warnings.append(
             f"region {spec.name!r}: the DEM covers {100 * elevation['coverage']:.1f} % of the "
-            f"nodes ({n_known} of {n}); roads where it has no height are taken as flat "
-            "(grade 0): add the missing DEM tiles for true grades there"
+            f"nodes ({n_known} of {n}); roads where it has no height are flat, joined to "
+            "the measured ones by straight ramps: add the missing DEM tiles for true grades"
         )
     return {
         "has_elevation": True,
@@ -601,35 +616,88 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
         "clipped_edges": int(np.unique(piece_edge[over]).size),
         "voids_filled": dem.voids_filled,
         "max_abs_grade_clip": MAX_ABS_GRADE,
+        "nodes_lowered_or_raised": int(np.count_nonzero(moved > 1e-6)),
+        "max_node_height_change_m": float(moved.max(initial=0.0)),
         "elevation": elevation,
         "warnings": warnings,
     }
 
 
-def _heights_for_potential(
+def _patch_heights(
     arrays: dict[str, np.ndarray], node_h: np.ndarray, known: np.ndarray
 ) -> np.ndarray:
-    """Node heights with the unknown ones set to the nearest known node's along the roads
-    (the router's height potential needs a number at every node; grades never use it)."""
+    """Node heights with one height for each connected patch of nodes the DEM has none
+    for: the mean of the measured nodes around the patch (so the roads inside it are flat
+    and the heights stay a potential; the mean of all measured nodes if none borders it)."""
     if known.all():
         return node_h.astype(np.float64)
     from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import dijkstra
+    from scipy.sparse.csgraph import connected_components
 
     N = len(node_h)
-    u, v, w = arrays["edge_u"], arrays["edge_v"], arrays["edge_length_m"]
-    order = np.lexsort((w, v, u))  # the shortest of parallel edges first
-    _, first = np.unique(np.column_stack([u[order], v[order]]), axis=0, return_index=True)
-    keep = order[first]
-    graph = coo_matrix((w[keep], (u[keep], v[keep])), shape=(N, N)).tocsr()
-    _, _, source = dijkstra(graph, directed=False, indices=np.flatnonzero(known),
-                            min_only=True, return_predecessors=True)  # fmt: skip
+    u, v = arrays["edge_u"], arrays["edge_v"]
+    inner = ~known[u] & ~known[v]
+    graph = coo_matrix((np.ones(int(inner.sum())), (u[inner], v[inner])), shape=(N, N))
+    _, label = connected_components(graph, directed=False)
+    rim_u = known[u] & ~known[v]  # measured u, v in a patch; and the other way round
+    rim_v = ~known[u] & known[v]
+    patch = np.concatenate([label[v[rim_u]], label[u[rim_v]]])
+    rim_h = np.concatenate([node_h[u[rim_u]], node_h[v[rim_v]]])
+    n = int(label.max()) + 1
+    count = np.bincount(patch, minlength=n)
+    mean = np.divide(np.bincount(patch, rim_h, n), count, out=np.full(n, np.nan), where=count > 0)
     out = node_h.astype(np.float64).copy()
     fill = ~known
-    reach = fill & (source >= 0)
-    out[reach] = node_h[source[reach]]
-    out[fill & ~reach] = float(np.mean(node_h[known]))
+    out[fill] = mean[label[fill]]
+    out[fill & ~np.isfinite(out)] = float(np.mean(node_h[known]))
     return out
+
+
+def _consistent_node_heights(
+    h_m: np.ndarray, u: np.ndarray, v: np.ndarray, length_m: np.ndarray, rounds: int = 2000
+) -> tuple[np.ndarray, np.ndarray]:
+    """Node heights, moved as little as this simple scheme allows, so that no edge climbs
+    more than ``MAX_ABS_GRADE`` of its length between its nodes; and each node's change (m).
+
+    Clipping piece grades alone breaks the heights' potential: around a loop through a
+    clipped edge the clipped climbs and descents no longer cancel, and a loop can gain
+    energy (an Andorra loop of 107 m lost 5.6 m of climb to the clip and, with
+    regeneration credited near 1x, had negative energy, docs/energy.md). With the nodes
+    within the limit of each other, every edge's clipped profile can keep its net height
+    change (:func:`_clip_keeping_net`). Each round moves the two ends of every edge beyond
+    the limit toward each other by half the excess, averaged over a node's such edges.
+    """
+    h = h_m.copy()
+    limit = MAX_ABS_GRADE * length_m
+    for _ in range(rounds):
+        d = h[v] - h[u]
+        excess = np.abs(d) - limit
+        bad = excess > 1e-9
+        if not bad.any():
+            break
+        step = 0.5 * np.sign(d[bad]) * excess[bad]
+        n = h.size
+        delta = np.bincount(u[bad], step, n) - np.bincount(v[bad], step, n)
+        count = np.bincount(u[bad], minlength=n) + np.bincount(v[bad], minlength=n)
+        h += np.divide(delta, count, out=np.zeros(n), where=count > 0)
+    return h, np.abs(h - h_m)
+
+
+def _clip_keeping_net(
+    grade: np.ndarray, piece_len: np.ndarray, piece_edge: np.ndarray, net_m: np.ndarray, n: int
+) -> np.ndarray:
+    """Piece grades clipped to ±MAX_ABS_GRADE, the height a clip removes put back on the
+    edge's other pieces (in proportion to their room below the limit), so that each edge
+    still climbs ``net_m`` (its nodes' height difference): heights stay a potential."""
+    cap = MAX_ABS_GRADE * piece_len
+    dz = np.clip(grade * piece_len, -cap, cap)
+    residual = net_m - np.bincount(piece_edge, dz, n)
+    sign = np.sign(residual)[piece_edge]
+    room = np.maximum(cap - sign * dz, 0.0)
+    total = np.bincount(piece_edge, room, n)
+    share = np.divide(room, total[piece_edge], out=np.zeros_like(room), where=total[piece_edge] > 0)
+    dz = dz + residual[piece_edge] * share
+    return np.clip(dz / np.maximum(piece_len, 1e-9), -MAX_ABS_GRADE, MAX_ABS_GRADE)
 
 
 def _add_turns(arrays: dict[str, np.ndarray]) -> None:
