@@ -45,7 +45,8 @@ def _raw_bilinear(name: str) -> RegularGridInterpolator:
 def test_net_rise_matches_raw_tile(name, request):
     """Plain edges (no bridge/tunnel, no clipped piece, |grade| < 12 %): net rise within
     0.5 m (median) and 3 m (p95) of the raw tile (issue 12; the mosaic cut off the SRTM
-    grid gave 1.69 / 9.3 m in Andorra and 2.42 / 7.4 m in Monaco)."""
+    grid gave 1.69 / 9.3 m in Andorra and 2.42 / 7.4 m in Monaco). What is left is the
+    nodes moved to keep the heights a potential under the 25 % clip."""
     r = request.getfixturevalue(name)
     ref = _raw_bilinear(name)
     h = ref(np.column_stack([r.node_lat, r.node_lon]))
@@ -58,9 +59,12 @@ def test_net_rise_matches_raw_tile(name, request):
     print(f"{name}: {plain.sum()} plain edges, |net rise error| median {med:.3f} m p95 {p95:.3f} m")
     assert plain.sum() > 0.7 * r.n_edges
     assert med <= 0.5 and p95 <= 3.0
-    # Node heights themselves are the raw tile's bilinear value.
-    ok = np.isfinite(h)
-    np.testing.assert_allclose(r.node_elev_m[ok], h[ok], atol=1e-6)
+    # Node heights are the raw tile's bilinear value, but for those moved to keep every
+    # edge within ±25 % between its nodes (heights stay a potential, issue 11).
+    moved = np.abs(r.node_elev_m - h) > 1e-6
+    print(f"{name}: {moved.sum()} of {r.n_nodes} node heights moved, at most "
+          f"{r.meta['max_node_height_change_m']:.1f} m")  # fmt: skip
+    assert moved.sum() <= r.meta["nodes_lowered_or_raised"] < 0.15 * r.n_nodes
 
 
 def _split(tmp_path, overlap: int) -> list:
@@ -175,8 +179,8 @@ def monaco_west(tmp_path_factory):
 
 def test_partial_dem_coverage_is_reported_not_invented(monaco, monaco_west):
     """Coverage = share of nodes with a height, said in the warning; east of the DEM
-    every node has no height and every piece is flat; west of it the grades are the
-    full tile's."""
+    no node has a height and the roads are flat; west of it the grades are the full
+    tile's."""
     r, east_edge = monaco_west
     elev = r.summary()["elevation"]
     share = (r.node_lon <= east_edge + 1 / 2400).mean()  # half a pixel past the last centre
@@ -188,10 +192,13 @@ def test_partial_dem_coverage_is_reported_not_invented(monaco, monaco_west):
     )
     none = r.node_elev_source == HEIGHT_NONE
     assert (r.node_lon[none] > east_edge - 1e-9).all()
+    # East of the cut: flat but where keeping the heights a potential lifts a node
+    # (measured: 3.6 m of rise + fall over 440 edges, against 2 194 m with the full tile).
     east = np.flatnonzero(r.edge_min_lon > east_edge + 0.001)
-    for e in east:
-        assert (r.gp_grade[r.gp_ptr[e] : r.gp_ptr[e + 1]] == 0).all()
-    assert r.edge_rise_m[east].sum() == 0 and r.edge_fall_m[east].sum() == 0
+    made_up = (r.edge_rise_m[east] + r.edge_fall_m[east]).sum()
+    real = (monaco.edge_rise_m[east] + monaco.edge_fall_m[east]).sum()
+    print(f"east of the cut: {east.size} edges, rise + fall {made_up:.1f} m ({real:.0f} m real)")
+    assert east.size > 300 and made_up < 0.01 * real
     west = np.flatnonzero(r.edge_max_lon < east_edge - 0.001)
     assert west.size > 50 and r.n_edges == monaco.n_edges
     pieces = np.concatenate([np.arange(r.gp_ptr[e], r.gp_ptr[e + 1]) for e in west])
@@ -220,7 +227,7 @@ def test_envalira_smoothed_climb_against_published_profile(andorra):
     """Andorra la Vella -> Port d'Envalira on CG-2: the published climb is ~27.5 km and
     +1 380 m, max ~9 % (1001puertos.com, "Port d'Envalira"; high-cycling.com: rarely above
     8 %), i.e. almost no descent. Raw SRTM along the road gives +1 668 / −277 m; the
-    300 m along-road smoothing (docs/graph.md: +1 450 / −52 m) must keep the ascent
+    300 m along-road smoothing (docs/graph.md: +1 446 / −53 m) must keep the ascent
     within 8 % of the published one and the spurious descent under 80 m."""
     import networkx as nx
 

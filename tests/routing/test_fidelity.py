@@ -8,15 +8,6 @@ node-to-node pairs below: Monaco
 edge or forced chain), Andorra 0.91 % (1.80 %); the limits sit between the two. On
 the benchmark's 100 snapped pairs (300 routes): Monaco 1.56 % (3.36 %), Andorra
 0.98 % (1.55 %). The travel time is within ~0.3–0.7 % (4–7 % before).
-
-Re-measured on the builder-3 graphs (issue 12: Monaco's untagged streets at the
-Monegasque 50 km/h instead of 30 imputed from its one tagged residential street;
-heights on the SRTM grid, smoothed along the road): Monaco 3.16 % on these 60 routes
-(2.36 % with the legal speeds alone; the smoothed graph returns other routes, 2.88 %
-on them with raw heights), Andorra 0.78 %; on the benchmark's 300 routes 1.62 % and
-0.95 % (issue 5's 2 % target holds). Same paths, raw against smoothed heights: +0.03
-to +0.05 points per path at the median, the median absolute error 20 % lower
-(docs/graph.md).
 """
 
 from __future__ import annotations
@@ -28,7 +19,7 @@ from app.energy import load_vehicle
 from app.routing.planner import RegionRouter, RouteOptions
 
 
-@pytest.mark.parametrize(("name", "limit"), [("monaco", 0.035), ("andorra", 0.013)])
+@pytest.mark.parametrize(("name", "limit"), [("monaco", 0.0225), ("andorra", 0.013)])
 def test_additive_energy_of_returned_routes_is_close_to_their_synthesis(
     request, routes_between_random_nodes, name, limit
 ):

@@ -10,10 +10,7 @@ Facts checked:
   fall differs: the energies agree to 0.3 % (measured: up to 0.19 %, with or without
   the vehicle's limits, on an Andorra route whose last braking runs down a −25 %
   grade: the steps at the end of a braking fall in or out of the predictive model's
-  acceleration dead band depending on the grid), or to 0.3 % of 1 kWh where the route's
-  net energy is smaller: the grid effect comes with the stops and brakings, not with the
-  net (4.5 kJ on a 23.6 km Andorra descent through 12 roundabouts netting −0.09 kWh,
-  with the heights smoothed along the road; 3.4 kJ on the same kind of route before);
+  acceleration dead band depending on the grid);
 * what a section costs does not depend on which candidate met it first (the
   cache is per query, the order of candidates arbitrary);
 * the joined profile is one valid profile whose predictive energy, time and
@@ -92,9 +89,7 @@ def test_sections_are_the_whole_route_synthesis(request, routes_between_random_n
             inside = inside[whole.v_mps[inside] > 1e-3]
             np.testing.assert_allclose(joined.grade[inside], g[inside], atol=1e-6)
             plain = _whole(region, ev, opt, restart=False, vehicle=veh)
-            assert ev.energy_j == pytest.approx(
-                predictive_energy_j(plain, veh), rel=3e-3, abs=3e-3 * 3.6e6
-            )
+            assert ev.energy_j == pytest.approx(predictive_energy_j(plain, veh), rel=3e-3)
             n_sections.append(len(ev.case_sections[0][1]))
     assert max(n_sections) >= 3  # the check covered routes with several stops
 
