@@ -77,8 +77,10 @@ def test_heights_are_a_potential(name, request):
     net = np.add.reduceat(dz, r.gp_ptr[:-1])
     np.testing.assert_allclose(net, r.node_elev_m[r.edge_v] - r.node_elev_m[r.edge_u], atol=1e-6)
     moved = r.meta["nodes_lowered_or_raised"]
-    assert 0 < moved < 0.15 * r.n_nodes  # measured: Andorra 152 of 1387, Monaco 35 of 365
-    assert r.meta["max_node_height_change_m"] < 20.0
+    # Measured on the SRTM grid (issue 12): Andorra 104 of 1387 nodes, at most 16.5 m;
+    # Monaco 44 of 365, at most 22.4 m (off the grid: 152 / 8.4 m and 35 / 16.5 m).
+    assert 0 < moved < 0.15 * r.n_nodes
+    assert r.meta["max_node_height_change_m"] < 25.0
 
 
 def test_andorra_grade_stats(andorra):
