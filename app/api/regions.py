@@ -47,6 +47,14 @@ class RegionSummary(BaseModel):
     stops: dict[str, int]
     grade: dict[str, float]
     speed_limit_source: dict[str, int]
+    speed_source: dict[str, int] = Field(
+        description="road edges per speed-limit source (tag, country rule, region mean, table)"
+    )
+    elevation: dict[str, Any] = Field(
+        description="elevation coverage: nodes by height source, the share with a measured "
+        "height (coverage), the DEM files, voids filled and left"
+    )
+    warnings: list[str] = Field(description="what the build found wrong with the input")
 
 
 class EdgeProperties(BaseModel):
@@ -58,6 +66,7 @@ class EdgeProperties(BaseModel):
     length_m: float
     speed_kph: float
     speed_tagged: bool
+    speed_source: str | None = Field(default=None, description="where speed_kph comes from")
     grade: float
     rise_m: float
     fall_m: float
@@ -87,7 +96,7 @@ class EdgeCollection(BaseModel):
 
 @router.get(
     "/regions",
-    summary="Loaded regions with counts, bbox, stops, grades, speed sources",
+    summary="Loaded regions with counts, bbox, stops, grades, speed sources, elevation coverage",
     response_model=list[RegionSummary],
 )
 def list_regions(regions: Regions) -> list[dict[str, Any]]:
@@ -161,6 +170,7 @@ def list_edges(
 def _features(g: RegionGraph, idx: np.ndarray) -> list[dict[str, Any]]:
     a = g.arrays
     hw = g.highway_names
+    speed_names = g.meta.get("speed_source_names", [])
     ids = a["node_osmid"]
     ptr, lon, lat = a["geom_ptr"], a["geom_lon"], a["geom_lat"]
     out = []
@@ -181,6 +191,7 @@ def _features(g: RegionGraph, idx: np.ndarray) -> list[dict[str, Any]]:
                     "length_m": float(a["edge_length_m"][e]),
                     "speed_kph": float(a["edge_speed_kph"][e]),
                     "speed_tagged": bool(a["edge_speed_tagged"][e]),
+                    "speed_source": speed_names[int(a["edge_speed_source"][e])],
                     "grade": float(a["edge_grade"][e]),
                     "rise_m": float(a["edge_rise_m"][e]),
                     "fall_m": float(a["edge_fall_m"][e]),
