@@ -172,7 +172,8 @@ def _cmd_serve(args: argparse.Namespace) -> int:
             refused[name] = str(exc.args[0] if exc.args else exc)
             print(f"ecoroute serve: region {name} refused: {refused[name]}", file=sys.stderr)
     if settings.regions and not loaded:
-        print("ecoroute serve: no region could be loaded", file=sys.stderr)
+        if len(refused) > 1:  # one refused region: its own line says it all
+            print("ecoroute serve: no region could be loaded", file=sys.stderr)
         return 2
     for region in loaded.values():
         _print_warnings("serve", region)
