@@ -214,9 +214,9 @@ def quality(name: str, n: int, n_yen: int = 20) -> dict:
         for ev in routes:
             if ev.additive_energy_j is not None and np.isfinite(ev.additive_energy_j):
                 add_diff.append((ev.additive_energy_j - ev.energy_j) / max(abs(ev.energy_j), 3.6e5))
-        s_off = dict(zip(so.edges, so.offsets_m, strict=True))
-        d_off = dict(zip(sd.edges, sd.offsets_m, strict=True))
-        src, dst = list(so.edges), list(sd.edges)
+        s_off = dict(zip(so.start_edges, so.start_offsets_m, strict=True))
+        d_off = dict(zip(sd.end_edges, sd.end_offsets_m, strict=True))
+        src, dst = list(so.start_edges), list(sd.end_edges)
         found = set()
         for w in (length_w, bundle.time, bundle.energy):
             try:

@@ -30,6 +30,7 @@ from app.graph.region import RegionGraph
 from app.routing.planner import (
     J_PER_KWH,
     EvaluatedRoute,
+    OffsetError,
     RegionRouter,
     RouteNotFoundError,
     RouteOptions,
@@ -70,8 +71,24 @@ class RouteRequest(Options):
 
 
 class EvaluateRequest(Options):
-    nodes: list[int] = Field(
-        min_length=2, max_length=MAX_EVALUATE_NODES, description="OSM node ids of the path"
+    nodes: list[int] | None = Field(
+        default=None,
+        min_length=2,
+        max_length=MAX_EVALUATE_NODES,
+        description="OSM node ids of the path (of parallel edges, the shortest)",
+    )
+    edges: list[tuple[int, int, int]] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_EVALUATE_NODES,
+        description="the path's edges as [u, v, key] (a route's `edges`): exact",
+    )
+    start_offset_m: float = Field(
+        default=0.0, description="where on the first edge the path starts, m from its start"
+    )
+    end_offset_m: float | None = Field(
+        default=None,
+        description="where on the last edge it ends, m from its start (default: its end)",
     )
 
 
@@ -95,7 +112,10 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
         "additive_ttt_s": _finite_or_none(ev.additive_time_s, 1.0),
         "feasible": ev.feasible,
         "message": ev.message,
-        "nodes": _visited_nodes(rr, ev),
+        "nodes": rr.node_ids(ev.edges),
+        "edges": rr.edge_keys(ev.edges),
+        "start_offset_m": ev.start_offset_m,
+        "end_offset_m": ev.end_offset_m,
         "geometry": {
             "type": "LineString",
             "coordinates": rr.path_coordinates(ev.edges, ev.start_offset_m, ev.end_offset_m),
@@ -104,17 +124,6 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
     if with_profile and ev.profile is not None:
         out["profile"] = Samples.of(ev.profile).model_dump()
     return out
-
-
-def _visited_nodes(rr: RegionRouter, ev: EvaluatedRoute) -> list[int]:
-    """OSM nodes of the route; an end edge driven for zero length contributes no node."""
-    nodes = rr.node_ids(ev.edges)
-    L = rr.region.edge_length_m
-    if len(ev.edges) > 1 and ev.start_offset_m >= L[ev.edges[0]] - 1e-6:
-        nodes = nodes[1:]
-    if len(ev.edges) > 1 and ev.end_offset_m <= 1e-6:
-        nodes = nodes[:-1]
-    return nodes
 
 
 def _finite_or_none(value: float | None, scale: float) -> float | None:
@@ -178,6 +187,7 @@ def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
             "offset_m": s.offsets_m[0],
         },
         "candidate_edges": len(s.edges),
+        "node": None if s.node is None else int(r.node_osmid[s.node]),
     }
 
 
@@ -224,9 +234,15 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
     response_class=JSONResponse,
 )
 def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions) -> Response:
-    """Evaluate a caller's path (consecutive OSM nodes joined by edges; of parallel edges
-    the shortest) exactly as /route evaluates its candidates."""
+    """Evaluate a caller's path exactly as /route evaluates its candidates: its ``edges``
+    (``[u, v, key]``, as /route lists them) or its ``nodes`` (consecutive OSM nodes; of
+    parallel edges the shortest), from ``start_offset_m`` on the first edge to
+    ``end_offset_m`` on the last (default: the whole edges). A /route route sent back with
+    its edges and offsets gets the same distance, time and energies."""
     vehicle = vehicle_or_422(req.vehicle)
+    if (req.nodes is None) == (req.edges is None):
+        raise InputError("nodes", "give the path as either nodes or edges (exactly one)")
+    field = "nodes" if req.edges is None else "edges"
     names = [req.region] if req.region else sorted(regions)
     if req.region:
         region_by_name(regions, req.region, location="body")
@@ -234,23 +250,31 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
     for name in names:
         rr = region_router(request, regions[name])
         try:
-            edges = rr.edges_from_nodes(req.nodes)
+            edges = rr.edges_from_nodes(req.nodes) if req.edges is None else (
+                rr.edges_from_keys(req.edges))  # fmt: skip
         except LookupError as exc:
             error = error or str(exc)
             continue
+        last_m = float(rr.region.edge_length_m[edges[-1]])
+        end_m = last_m if req.end_offset_m is None else req.end_offset_m
+        try:
+            rr.check_offsets(edges, req.start_offset_m, end_m)
+        except OffsetError as exc:
+            raise InputError(exc.field, str(exc)) from exc
         options = _options(req)
-        ev = rr.evaluate_path(edges, vehicle, options)
+        ev = rr.evaluate_path(edges, vehicle, options, start_offset_m=req.start_offset_m,
+                              end_offset_m=end_m)  # fmt: skip
         ev.additive_energy_j, ev.additive_time_s = rr.additive_cost(
-            rr.weights(vehicle, options), edges, 0.0, ev.end_offset_m
+            rr.weights(vehicle, options), edges, req.start_offset_m, end_m
         )
-        (ev,) = select_routes([ev], 1)
+        (ev,) = select_routes([ev], 1, rr.region.edge_length_m)
         return _json({
             "region": rr.region.name,
             "vehicle": vehicle.name,
             "signals": req.signals,
             **_route_json(rr, ev, 1, req.profile),
         })  # fmt: skip
-    raise InputError("nodes", error or "no region is loaded", status_code=404)
+    raise InputError(field, error or "no region is loaded", status_code=404)
 
 
 @router.get("/edges/{u}/{v}/energy", summary="Energy and time of one edge and its turns")

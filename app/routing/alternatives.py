@@ -451,7 +451,7 @@ def via_alternatives(
     n_routes : int
         Most routes returned.
     max_vias : int
-        Most via vertices tried.
+        Most via vertices tried (those on a route already found are not tried).
     near_out, n_near
         If given, up to ``n_near`` of the routes rejected as too similar to a kept
         one (near-duplicates: a block's detour off a kept route), in cost order, are
@@ -494,7 +494,7 @@ def via_alternatives(
     d_b, pred_b = dijkstra(bwd, directed=True, indices=n, return_predecessors=True)
     via = d_f[:n] + d_b[:n]
     finite = np.flatnonzero(np.isfinite(via))
-    order = finite[np.argsort(via[finite], kind="stable")][:max_vias]
+    order = finite[np.argsort(via[finite], kind="stable")]
     s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
     t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
     kept: list[Path] = []
@@ -506,9 +506,15 @@ def via_alternatives(
     # tree's from v. Lists shared, never mutated.
     heads: dict[int, list[int]] = {}
     tails: dict[int, list[int]] = {}
+    tries = 0
     for v in order.tolist():
         if on_kept[v]:
             continue
+        # Only vias off the routes found so far count against the limit (a long best route
+        # alone holds the first hundreds of vertices by via cost).
+        tries += 1
+        if tries > max_vias:
+            break
         head = _memo_tree_path(heads, pred_f_list, v, n, root_first=True)
         walk = head + _memo_tree_path(tails, pred_b_list, v, n, root_first=False)[1:]
         if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path

@@ -50,6 +50,7 @@ from app.routing.snap import (
     Snap,
     build_segment_index,
     edge_coords_between,
+    same_point,
     snap,
 )
 from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
@@ -158,6 +159,14 @@ class WeightBundle:
 
 class RouteNotFoundError(LookupError):
     """No path joins the snapped origin and destination."""
+
+
+class OffsetError(ValueError):
+    """An end offset off its edge (``field`` names it: ``start_offset_m``, ``end_offset_m``)."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(message)
+        self.field = field
 
 
 class RegionRouter:
@@ -315,6 +324,63 @@ class RegionRouter:
                 raise LookupError(msg)
             edges.append(int(cand[np.argmin(r.edge_length_m[cand])]))
         return edges
+
+    def edge_keys(self, edges: list[int]) -> list[list[int]]:
+        """``[u, v, key]`` of each edge (OSM node ids and the parallel-edge key): a path
+        exactly, where parallel edges make ``nodes`` ambiguous."""
+        r = self.region
+        e = np.asarray(edges, dtype=np.int64)
+        return np.column_stack(
+            (r.node_osmid[r.edge_u[e]], r.node_osmid[r.edge_v[e]], r.edge_key[e])
+        ).tolist()
+
+    def edges_from_keys(self, keys: list[tuple[int, int, int]]) -> list[int]:
+        """The edges named by ``[u, v, key]`` triples (:meth:`edge_keys`), checked to form
+        a path.
+
+        Raises
+        ------
+        LookupError
+            Naming the first triple that is no edge of the region, or the first two
+            consecutive edges that do not meet (one must end where the next starts).
+        """
+        r = self.region
+        edges = []
+        for i, (u, v, key) in enumerate(keys):
+            e = self.find_edge(int(u), int(v), int(key))
+            if e is None:
+                msg = f"edge {i} ({u} -> {v}, key {key}) is not in region {r.name!r}"
+                raise LookupError(msg)
+            if edges and r.edge_v[edges[-1]] != r.edge_u[e]:
+                msg = f"edge {i} ({u} -> {v}) does not start where edge {i - 1} ends"
+                raise LookupError(msg)
+            edges.append(e)
+        return edges
+
+    def check_offsets(self, edges: list[int], start_offset_m: float, end_offset_m: float) -> None:
+        """Refuse end offsets that leave the path's end edges, or drive one for nothing.
+
+        The end-offset rule (:mod:`app.routing.snap`): a path starts on its first edge at
+        ``start_offset_m`` (m from the edge's start) and ends on its last at
+        ``end_offset_m``; each end edge must be driven for some length, or the path would
+        turn onto (off) an edge at its own end node.
+
+        Raises
+        ------
+        OffsetError
+            Naming the offset (``field``) and what is wrong with it.
+        """
+        L = self.region.edge_length_m
+        first, last = float(L[edges[0]]), float(L[edges[-1]])
+        if not 0.0 <= start_offset_m < first:
+            msg = f"start_offset_m {start_offset_m} must be in [0, {first}) m: the first edge"
+            raise OffsetError("start_offset_m", msg)
+        if not 0.0 < end_offset_m <= last:
+            msg = f"end_offset_m {end_offset_m} must be in (0, {last}] m: the last edge"
+            raise OffsetError("end_offset_m", msg)
+        if len(edges) == 1 and end_offset_m <= start_offset_m:
+            msg = f"end_offset_m {end_offset_m} must be after start_offset_m {start_offset_m}"
+            raise OffsetError("end_offset_m", msg)
 
     # ---------------------------------------------------------------- evaluation
     def evaluate_path(
@@ -489,19 +555,26 @@ class RegionRouter:
         RouteNotFoundError
             If no path joins the two points.
         """
+        if same_point(origin, destination):
+            msg = "origin and destination snap to the same point of the road network"
+            raise RouteNotFoundError(msg)
         bundle = self.weights(vehicle, options)
         L = self.region.edge_length_m
-        src = np.asarray(origin.edges, dtype=np.int64)
-        dst = np.asarray(destination.edges, dtype=np.int64)
-        s_e, s_t = self.endpoint_costs(bundle.weights, src, origin.offsets_m, start=True)
-        t_e, t_t = self.endpoint_costs(bundle.weights, dst, destination.offsets_m, start=False)
+        # Where routes start and end (the end-offset rule, app/routing/snap.py): never on
+        # an edge driven for zero length, so two candidates are two different paths.
+        src = np.asarray(origin.start_edges, dtype=np.int64)
+        dst = np.asarray(destination.end_edges, dtype=np.int64)
+        s_e, s_t = self.endpoint_costs(bundle.weights, src, origin.start_offsets_m, start=True)
+        t_e, t_t = self.endpoint_costs(bundle.weights, dst, destination.end_offsets_m,
+                                       start=False)  # fmt: skip
         # The same start and end weights (J, s) per snapped edge, for the additive costs.
-        s_ends = dict(zip(origin.edges, zip(s_e.tolist(), s_t.tolist(), strict=True), strict=True))
-        d_ends = dict(zip(destination.edges, zip(t_e.tolist(), t_t.tolist(), strict=True),
+        s_ends = dict(zip(origin.start_edges, zip(s_e.tolist(), s_t.tolist(), strict=True),
+                          strict=True))  # fmt: skip
+        d_ends = dict(zip(destination.end_edges, zip(t_e.tolist(), t_t.tolist(), strict=True),
                           strict=True))  # fmt: skip
         s_e, t_e = s_e / J_PER_KWH, t_e / J_PER_KWH  # the energy weighting is in kWh
-        s_offset = dict(zip(origin.edges, origin.offsets_m, strict=True))
-        d_offset = dict(zip(destination.edges, destination.offsets_m, strict=True))
+        s_offset = dict(zip(origin.start_edges, origin.start_offsets_m, strict=True))
+        d_offset = dict(zip(destination.end_edges, destination.end_offsets_m, strict=True))
         # A vertex that is both source and target is a route by itself only where the
         # destination lies ahead of the origin on it; those are added directly.
         shared = sorted(set(s_offset) & set(d_offset))
@@ -569,8 +642,8 @@ class RegionRouter:
             if new_best is best:
                 break
             best = new_best
-        summary = route_summary(evaluated)
-        chosen = select_routes(evaluated, options.k)
+        summary = route_summary(evaluated, L)
+        chosen = select_routes(evaluated, options.k, L)
         for ev in chosen:  # only the routes returned need the full powertrain (and these)
             self.complete(ev)
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
@@ -590,8 +663,16 @@ def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
     return traction_j + vehicle.accessory_w * profile.duration_s
 
 
-def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRoute]:
-    """Keep the eco and the fastest route and fill up to ``k`` by energy; flag each."""
+def select_routes(
+    evaluated: list[EvaluatedRoute], k: int, edge_length_m: np.ndarray
+) -> list[EvaluatedRoute]:
+    """Keep the eco and the fastest route and fill up to ``k`` by energy; flag each.
+
+    The routes added beside the eco and the fastest share at most :data:`ROUTE_OVERLAP` of
+    the shorter one's length with every route kept (:func:`shared_length_m`; the eco and
+    the fastest may be close, :func:`route_summary` says how close). ``edge_length_m``: the
+    region's edge lengths, m.
+    """
     by_energy = sorted(evaluated, key=lambda ev: ev.energy_j)
     eco = by_energy[0]
     fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
@@ -599,7 +680,8 @@ def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRout
     for ev in by_energy:
         if len(chosen) >= k:
             break
-        if all(ev is not c for c in chosen):
+        if all(ev is not c and shared_fraction(ev, c, edge_length_m) <= ROUTE_OVERLAP
+               for c in chosen):  # fmt: skip
             chosen.append(ev)
     chosen.sort(key=lambda ev: ev.energy_j)
     mask = pareto_mask(np.array([c.energy_j for c in chosen]), np.array([c.ttt_s for c in chosen]))
@@ -608,13 +690,48 @@ def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRout
     return chosen
 
 
+ROUTE_OVERLAP = 0.8
+"""Largest share of the shorter route's length an alternative returned beside the eco and
+the fastest route drives in common with any other route returned."""
+
+
+def _driven(ev: EvaluatedRoute, edge_length_m: np.ndarray):
+    """A route's edges and the part of each it drives, [lo, hi] m from the edge's start."""
+    e = np.asarray(ev.edges, dtype=np.int64)
+    lo = np.zeros(e.size)
+    hi = np.asarray(edge_length_m[e], dtype=np.float64).copy()
+    lo[0] = ev.start_offset_m
+    hi[-1] = ev.end_offset_m
+    return e, lo, hi
+
+
+def shared_length_m(a: EvaluatedRoute, b: EvaluatedRoute, edge_length_m: np.ndarray) -> float:
+    """Length two routes drive in common, m: on each edge both use, the overlap of the
+    parts they drive (a route drives its first edge from its start offset, its last one up
+    to its end offset, the others whole)."""
+    ea, lo_a, hi_a = _driven(a, edge_length_m)
+    eb, lo_b, hi_b = _driven(b, edge_length_m)
+    _, ia, ib = np.intersect1d(ea, eb, return_indices=True)
+    both = np.minimum(hi_a[ia], hi_b[ib]) - np.maximum(lo_a[ia], lo_b[ib])
+    return float(np.maximum(both, 0.0).sum())
+
+
+def shared_fraction(a: EvaluatedRoute, b: EvaluatedRoute, edge_length_m: np.ndarray) -> float:
+    """:func:`shared_length_m` as a share of the shorter route's length (1 for two routes
+    of zero length)."""
+    shorter = min(a.distance_m, b.distance_m)
+    return shared_length_m(a, b, edge_length_m) / shorter if shorter > 0 else 1.0
+
+
 SAVING_FLOOR_J = 0.1 * J_PER_KWH
 """Energy savings are relative to max(|fastest|, 0.1 kWh): a downhill route's net energy
 can be near zero, and a percentage of nearly nothing says nothing."""
 
 
-def route_summary(evaluated: list[EvaluatedRoute]) -> dict[str, float]:
-    """Energy saving and time penalty (%) of the least-energy route against the fastest.
+def route_summary(evaluated: list[EvaluatedRoute], edge_length_m: np.ndarray) -> dict[str, float]:
+    """Energy saving and time penalty (%) of the least-energy route against the fastest, and
+    the share of the shorter one's length (%) they drive in common (100: the eco route is
+    the fastest).
 
     The saving is relative to ``max(|E_fastest|, 0.1 kWh)`` (:data:`SAVING_FLOOR_J`).
     """
@@ -622,4 +739,5 @@ def route_summary(evaluated: list[EvaluatedRoute]) -> dict[str, float]:
     fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
     saving = 100.0 * (fastest.energy_j - eco.energy_j) / max(abs(fastest.energy_j), SAVING_FLOOR_J)
     penalty = 100.0 * (eco.ttt_s - fastest.ttt_s) / fastest.ttt_s if fastest.ttt_s else 0.0
-    return {"eco_saving_pct": saving, "time_penalty_pct": penalty}
+    shared = 100.0 * shared_fraction(eco, fastest, edge_length_m)
+    return {"eco_saving_pct": saving, "time_penalty_pct": penalty, "eco_fastest_shared_pct": shared}

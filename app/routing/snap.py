@@ -1,5 +1,15 @@
 """Snapping coordinates to the nearest drivable edge (not just the nearest node).
 
+Where a route may start or end (the end-offset rule, docs/routing.md §Snapping): the
+nearest point of the network is found; if it lies within :data:`NODE_TOL_M` of a node
+along its edge, the point *is* that node, and a route leaving it starts on any edge out
+of the node (at offset 0), a route arriving ends on any edge into it (at its full
+length). Otherwise the point lies inside its edge and a route starts or ends there, on
+that edge or on the reverse edge of a two-way road. So an end edge is never driven for
+zero length: a route does not turn onto (or off) an edge at the node it ends (starts) at,
+which would make a copy of the same path with a turn and perhaps a stop charged at the
+end node.
+
 The projection is a local equirectangular one around the query point: over
 the few hundred metres that matter for a snap its error is far below GPS
 noise, and it keeps the search a handful of vectorized numpy operations over
@@ -22,6 +32,9 @@ MAX_SNAP_M = 500.0
 TWIN_TOL_M = 1.0
 """Edges within this distance of the best one are offered too (the reverse direction of a
 two-way street shares its geometry), so the search can pick the direction."""
+NODE_TOL_M = 1.0
+"""A snapped point this close to a node along its edge is taken to be at the node (as
+close as the twins: an edge through the node is then within :data:`TWIN_TOL_M` too)."""
 
 
 @dataclass(frozen=True)
@@ -39,6 +52,15 @@ class SegmentIndex:
     max_lon: np.ndarray
     min_lat: np.ndarray
     max_lat: np.ndarray
+    # The graph around the pieces, for points that snap onto a node.
+    edge_u: np.ndarray
+    edge_v: np.ndarray
+    edge_length_m: np.ndarray
+    out_ptr: np.ndarray  # edges out of node n: out_ptr[n] : out_ptr[n + 1] (edges sorted by u)
+    in_ptr: np.ndarray  # edges into node n: in_edge[in_ptr[n] : in_ptr[n + 1]]
+    in_edge: np.ndarray
+    node_lon: np.ndarray
+    node_lat: np.ndarray
 
 
 def _haversine_m(lon0, lat0, lon1, lat1):
@@ -68,9 +90,14 @@ def build_segment_index(region: RegionGraph) -> SegmentIndex:
     base = np.maximum.accumulate(np.where(first_of_edge, cum - length, 0.0))
     offset = cum - length - base
     lo0, la0, lo1, la1 = lon[i0], lat[i0], lon[i0 + 1], lat[i0 + 1]
+    in_edge = np.argsort(region.edge_v, kind="stable")
+    in_ptr = np.searchsorted(region.edge_v[in_edge], np.arange(region.n_nodes + 1))
     return SegmentIndex(
         edge, lo0, la0, lo1, la1, offset, length,
         np.minimum(lo0, lo1), np.maximum(lo0, lo1), np.minimum(la0, la1), np.maximum(la0, la1),
+        np.asarray(region.edge_u), np.asarray(region.edge_v), np.asarray(region.edge_length_m),
+        np.asarray(region.node_out_ptr), in_ptr, in_edge,
+        np.asarray(region.node_lon), np.asarray(region.node_lat),
     )  # fmt: skip
 
 
@@ -81,13 +108,23 @@ class Snap:
     Attributes
     ----------
     edges
-        Candidate edge indices (the nearest, and its reverse twin if any).
+        The edges through the snapped point, the one it was found on first: inside an
+        edge, that edge and its reverse twin if any; at a node, every edge out of it and
+        every edge into it.
     offsets_m
-        Distance from each candidate edge's start to the snapped point, m.
+        Distance from each edge's start to the snapped point, m (at a node: 0 on the
+        edges out of it, their length on the edges into it).
     distance_m
-        Distance from the query point to the edge, m.
+        Distance from the query point to the snapped point, m.
     lon, lat
         The snapped point.
+    node
+        The node (region index) the point is at, or None inside an edge.
+    start_edges, start_offsets_m
+        Where a route leaving the point starts: the edges of ``edges`` it drives on from
+        the point (all of them inside an edge, the edges out of a node).
+    end_edges, end_offsets_m
+        Where a route arriving ends: the edges it drives into the point on.
     """
 
     edges: tuple[int, ...]
@@ -95,6 +132,11 @@ class Snap:
     distance_m: float
     lon: float
     lat: float
+    node: int | None = None
+    start_edges: tuple[int, ...] = ()
+    start_offsets_m: tuple[float, ...] = ()
+    end_edges: tuple[int, ...] = ()
+    end_offsets_m: tuple[float, ...] = ()
 
 
 class SnapError(ValueError):
@@ -116,7 +158,8 @@ def snap(
     *,
     max_distance_m: float = MAX_SNAP_M,
 ) -> Snap:
-    """Snap ``(lon, lat)`` to the nearest point of any edge.
+    """Snap ``(lon, lat)`` to the nearest point of any edge, or to a node within
+    :data:`NODE_TOL_M` of it (the module docstring's end-offset rule).
 
     Raises
     ------
@@ -151,12 +194,54 @@ def snap(
     chosen_local = order[np.sort(first)]
     chosen = sel[chosen_local]
     offsets = index.offset_m[chosen] + t[chosen_local] * index.length_m[chosen]
+    edges = index.edge[chosen]
+    length = index.edge_length_m[edges]
+    e0, o0, l0 = int(edges[0]), float(offsets[0]), float(length[0])
+    if min(o0, l0 - o0) <= NODE_TOL_M:
+        node = int(index.edge_u[e0] if o0 <= l0 - o0 else index.edge_v[e0])
+        return _snap_to_node(index, node, e0, lon, lat, kx, ky)
+    # Inside the edge: it and its twins there; a near edge's end is another place (a node
+    # up to a metre away), and an end edge there would be driven for nothing.
+    inside = (offsets > NODE_TOL_M) & (offsets < length - NODE_TOL_M)
+    e_in = tuple(int(e) for e in edges[inside])
+    o_in = tuple(float(o) for o in offsets[inside])
     return Snap(
-        edges=tuple(int(e) for e in index.edge[chosen]),
-        offsets_m=tuple(float(o) for o in offsets),
+        edges=e_in,
+        offsets_m=o_in,
         distance_m=d_best,
         lon=float(lon + px[best] / kx),
         lat=float(lat + py[best] / ky),
+        start_edges=e_in,
+        start_offsets_m=o_in,
+        end_edges=e_in,
+        end_offsets_m=o_in,
+    )
+
+
+def _snap_to_node(
+    index: SegmentIndex, node: int, found_on: int, lon: float, lat: float, kx: float, ky: float
+) -> Snap:
+    """The snap of a point at ``node`` (found on edge ``found_on``): starts on the edges out
+    of the node, ends on the edges into it."""
+    out = np.arange(index.out_ptr[node], index.out_ptr[node + 1])
+    into = index.in_edge[index.in_ptr[node] : index.in_ptr[node + 1]]
+    out_l, into_l = out.tolist(), into.tolist()
+    into_len = index.edge_length_m[into].tolist()
+    # The edge the point was found on first (what the answer reports as its edge).
+    pairs = [(e, 0.0) for e in out_l] + list(zip(into_l, into_len, strict=True))
+    pairs.sort(key=lambda p: p[0] != found_on)
+    n_lon, n_lat = float(index.node_lon[node]), float(index.node_lat[node])
+    return Snap(
+        edges=tuple(e for e, _ in pairs),
+        offsets_m=tuple(o for _, o in pairs),
+        distance_m=float(np.hypot((n_lon - lon) * kx, (n_lat - lat) * ky)),
+        lon=n_lon,
+        lat=n_lat,
+        node=node,
+        start_edges=tuple(out_l),
+        start_offsets_m=(0.0,) * len(out_l),
+        end_edges=tuple(into_l),
+        end_offsets_m=tuple(into_len),
     )
 
 
@@ -186,3 +271,13 @@ def edge_coords_between(
     mid = np.flatnonzero((off > from_m) & (off < to_m)) + lo
     inner = list(zip(index.lon0[mid].tolist(), index.lat0[mid].tolist(), strict=True))
     return [point(from_m), *inner, point(to_m)]
+
+
+def same_point(a: Snap, b: Snap) -> bool:
+    """Whether two snaps are one place of the network: one node, or one edge's points less
+    than :data:`NODE_TOL_M` apart (nothing to route between them)."""
+    if a.node is not None or b.node is not None:
+        return a.node == b.node
+    at_b = dict(zip(b.edges, b.offsets_m, strict=True))
+    on_a = zip(a.edges, a.offsets_m, strict=True)
+    return any(e in at_b and abs(at_b[e] - o) < NODE_TOL_M for e, o in on_a)

@@ -7,14 +7,20 @@ Facts checked:
   stop-to-stop sections apart gives the profile of synthesizing it whole with the
   sample grid restarted at each stop: the same energy and time to rounding (1e-9);
 * against the whole path on one uninterrupted 0.1 s grid, only where the samples
-  fall differs: the energies agree to 0.1 % (measured: < 0.01 %);
+  fall differs (each restart moves the grid by up to a step at a launch): the energies
+  agree to 0.1 % or 1 kJ per section (measured: up to 0.10 %, 0.5 kJ per section, on a
+  Monaco route through four roundabouts);
 * what a section costs does not depend on which candidate met it first (the
   cache is per query, the order of candidates arbitrary);
 * the joined profile is one valid profile whose predictive energy, time and
   distance are the route's, and it is the whole route's synthesis sample for sample
   (batches sample cruises and dwells at their ends only; joining refills them);
 * the full-model figures of a returned route, summed per section, are those of
-  ``evaluate`` on the whole route's profile (feasibility and its message included).
+  ``evaluate`` on the whole route's profile (feasibility and its message included),
+  to 1e-6 or 50 J: a sample on a stop line where a grade break falls carries either
+  side's grade by rounding (it depends on where the batch lays the section), and the
+  full model holds the car on the mean of the two during the last 0.1 s of braking
+  (~1e-7 m/s): 36 J on one Monaco route; the predictive energy moves by 2e-5 J.
 """
 
 from __future__ import annotations
@@ -62,7 +68,7 @@ def test_sections_are_the_whole_route_synthesis(request, routes_between_random_n
             assert ev.ttt_s == pytest.approx(whole.duration_s, rel=1e-9)
             # The full-model figures summed per section are evaluate()'s of the whole.
             res = evaluate(whole, veh)
-            assert ev.energy_full_j == pytest.approx(res.terminal_j, rel=1e-6)
+            assert ev.energy_full_j == pytest.approx(res.terminal_j, rel=1e-6, abs=50.0)
             assert ev.tractive_j == pytest.approx(res.tractive.net_j, rel=1e-6, abs=1.0)
             assert (ev.feasible, ev.message) == (res.feasible, res.message)
             # The joined profile (cruises and dwells refilled) is the whole one, sample
@@ -77,8 +83,9 @@ def test_sections_are_the_whole_route_synthesis(request, routes_between_random_n
             inside = inside[whole.v_mps[inside] > 1e-3]
             np.testing.assert_allclose(joined.grade[inside], g[inside], atol=1e-6)
             plain = _whole(region, ev, opt, restart=False)
-            assert ev.energy_j == pytest.approx(predictive_energy_j(plain, veh), rel=1e-3)
             n_sections.append(len(ev.case_sections[0][1]))
+            assert ev.energy_j == pytest.approx(predictive_energy_j(plain, veh), rel=1e-3,
+                                                abs=1e3 * n_sections[-1])  # fmt: skip
     assert max(n_sections) >= 3  # the check covered routes with several stops
 
 
