@@ -16,6 +16,9 @@
    re-synthesis of the same path, over every candidate evaluated.
 4. **Eco vs fastest**: energy saving and time penalty of the eco route against
    the fastest, per region and signal mode.
+5. **Distinct routes**: how many of the k = 3 routes come back (each a different
+   path, the alternatives sharing ≤ 80 % of their length with every other), between
+   graph nodes and between points off the network, on Andorra, Monaco and Krems.
 
 Pairs are graph nodes moved 5–20 m in a random direction (so they snap onto
 edges, not nodes), at least 300 m apart as the crow flies.
@@ -274,6 +277,57 @@ def savings(name: str, n: int) -> dict:
     return out
 
 
+def distinct(name: str, n: int) -> dict:
+    """Routes returned per k = 3 answer (signals expected) between ``n`` seeded node pairs
+    and ``n`` off-network pairs, and how much the eco and the fastest route share."""
+    region = _region(name)
+    rr = P.RegionRouter(region)
+    veh = load_vehicle(VEHICLE)
+    opt = P.RouteOptions(k=3, signals="expected")
+    L = rr.region.edge_length_m
+    rng = np.random.default_rng(31)
+    out = {}
+    for kind in ("nodes", "off"):
+        counts, alt_shared, eco_fastest = [], [], []
+        for o, d, _ in pairs_in_band(region, rng, n):
+            if kind == "nodes":  # the nodes the off-network points were drawn around
+                o, d = (_nearest_node(region, *p) for p in (o, d))
+            try:
+                routes, summary = rr.route(rr.snap(*o), rr.snap(*d), veh, opt)
+            except P.RouteNotFoundError:
+                continue
+            counts.append(len(routes))
+            eco_fastest.append(summary["eco_fastest_shared_pct"])
+            for r in routes:
+                if not (r.flags["eco"] or r.flags["fastest"]):
+                    alt_shared.append(max(P.shared_fraction(r, x, L) for x in routes if x is not r))
+        c = np.array(counts)
+        out[kind] = {
+            "n": c.size,
+            "returned": [int(np.sum(c == m)) for m in (3, 2, 1)],
+            "alt_shared_max_pct": 100.0 * max(alt_shared, default=0.0),
+            "eco_fastest_shared_median_pct": float(np.median(eco_fastest)),
+            "eco_is_fastest_pct": 100.0 * float(np.mean(np.array(eco_fastest) >= 100.0 - 1e-9)),
+        }
+    return out
+
+
+def _region(name: str):
+    """A built-in region, or Krems from the shared data (a region never tuned on)."""
+    if name != "krems":
+        return load_region(name)
+    from app.graph import default_data_dir, region_from_files
+
+    osm = default_data_dir() / "osm" / "krems.osm.gz"
+    return load_region(region_from_files("krems", [osm], country="AT"))
+
+
+def _nearest_node(region, lon: float, lat: float) -> tuple[float, float]:
+    d = np.hypot((region.node_lon - lon) * np.cos(np.radians(lat)), region.node_lat - lat)
+    i = int(np.argmin(d))
+    return float(region.node_lon[i]), float(region.node_lat[i])
+
+
 def _plot(sv: dict) -> None:
     import matplotlib
 
@@ -298,6 +352,9 @@ def _replace_section(path: Path, section: list[str]) -> None:
     if not path.exists():
         return
     old = path.read_text().split("\n")
+    if section[0] not in old:  # a new part: appended
+        path.write_text("\n".join([*old, *section]))
+        return
     start = old.index(section[0])
     end = next((i for i in range(start + 1, len(old)) if old[i].startswith("## ")), len(old))
     path.write_text("\n".join([*old[:start], *section, *old[end:]]))
@@ -374,7 +431,31 @@ def _savings_section(n: int) -> list[str]:
     return [*lines, "", "![eco vs fastest](eco_vs_fastest.png)", ""]
 
 
-PARTS = {"latency": _latency_section, "quality": _quality_section, "savings": _savings_section}
+def _distinct_section(n: int) -> list[str]:
+    lines = [
+        "## Distinct routes",
+        "",
+        "k = 3, signals expected; *nodes*: origin and destination on graph nodes, *off*: "
+        "5–20 m off the network. Alternatives (neither eco nor fastest) share at most 80 % of "
+        "the shorter route's length with every other route returned.",
+        "",
+        "| region | ends | answers | 3 / 2 / 1 routes | alternatives' largest share "
+        "| eco–fastest share, median | eco is fastest |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for name in (*REGIONS, "krems"):
+        for kind, r in distinct(name, n).items():
+            lines.append(
+                f"| {name} | {kind} | {r['n']} | {' / '.join(map(str, r['returned']))} | "
+                f"{r['alt_shared_max_pct']:.1f} % | {r['eco_fastest_shared_median_pct']:.1f} % | "
+                f"{r['eco_is_fastest_pct']:.0f} % |"
+            )
+            print(lines[-1], flush=True)
+    return [*lines, ""]
+
+
+PARTS = {"latency": _latency_section, "quality": _quality_section, "savings": _savings_section,
+         "distinct": _distinct_section}  # fmt: skip
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -382,8 +463,8 @@ def main(argv: list[str] | None = None) -> None:
     re-run some sections and replace them in docs/routing_benchmark.md."""
     argv = sys.argv[1:] if argv is None else argv
     quick = "--quick" in argv
-    sizes = {"latency": 40, "quality": 15, "savings": 20} if quick else {
-        "latency": 200, "quality": 100, "savings": 100}  # fmt: skip
+    sizes = {"latency": 40, "quality": 15, "savings": 20, "distinct": 10} if quick else {
+        "latency": 200, "quality": 100, "savings": 100, "distinct": 50}  # fmt: skip
     chosen = [a.removeprefix("--part=") for a in argv if a.startswith("--part=")] or list(PARTS)
     out = DOCS / "routing_benchmark.md"
     header = [

@@ -84,10 +84,13 @@ class EvaluateRequest(Options):
         description="the path's edges as [u, v, key] (a route's `edges`): exact",
     )
     start_offset_m: float = Field(
-        default=0.0, description="where on the first edge the path starts, m from its start"
+        default=0.0,
+        allow_inf_nan=False,
+        description="where on the first edge the path starts, m from its start",
     )
     end_offset_m: float | None = Field(
         default=None,
+        allow_inf_nan=False,
         description="where on the last edge it ends, m from its start (default: its end)",
     )
 

@@ -499,6 +499,7 @@ def via_alternatives(
     t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
     kept: list[Path] = []
     kept_len: list[float] = []
+    kept_on: list[np.ndarray] = []  # each kept route's vertices, as a mask
     on_kept = np.zeros(n, dtype=bool)
     pred_f_list, pred_b_list = pred_f.tolist(), pred_b.tolist()
     # Tree paths by their end vertex, walked once per query (shared with deviations):
@@ -520,11 +521,12 @@ def via_alternatives(
         if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path
             continue
         verts = np.array(walk, dtype=np.int64)
-        route = Path(vertices=verts, arcs=np.zeros(0, dtype=np.int64), cost=0.0)
-        r_len = _route_length_m(route, length)
+        v_len = length[verts]
+        r_len = float(v_len.sum())  # a simple path: each vertex once
+        # (:func:`overlap_length_m` by the kept routes' masks: the loop tries ~100 vias.)
         if any(
-            overlap_length_m(route, k_path, length) > max_overlap * min(r_len, k_len)
-            for k_path, k_len in zip(kept, kept_len, strict=True)
+            float(v_len[on[verts]].sum()) > max_overlap * min(r_len, k_len)
+            for on, k_len in zip(kept_on, kept_len, strict=True)
         ):
             if near_out is not None and n_near > 0:
                 n_near -= 1
@@ -533,6 +535,8 @@ def via_alternatives(
             continue
         kept.append(_priced(weighting, verts, s_map, t_map))
         kept_len.append(r_len)
+        kept_on.append(np.zeros(n, dtype=bool))
+        kept_on[-1][verts] = True
         on_kept[verts] = True
         if len(kept) >= n_routes:
             break

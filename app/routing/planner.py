@@ -545,18 +545,22 @@ class RegionRouter:
     ) -> tuple[list[EvaluatedRoute], dict[str, float]]:
         """Candidate routes between two snapped points, ranked by re-synthesized energy.
 
-        Returns up to ``options.k`` routes sorted by ``energy_j``, whose ``flags``
-        mark ``eco`` (least energy), ``fastest`` (least TTT among the candidates
-        evaluated) and ``pareto`` (efficient in energy and TTT), and the eco
-        route's saving and time penalty against the fastest (:func:`route_summary`).
+        Returns up to ``options.k`` routes sorted by ``energy_j``, each a different
+        path (:func:`select_routes`), whose ``flags`` mark ``eco`` (least energy),
+        ``fastest`` (least TTT among the candidates evaluated) and ``pareto``
+        (efficient in energy and TTT), and the eco route's saving and time penalty
+        against the fastest and the length they share (:func:`route_summary`).
 
         Raises
         ------
         RouteNotFoundError
-            If no path joins the two points.
+            If no path joins the two points, or they snapped to one point.
         """
         if same_point(origin, destination):
             msg = "origin and destination snap to the same point of the road network"
+            raise RouteNotFoundError(msg)
+        if not (origin.start_edges and destination.end_edges):  # a node no edge leaves/enters
+            msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
         bundle = self.weights(vehicle, options)
         L = self.region.edge_length_m
@@ -677,12 +681,22 @@ def select_routes(
     eco = by_energy[0]
     fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
     chosen = [eco] if k == 1 else [eco] + ([fastest] if fastest is not eco else [])
+    # What each kept route drives of every edge, [lo, hi] m (empty: lo > hi), so a
+    # candidate's shared length is a few array operations (~30 candidates per query).
+    n = edge_length_m.size
+    kept = []
+    for c in chosen:
+        kept.append(_driven_arrays(c, edge_length_m, n))
     for ev in by_energy:
         if len(chosen) >= k:
             break
-        if all(ev is not c and shared_fraction(ev, c, edge_length_m) <= ROUTE_OVERLAP
-               for c in chosen):  # fmt: skip
+        if any(ev is c for c in chosen):
+            continue
+        e, lo, hi = _driven(ev, edge_length_m)
+        if all(_shared_m(e, lo, hi, klo, khi) <= ROUTE_OVERLAP * min(ev.distance_m, c.distance_m)
+               for c, (klo, khi) in zip(chosen, kept, strict=True)):  # fmt: skip
             chosen.append(ev)
+            kept.append(_driven_arrays(ev, edge_length_m, n))
     chosen.sort(key=lambda ev: ev.energy_j)
     mask = pareto_mask(np.array([c.energy_j for c in chosen]), np.array([c.ttt_s for c in chosen]))
     for c, m in zip(chosen, mask, strict=True):
@@ -699,21 +713,31 @@ def _driven(ev: EvaluatedRoute, edge_length_m: np.ndarray):
     """A route's edges and the part of each it drives, [lo, hi] m from the edge's start."""
     e = np.asarray(ev.edges, dtype=np.int64)
     lo = np.zeros(e.size)
-    hi = np.asarray(edge_length_m[e], dtype=np.float64).copy()
+    hi = edge_length_m[e].astype(np.float64)
     lo[0] = ev.start_offset_m
     hi[-1] = ev.end_offset_m
     return e, lo, hi
+
+
+def _driven_arrays(ev: EvaluatedRoute, edge_length_m: np.ndarray, n: int):
+    """:func:`_driven` over all ``n`` edges of the region (lo > hi where it drives none)."""
+    e, lo, hi = _driven(ev, edge_length_m)
+    all_lo, all_hi = np.ones(n), np.zeros(n)
+    all_lo[e], all_hi[e] = lo, hi
+    return all_lo, all_hi
+
+
+def _shared_m(e, lo, hi, other_lo, other_hi) -> float:
+    both = np.minimum(hi, other_hi[e]) - np.maximum(lo, other_lo[e])
+    return float(both[both > 0.0].sum())
 
 
 def shared_length_m(a: EvaluatedRoute, b: EvaluatedRoute, edge_length_m: np.ndarray) -> float:
     """Length two routes drive in common, m: on each edge both use, the overlap of the
     parts they drive (a route drives its first edge from its start offset, its last one up
     to its end offset, the others whole)."""
-    ea, lo_a, hi_a = _driven(a, edge_length_m)
-    eb, lo_b, hi_b = _driven(b, edge_length_m)
-    _, ia, ib = np.intersect1d(ea, eb, return_indices=True)
-    both = np.minimum(hi_a[ia], hi_b[ib]) - np.maximum(lo_a[ia], lo_b[ib])
-    return float(np.maximum(both, 0.0).sum())
+    e, lo, hi = _driven(a, edge_length_m)
+    return _shared_m(e, lo, hi, *_driven_arrays(b, edge_length_m, edge_length_m.size))
 
 
 def shared_fraction(a: EvaluatedRoute, b: EvaluatedRoute, edge_length_m: np.ndarray) -> float:
