@@ -21,6 +21,8 @@ serve: install
 	$(VENV)/bin/ecoroute serve --host $(HOST) --port $(PORT) --region $(REGION)
 
 test: install
+	bash scripts/ensure-chromium.sh
+	sh scripts/ensure-nginx.sh
 	$(PY) -m pytest -q
 
 lint: install

@@ -284,7 +284,6 @@ def distinct(name: str, n: int) -> dict:
     rr = P.RegionRouter(region)
     veh = load_vehicle(VEHICLE)
     opt = P.RouteOptions(k=3, signals="expected")
-    L = rr.region.edge_length_m
     rng = np.random.default_rng(31)
     out = {}
     for kind in ("nodes", "off"):
@@ -300,7 +299,8 @@ def distinct(name: str, n: int) -> dict:
             eco_fastest.append(summary["eco_fastest_shared_pct"])
             for r in routes:
                 if not (r.flags["eco"] or r.flags["fastest"]):
-                    alt_shared.append(max(P.shared_fraction(r, x, L) for x in routes if x is not r))
+                    others = [x for x in routes if x is not r]
+                    alt_shared.append(max(P.shared_fraction(r, x, rr.region) for x in others))
         c = np.array(counts)
         out[kind] = {
             "n": c.size,

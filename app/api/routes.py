@@ -11,20 +11,24 @@ from typing import Annotated, Any, Literal
 import numpy as np
 import orjson
 from fastapi import APIRouter, Path, Query, Request
-from fastapi.responses import JSONResponse, Response
-from pydantic import BaseModel, Field
+from fastapi.responses import Response
+from pydantic import BaseModel, ConfigDict, Field
 
+from app import deadline
 from app.api.deps import (
+    INT64_MAX,
+    INT64_MIN,
     MaxAccelQuery,
+    OsmId,
     PRedQuery,
     Regions,
     SignalsQuery,
     region_by_name,
     region_router,
 )
-from app.api.energy import vehicle_or_422
-from app.api.errors import InputError
-from app.api.synthesize import Samples
+from app.api.energy import Strict, vehicle_or_422
+from app.api.errors import BODY_ERRORS, COMMON_ERRORS, InputError, responses
+from app.api.synthesize import Samples, check_samples
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
 from app.routing.planner import (
@@ -40,14 +44,15 @@ from app.routing.snap import MAX_SNAP_M, Snap, SnapError
 
 router = APIRouter(tags=["routing"])
 MAX_EVALUATE_NODES = 20_000
+EdgeKey = Annotated[int, Field(ge=-(2**31), le=2**31 - 1)]
 
 
-class LatLon(BaseModel):
+class LatLon(Strict):
     lat: float = Field(ge=-90, le=90, description="latitude, degrees")
     lon: float = Field(ge=-180, le=180, description="longitude, degrees")
 
 
-class Options(BaseModel):
+class Options(Strict):
     vehicle: str = Field(default="leaf-2013", description="catalogue vehicle (GET /vehicles)")
     max_accel: float = Field(
         default=2.5, ge=0.3, le=6.0, description="driver's peak acceleration, m/s²"
@@ -58,6 +63,11 @@ class Options(BaseModel):
     )
     p_red: float = Field(default=0.5, ge=0.0, le=1.0, description="probability a signal is red")
     profile: bool = Field(default=False, description="add each route's speed profile samples")
+    vehicle_limits: bool = Field(
+        default=True,
+        description="cap the driver's wish by what the vehicle can deliver (motor torque and "
+        "power, battery power, drivetrain losses); false: the Calibrated Hill Model's wish alone",
+    )
     region: str | None = Field(default=None, description="region (default: found from the points)")
 
 
@@ -71,13 +81,13 @@ class RouteRequest(Options):
 
 
 class EvaluateRequest(Options):
-    nodes: list[int] | None = Field(
+    nodes: list[OsmId] | None = Field(
         default=None,
         min_length=2,
         max_length=MAX_EVALUATE_NODES,
         description="OSM node ids of the path (of parallel edges, the shortest)",
     )
-    edges: list[tuple[int, int, int]] | None = Field(
+    edges: list[tuple[OsmId, OsmId, EdgeKey]] | None = Field(
         default=None,
         min_length=1,
         max_length=MAX_EVALUATE_NODES,
@@ -95,8 +105,138 @@ class EvaluateRequest(Options):
     )
 
 
+# ---------------------------------------------------------------------- answers
+class LineString(BaseModel):
+    type: Literal["LineString"]
+    coordinates: list[list[float]] = Field(description="[lon, lat] vertices, degrees")
+
+
+class RouteOut(BaseModel):
+    """One route. Fields may be added (``extra``), never renamed."""
+
+    model_config = ConfigDict(extra="allow")
+
+    rank: int
+    energy_kwh: float = Field(
+        description="the ranking energy, kWh: the predictive terminal energy (the wheel power "
+        "through the vehicle file's few fitted powertrain coefficients) plus the accessory "
+        "load, over the route's synthesized speed profile; expected over the signal cases"
+    )
+    energy_full_kwh: float = Field(
+        description="the full powertrain model's battery terminal energy, kWh (final drive, "
+        "motor losses, regeneration limits and friction brakes, battery), accessory "
+        "included, over the same profile: the reference physics, to plan a charge by"
+    )
+    tractive_kwh: float = Field(description="net energy at the wheels, kWh")
+    ttt_s: float = Field(description="total travel time, dwell included")
+    distance_m: float
+    stops: dict[str, int]
+    eco: bool
+    fastest: bool
+    pareto: bool
+    additive_energy_kwh: float | None = Field(description="the search weights' estimate")
+    additive_ttt_s: float | None
+    feasible: bool = Field(
+        description="the vehicle can drive the route's profile (false: a grade beyond what it "
+        "can climb from rest; such routes rank after every drivable one)"
+    )
+    message: str = Field(description="why the route is not feasible, else empty")
+    limited_s: float = Field(
+        default=0.0, description="time the route is driven at the vehicle's limit, s"
+    )
+    nodes: list[int] = Field(description="OSM node ids of the route's edges, in order")
+    edges: list[list[int]] | None = Field(
+        default=None, description="[u, v, key] per edge: the path exactly (/route/evaluate)"
+    )
+    start_offset_m: float | None = Field(
+        default=None, description="where on the first edge the route starts, m from its start"
+    )
+    end_offset_m: float | None = Field(
+        default=None, description="where on the last edge it ends, m from its start"
+    )
+    geometry: LineString
+    profile: Samples | None = Field(default=None, description='with "profile": true')
+
+
+class SnapEdge(BaseModel):
+    u: int
+    v: int
+    key: int
+    offset_m: float
+
+
+class SnapOut(BaseModel):
+    lat: float
+    lon: float
+    distance_m: float
+    edge: SnapEdge
+    candidate_edges: int
+    node: int | None = Field(
+        default=None, description="OSM id of the node the point is taken to be at (within 1 m)"
+    )
+
+
+class Snaps(BaseModel):
+    origin: SnapOut
+    destination: SnapOut
+
+
+class RouteResponse(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+    region: str
+    vehicle: str
+    signals: str
+    routes: list[RouteOut]
+    eco_saving_pct: float = Field(description="eco route's saving against the fastest, %")
+    time_penalty_pct: float = Field(description="eco route's extra time against the fastest, %")
+    eco_fastest_shared_pct: float | None = Field(
+        default=None,
+        description="share of the shorter one's length the eco and the fastest route drive "
+        "in common, % (100: the eco route is the fastest)",
+    )
+    snap: Snaps
+
+
+class EvaluateResponse(RouteOut):
+    region: str
+    vehicle: str
+    signals: str
+
+
+class TurnOut(BaseModel):
+    to: int
+    to_key: int
+    extra_energy_kwh: float
+    extra_time_s: float
+
+
+class EdgeEnergy(BaseModel):
+    model_config = ConfigDict(extra="allow")
+
+    u: int
+    v: int
+    key: int
+    length_m: float
+    speed_kph: float
+    cruise_speed_kph: float
+    grade: float
+    end_stop: str | None
+    energy_kwh: float
+    time_s: float
+    turns: list[TurnOut]
+
+
 def _options(req: Options, k: int = 1) -> RouteOptions:
-    return RouteOptions(max_accel_mps2=req.max_accel, signals=req.signals, p_red=req.p_red, k=k)
+    return RouteOptions(max_accel_mps2=req.max_accel, signals=req.signals, p_red=req.p_red, k=k,
+                        vehicle_limits=req.vehicle_limits)  # fmt: skip
+
+
+def _check_profiles(request: Request, routes: list[EvaluatedRoute], req: Options) -> None:
+    """A 422 on ``profile`` when the routes' profiles would not fit the answer."""
+    if req.profile:
+        n = sum(len(ev.profile.t_s) for ev in routes if ev.profile is not None)
+        check_samples(n, request.app.state.settings.max_response_bytes, field="profile")
 
 
 def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: bool) -> dict:
@@ -115,6 +255,7 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
         "additive_ttt_s": _finite_or_none(ev.additive_time_s, 1.0),
         "feasible": ev.feasible,
         "message": ev.message,
+        "limited_s": ev.limited_s,
         "nodes": rr.node_ids(ev.edges),
         "edges": rr.edge_keys(ev.edges),
         "start_offset_m": ev.start_offset_m,
@@ -209,7 +350,8 @@ def _json(content: dict[str, Any]) -> Response:
 @router.post(
     "/route",
     summary="Candidate routes ranked by predicted battery energy",
-    response_class=JSONResponse,
+    response_model=RouteResponse,
+    responses={**responses(404), **BODY_ERRORS},
 )
 def post_route(req: RouteRequest, request: Request, regions: Regions) -> Response:
     """Snap origin and destination to the nearest drivable edges, search candidates by
@@ -221,6 +363,8 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
         routes, summary = rr.route(so, sd, vehicle, _options(req, req.k))
     except RouteNotFoundError as exc:
         raise InputError("destination", str(exc), status_code=404) from exc
+    _check_profiles(request, routes, req)
+    deadline.check("writing the answer")
     return _json({
         "region": rr.region.name,
         "vehicle": vehicle.name,
@@ -233,8 +377,9 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
 
 @router.post(
     "/route/evaluate",
-    summary="One route object for an exact path of OSM nodes",
-    response_class=JSONResponse,
+    summary="One route object for an exact path of edges or OSM nodes",
+    response_model=EvaluateResponse,
+    responses={**responses(404), **BODY_ERRORS},
 )
 def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions) -> Response:
     """Evaluate a caller's path exactly as /route evaluates its candidates: its ``edges``
@@ -270,7 +415,9 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
         ev.additive_energy_j, ev.additive_time_s = rr.additive_cost(
             rr.weights(vehicle, options), edges, req.start_offset_m, end_m
         )
-        (ev,) = select_routes([ev], 1, rr.region.edge_length_m)
+        (ev,) = select_routes([ev], 1, rr.region)
+        _check_profiles(request, [ev], req)
+        deadline.check("writing the answer")
         return _json({
             "region": rr.region.name,
             "vehicle": vehicle.name,
@@ -280,21 +427,29 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
     raise InputError(field, error or "no region is loaded", status_code=404)
 
 
-@router.get("/edges/{u}/{v}/energy", summary="Energy and time of one edge and its turns")
+@router.get(
+    "/edges/{u}/{v}/energy",
+    summary="Energy and time of one edge and its turns",
+    response_model=EdgeEnergy,
+    responses={**responses(404), **COMMON_ERRORS},
+)
 def get_edge_energy(
     request: Request,
     regions: Regions,
-    u: Annotated[int, Path(description="OSM id of the edge's start node")],
-    v: Annotated[int, Path(description="OSM id of the edge's end node")],
+    u: Annotated[int, Path(ge=INT64_MIN, le=INT64_MAX, description="OSM id of the start node")],
+    v: Annotated[int, Path(ge=INT64_MIN, le=INT64_MAX, description="OSM id of the end node")],
     region: Annotated[str, Query(description="region name")],
     vehicle: Annotated[str, Query(description="catalogue vehicle")] = "leaf-2013",
     max_accel: MaxAccelQuery = 2.5,
     signals: SignalsQuery = "expected",
     p_red: PRedQuery = 0.5,
-    key: Annotated[int | None, Query(description="parallel edge key (default: any)")] = None,
+    key: Annotated[
+        int | None,
+        Query(ge=-(2**31), le=2**31 - 1, description="parallel edge key (default: any)"),
+    ] = None,
 ) -> dict[str, Any]:
     graph = region_by_name(regions, region)
-    veh = vehicle_or_422(vehicle, field="vehicle")
+    veh = vehicle_or_422(vehicle, field="vehicle", location="query")
     rr = region_router(request, graph)
     r = rr.region
     e = rr.find_edge(u, v, key)

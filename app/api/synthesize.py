@@ -7,12 +7,16 @@ from __future__ import annotations
 
 from dataclasses import replace
 
-from fastapi import APIRouter
+import orjson
+from fastapi import APIRouter, Request
+from fastapi.responses import Response
 from pydantic import BaseModel, Field, model_validator
 
-from app.api.energy import EnergyOut, energy_out, vehicle_or_422
-from app.api.errors import InputError
+from app import deadline
+from app.api.energy import EnergyOut, Strict, energy_out, vehicle_or_422
+from app.api.errors import BODY_ERRORS, InputError
 from app.energy import evaluate
+from app.energy.limits import traction_limits
 from app.profile import SpeedProfile
 from app.synthesis import (
     DriverModel,
@@ -29,11 +33,27 @@ MAX_SEGMENTS = 5000
 """Longest route plan accepted, in segments (a 500 km route of 100 m edges)."""
 
 KPH_PER_MPS = 3.6
+MIB = 1 << 20
+JSON_BYTES_PER_SAMPLE = 100
+"""Size of one profile sample in the JSON answer (five numbers), bytes, rounded up: what
+the response limit is checked against before the profile is synthesized."""
 
 
-class SegmentIn(BaseModel):
+def check_samples(n_samples: float, limit_bytes: int, *, field: str = "dt_s") -> None:
+    """A 422 on ``field`` when ``n_samples`` profile samples would not fit the answer."""
+    size = n_samples * JSON_BYTES_PER_SAMPLE
+    if size > limit_bytes:
+        msg = (
+            f"the profile would have about {int(n_samples)} samples ({size / MIB:.0f} MiB of "
+            f"JSON), over the response limit of {limit_bytes / MIB:.0f} MiB: use a larger "
+            "dt_s or a shorter route"
+        )
+        raise InputError(field, msg)
+
+
+class SegmentIn(Strict):
     length_m: float = Field(ge=0, le=1_000_000, description="segment length, m")
-    speed_kph: float = Field(gt=0, le=250, description="speed limit, km/h")
+    speed_kph: float = Field(ge=1, le=250, description="speed limit, km/h (1 to 250)")
     grade: float = Field(default=0.0, ge=-0.5, le=0.5, description="rise over run")
     stop_at_end: bool = Field(default=False, description="the vehicle stops at the segment's end")
     dwell_s: float = Field(default=0.0, ge=0, le=3600, description="time standing at that stop, s")
@@ -46,7 +66,7 @@ class SegmentIn(BaseModel):
         return self
 
 
-class SynthesizeRequest(BaseModel):
+class SynthesizeRequest(Strict):
     segments: list[SegmentIn] = Field(
         min_length=1,
         max_length=MAX_SEGMENTS,
@@ -62,6 +82,11 @@ class SynthesizeRequest(BaseModel):
         description="optional: prescribed duration of a single stop-to-stop mode, s (§1.7)",
     )
     dt_s: float = Field(default=0.1, ge=0.01, le=1.0, description="sampling step, s")
+    vehicle_limits: bool = Field(
+        default=True,
+        description="with a vehicle: cap the driver's wish by what the vehicle can deliver "
+        "(motor, battery, drivetrain); false: the Calibrated Hill Model's wish alone",
+    )
     vehicle: str | None = Field(
         default=None, description="optional catalogue vehicle: adds the energy of the profile"
     )
@@ -97,6 +122,17 @@ class SynthesizeResponse(BaseModel):
     dwell_s: float = Field(description="total time standing at stops, s")
     cruise_speed_kph: float | None = Field(
         default=None, description="the solved cruise speed when duration_s was given"
+    )
+    limited_s: float = Field(
+        default=0.0, description="time driven at the vehicle's limit (with a vehicle), s"
+    )
+    delay_s: float = Field(
+        default=0.0, description="time the vehicle's limits add to the driver's wish, s"
+    )
+    stalls: list[dict[str, float]] = Field(
+        default_factory=list,
+        description="where the vehicle cannot drive the plan (x_m, grade): a grade beyond "
+        "what it can start on; that stop-to-stop part is the wish",
     )
     samples: Samples
     energy: EnergyOut | None = Field(default=None, description="when a vehicle was given")
@@ -147,12 +183,19 @@ def _response(profile: SpeedProfile, cruise_mps: float | None) -> SynthesizeResp
         stops=int(profile.meta.get("stops", 0)),
         dwell_s=float(profile.meta.get("dwell_s", 0.0)),
         cruise_speed_kph=None if cruise_mps is None else cruise_mps * KPH_PER_MPS,
+        limited_s=float(profile.meta.get("limited_s", 0.0)),
+        delay_s=float(profile.meta.get("delay_s", 0.0)),
+        stalls=[{"x_m": x, "grade": g} for x, g in profile.meta.get("stalls", ())],
         samples=Samples.of(profile),
     )
 
 
-def synthesize_request(req: SynthesizeRequest) -> tuple[SpeedProfile, float | None]:
-    """Validate and run a synthesis request; :class:`InputError` for impossible requests."""
+def synthesize_request(
+    req: SynthesizeRequest, max_samples: float = float("inf")
+) -> tuple[SpeedProfile, float | None]:
+    """Validate and run a synthesis request; :class:`InputError` for impossible requests
+    (and for profiles of more than ``max_samples`` samples, checked first on the least
+    time the plan can take: every segment at its limit, plus the dwells)."""
     driver = DriverModel(req.max_accel)
     segments = _segments(req)
     cruise_mps = None
@@ -160,24 +203,41 @@ def synthesize_request(req: SynthesizeRequest) -> tuple[SpeedProfile, float | No
         segments, cruise_mps = _constrain(req, segments, driver)
     if sum(s.length_m for s in segments) <= 0:
         raise InputError("segments", "the route has zero total length")
+    least_s = sum(s.length_m / s.speed_limit_mps + s.dwell_s for s in segments)
+    if least_s / req.dt_s > max_samples:
+        check_samples(least_s / req.dt_s, int(max_samples * JSON_BYTES_PER_SAMPLE))
+    deadline.check("synthesizing")
+    traction = None
+    if req.vehicle is not None and req.vehicle_limits:
+        traction = traction_limits(vehicle_or_422(req.vehicle))
     try:
-        profile = synthesize_route(segments, driver, dt_s=req.dt_s)
+        profile = synthesize_route(segments, driver, dt_s=req.dt_s, traction=traction)
     except ProfileTooLongError as exc:
         raise InputError("dt_s", str(exc)) from exc
     return profile, cruise_mps
 
 
-@router.post("/synthesize", response_model=SynthesizeResponse)
-def synthesize(req: SynthesizeRequest) -> SynthesizeResponse:
+@router.post("/synthesize", response_model=SynthesizeResponse, responses=BODY_ERRORS)
+def synthesize(req: SynthesizeRequest, request: Request) -> Response:
     """Synthesize the speed profile of a route plan driven from rest to rest.
 
     Every segment is driven at its speed limit where there is room, with the
     Calibrated Hill Model's accelerations out of each stop and decelerations
     into the next (and into slower segments). With ``duration_s`` the cruise
-    speed is solved instead so that the mode lasts exactly that long.
+    speed is solved instead so that the mode lasts exactly that long (the driver's
+    wish: with a vehicle that cannot follow it, the profile takes longer). With a
+    ``vehicle``, the wish is capped by what it can deliver unless ``vehicle_limits``
+    is false.
     """
-    profile, cruise_mps = synthesize_request(req)
+    limit = request.app.state.settings.max_response_bytes
+    vehicle = vehicle_or_422(req.vehicle) if req.vehicle is not None else None
+    profile, cruise_mps = synthesize_request(req, limit / JSON_BYTES_PER_SAMPLE)
+    check_samples(len(profile.t_s), limit)
+    deadline.check("evaluating the profile")
     out = _response(profile, cruise_mps)
-    if req.vehicle is not None:
-        out.energy = energy_out(evaluate(profile, vehicle_or_422(req.vehicle)))
-    return out
+    if vehicle is not None:
+        out.energy = energy_out(evaluate(profile, vehicle))
+    deadline.check("writing the answer")
+    # Serialized here, on the worker thread, not on the event loop (a large answer
+    # rendered there stalls every other request, /health included).
+    return Response(orjson.dumps(out.model_dump()), media_type="application/json")

@@ -19,12 +19,26 @@ import numpy as np
 
 from app.graph.osm import WAY_TAG_KEYS, OsmData, read_drivable
 from app.graph.regions import RegionSpec
+from app.graph.restrictions import apply_restrictions, parse_restrictions, restricted_sequences
 from app.graph.speed import DEFAULT_FALLBACK_KPH, DEFAULT_HWY_KPH, parse_maxspeed_kph
+from app.graph.stops import (
+    STOP_GIVE_WAY,
+    STOP_NONE,
+    STOP_ROUNDABOUT,
+    STOP_SIGNAL,
+    STOP_STOP,
+    junction_ahead,
+    parse_direction,
+    rank,
+    road_adjacency,
+    signal_clusters,
+    stop_applies,
+)
 
-BUILDER_VERSION = "2"
+BUILDER_VERSION = "3"
 
-# Stop codes (node_stop, edge_end_stop). Order = priority when two apply at one edge end.
-STOP_NONE, STOP_GIVE_WAY, STOP_SIGNAL, STOP_ROUNDABOUT, STOP_STOP = 0, 1, 2, 3, 4
+# Stop codes (node_stop, edge_end_stop): app/graph/stops.py. Order = priority when two
+# apply at one edge end.
 STOP_NAMES = ("none", "give_way", "signal", "roundabout", "stop")
 # Which stops the router treats as conditional (may pass without stopping) or mandatory.
 STOP_KIND = {
@@ -45,18 +59,12 @@ STRUCTURE_NAMES = (None, "bridge", "tunnel")
 
 MAX_ABS_GRADE = 0.25
 """Grades beyond ±25 % are DEM artefacts on public roads (the steepest streets
-are ~35 % over a few tens of metres, below the ~90 m SRTM3 resolution); clipped."""
+are ~35 % over a few tens of metres, below the ~90 m SRTM3 resolution); clipped,
+in a way that keeps heights a potential (:func:`_consistent_node_heights`)."""
 
 PIECE_MAX_M = 50.0
 """Grade profile pieces: an edge of length L is cut into ceil(L / 50 m) equal pieces
 (25–50 m each once L >= 50 m; one piece for shorter edges)."""
-
-# Importance rank of highway types: a stop/give-way sign on a junction node with no
-# direction tag applies to the approaches of lower rank than the junction's best road.
-_HWY_RANK = {
-    "motorway": 10, "trunk": 9, "primary": 8, "secondary": 7, "tertiary": 6,
-    "unclassified": 5, "residential": 4, "living_street": 3, "road": 4, "busway": 4,
-}  # fmt: skip
 
 Progress = Callable[[str], None]
 
@@ -65,11 +73,6 @@ BUILD_STEPS = (
     "elevation", "turns", "writing cache",
 )  # fmt: skip
 """Labels passed to the progress callback, in order (for a progress bar's total)."""
-
-
-def _rank(highway: str) -> float:
-    base = highway.removesuffix("_link")
-    return _HWY_RANK.get(base, 2) - (0.5 if highway.endswith("_link") else 0.0)
 
 
 def _structure(tags: dict[str, str]) -> int:
@@ -96,30 +99,16 @@ def _way_speed_kph(tags: dict[str, str], forward: bool, country: str) -> float |
     return None
 
 
-def _stop_applies(
-    tags: dict[str, str], code: int, forward: bool, approach_rank: float,
-    rank_range: tuple[float, float], junction: bool,
-) -> bool:  # fmt: skip
-    """Does the stop tagged on a node bind a driver arriving along this segment?"""
-    if code == STOP_SIGNAL:
-        direction = tags.get("traffic_signals:direction") or tags.get("direction")
-    else:
-        direction = tags.get("direction")
-    direction = (direction or "").strip().lower()
-    if direction == "forward":
-        return forward
-    if direction == "backward":
-        return not forward
-    if code in (STOP_STOP, STOP_GIVE_WAY) and junction and tags.get("stop") != "all":
-        # A sign on the junction node itself binds the minor approaches; where every
-        # road at the junction has the same rank there is no minor one, and it binds all.
-        low, high = rank_range
-        return approach_rank < high or low == high
-    return True
+def _tag_segments(G: Any, data: OsmData, country: str) -> dict[int, frozenset[int]]:
+    """Per unsimplified segment (p -> v): end stop, crossing, speed, structure.
 
+    The end stop is what binds a driver arriving along the segment (app/graph/stops.py:
+    directions, the side of the junction, signal clusters). Returns the signal clusters
+    (app.graph.stops.signal_clusters).
+    """
+    import networkx as nx
+    from osmnx.bearing import calculate_bearing
 
-def _tag_segments(G: Any, data: OsmData, country: str) -> None:
-    """Per unsimplified segment (p -> v): end stop, crossing, speed, structure."""
     forward_pairs: set[tuple[int, int, int]] = set()
     for wid, (refs, _tags) in data.ways.items():
         forward_pairs.update((wid, a, b) for a, b in itertools.pairwise(refs))
@@ -133,10 +122,31 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> None:
         G.nodes[nid]["eco_stop"] = code
     crossing_nodes = {nid for nid, t in data.node_tags.items() if t.get("highway") == "crossing"}
 
+    adj = road_adjacency((a, b, float(d["length"])) for a, b, d in G.edges(data=True))
+    # Signal clusters within the roads the graph keeps (its largest strongly connected
+    # component, as build_graph's after simplification): a signal beyond them is never
+    # met first. Signals tagged with the approach they face are mapped per approach on
+    # purpose: they bind that approach alone and join no cluster.
+    kept = max(nx.strongly_connected_components(G), key=len, default=set())
+    signals = [n for n, c in stop_nodes.items() if c == STOP_SIGNAL]
+    untagged = [n for n in signals if n in kept
+                and parse_direction(data.node_tags[n], STOP_SIGNAL) in (None, "both")]  # fmt: skip
+    kept_adj = road_adjacency(
+        (a, b, float(d["length"])) for a, b, d in G.edges(data=True) if a in kept and b in kept
+    )
+    clusters = signal_clusters(kept_adj, untagged)
+    clusters.update({n: frozenset((n,)) for n in signals if n not in clusters})
+    # Signs on a way near one junction bind traffic towards it; unless no approach drives
+    # towards it (a one-way road leaving the junction: then the sign is for its traffic).
+    signs = (STOP_STOP, STOP_GIVE_WAY)
+    ahead = {nid: junction_ahead(adj, nid) for nid, c in stop_nodes.items() if c in signs}
+    for nid, j in ahead.items():
+        if j is not None and all(p == j for p in G.predecessors(nid)):
+            ahead[nid] = None
     rank_range: dict[int, tuple[float, float]] = {}
     for nid in stop_nodes:
-        ranks = [_rank(str(d.get("highway", ""))) for _, _, d in G.in_edges(nid, data=True)]
-        ranks += [_rank(str(d.get("highway", ""))) for _, _, d in G.out_edges(nid, data=True)]
+        ranks = [rank(str(d.get("highway", ""))) for _, _, d in G.in_edges(nid, data=True)]
+        ranks += [rank(str(d.get("highway", ""))) for _, _, d in G.out_edges(nid, data=True)]
         rank_range[nid] = (min(ranks, default=0.0), max(ranks, default=0.0))
 
     for p, v, d in G.edges(data=True):
@@ -151,13 +161,19 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> None:
         d["crossings"] = 1 if v in crossing_nodes else 0
         d["end_stop"] = STOP_NONE
         code = stop_nodes.get(v)
-        if code is not None:
-            junction = len(set(G.predecessors(v)) | set(G.successors(v))) > 2
-            if _stop_applies(
-                data.node_tags[v], code, forward, _rank(str(d.get("highway", ""))),
-                rank_range[v], junction,
-            ):  # fmt: skip
-                d["end_stop"] = code
+        if code is None or (code == STOP_SIGNAL and p in clusters[v]):
+            continue  # no stop, or inside a signal cluster already entered
+        pu, pv = G.nodes[p], G.nodes[v]
+        applies = stop_applies(
+            data.node_tags[v], code, forward=forward,
+            heading_deg=float(calculate_bearing(pu["y"], pu["x"], pv["y"], pv["x"])),
+            approach_rank=rank(str(d.get("highway", ""))), rank_range=rank_range[v],
+            junction=len(adj[v]) > 2,
+            toward_junction=None if ahead.get(v) is None else p != ahead[v],
+        )  # fmt: skip
+        if applies:
+            d["end_stop"] = code
+    return clusters
 
 
 def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
@@ -180,13 +196,14 @@ def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
             G = ox.graph_from_xml(xml, simplify=False, retain_all=True)
     finally:
         ox.settings.useful_tags_way = old_tags
-    _tag_segments(G, data, spec.country)
+    clusters = _tag_segments(G, data, spec.country)
     say("simplifying")
     G = ox.simplify_graph(
         G,
         node_attrs_include=["eco_stop"],
         edge_attrs_differ=["highway", "maxspeed", "structure", "junction"],
         edge_attr_aggs={"length": sum, "end_stop": max, "crossings": sum},
+        track_merged=True,  # the OSM nodes of every edge, for the turn restrictions
     )
     G = ox.truncate.largest_component(G, strongly=True)
     _mark_roundabout_entries(G)
@@ -195,6 +212,11 @@ def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
     G.graph["crossing_nodes_raw"] = sum(
         1 for t in data.node_tags.values() if t.get("highway") == "crossing"
     )
+    G.graph["restrictions"], G.graph["restrictions_skipped"] = parse_restrictions(data)
+    G.graph["restrictions_parsed"] = len(data.restrictions)
+    # Junctions whose signals are mapped on two or more of the graph's nodes.
+    signals = {n for n, c in clusters.items() if n in G}
+    G.graph["signal_clusters"] = len({c for c in clusters.values() if len(c & signals) > 1})
     return G
 
 
@@ -295,11 +317,15 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
     elev_meta = _add_elevation(arrays, spec)
     say("turns")
     _add_turns(arrays)
+    restriction_meta = _add_restrictions(arrays, G, rows, osmids)
     meta = {
         "highway_names": highway_names,
         "stop_names": list(STOP_NAMES),
         "structure_names": list(STRUCTURE_NAMES),
         "crossing_nodes_raw": int(G.graph.get("crossing_nodes_raw", 0)),
+        "signal_clusters": int(G.graph.get("signal_clusters", 0)),
+        "road_edges": E,
+        "turn_restrictions": restriction_meta,
         **elev_meta,
     }
     return {"arrays": arrays, "meta": meta}
@@ -310,8 +336,11 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
 
     Heights are DEM samples (bilinear) at piece boundaries placed along each edge's
     geometry by metric distance; bridges and tunnels take a straight line between
-    their end heights instead of the terrain. Piece grades are clipped to
-    ±MAX_ABS_GRADE; rise, fall and net grade are sums over the clipped pieces.
+    their end heights instead of the terrain. Node heights are first brought within
+    ±MAX_ABS_GRADE of each other along every edge (:func:`_consistent_node_heights`);
+    piece grades are clipped to ±MAX_ABS_GRADE keeping each edge's net height change
+    (:func:`_clip_keeping_net`), so heights stay a potential: every loop climbs as much
+    as it descends. Rise, fall and net grade are sums over the clipped pieces.
     """
     import shapely
     from pyproj import Transformer
@@ -340,7 +369,10 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     lon, lat = arrays["node_lon"], arrays["node_lat"]
     bounds = (float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max()))
     dem = load_dem(spec.dem_files, bounds)
-    arrays["node_elev_m"] = dem.sample(lon, lat).astype(np.float64)
+    node_dem_m = dem.sample(lon, lat).astype(np.float64)
+    node_h, moved = _consistent_node_heights(node_dem_m, arrays["edge_u"], arrays["edge_v"],
+                                             length)  # fmt: skip
+    arrays["node_elev_m"] = node_h
 
     # Boundaries: n_pieces + 1 per edge, at equal metric spacing along the geometry
     # (local azimuthal equidistant projection, so fractions of length are metres).
@@ -359,6 +391,9 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     bx, by = shapely.get_coordinates(pts).T
     blon, blat = fwd.transform(bx, by, direction="INVERSE")
     h = dem.sample(blon, blat).astype(np.float64)
+    # Every edge starts and ends at its nodes' (consistent) heights.
+    h[b_ptr[:-1]] = node_h[arrays["edge_u"]]
+    h[b_ptr[1:] - 1] = node_h[arrays["edge_v"]]
 
     # Bridges and tunnels: straight between the end heights (the DEM shows the valley
     # under a bridge and the mountain over a tunnel).
@@ -370,7 +405,8 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     lo = np.arange(P) + piece_edge  # boundary index of each piece's start
     grade = (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9)
     over = np.abs(grade) > MAX_ABS_GRADE
-    grade = np.clip(grade, -MAX_ABS_GRADE, MAX_ABS_GRADE)
+    grade = _clip_keeping_net(grade, piece_len, piece_edge, node_h[arrays["edge_v"]]
+                              - node_h[arrays["edge_u"]], E)  # fmt: skip
     arrays["gp_grade"] = grade
     dz = grade * piece_len
     rise = np.bincount(piece_edge, weights=np.maximum(dz, 0.0), minlength=E)
@@ -384,7 +420,56 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
         "clipped_edges": int(np.unique(piece_edge[over]).size),
         "voids_filled": dem.voids_filled,
         "max_abs_grade_clip": MAX_ABS_GRADE,
+        "nodes_lowered_or_raised": int(np.count_nonzero(moved > 1e-6)),
+        "max_node_height_change_m": float(moved.max(initial=0.0)),
     }
+
+
+def _consistent_node_heights(
+    h_m: np.ndarray, u: np.ndarray, v: np.ndarray, length_m: np.ndarray, rounds: int = 2000
+) -> tuple[np.ndarray, np.ndarray]:
+    """Node heights, moved as little as this simple scheme allows, so that no edge climbs
+    more than ``MAX_ABS_GRADE`` of its length between its nodes; and each node's change (m).
+
+    Clipping piece grades alone breaks the heights' potential: around a loop through a
+    clipped edge the clipped climbs and descents no longer cancel, and a loop can gain
+    energy (an Andorra loop of 107 m lost 5.6 m of climb to the clip and, with
+    regeneration credited near 1x, had negative energy, docs/energy.md). With the nodes
+    within the limit of each other, every edge's clipped profile can keep its net height
+    change (:func:`_clip_keeping_net`). Each round moves the two ends of every edge beyond
+    the limit toward each other by half the excess, averaged over a node's such edges.
+    """
+    h = h_m.copy()
+    limit = MAX_ABS_GRADE * length_m
+    for _ in range(rounds):
+        d = h[v] - h[u]
+        excess = np.abs(d) - limit
+        bad = excess > 1e-9
+        if not bad.any():
+            break
+        step = 0.5 * np.sign(d[bad]) * excess[bad]
+        n = h.size
+        delta = np.bincount(u[bad], step, n) - np.bincount(v[bad], step, n)
+        count = np.bincount(u[bad], minlength=n) + np.bincount(v[bad], minlength=n)
+        h += np.divide(delta, count, out=np.zeros(n), where=count > 0)
+    return h, np.abs(h - h_m)
+
+
+def _clip_keeping_net(
+    grade: np.ndarray, piece_len: np.ndarray, piece_edge: np.ndarray, net_m: np.ndarray, n: int
+) -> np.ndarray:
+    """Piece grades clipped to ±MAX_ABS_GRADE, the height a clip removes put back on the
+    edge's other pieces (in proportion to their room below the limit), so that each edge
+    still climbs ``net_m`` (its nodes' height difference): heights stay a potential."""
+    cap = MAX_ABS_GRADE * piece_len
+    dz = np.clip(grade * piece_len, -cap, cap)
+    residual = net_m - np.bincount(piece_edge, dz, n)
+    sign = np.sign(residual)[piece_edge]
+    room = np.maximum(cap - sign * dz, 0.0)
+    total = np.bincount(piece_edge, room, n)
+    share = np.divide(room, total[piece_edge], out=np.zeros_like(room), where=total[piece_edge] > 0)
+    dz = dz + residual[piece_edge] * share
+    return np.clip(dz / np.maximum(piece_len, 1e-9), -MAX_ABS_GRADE, MAX_ABS_GRADE)
 
 
 def _add_turns(arrays: dict[str, np.ndarray]) -> None:
@@ -412,6 +497,33 @@ def _add_turns(arrays: dict[str, np.ndarray]) -> None:
     arrays["turn_to_edge"] = t_to.astype(np.int32)
     arrays["turn_angle_deg"] = angle.astype(np.float32)
     arrays["turn_uturn"] = v[t_to] == u[t_from]
+
+
+def _add_restrictions(arrays: dict[str, np.ndarray], G: Any, rows: list, osmids) -> dict:
+    """Apply the OSM turn restrictions to the turns (app/graph/restrictions.py): counts."""
+    edge_nodes = []
+    seg_edges: dict[tuple[int, int], list[int]] = {}
+    for i, (u, v, _k, d) in enumerate(rows):
+        merged = d.get("merged_edges")
+        nodes = [int(merged[0][0]), *(int(b) for _a, b in merged)] if merged else [
+            int(osmids[u]), int(osmids[v])]  # fmt: skip
+        edge_nodes.append(nodes)
+        for seg in itertools.pairwise(nodes):
+            seg_edges.setdefault(seg, []).append(i)
+    forbidden, only, counts, applied = restricted_sequences(
+        G.graph.get("restrictions", []), seg_edges, edge_nodes
+    )
+    changes = apply_restrictions(arrays, forbidden, only)
+    skipped = dict(G.graph.get("restrictions_skipped", {}))
+    for reason, n in counts["skipped"].items():
+        skipped[reason] = skipped.get(reason, 0) + n
+    return {
+        "parsed": int(G.graph.get("restrictions_parsed", 0)),
+        "applied": counts["applied"],
+        "skipped": dict(sorted(skipped.items())),
+        "applied_ids": sorted(applied),
+        **changes,
+    }
 
 
 def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:

@@ -15,17 +15,18 @@ sections, and each distinct one is synthesized once.
 
 from __future__ import annotations
 
-import threading
-from collections import OrderedDict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from app import deadline
 from app.energy import Vehicle, predictive_power_w
+from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
 from app.routing.alternatives import deviations, pareto_mask, via_alternatives
+from app.routing.flight import SingleFlight
 from app.routing.search import (
     NoRouteError,
     Path,
@@ -60,6 +61,10 @@ J_PER_KWH = 3.6e6
 G_MPS2 = 9.80665
 WEIGHT_CACHE_SIZE = 32
 """Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
+MAX_ACCEL_STEP_MPS2 = 0.1
+"""Resolution of ``max_accel`` in the weight sets' key, m/s² (docs/deploy.md: its effect)."""
+P_RED_STEP = 0.05
+"""Resolution of ``p_red`` in the weight sets' key."""
 POOL_EXTRA = 2
 """Diverse candidates searched beyond the k requested, so that end-to-end re-synthesis
 can promote a route the additive weights ranked a little lower."""
@@ -94,6 +99,8 @@ class RouteOptions:
     p_red: float = 0.5
     k: int = 3
     dt_s: float = 0.1
+    vehicle_limits: bool = True
+    """Cap the driver's wish by what the vehicle can deliver (False: the thesis's wish alone)."""
 
     def __post_init__(self) -> None:
         if self.signals not in SIGNAL_MODES:
@@ -124,6 +131,7 @@ class EvaluatedRoute:
     additive_time_s: float | None = None
     feasible: bool = True
     message: str = ""
+    limited_s: float = 0.0  # time driven at the vehicle's limit (expected over signal cases)
     flags: dict[str, bool] = field(default_factory=dict)
     case_sections: list[tuple[float, list[Section], dict]] = field(default_factory=list, repr=False)
     _cases: list[tuple[float, SpeedProfile]] | None = field(default=None, repr=False)
@@ -175,6 +183,9 @@ class RegionRouter:
     U-turns are allowed only at dead ends (where they are the only way on), as a stop.
     """
 
+    max_accel_step_mps2: float = MAX_ACCEL_STEP_MPS2
+    p_red_step: float = P_RED_STEP
+
     def __init__(self, region: RegionGraph) -> None:
         # Plain ndarray views of the memory-mapped arrays: np.memmap's __getitem__ costs
         # ~1 µs per scalar access, which the per-edge work of plans and snaps adds up.
@@ -195,24 +206,30 @@ class RegionRouter:
         # Edges ending at a conditional stop (signal, give-way): red and green differ there.
         self._conditional_end = np.isin(r.edge_end_stop, (STOP_SIGNAL, STOP_GIVE_WAY))
         self.bbox = region.bbox  # a reduction over all geometry: once, not per request
-        self._cache: OrderedDict[tuple, WeightBundle] = OrderedDict()
-        self._lock = threading.Lock()
+        self.weight_sets: SingleFlight[WeightBundle] = SingleFlight(
+            WEIGHT_CACHE_SIZE, name=f"weights-{region.name}"
+        )
 
     # ---------------------------------------------------------------- weights
     def weights(self, vehicle: Vehicle, options: RouteOptions) -> WeightBundle:
-        """The weight sets for a vehicle, driver and signal case (computed once, then cached)."""
-        p_red = options.p_red if options.signals == "expected" else None
-        key = (vehicle.name, options.max_accel_mps2, options.signals, p_red)
-        with self._lock:
-            if key in self._cache:
-                self._cache.move_to_end(key)
-                return self._cache[key]
-        bundle = self._compute(vehicle, options)
-        with self._lock:
-            self._cache[key] = bundle
-            while len(self._cache) > WEIGHT_CACHE_SIZE:
-                self._cache.popitem(last=False)
-        return bundle
+        """The weight sets for a vehicle, driver and signal case (computed once, then cached).
+
+        ``max_accel`` and ``p_red`` are continuous; the set is computed at the nearest
+        multiple of :data:`MAX_ACCEL_STEP_MPS2` and :data:`P_RED_STEP` (a request keeps
+        its own values for the re-synthesis that ranks the routes), so a client sweeping
+        a slider costs at most one set per step. Concurrent requests for a set not yet
+        computed wait for one computation (:class:`~app.routing.flight.SingleFlight`).
+        """
+        accel = _quantize(options.max_accel_mps2, self.max_accel_step_mps2)
+        p_red = _quantize(options.p_red, self.p_red_step)
+        key = (vehicle.name, accel, options.signals,
+               p_red if options.signals == "expected" else None,
+               options.vehicle_limits)  # fmt: skip
+
+        def compute() -> WeightBundle:  # the options made only on a miss (replace: ~10 µs)
+            return self._compute(vehicle, replace(options, max_accel_mps2=accel, p_red=p_red))
+
+        return self.weight_sets.get(key, compute)
 
     def _compute(self, vehicle: Vehicle, options: RouteOptions) -> WeightBundle:
         r = self.region
@@ -228,6 +245,7 @@ class RegionRouter:
             turn_ids=self.turn_ids,
             signals=options.signals,
             p_red=options.p_red,
+            traction=_traction(vehicle, options),
         )
         to_edge = r.turn_to_edge[self.turn_ids]
         arc_e = (w.turn_energy_j[self.turn_ids] + w.edge_energy_j[to_edge]) / J_PER_KWH
@@ -265,13 +283,14 @@ class RegionRouter:
     ) -> list[list[float]]:
         """[lon, lat] vertices of a path, its first and last edges cut at the offsets."""
         r = self.region
+        road = r.edge_original  # the snapping index holds road edges, not restricted copies
         first = edge_coords_between(
-            self.index, self.piece_ptr, edges[0], start_offset_m,
+            self.index, self.piece_ptr, road[edges[0]], start_offset_m,
             end_offset_m if len(edges) == 1 else float(r.edge_length_m[edges[0]]),
         )  # fmt: skip
         if len(edges) == 1:
             return [list(p) for p in first]
-        last = edge_coords_between(self.index, self.piece_ptr, edges[-1], 0.0, end_offset_m)
+        last = edge_coords_between(self.index, self.piece_ptr, road[edges[-1]], 0.0, end_offset_m)
         # Inner edges: their whole geometry, each without its first point (the shared node).
         inner = np.asarray(edges[1:-1], dtype=np.int64)
         lo, hi = r.geom_ptr[inner] + 1, r.geom_ptr[inner + 1]
@@ -323,13 +342,13 @@ class RegionRouter:
                 )
                 raise LookupError(msg)
             edges.append(int(cand[np.argmin(r.edge_length_m[cand])]))
-        return edges
+        return r.lift_path(edges)
 
     def edge_keys(self, edges: list[int]) -> list[list[int]]:
         """``[u, v, key]`` of each edge (OSM node ids and the parallel-edge key): a path
         exactly, where parallel edges make ``nodes`` ambiguous."""
         r = self.region
-        e = np.asarray(edges, dtype=np.int64)
+        e = r.edge_original[np.asarray(edges, dtype=np.int64)]  # a restricted copy: its road
         return np.column_stack(
             (r.node_osmid[r.edge_u[e]], r.node_osmid[r.edge_v[e]], r.edge_key[e])
         ).tolist()
@@ -355,7 +374,7 @@ class RegionRouter:
                 msg = f"edge {i} ({u} -> {v}) does not start where edge {i - 1} ends"
                 raise LookupError(msg)
             edges.append(e)
-        return edges
+        return r.lift_path(edges)
 
     def check_offsets(self, edges: list[int], start_offset_m: float, end_offset_m: float) -> None:
         """Refuse end offsets that leave the path's end edges, or drive one for nothing.
@@ -430,6 +449,7 @@ class RegionRouter:
         r = self.region
         driver = DriverModel(options.max_accel_mps2)
         cache = SectionCache() if sections is None else sections
+        traction = _traction(vehicle, options)
         cases_of = [self._signal_cases(p.edges, options) for p in paths]
         # All paths' sections of one signal case in one batch.
         results: dict[tuple[int, bool], tuple[list[Section], float]] = {}
@@ -437,15 +457,17 @@ class RegionRouter:
             idx = [i for i, cases in enumerate(cases_of) if any(c == red for _, c in cases)]
             if idx:
                 out = evaluate_sections(r, [paths[i] for i in idx], driver, vehicle, red=red,
-                                        dt_s=options.dt_s, cache=cache)  # fmt: skip
+                                        dt_s=options.dt_s, cache=cache,
+                                        traction=traction)  # fmt: skip
                 results.update({(i, red): o for i, o in zip(idx, out, strict=True)})
         evaluated = []
         summaries = path_summaries(r, paths) if paths else []
         for i, p in enumerate(paths):
             cases = cases_of[i]
             case_sections = []
-            energy_j = ttt_s = 0.0
+            energy_j = ttt_s = limited_s = 0.0
             summary = summaries[i]
+            stall = None
             for weight, red in cases:
                 secs, dwell_s = results[(i, red)]
                 meta = {"stops": len(secs), "dwell_s": dwell_s,
@@ -454,6 +476,9 @@ class RegionRouter:
                 case_sections.append((weight, secs, meta))
                 energy_j += weight * sum(s.energy_j for s in secs)
                 ttt_s += weight * sum(s.duration_s for s in secs)
+                limited_s += weight * sum(s.limited_s for s in secs)
+                if stall is None:
+                    stall = _first_stall(secs)
             evaluated.append(EvaluatedRoute(
                 edges=list(p.edges),
                 start_offset_m=p.start_offset_m,
@@ -465,6 +490,9 @@ class RegionRouter:
                 distance_m=summary["length_m"],
                 stops=summary["stops"],
                 case_sections=case_sections,
+                feasible=stall is None,
+                message="" if stall is None else _stall_message(*stall, vehicle),
+                limited_s=limited_s,
             ))  # fmt: skip
         return evaluated
 
@@ -490,7 +518,7 @@ class RegionRouter:
             terminal_j, net_j, feasible, message = section_totals(secs)
             full += weight * terminal_j
             tractive += weight * net_j
-            if not feasible:
+            if not feasible and ev.feasible:  # a stall's message says more
                 ev.feasible, ev.message = False, message
         ev.energy_full_j, ev.tractive_j = full, tractive
         return ev
@@ -536,6 +564,16 @@ class RegionRouter:
         return float(energy), float(time)
 
     # ---------------------------------------------------------------- routing
+    def _with_copies(self, s: Snap) -> Snap:
+        """``s`` with the restricted copies of its end edges (app/graph/restrictions.py): a
+        route arriving along a restricted manoeuvre's via edge arrives on its copy."""
+        copies, pos = self.region.copies_of(s.end_edges)
+        if not copies.size:
+            return s
+        offsets = tuple(np.asarray(s.end_offsets_m)[pos].tolist())
+        return replace(s, end_edges=s.end_edges + tuple(copies.tolist()),
+                       end_offsets_m=s.end_offsets_m + offsets)  # fmt: skip
+
     def route(
         self,
         origin: Snap,
@@ -563,6 +601,8 @@ class RegionRouter:
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
         bundle = self.weights(vehicle, options)
+        deadline.check("searching routes")
+        destination = self._with_copies(destination)
         L = self.region.edge_length_m
         # Where routes start and end (the end-offset rule, app/routing/snap.py): never on
         # an edge driven for zero length, so two candidates are two different paths.
@@ -613,6 +653,7 @@ class RegionRouter:
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
 
+        deadline.check("re-synthesizing candidates")
         sections = SectionCache()  # stop-to-stop sections the candidates share
         seen: set[tuple[int, ...]] = set()
 
@@ -628,10 +669,11 @@ class RegionRouter:
         # Search once more around the route the end-to-end ranking prefers: its one-arc
         # deviations (Yen's next candidates after it) that the additive trees rank close;
         # again around a deviation that won, up to DEVIATION_ROUNDS times.
-        best = min(evaluated, key=lambda ev: ev.energy_j)
+        best = min(evaluated, key=rank_key)
         deviated: set[tuple[int, ...]] = set()
         for _ in range(DEVIATION_ROUNDS if trees and DEVIATION_POOL > 0 else 0):
-            ranked = sorted(evaluated, key=lambda ev: ev.energy_j)
+            deadline.check("re-synthesizing deviations")
+            ranked = sorted(evaluated, key=rank_key)
             bases = [ev for ev in ranked if tuple(ev.edges) not in deviated][:DEVIATION_BASES]
             batch = []
             for base in bases:
@@ -642,12 +684,13 @@ class RegionRouter:
                                   slack=slack, n_entries=ENTRY_POOL)  # fmt: skip
                 batch += [[int(v) for v in dev.vertices] for dev in devs]
             evaluated += resynthesize(batch)
-            new_best = min(evaluated, key=lambda ev: ev.energy_j)
+            new_best = min(evaluated, key=rank_key)
             if new_best is best:
                 break
             best = new_best
-        summary = route_summary(evaluated, L)
-        chosen = select_routes(evaluated, options.k, L)
+        deadline.check("evaluating the chosen routes")
+        summary = route_summary(evaluated, self.region)
+        chosen = select_routes(evaluated, options.k, self.region)
         for ev in chosen:  # only the routes returned need the full powertrain (and these)
             self.complete(ev)
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
@@ -655,6 +698,35 @@ class RegionRouter:
                 ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
             )  # fmt: skip
         return chosen, summary
+
+
+def _traction(vehicle: Vehicle, options: RouteOptions):
+    """The vehicle's traction limits, or None when the options ask for the wish alone."""
+    return traction_limits(vehicle) if options.vehicle_limits else None
+
+
+def _first_stall(sections: list[Section]) -> tuple[float, float] | None:
+    """(offset along the path in m, grade) of the first stall among a path's sections."""
+    offset = 0.0
+    for s in sections:
+        if s.stall is not None:
+            return offset + s.stall[0], s.stall[1]
+        b = s.batch.profile
+        offset += float(b.x_m[s.i1] - b.x_m[s.i0])
+    return None
+
+
+def _stall_message(offset_m: float, grade: float, vehicle: Vehicle) -> str:
+    return (
+        f"the vehicle cannot drive this route: {vehicle.name} cannot climb the "
+        f"{100 * grade:.0f} % grade {offset_m / 1000:.2f} km along it (beyond the force its "
+        "motor can hold); the figures are those of the driver's wish there"
+    )
+
+
+def _quantize(value: float, step: float) -> float:
+    """``value`` at the nearest multiple of ``step`` (``step`` 0: unchanged)."""
+    return value if step <= 0 else round(round(value / step) * step, 10)
 
 
 def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
@@ -667,37 +739,48 @@ def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
     return traction_j + vehicle.accessory_w * profile.duration_s
 
 
+def rank_key(ev: EvaluatedRoute) -> tuple[bool, float]:
+    """Routes the vehicle can drive first, then by energy."""
+    return (not ev.feasible, ev.energy_j)
+
+
+def _fastest_key(ev: EvaluatedRoute) -> tuple[bool, float, float]:
+    return (not ev.feasible, ev.ttt_s, ev.energy_j)
+
+
 def select_routes(
-    evaluated: list[EvaluatedRoute], k: int, edge_length_m: np.ndarray
+    evaluated: list[EvaluatedRoute], k: int, region: RegionGraph | None = None
 ) -> list[EvaluatedRoute]:
     """Keep the eco and the fastest route and fill up to ``k`` by energy; flag each.
 
-    The routes added beside the eco and the fastest share at most :data:`ROUTE_OVERLAP` of
-    the shorter one's length with every route kept (:func:`shared_length_m`; the eco and
-    the fastest may be close, :func:`route_summary` says how close). ``edge_length_m``: the
-    region's edge lengths, m.
+    A route the vehicle cannot drive (a stall) ranks after every one it can. The routes
+    added beside the eco and the fastest share at most :data:`ROUTE_OVERLAP` of the
+    shorter one's length with every route kept (:func:`shared_length_m`; the eco and the
+    fastest may be close, :func:`route_summary` says how close); that needs the routes'
+    ``region`` (the router passes it; without it, as for hand-made routes, no route is
+    held back).
     """
-    by_energy = sorted(evaluated, key=lambda ev: ev.energy_j)
+    by_energy = sorted(evaluated, key=rank_key)
     eco = by_energy[0]
-    fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
+    fastest = min(evaluated, key=_fastest_key)
     chosen = [eco] if k == 1 else [eco] + ([fastest] if fastest is not eco else [])
-    # What each kept route drives of every edge, [lo, hi] m (empty: lo > hi), so a
+    # What each kept route drives of every road edge, [lo, hi] m (none: lo > hi), so a
     # candidate's shared length is a few array operations (~30 candidates per query).
-    n = edge_length_m.size
-    kept = []
-    for c in chosen:
-        kept.append(_driven_arrays(c, edge_length_m, n))
+    kept = [_driven_arrays(c, region) for c in chosen] if k > 1 and region is not None else []
     for ev in by_energy:
         if len(chosen) >= k:
             break
         if any(ev is c for c in chosen):
             continue
-        e, lo, hi = _driven(ev, edge_length_m)
+        if region is None:
+            chosen.append(ev)
+            continue
+        e, lo, hi = _driven(ev, region)
         if all(_shared_m(e, lo, hi, klo, khi) <= ROUTE_OVERLAP * min(ev.distance_m, c.distance_m)
                for c, (klo, khi) in zip(chosen, kept, strict=True)):  # fmt: skip
             chosen.append(ev)
-            kept.append(_driven_arrays(ev, edge_length_m, n))
-    chosen.sort(key=lambda ev: ev.energy_j)
+            kept.append(_driven_arrays(ev, region))
+    chosen.sort(key=rank_key)
     mask = pareto_mask(np.array([c.energy_j for c in chosen]), np.array([c.ttt_s for c in chosen]))
     for c, m in zip(chosen, mask, strict=True):
         c.flags = {"eco": c is eco, "fastest": c is fastest, "pareto": bool(m)}
@@ -709,20 +792,21 @@ ROUTE_OVERLAP = 0.8
 the fastest route drives in common with any other route returned."""
 
 
-def _driven(ev: EvaluatedRoute, edge_length_m: np.ndarray):
-    """A route's edges and the part of each it drives, [lo, hi] m from the edge's start."""
-    e = np.asarray(ev.edges, dtype=np.int64)
+def _driven(ev: EvaluatedRoute, region: RegionGraph):
+    """A route's road edges (a restricted copy is its road edge) and the part of each it
+    drives, [lo, hi] m from the edge's start."""
+    e = region.edge_original[np.asarray(ev.edges, dtype=np.int64)]
     lo = np.zeros(e.size)
-    hi = edge_length_m[e].astype(np.float64)
+    hi = region.edge_length_m[e].astype(np.float64)
     lo[0] = ev.start_offset_m
     hi[-1] = ev.end_offset_m
     return e, lo, hi
 
 
-def _driven_arrays(ev: EvaluatedRoute, edge_length_m: np.ndarray, n: int):
-    """:func:`_driven` over all ``n`` edges of the region (lo > hi where it drives none)."""
-    e, lo, hi = _driven(ev, edge_length_m)
-    all_lo, all_hi = np.ones(n), np.zeros(n)
+def _driven_arrays(ev: EvaluatedRoute, region: RegionGraph):
+    """:func:`_driven` over all the region's edges (lo > hi where it drives none)."""
+    e, lo, hi = _driven(ev, region)
+    all_lo, all_hi = np.ones(region.n_edges), np.zeros(region.n_edges)
     all_lo[e], all_hi[e] = lo, hi
     return all_lo, all_hi
 
@@ -732,19 +816,19 @@ def _shared_m(e, lo, hi, other_lo, other_hi) -> float:
     return float(both[both > 0.0].sum())
 
 
-def shared_length_m(a: EvaluatedRoute, b: EvaluatedRoute, edge_length_m: np.ndarray) -> float:
-    """Length two routes drive in common, m: on each edge both use, the overlap of the
-    parts they drive (a route drives its first edge from its start offset, its last one up
-    to its end offset, the others whole)."""
-    e, lo, hi = _driven(a, edge_length_m)
-    return _shared_m(e, lo, hi, *_driven_arrays(b, edge_length_m, edge_length_m.size))
+def shared_length_m(a: EvaluatedRoute, b: EvaluatedRoute, region: RegionGraph) -> float:
+    """Length two routes drive in common, m: on each road edge both use, the overlap of
+    the parts they drive (a route drives its first edge from its start offset, its last
+    one up to its end offset, the others whole)."""
+    e, lo, hi = _driven(a, region)
+    return _shared_m(e, lo, hi, *_driven_arrays(b, region))
 
 
-def shared_fraction(a: EvaluatedRoute, b: EvaluatedRoute, edge_length_m: np.ndarray) -> float:
+def shared_fraction(a: EvaluatedRoute, b: EvaluatedRoute, region: RegionGraph) -> float:
     """:func:`shared_length_m` as a share of the shorter route's length (1 for two routes
     of zero length)."""
     shorter = min(a.distance_m, b.distance_m)
-    return shared_length_m(a, b, edge_length_m) / shorter if shorter > 0 else 1.0
+    return shared_length_m(a, b, region) / shorter if shorter > 0 else 1.0
 
 
 SAVING_FLOOR_J = 0.1 * J_PER_KWH
@@ -752,16 +836,20 @@ SAVING_FLOOR_J = 0.1 * J_PER_KWH
 can be near zero, and a percentage of nearly nothing says nothing."""
 
 
-def route_summary(evaluated: list[EvaluatedRoute], edge_length_m: np.ndarray) -> dict[str, float]:
+def route_summary(
+    evaluated: list[EvaluatedRoute], region: RegionGraph | None = None
+) -> dict[str, float]:
     """Energy saving and time penalty (%) of the least-energy route against the fastest, and
-    the share of the shorter one's length (%) they drive in common (100: the eco route is
-    the fastest).
+    (given the routes' ``region``) the share of the shorter one's length (%) they drive in
+    common (100: the eco route is the fastest).
 
     The saving is relative to ``max(|E_fastest|, 0.1 kWh)`` (:data:`SAVING_FLOOR_J`).
     """
-    eco = min(evaluated, key=lambda ev: ev.energy_j)
-    fastest = min(evaluated, key=lambda ev: (ev.ttt_s, ev.energy_j))
+    eco = min(evaluated, key=rank_key)
+    fastest = min(evaluated, key=_fastest_key)
     saving = 100.0 * (fastest.energy_j - eco.energy_j) / max(abs(fastest.energy_j), SAVING_FLOOR_J)
     penalty = 100.0 * (eco.ttt_s - fastest.ttt_s) / fastest.ttt_s if fastest.ttt_s else 0.0
-    shared = 100.0 * shared_fraction(eco, fastest, edge_length_m)
-    return {"eco_saving_pct": saving, "time_penalty_pct": penalty, "eco_fastest_shared_pct": shared}
+    out = {"eco_saving_pct": saving, "time_penalty_pct": penalty}
+    if region is not None:
+        out["eco_fastest_shared_pct"] = 100.0 * shared_fraction(eco, fastest, region)
+    return out

@@ -56,8 +56,8 @@ class SegmentIndex:
     edge_u: np.ndarray
     edge_v: np.ndarray
     edge_length_m: np.ndarray
-    out_ptr: np.ndarray  # edges out of node n: out_ptr[n] : out_ptr[n + 1] (edges sorted by u)
-    in_ptr: np.ndarray  # edges into node n: in_edge[in_ptr[n] : in_ptr[n + 1]]
+    out_ptr: np.ndarray  # road edges out of node n: out_ptr[n] : out_ptr[n + 1] (sorted by u)
+    in_ptr: np.ndarray  # road edges into node n: in_edge[in_ptr[n] : in_ptr[n + 1]]
     in_edge: np.ndarray
     node_lon: np.ndarray
     node_lat: np.ndarray
@@ -72,9 +72,10 @@ def _haversine_m(lon0, lat0, lon1, lat1):
 
 
 def build_segment_index(region: RegionGraph) -> SegmentIndex:
-    """Index the geometry pieces of ``region`` (once per region)."""
-    ptr = region.geom_ptr
-    n_pts = len(region.geom_lon)
+    """Index the geometry pieces of ``region``'s road edges (once per region; a point
+    snaps onto a road edge, never onto a restricted copy of one)."""
+    ptr = region.geom_ptr[: region.n_road_edges + 1]
+    n_pts = int(ptr[-1])
     starts = np.ones(n_pts, dtype=bool)
     starts[ptr[1:] - 1] = False  # an edge's last point starts no piece
     i0 = np.flatnonzero(starts[: n_pts - 1]) if n_pts > 1 else np.empty(0, dtype=np.int64)
@@ -90,8 +91,10 @@ def build_segment_index(region: RegionGraph) -> SegmentIndex:
     base = np.maximum.accumulate(np.where(first_of_edge, cum - length, 0.0))
     offset = cum - length - base
     lo0, la0, lo1, la1 = lon[i0], lat[i0], lon[i0 + 1], lat[i0 + 1]
-    in_edge = np.argsort(region.edge_v, kind="stable")
-    in_ptr = np.searchsorted(region.edge_v[in_edge], np.arange(region.n_nodes + 1))
+    # Road edges into each node (node_out_ptr already holds road edges only, by tail).
+    road_v = np.asarray(region.edge_v[: region.n_road_edges])
+    in_edge = np.argsort(road_v, kind="stable")
+    in_ptr = np.searchsorted(road_v[in_edge], np.arange(region.n_nodes + 1))
     return SegmentIndex(
         edge, lo0, la0, lo1, la1, offset, length,
         np.minimum(lo0, lo1), np.maximum(lo0, lo1), np.minimum(la0, la1), np.maximum(la0, la1),

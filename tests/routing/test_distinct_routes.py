@@ -183,8 +183,8 @@ def test_no_stop_is_charged_at_an_end_node(client, graphs, routers, name):
             arrive_at_signal += int(region.edge_end_stop[edges[-1]] == STOP_SIGNAL)
             alone = client.post("/route/evaluate", json={"nodes": r["nodes"], "signals": "red",
                                                          "region": name}).json()  # fmt: skip
-            assert alone["ttt_s"] == pytest.approx(r["ttt_s"], rel=1e-9)
-            assert alone["energy_kwh"] == pytest.approx(r["energy_kwh"], rel=1e-9)
+            assert alone["ttt_s"] == pytest.approx(r["ttt_s"], rel=1e-6)
+            assert alone["energy_kwh"] == pytest.approx(r["energy_kwh"], rel=1e-6)
             assert alone["stops"] == r["stops"]
     assert arrive_at_signal >= 3  # the routes do come in on a signal approach
 
@@ -200,8 +200,11 @@ def test_route_and_evaluate_agree_on_a_path(client, graphs, routers, name):
             back = client.post("/route/evaluate", json={
                 **base, "edges": r["edges"], "start_offset_m": r["start_offset_m"],
                 "end_offset_m": r["end_offset_m"]}).json()  # fmt: skip
+            # (To 1e-6: a path synthesized alone or in a batch with other candidates, at
+            # other times and positions, differs by rounding: 1e-10 before issue 11's
+            # synthesis and predictive model, 2.5e-7 since, with or without vehicle limits.)
             for key in ("distance_m", "ttt_s", "energy_kwh", "energy_full_kwh", "tractive_kwh"):
-                assert back[key] == pytest.approx(r[key], rel=1e-9, abs=1e-9), key
+                assert back[key] == pytest.approx(r[key], rel=1e-6, abs=1e-9), key
             for key in ("stops", "nodes", "edges", "start_offset_m", "end_offset_m"):
                 assert back[key] == r[key], key
             assert back["geometry"] == r["geometry"]
