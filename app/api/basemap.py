@@ -14,9 +14,9 @@ from fastapi import APIRouter, Query, Request
 from fastapi.responses import Response
 
 from app.api.deps import Regions, region_by_name
-from app.api.errors import InputError
+from app.api.errors import COMMON_ERRORS, InputError, responses
 from app.graph.basemap import load_basemap
-from app.graph.regions import default_cache_dir, get_region
+from app.graph.regions import RegionSpec, default_cache_dir, get_region
 
 router = APIRouter(tags=["map"])
 
@@ -28,13 +28,18 @@ router = APIRouter(tags=["map"])
         "A FeatureCollection; each feature's `layer` is landuse, water, waterway, building, "
         "railway, road, place or label, and `class` its kind (road class, place kind, ...)"
     ),
+    responses={
+        200: {"content": {"application/geo+json": {"schema": {"type": "object"}}}},
+        **responses(404),
+        **COMMON_ERRORS,
+    },
 )
 def get_basemap(
     request: Request,
     regions: Regions,
     region: Annotated[str, Query(description="region name, as listed by GET /regions")],
 ) -> Response:
-    region_by_name(regions, region)
+    graph = region_by_name(regions, region)
     state = request.app.state
     with state.routers_lock:  # the app's lock for lazily built per-region state
         if not hasattr(state, "basemaps"):
@@ -44,11 +49,16 @@ def get_basemap(
     if data is None:
         settings = state.settings
         try:
-            spec = get_region(
-                region,
-                getattr(settings, "data_dir", None),
-                regions_file=getattr(settings, "regions_file", None),
-            )
+            try:
+                spec = get_region(
+                    region,
+                    getattr(settings, "data_dir", None),
+                    regions_file=getattr(settings, "regions_file", None),
+                )
+            except KeyError:  # a region built from files: its spec is kept with its cache
+                if graph.meta.get("spec", {}).get("name") != region:
+                    raise
+                spec = RegionSpec.from_dict(graph.meta["spec"])
             data = load_basemap(spec, getattr(settings, "cache_dir", None) or default_cache_dir())
         except (KeyError, FileNotFoundError) as exc:
             msg = f"no OSM extract to draw region {region!r} from: {exc.args[0]}"

@@ -2,9 +2,10 @@
 
 Pipeline: read drivable ways (osmnx drive filter) -> osmnx graph, unsimplified ->
 per-segment stop, crossing, speed and structure attributes -> osmnx
-simplification keeping stop nodes -> largest strongly connected component ->
-roundabout entries -> osmnx speed imputation -> arrays: geometry, DEM grade
-profile, turns.
+simplification keeping stop nodes -> largest strongly connected component (its
+share of the drivable length kept) -> roundabout entries -> speed limits (tags,
+else the country's legal default in or out of town) -> arrays: geometry, DEM grade
+profile (smoothed along the road, no height made up), turns.
 """
 
 from __future__ import annotations
@@ -17,10 +18,28 @@ from typing import Any
 
 import numpy as np
 
+from app.graph.dem import (
+    HEIGHT_MEASURED,
+    HEIGHT_NONE,
+    HEIGHT_SOURCE_NAMES,
+    HEIGHT_VOID_FILLED,
+    load_dem,
+)
 from app.graph.osm import WAY_TAG_KEYS, OsmData, read_drivable
-from app.graph.regions import RegionSpec
+from app.graph.regions import InputFileError, RegionSpec
 from app.graph.restrictions import apply_restrictions, parse_restrictions, restricted_sequences
-from app.graph.speed import DEFAULT_FALLBACK_KPH, DEFAULT_HWY_KPH, parse_maxspeed_kph
+from app.graph.speed import (
+    DEFAULT_FALLBACK_KPH,
+    DEFAULT_HWY_KPH,
+    LEGAL_DEFAULT_KPH,
+    SPEED_REGION_MEAN,
+    SPEED_SOURCE_NAMES,
+    SPEED_TABLE,
+    SPEED_TAG,
+    legal_default_kph,
+    parse_maxspeed_kph,
+    speed_context,
+)
 from app.graph.stops import (
     STOP_GIVE_WAY,
     STOP_NONE,
@@ -34,8 +53,9 @@ from app.graph.stops import (
     signal_clusters,
     stop_applies,
 )
+from app.graph.urban import BuiltUp, built_up_share, read_built_up
 
-BUILDER_VERSION = "3"
+BUILDER_VERSION = "5"
 
 # Stop codes (node_stop, edge_end_stop): app/graph/stops.py. Order = priority when two
 # apply at one edge end.
@@ -176,13 +196,65 @@ def _tag_segments(G: Any, data: OsmData, country: str) -> dict[int, frozenset[in
     return clusters
 
 
+SCC_WARN_DROP = 0.20
+"""Warn when the largest strongly connected component keeps less than 80 % of the
+drivable length (one-way ends at a clip border, islands, access-restricted pockets)."""
+
+
+def _largest_scc(G: Any, spec: RegionSpec) -> Any:
+    """osmnx's largest strongly connected component, with the share of drivable length it
+    keeps in ``G.graph["scc"]`` and a warning in ``G.graph["warnings"]`` past SCC_WARN_DROP."""
+    import osmnx as ox
+
+    total_m = float(sum(d["length"] for *_, d in G.edges(data=True)))
+    H = ox.truncate.largest_component(G, strongly=True)
+    kept_m = float(sum(d["length"] for *_, d in H.edges(data=True)))
+    share = kept_m / total_m if total_m > 0 else 1.0
+    H.graph["scc"] = {
+        "kept_length_share": share, "kept_length_km": kept_m / 1000,
+        "drivable_length_km": total_m / 1000, "kept_nodes": len(H), "drivable_nodes": len(G),
+    }  # fmt: skip
+    warnings = list(G.graph.get("warnings", []))
+    if 1.0 - share > SCC_WARN_DROP:
+        warnings.append(
+            f"region {spec.name!r}: the largest strongly connected road network keeps only "
+            f"{100 * share:.0f} % of the drivable length ({kept_m / 1000:.1f} of "
+            f"{total_m / 1000:.1f} km); the rest cannot be both reached and left by car "
+            "(one-way roads cut at the extract's border, islands): clip the extract wider"
+        )
+    H.graph["warnings"] = warnings
+    return H
+
+
+def _read_osm(spec: RegionSpec) -> OsmData:
+    """:func:`read_drivable`, its errors (libosmium's RuntimeError on a truncated or
+    non-OSM file) turned into a one-line :class:`InputFileError` naming the file."""
+    try:
+        return read_drivable(spec.osm_files)
+    except (RuntimeError, OSError, ValueError) as exc:
+        bad = spec.osm_files[0]
+        for path in spec.osm_files if len(spec.osm_files) > 1 else ():
+            try:  # which file: read each alone (on the error path only)
+                read_drivable((path,))
+            except (RuntimeError, OSError, ValueError):
+                bad = path
+                break
+        reason = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise InputFileError(
+            bad,
+            f"cannot be read as OSM data ({reason})",
+            "it may be truncated or not an OSM file (PBF, .osm, .osm.gz, .osm.bz2): "
+            "download it again",
+        ) from exc
+
+
 def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
     """The simplified, strongly connected osmnx MultiDiGraph of ``spec`` (no elevation)."""
     import osmnx as ox
 
     say = progress or (lambda _s: None)
     say("reading OSM")
-    data = read_drivable(spec.osm_files)
+    data = _read_osm(spec)
     if not data.ways:
         msg = f"region {spec.name!r}: no drivable ways in {[str(p) for p in spec.osm_files]}"
         raise ValueError(msg)
@@ -205,10 +277,12 @@ def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
         edge_attr_aggs={"length": sum, "end_stop": max, "crossings": sum},
         track_merged=True,  # the OSM nodes of every edge, for the turn restrictions
     )
-    G = ox.truncate.largest_component(G, strongly=True)
+    G = _largest_scc(G, spec)
     _mark_roundabout_entries(G)
     say("speed limits")
-    _add_speeds(G)
+    country = spec.country.upper()
+    built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
+    _add_speeds(G, data, country, built)
     G.graph["crossing_nodes_raw"] = sum(
         1 for t in data.node_tags.values() if t.get("highway") == "crossing"
     )
@@ -230,17 +304,49 @@ def _mark_roundabout_entries(G: Any) -> None:
                 G.nodes[v]["eco_stop"] = STOP_ROUNDABOUT
 
 
-def _add_speeds(G: Any) -> None:
+def _add_speeds(G: Any, data: OsmData, country: str, built: BuiltUp | None) -> None:
+    """``speed_kph``, ``speed_tagged`` and ``speed_source`` of every edge.
+
+    Tagged limits stand. Untagged edges take the country's legal default for their
+    context (:func:`_speed_context`, :mod:`app.graph.urban`); only for a country
+    without a legal table does osmnx impute the region's mean per highway type.
+    """
     import osmnx as ox
 
-    tagged_types = {d["highway"] for _, _, d in G.edges(data=True) if d.get("maxspeed") is not None}
-    all_types = {d["highway"] for _, _, d in G.edges(data=True)}
+    edges = list(G.edges(keys=True, data=True))
+    for *_, d in edges:
+        d["speed_tagged"] = d.get("maxspeed") is not None
+    tagged_types = {d["highway"] for *_, d in edges if d["speed_tagged"]}
+    all_types = {d["highway"] for *_, d in edges}
     # osmnx imputes a type's missing limits by the mean of its tagged edges; types with
     # no tagged edge in the region get the default table instead of the global mean.
     hwy_speeds = {t: DEFAULT_HWY_KPH.get(t, DEFAULT_FALLBACK_KPH) for t in all_types - tagged_types}
-    for _, _, d in G.edges(data=True):
-        d["speed_tagged"] = d.get("maxspeed") is not None
     ox.add_edge_speeds(G, hwy_speeds=hwy_speeds, fallback=DEFAULT_FALLBACK_KPH)
+    untagged = [(u, v, d) for u, v, _k, d in edges if not d["speed_tagged"]]
+    for *_, d in edges:
+        d["speed_source"] = (
+            SPEED_TAG if d["speed_tagged"]
+            else SPEED_REGION_MEAN if d["highway"] in tagged_types else SPEED_TABLE
+        )  # fmt: skip
+    if country.upper() not in LEGAL_DEFAULT_KPH or not untagged:
+        return
+    lines = [_edge_lonlat(G, u, v, d) for u, v, d in untagged]
+    lat0 = float(np.mean([G.nodes[n]["y"] for n in G.nodes]))
+    share = built_up_share(built, lines, lat0) if built is not None else np.zeros(len(lines))
+    for (_u, _v, d), sh in zip(untagged, share, strict=True):
+        wid = _first(d["osmid"])
+        tags = data.ways[int(wid)][1]
+        context, source = speed_context(tags, str(_first(d["highway"])), float(sh), country)
+        d["speed_kph"] = legal_default_kph(country, context)
+        d["speed_source"] = source
+        d["speed_context"] = context
+
+
+def _edge_lonlat(G: Any, u: int, v: int, d: dict) -> np.ndarray:
+    geom = d.get("geometry")
+    if geom is None:
+        return np.array([[G.nodes[u]["x"], G.nodes[u]["y"]], [G.nodes[v]["x"], G.nodes[v]["y"]]])
+    return np.asarray(geom.coords)[:, :2]
 
 
 def _first(value: Any) -> Any:
@@ -280,6 +386,7 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
         "edge_length_m": np.array([d["length"] for d in ds], dtype=np.float64),
         "edge_speed_kph": np.array([d["speed_kph"] for d in ds], dtype=np.float64),
         "edge_speed_tagged": np.array([bool(d["speed_tagged"]) for d in ds], dtype=bool),
+        "edge_speed_source": np.array([int(d.get("speed_source", 0)) for d in ds], np.uint8),
         "edge_structure": np.array([int(_first(d["structure"])) for d in ds], dtype=np.uint8),
         "edge_highway": np.array([hw_index[str(_first(d["highway"]))] for d in ds], np.int16),
         "edge_end_stop": np.array([int(d["end_stop"]) for d in ds], dtype=np.uint8),
@@ -327,17 +434,92 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
         "road_edges": E,
         "turn_restrictions": restriction_meta,
         **elev_meta,
+        "speed_source_names": list(SPEED_SOURCE_NAMES),
+        "country": spec.country.upper(),
+        "scc": G.graph.get("scc", {}),
+        "warnings": [*G.graph.get("warnings", []), *elev_meta.get("warnings", [])],
     }
     return {"arrays": arrays, "meta": meta}
+
+
+SMOOTH_WINDOW_M = 300.0
+"""Moving-average window (m) of DEM heights along each edge before grades are taken, the
+end nodes keeping their own (0 = none). SRTM sampled along mountain roads climbs and
+dips by the terrain beside the road; docs/graph.md measures the window on Andorra."""
+
+_DENSE_M = 10.0  # spacing (m) of the height samples the along-road smoothing averages
+
+
+def _no_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec, P: int) -> dict[str, Any]:
+    N, E = len(arrays["node_lon"]), len(arrays["edge_length_m"])
+    arrays["node_elev_m"] = np.zeros(N)
+    arrays["node_elev_source"] = np.zeros(N, dtype=np.uint8)
+    arrays["gp_grade"] = np.zeros(P)
+    for name in ("edge_grade", "edge_rise_m", "edge_fall_m"):
+        arrays[name] = np.zeros(E)
+    msg = (
+        f"region {spec.name!r} has no elevation (no DEM file): every road is taken as flat; "
+        "build it with --dem FILE (SRTM .hgt/.hgt.zip or GeoTIFF) for grades"
+    )
+    return {
+        "has_elevation": False, "clipped_pieces": 0, "clipped_edges": 0,
+        "max_abs_grade_clip": MAX_ABS_GRADE,
+        "elevation": _coverage_meta(arrays["node_elev_source"], [], 0, 0, SMOOTH_WINDOW_M),
+        "warnings": [msg],
+    }  # fmt: skip
+
+
+def _coverage_meta(
+    node_src: np.ndarray, files: list[str], voids_filled: int, voids_left: int, window_m: float
+) -> dict[str, Any]:
+    counts = np.bincount(node_src, minlength=len(HEIGHT_SOURCE_NAMES))
+    n = max(len(node_src), 1)
+    return {
+        "nodes": {name: int(counts[i]) for i, name in enumerate(HEIGHT_SOURCE_NAMES)},
+        "coverage": float((counts[HEIGHT_MEASURED] + counts[HEIGHT_VOID_FILLED]) / n),
+        "measured_share": float(counts[HEIGHT_MEASURED] / n),
+        "dem_files": files,
+        "void_pixels_filled": voids_filled,
+        "void_pixels_left": voids_left,
+        "smoothing_window_m": window_m,
+    }
+
+
+def _smooth_along_edges(
+    h: np.ndarray, known: np.ndarray, edge: np.ndarray, ptr: np.ndarray, spacing_m: np.ndarray,
+    window_m: float,
+) -> np.ndarray:  # fmt: skip
+    """Moving average of equally spaced samples within each edge over known samples only
+    (a centred window of ``window_m``, cut at the edge's ends), tilted linearly so that it
+    meets the end samples (the nodes, which keep their DEM height): the gap between a
+    node and the smoothed road beside it is spread over the edge, not over its ends."""
+    idx = np.arange(len(h)) - ptr[edge]
+    n = np.diff(ptr)[edge]
+    k = np.floor(0.5 * window_m / spacing_m[edge]).astype(np.int64)
+    lo = ptr[edge] + np.maximum(idx - k, 0)
+    hi = ptr[edge] + np.minimum(idx + k, n - 1)
+    csum = np.concatenate([[0.0], np.cumsum(np.where(known, h, 0.0))])
+    ccnt = np.concatenate([[0], np.cumsum(known)])
+    cnt = ccnt[hi + 1] - ccnt[lo]
+    smooth = np.where(cnt > 0, (csum[hi + 1] - csum[lo]) / np.maximum(cnt, 1), h)
+    first, last = ptr[:-1][edge], ptr[1:][edge] - 1
+    frac = idx / np.maximum(n - 1, 1)
+    tilt = (1 - frac) * (h[first] - smooth[first]) + frac * (h[last] - smooth[last])
+    ends_known = known[first] & known[last]
+    return np.where(known & ends_known, smooth + tilt, h)
 
 
 def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str, Any]:
     """Node heights, per-edge grade profile (CSR), net grade, rise and fall.
 
-    Heights are DEM samples (bilinear) at piece boundaries placed along each edge's
-    geometry by metric distance; bridges and tunnels take a straight line between
-    their end heights instead of the terrain. Node heights are first brought within
-    ±MAX_ABS_GRADE of each other along every edge (:func:`_consistent_node_heights`);
+    Heights are DEM samples (bilinear, on the tiles' own grid) placed along each edge's
+    geometry by metric distance, smoothed along the edge (SMOOTH_WINDOW_M, end nodes
+    fixed) and read at the piece boundaries; bridges and tunnels take a straight line
+    between their end heights instead of the terrain. No height is made up along a road
+    the DEM does not cover: nodes without a height take one height per connected patch
+    of them (:func:`_patch_heights`), and an edge with a sample without height is a
+    straight line between its nodes, flat inside a patch. Node heights are then brought
+    within ±MAX_ABS_GRADE of each other along every edge (:func:`_consistent_node_heights`);
     piece grades are clipped to ±MAX_ABS_GRADE keeping each edge's net height change
     (:func:`_clip_keeping_net`), so heights stay a potential: every loop climbs as much
     as it descends. Rise, fall and net grade are sums over the clipped pieces.
@@ -357,25 +539,40 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     arrays["gp_offset_m"] = piece_k * piece_len
 
     if not spec.has_elevation:
-        arrays["node_elev_m"] = np.zeros(len(arrays["node_lon"]))
-        arrays["gp_grade"] = np.zeros(P)
-        for name in ("edge_grade", "edge_rise_m", "edge_fall_m"):
-            arrays[name] = np.zeros(E)
-        return {"has_elevation": False, "clipped_pieces": 0, "clipped_edges": 0,
-                "voids_filled": 0, "max_abs_grade_clip": MAX_ABS_GRADE}  # fmt: skip
-
-    from app.graph.dem import load_dem
+        return _no_elevation(arrays, spec, P)
 
     lon, lat = arrays["node_lon"], arrays["node_lat"]
     bounds = (float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max()))
     dem = load_dem(spec.dem_files, bounds)
-    node_dem_m = dem.sample(lon, lat).astype(np.float64)
-    node_h, moved = _consistent_node_heights(node_dem_m, arrays["edge_u"], arrays["edge_v"],
-                                             length)  # fmt: skip
-    arrays["node_elev_m"] = node_h
+    node_h, node_src = dem.sample(lon, lat)
+    n_known = int((node_src != HEIGHT_NONE).sum())
+    if n_known == 0:
+        msg = (
+            f"region {spec.name!r}: the DEM file(s) {', '.join(map(str, spec.dem_files))} "
+            f"hold no height at any of its {len(lon)} nodes (region bbox {bounds}); "
+            "pass the tiles that cover it, or none for a flat region"
+        )
+        raise ValueError(msg)
 
-    # Boundaries: n_pieces + 1 per edge, at equal metric spacing along the geometry
-    # (local azimuthal equidistant projection, so fractions of length are metres).
+    # The nodes' heights: the DEM's, one per patch of nodes without, then brought within
+    # ±MAX_ABS_GRADE of each other along every edge (heights stay a potential).
+    node_g, moved = _consistent_node_heights(
+        _patch_heights(arrays, node_h, node_src != HEIGHT_NONE),
+        arrays["edge_u"], arrays["edge_v"], length,
+    )  # fmt: skip
+
+    # Samples: m_e per piece (spacing <= _DENSE_M when smoothing, else the boundaries
+    # only), at equal metric spacing along the geometry (local azimuthal equidistant
+    # projection, so fractions of length are metres).
+    per_piece = (
+        np.maximum(1, np.ceil(piece_len[gp_ptr[:-1]] / _DENSE_M)).astype(np.int64)
+        if SMOOTH_WINDOW_M > 0
+        else np.ones(E, dtype=np.int64)
+    )
+    n_s = n_pieces * per_piece + 1
+    s_ptr = np.concatenate([[0], np.cumsum(n_s)])
+    s_edge = np.repeat(np.arange(E), n_s)
+    s_frac = (np.arange(int(s_ptr[-1])) - s_ptr[s_edge]) / (n_s[s_edge] - 1)
     lon0, lat0 = (bounds[0] + bounds[2]) / 2, (bounds[1] + bounds[3]) / 2
     fwd = Transformer.from_crs(
         "EPSG:4326", f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84", always_xy=True
@@ -383,30 +580,39 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     gx, gy = fwd.transform(arrays["geom_lon"], arrays["geom_lat"])
     vertex_edge = np.repeat(np.arange(E), np.diff(arrays["geom_ptr"]))
     lines = shapely.linestrings(np.column_stack([gx, gy]), indices=vertex_edge)
-    n_b = n_pieces + 1
-    b_ptr = np.concatenate([[0], np.cumsum(n_b)])
-    b_edge = np.repeat(np.arange(E), n_b)
-    b_frac = (np.arange(int(b_ptr[-1])) - b_ptr[b_edge]) / n_pieces[b_edge]
-    pts = shapely.line_interpolate_point(lines[b_edge], b_frac, normalized=True)
-    bx, by = shapely.get_coordinates(pts).T
-    blon, blat = fwd.transform(bx, by, direction="INVERSE")
-    h = dem.sample(blon, blat).astype(np.float64)
-    # Every edge starts and ends at its nodes' (consistent) heights.
-    h[b_ptr[:-1]] = node_h[arrays["edge_u"]]
-    h[b_ptr[1:] - 1] = node_h[arrays["edge_v"]]
+    pts = shapely.line_interpolate_point(lines[s_edge], s_frac, normalized=True)
+    sx, sy = shapely.get_coordinates(pts).T
+    slon, slat = fwd.transform(sx, sy, direction="INVERSE")
+    h, src = dem.sample(slon, slat)
+    # Every edge starts and ends at its nodes' heights; one with a sample the DEM has no
+    # height for is a straight line between them (no height is made up along it).
+    first, last = s_ptr[:-1], s_ptr[1:] - 1
+    h[first], h[last] = node_g[arrays["edge_u"]], node_g[arrays["edge_v"]]
+    known = src != HEIGHT_NONE
+    known[first] = known[last] = True
+    gap = np.bincount(s_edge, weights=~known, minlength=E) > 0
+    if SMOOTH_WINDOW_M > 0:
+        spacing = length / (n_s - 1)
+        h = _smooth_along_edges(h, known, s_edge, s_ptr, spacing, SMOOTH_WINDOW_M)
+    line = h[first][s_edge] + s_frac * (h[last] - h[first])[s_edge]
+    h = np.where(gap[s_edge], line, h)
+    # The piece boundaries among the samples.
+    b_sel = ((np.arange(len(h)) - s_ptr[s_edge]) % per_piece[s_edge]) == 0
+    h, b_edge = h[b_sel], s_edge[b_sel]
+    b_frac = s_frac[b_sel]
+    b_ptr = np.concatenate([[0], np.cumsum(n_pieces + 1)])
 
     # Bridges and tunnels: straight between the end heights (the DEM shows the valley
     # under a bridge and the mountain over a tunnel).
     structure = arrays["edge_structure"][b_edge] != STRUCT_NONE
-    h_start = h[b_ptr[:-1]][b_edge]
-    h_end = h[b_ptr[1:] - 1][b_edge]
+    h_start, h_end = h[b_ptr[:-1]][b_edge], h[b_ptr[1:] - 1][b_edge]
     h = np.where(structure, h_start + b_frac * (h_end - h_start), h)
 
     lo = np.arange(P) + piece_edge  # boundary index of each piece's start
     grade = (h[lo + 1] - h[lo]) / np.maximum(piece_len, 1e-9)
     over = np.abs(grade) > MAX_ABS_GRADE
-    grade = _clip_keeping_net(grade, piece_len, piece_edge, node_h[arrays["edge_v"]]
-                              - node_h[arrays["edge_u"]], E)  # fmt: skip
+    net_m = node_g[arrays["edge_v"]] - node_g[arrays["edge_u"]]
+    grade = _clip_keeping_net(grade, piece_len, piece_edge, net_m, E)
     arrays["gp_grade"] = grade
     dz = grade * piece_len
     rise = np.bincount(piece_edge, weights=np.maximum(dz, 0.0), minlength=E)
@@ -414,6 +620,21 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     arrays["edge_rise_m"] = rise
     arrays["edge_fall_m"] = fall
     arrays["edge_grade"] = (rise - fall) / np.maximum(length, 1e-9)
+    arrays["node_elev_m"] = node_g
+    arrays["node_elev_source"] = node_src
+    elevation = _coverage_meta(
+        node_src, [str(p) for p in spec.dem_files], dem.voids_filled, dem.voids_left,
+        SMOOTH_WINDOW_M,
+    )  # fmt: skip
+    elevation["edges_without_height"] = int(gap.sum())
+    warnings = []
+    if elevation["coverage"] < 1.0:
+        n = len(node_src)
+        warnings.append(
+            f"region {spec.name!r}: the DEM covers {100 * elevation['coverage']:.1f} % of the "
+            f"nodes ({n_known} of {n}); roads where it has no height are flat, joined to "
+            "the measured ones by straight ramps: add the missing DEM tiles for true grades"
+        )
     return {
         "has_elevation": True,
         "clipped_pieces": int(over.sum()),
@@ -422,7 +643,39 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
         "max_abs_grade_clip": MAX_ABS_GRADE,
         "nodes_lowered_or_raised": int(np.count_nonzero(moved > 1e-6)),
         "max_node_height_change_m": float(moved.max(initial=0.0)),
+        "elevation": elevation,
+        "warnings": warnings,
     }
+
+
+def _patch_heights(
+    arrays: dict[str, np.ndarray], node_h: np.ndarray, known: np.ndarray
+) -> np.ndarray:
+    """Node heights with one height for each connected patch of nodes the DEM has none
+    for: the mean of the measured nodes around the patch (so the roads inside it are flat
+    and the heights stay a potential; the mean of all measured nodes if none borders it)."""
+    if known.all():
+        return node_h.astype(np.float64)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    N = len(node_h)
+    u, v = arrays["edge_u"], arrays["edge_v"]
+    inner = ~known[u] & ~known[v]
+    graph = coo_matrix((np.ones(int(inner.sum())), (u[inner], v[inner])), shape=(N, N))
+    _, label = connected_components(graph, directed=False)
+    rim_u = known[u] & ~known[v]  # measured u, v in a patch; and the other way round
+    rim_v = ~known[u] & known[v]
+    patch = np.concatenate([label[v[rim_u]], label[u[rim_v]]])
+    rim_h = np.concatenate([node_h[u[rim_u]], node_h[v[rim_v]]])
+    n = int(label.max()) + 1
+    count = np.bincount(patch, minlength=n)
+    mean = np.divide(np.bincount(patch, rim_h, n), count, out=np.full(n, np.nan), where=count > 0)
+    out = node_h.astype(np.float64).copy()
+    fill = ~known
+    out[fill] = mean[label[fill]]
+    out[fill & ~np.isfinite(out)] = float(np.mean(node_h[known]))
+    return out
 
 
 def _consistent_node_heights(
@@ -528,12 +781,6 @@ def _add_restrictions(arrays: dict[str, np.ndarray], G: Any, rows: list, osmids)
 
 def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
     """Build ``spec`` from its files: ``{"arrays": {...}, "meta": {...}}``."""
-    missing = spec.missing_files()
-    if missing:
-        msg = (
-            f"region {spec.name!r}: missing input file(s) {', '.join(map(str, missing))}; "
-            f"run `ecoroute data fetch {spec.name}` or set ECOROUTE_DATA_DIR"
-        )
-        raise FileNotFoundError(msg)
+    spec.check_files()
     G = build_graph(spec, progress)
     return graph_to_arrays(G, spec, progress)

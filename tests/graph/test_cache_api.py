@@ -141,15 +141,23 @@ def test_get_regions(client, andorra):
     assert [r["name"] for r in body] == ["andorra", "helsinki", "monaco"]
     a = body[0]
     assert set(a) == {"name", "nodes", "edges", "bbox", "has_elevation", "stops", "grade",
-                      "speed_limit_source", "turn_restrictions"}  # fmt: skip
+                      "speed_limit_source", "speed_source", "elevation", "warnings",
+                      "turn_restrictions"}  # fmt: skip
     assert a["nodes"] == andorra.n_nodes and a["edges"] == andorra.n_road_edges
     # Helsinki: 45 type=restriction relations (pyosmium count), Andorra none.
     assert a["turn_restrictions"] == {"parsed": 0, "applied": 0, "skipped": {}, "copies": 0}
     h = body[1]["turn_restrictions"]
     assert h["parsed"] == 45 and h["applied"] + sum(h["skipped"].values()) == 45
+    assert sum(a["speed_source"].values()) == a["edges"]
     assert set(a["stops"]) == {"signal", "stop", "give_way", "roundabout"}
     assert set(a["grade"]) == {"mean_abs", "p95_abs", "max_abs"}
     assert a["has_elevation"] is True and body[1]["has_elevation"] is False
+    # Where heights and speed limits come from (issue 12).
+    assert a["elevation"]["coverage"] == 1.0 and body[1]["elevation"]["coverage"] == 0.0
+    assert any("no elevation" in w for w in body[1]["warnings"])
+    for r in body:
+        assert sum(r["speed_source"].values()) == r["edges"]
+        assert r["speed_source"]["tag"] == r["speed_limit_source"]["tagged"]
     w, s, e, n = a["bbox"]
     assert 1.4 < w < e < 1.8 and 42.4 < s < n < 42.7
 
@@ -161,8 +169,14 @@ def test_get_edges(client):
     assert fc["type"] == "FeatureCollection" and len(fc["features"]) > 10
     props = fc["features"][0]["properties"]
     for key in ("u", "v", "key", "length_m", "speed_kph", "grade", "rise_m", "fall_m",
-                "structure", "highway", "end_stop"):  # fmt: skip
+                "structure", "highway", "end_stop", "speed_source"):  # fmt: skip
         assert key in props
+    sources = {f["properties"]["speed_source"] for f in fc["features"]}
+    assert sources <= {"tag", "rule_urban", "rule_rural", "rule_road_class"}
+    assert all(
+        f["properties"]["speed_tagged"] == (f["properties"]["speed_source"] == "tag")
+        for f in fc["features"]
+    )
     assert fc["features"][0]["geometry"]["type"] == "LineString"
     stops = {f["properties"]["end_stop"] for f in fc["features"]}
     assert stops <= {None, "signal", "stop", "give_way", "roundabout"}
