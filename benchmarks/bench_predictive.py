@@ -105,9 +105,9 @@ def _pools(sink: list):
     """Capture every candidate the router evaluates for an answer (not only those returned)."""
     orig = P.select_routes
 
-    def select(evaluated, k):
+    def select(evaluated, k, *region):
         sink.append(list(evaluated))
-        return orig(evaluated, k)
+        return orig(evaluated, k, *region)
 
     P.select_routes = select
     try:

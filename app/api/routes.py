@@ -34,6 +34,7 @@ from app.graph.region import RegionGraph
 from app.routing.planner import (
     J_PER_KWH,
     EvaluatedRoute,
+    OffsetError,
     RegionRouter,
     RouteNotFoundError,
     RouteOptions,
@@ -43,6 +44,7 @@ from app.routing.snap import MAX_SNAP_M, Snap, SnapError
 
 router = APIRouter(tags=["routing"])
 MAX_EVALUATE_NODES = 20_000
+EdgeKey = Annotated[int, Field(ge=-(2**31), le=2**31 - 1)]
 
 
 class LatLon(Strict):
@@ -79,8 +81,27 @@ class RouteRequest(Options):
 
 
 class EvaluateRequest(Options):
-    nodes: list[OsmId] = Field(
-        min_length=2, max_length=MAX_EVALUATE_NODES, description="OSM node ids of the path"
+    nodes: list[OsmId] | None = Field(
+        default=None,
+        min_length=2,
+        max_length=MAX_EVALUATE_NODES,
+        description="OSM node ids of the path (of parallel edges, the shortest)",
+    )
+    edges: list[tuple[OsmId, OsmId, EdgeKey]] | None = Field(
+        default=None,
+        min_length=1,
+        max_length=MAX_EVALUATE_NODES,
+        description="the path's edges as [u, v, key] (a route's `edges`): exact",
+    )
+    start_offset_m: float = Field(
+        default=0.0,
+        allow_inf_nan=False,
+        description="where on the first edge the path starts, m from its start",
+    )
+    end_offset_m: float | None = Field(
+        default=None,
+        allow_inf_nan=False,
+        description="where on the last edge it ends, m from its start (default: its end)",
     )
 
 
@@ -123,8 +144,16 @@ class RouteOut(BaseModel):
     limited_s: float = Field(
         default=0.0, description="time the route is driven at the vehicle's limit, s"
     )
-    nodes: list[int] = Field(description="OSM node ids visited")
-    edges: list[list[int]] | None = Field(default=None, description="[u, v, key] per edge")
+    nodes: list[int] = Field(description="OSM node ids of the route's edges, in order")
+    edges: list[list[int]] | None = Field(
+        default=None, description="[u, v, key] per edge: the path exactly (/route/evaluate)"
+    )
+    start_offset_m: float | None = Field(
+        default=None, description="where on the first edge the route starts, m from its start"
+    )
+    end_offset_m: float | None = Field(
+        default=None, description="where on the last edge it ends, m from its start"
+    )
     geometry: LineString
     profile: Samples | None = Field(default=None, description='with "profile": true')
 
@@ -142,6 +171,9 @@ class SnapOut(BaseModel):
     distance_m: float
     edge: SnapEdge
     candidate_edges: int
+    node: int | None = Field(
+        default=None, description="OSM id of the node the point is taken to be at (within 1 m)"
+    )
 
 
 class Snaps(BaseModel):
@@ -158,6 +190,11 @@ class RouteResponse(BaseModel):
     routes: list[RouteOut]
     eco_saving_pct: float = Field(description="eco route's saving against the fastest, %")
     time_penalty_pct: float = Field(description="eco route's extra time against the fastest, %")
+    eco_fastest_shared_pct: float | None = Field(
+        default=None,
+        description="share of the shorter one's length the eco and the fastest route drive "
+        "in common, % (100: the eco route is the fastest)",
+    )
     snap: Snaps
 
 
@@ -219,7 +256,10 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
         "feasible": ev.feasible,
         "message": ev.message,
         "limited_s": ev.limited_s,
-        "nodes": _visited_nodes(rr, ev),
+        "nodes": rr.node_ids(ev.edges),
+        "edges": rr.edge_keys(ev.edges),
+        "start_offset_m": ev.start_offset_m,
+        "end_offset_m": ev.end_offset_m,
         "geometry": {
             "type": "LineString",
             "coordinates": rr.path_coordinates(ev.edges, ev.start_offset_m, ev.end_offset_m),
@@ -228,17 +268,6 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
     if with_profile and ev.profile is not None:
         out["profile"] = Samples.of(ev.profile).model_dump()
     return out
-
-
-def _visited_nodes(rr: RegionRouter, ev: EvaluatedRoute) -> list[int]:
-    """OSM nodes of the route; an end edge driven for zero length contributes no node."""
-    nodes = rr.node_ids(ev.edges)
-    L = rr.region.edge_length_m
-    if len(ev.edges) > 1 and ev.start_offset_m >= L[ev.edges[0]] - 1e-6:
-        nodes = nodes[1:]
-    if len(ev.edges) > 1 and ev.end_offset_m <= 1e-6:
-        nodes = nodes[:-1]
-    return nodes
 
 
 def _finite_or_none(value: float | None, scale: float) -> float | None:
@@ -302,6 +331,7 @@ def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
             "offset_m": s.offsets_m[0],
         },
         "candidate_edges": len(s.edges),
+        "node": None if s.node is None else int(r.node_osmid[s.node]),
     }
 
 
@@ -347,14 +377,20 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
 
 @router.post(
     "/route/evaluate",
-    summary="One route object for an exact path of OSM nodes",
+    summary="One route object for an exact path of edges or OSM nodes",
     response_model=EvaluateResponse,
     responses={**responses(404), **BODY_ERRORS},
 )
 def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions) -> Response:
-    """Evaluate a caller's path (consecutive OSM nodes joined by edges; of parallel edges
-    the shortest) exactly as /route evaluates its candidates."""
+    """Evaluate a caller's path exactly as /route evaluates its candidates: its ``edges``
+    (``[u, v, key]``, as /route lists them) or its ``nodes`` (consecutive OSM nodes; of
+    parallel edges the shortest), from ``start_offset_m`` on the first edge to
+    ``end_offset_m`` on the last (default: the whole edges). A /route route sent back with
+    its edges and offsets gets the same distance, time and energies."""
     vehicle = vehicle_or_422(req.vehicle)
+    if (req.nodes is None) == (req.edges is None):
+        raise InputError("nodes", "give the path as either nodes or edges (exactly one)")
+    field = "nodes" if req.edges is None else "edges"
     names = [req.region] if req.region else sorted(regions)
     if req.region:
         region_by_name(regions, req.region, location="body")
@@ -362,16 +398,24 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
     for name in names:
         rr = region_router(request, regions[name])
         try:
-            edges = rr.edges_from_nodes(req.nodes)
+            edges = rr.edges_from_nodes(req.nodes) if req.edges is None else (
+                rr.edges_from_keys(req.edges))  # fmt: skip
         except LookupError as exc:
             error = error or str(exc)
             continue
+        last_m = float(rr.region.edge_length_m[edges[-1]])
+        end_m = last_m if req.end_offset_m is None else req.end_offset_m
+        try:
+            rr.check_offsets(edges, req.start_offset_m, end_m)
+        except OffsetError as exc:
+            raise InputError(exc.field, str(exc)) from exc
         options = _options(req)
-        ev = rr.evaluate_path(edges, vehicle, options)
+        ev = rr.evaluate_path(edges, vehicle, options, start_offset_m=req.start_offset_m,
+                              end_offset_m=end_m)  # fmt: skip
         ev.additive_energy_j, ev.additive_time_s = rr.additive_cost(
-            rr.weights(vehicle, options), edges, 0.0, ev.end_offset_m
+            rr.weights(vehicle, options), edges, req.start_offset_m, end_m
         )
-        (ev,) = select_routes([ev], 1)
+        (ev,) = select_routes([ev], 1, rr.region)
         _check_profiles(request, [ev], req)
         deadline.check("writing the answer")
         return _json({
@@ -380,7 +424,7 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
             "signals": req.signals,
             **_route_json(rr, ev, 1, req.profile),
         })  # fmt: skip
-    raise InputError("nodes", error or "no region is loaded", status_code=404)
+    raise InputError(field, error or "no region is loaded", status_code=404)
 
 
 @router.get(

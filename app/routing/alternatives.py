@@ -451,7 +451,7 @@ def via_alternatives(
     n_routes : int
         Most routes returned.
     max_vias : int
-        Most via vertices tried.
+        Most via vertices tried (those on a route already found are not tried).
     near_out, n_near
         If given, up to ``n_near`` of the routes rejected as too similar to a kept
         one (near-duplicates: a block's detour off a kept route), in cost order, are
@@ -494,11 +494,12 @@ def via_alternatives(
     d_b, pred_b = dijkstra(bwd, directed=True, indices=n, return_predecessors=True)
     via = d_f[:n] + d_b[:n]
     finite = np.flatnonzero(np.isfinite(via))
-    order = finite[np.argsort(via[finite], kind="stable")][:max_vias]
+    order = finite[np.argsort(via[finite], kind="stable")]
     s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
     t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
     kept: list[Path] = []
     kept_len: list[float] = []
+    kept_on: list[np.ndarray] = []  # each kept route's vertices, as a mask
     on_kept = np.zeros(n, dtype=bool)
     pred_f_list, pred_b_list = pred_f.tolist(), pred_b.tolist()
     # Tree paths by their end vertex, walked once per query (shared with deviations):
@@ -506,19 +507,26 @@ def via_alternatives(
     # tree's from v. Lists shared, never mutated.
     heads: dict[int, list[int]] = {}
     tails: dict[int, list[int]] = {}
+    tries = 0
     for v in order.tolist():
         if on_kept[v]:
             continue
+        # Only vias off the routes found so far count against the limit (a long best route
+        # alone holds the first hundreds of vertices by via cost).
+        tries += 1
+        if tries > max_vias:
+            break
         head = _memo_tree_path(heads, pred_f_list, v, n, root_first=True)
         walk = head + _memo_tree_path(tails, pred_b_list, v, n, root_first=False)[1:]
         if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path
             continue
         verts = np.array(walk, dtype=np.int64)
-        route = Path(vertices=verts, arcs=np.zeros(0, dtype=np.int64), cost=0.0)
-        r_len = _route_length_m(route, length)
+        v_len = length[verts]
+        r_len = float(v_len.sum())  # a simple path: each vertex once
+        # (:func:`overlap_length_m` by the kept routes' masks: the loop tries ~100 vias.)
         if any(
-            overlap_length_m(route, k_path, length) > max_overlap * min(r_len, k_len)
-            for k_path, k_len in zip(kept, kept_len, strict=True)
+            float(v_len[on[verts]].sum()) > max_overlap * min(r_len, k_len)
+            for on, k_len in zip(kept_on, kept_len, strict=True)
         ):
             if near_out is not None and n_near > 0:
                 n_near -= 1
@@ -527,6 +535,8 @@ def via_alternatives(
             continue
         kept.append(_priced(weighting, verts, s_map, t_map))
         kept_len.append(r_len)
+        kept_on.append(np.zeros(n, dtype=bool))
+        kept_on[-1][verts] = True
         on_kept[verts] = True
         if len(kept) >= n_routes:
             break

@@ -51,6 +51,7 @@ from app.routing.snap import (
     Snap,
     build_segment_index,
     edge_coords_between,
+    same_point,
     snap,
 )
 from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
@@ -166,6 +167,14 @@ class WeightBundle:
 
 class RouteNotFoundError(LookupError):
     """No path joins the snapped origin and destination."""
+
+
+class OffsetError(ValueError):
+    """An end offset off its edge (``field`` names it: ``start_offset_m``, ``end_offset_m``)."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(message)
+        self.field = field
 
 
 class RegionRouter:
@@ -335,6 +344,63 @@ class RegionRouter:
             edges.append(int(cand[np.argmin(r.edge_length_m[cand])]))
         return r.lift_path(edges)
 
+    def edge_keys(self, edges: list[int]) -> list[list[int]]:
+        """``[u, v, key]`` of each edge (OSM node ids and the parallel-edge key): a path
+        exactly, where parallel edges make ``nodes`` ambiguous."""
+        r = self.region
+        e = r.edge_original[np.asarray(edges, dtype=np.int64)]  # a restricted copy: its road
+        return np.column_stack(
+            (r.node_osmid[r.edge_u[e]], r.node_osmid[r.edge_v[e]], r.edge_key[e])
+        ).tolist()
+
+    def edges_from_keys(self, keys: list[tuple[int, int, int]]) -> list[int]:
+        """The edges named by ``[u, v, key]`` triples (:meth:`edge_keys`), checked to form
+        a path.
+
+        Raises
+        ------
+        LookupError
+            Naming the first triple that is no edge of the region, or the first two
+            consecutive edges that do not meet (one must end where the next starts).
+        """
+        r = self.region
+        edges = []
+        for i, (u, v, key) in enumerate(keys):
+            e = self.find_edge(int(u), int(v), int(key))
+            if e is None:
+                msg = f"edge {i} ({u} -> {v}, key {key}) is not in region {r.name!r}"
+                raise LookupError(msg)
+            if edges and r.edge_v[edges[-1]] != r.edge_u[e]:
+                msg = f"edge {i} ({u} -> {v}) does not start where edge {i - 1} ends"
+                raise LookupError(msg)
+            edges.append(e)
+        return r.lift_path(edges)
+
+    def check_offsets(self, edges: list[int], start_offset_m: float, end_offset_m: float) -> None:
+        """Refuse end offsets that leave the path's end edges, or drive one for nothing.
+
+        The end-offset rule (:mod:`app.routing.snap`): a path starts on its first edge at
+        ``start_offset_m`` (m from the edge's start) and ends on its last at
+        ``end_offset_m``; each end edge must be driven for some length, or the path would
+        turn onto (off) an edge at its own end node.
+
+        Raises
+        ------
+        OffsetError
+            Naming the offset (``field``) and what is wrong with it.
+        """
+        L = self.region.edge_length_m
+        first, last = float(L[edges[0]]), float(L[edges[-1]])
+        if not 0.0 <= start_offset_m < first:
+            msg = f"start_offset_m {start_offset_m} must be in [0, {first}) m: the first edge"
+            raise OffsetError("start_offset_m", msg)
+        if not 0.0 < end_offset_m <= last:
+            msg = f"end_offset_m {end_offset_m} must be in (0, {last}] m: the last edge"
+            raise OffsetError("end_offset_m", msg)
+        if len(edges) == 1 and end_offset_m <= start_offset_m:
+            msg = f"end_offset_m {end_offset_m} must be after start_offset_m {start_offset_m}"
+            raise OffsetError("end_offset_m", msg)
+
     # ---------------------------------------------------------------- evaluation
     def evaluate_path(
         self,
@@ -499,13 +565,14 @@ class RegionRouter:
 
     # ---------------------------------------------------------------- routing
     def _with_copies(self, s: Snap) -> Snap:
-        """``s`` with the restricted copies of its edges (app/graph/restrictions.py): a
+        """``s`` with the restricted copies of its end edges (app/graph/restrictions.py): a
         route arriving along a restricted manoeuvre's via edge arrives on its copy."""
-        copies, pos = self.region.copies_of(s.edges)
+        copies, pos = self.region.copies_of(s.end_edges)
         if not copies.size:
             return s
-        offsets = tuple(np.asarray(s.offsets_m)[pos].tolist())
-        return replace(s, edges=s.edges + tuple(copies.tolist()), offsets_m=s.offsets_m + offsets)
+        offsets = tuple(np.asarray(s.end_offsets_m)[pos].tolist())
+        return replace(s, end_edges=s.end_edges + tuple(copies.tolist()),
+                       end_offsets_m=s.end_offsets_m + offsets)  # fmt: skip
 
     def route(
         self,
@@ -516,31 +583,42 @@ class RegionRouter:
     ) -> tuple[list[EvaluatedRoute], dict[str, float]]:
         """Candidate routes between two snapped points, ranked by re-synthesized energy.
 
-        Returns up to ``options.k`` routes sorted by ``energy_j``, whose ``flags``
-        mark ``eco`` (least energy), ``fastest`` (least TTT among the candidates
-        evaluated) and ``pareto`` (efficient in energy and TTT), and the eco
-        route's saving and time penalty against the fastest (:func:`route_summary`).
+        Returns up to ``options.k`` routes sorted by ``energy_j``, each a different
+        path (:func:`select_routes`), whose ``flags`` mark ``eco`` (least energy),
+        ``fastest`` (least TTT among the candidates evaluated) and ``pareto``
+        (efficient in energy and TTT), and the eco route's saving and time penalty
+        against the fastest and the length they share (:func:`route_summary`).
 
         Raises
         ------
         RouteNotFoundError
-            If no path joins the two points.
+            If no path joins the two points, or they snapped to one point.
         """
+        if same_point(origin, destination):
+            msg = "origin and destination snap to the same point of the road network"
+            raise RouteNotFoundError(msg)
+        if not (origin.start_edges and destination.end_edges):  # a node no edge leaves/enters
+            msg = "no drivable path joins the origin and the destination"
+            raise RouteNotFoundError(msg)
         bundle = self.weights(vehicle, options)
         deadline.check("searching routes")
         destination = self._with_copies(destination)
         L = self.region.edge_length_m
-        src = np.asarray(origin.edges, dtype=np.int64)
-        dst = np.asarray(destination.edges, dtype=np.int64)
-        s_e, s_t = self.endpoint_costs(bundle.weights, src, origin.offsets_m, start=True)
-        t_e, t_t = self.endpoint_costs(bundle.weights, dst, destination.offsets_m, start=False)
+        # Where routes start and end (the end-offset rule, app/routing/snap.py): never on
+        # an edge driven for zero length, so two candidates are two different paths.
+        src = np.asarray(origin.start_edges, dtype=np.int64)
+        dst = np.asarray(destination.end_edges, dtype=np.int64)
+        s_e, s_t = self.endpoint_costs(bundle.weights, src, origin.start_offsets_m, start=True)
+        t_e, t_t = self.endpoint_costs(bundle.weights, dst, destination.end_offsets_m,
+                                       start=False)  # fmt: skip
         # The same start and end weights (J, s) per snapped edge, for the additive costs.
-        s_ends = dict(zip(origin.edges, zip(s_e.tolist(), s_t.tolist(), strict=True), strict=True))
-        d_ends = dict(zip(destination.edges, zip(t_e.tolist(), t_t.tolist(), strict=True),
+        s_ends = dict(zip(origin.start_edges, zip(s_e.tolist(), s_t.tolist(), strict=True),
+                          strict=True))  # fmt: skip
+        d_ends = dict(zip(destination.end_edges, zip(t_e.tolist(), t_t.tolist(), strict=True),
                           strict=True))  # fmt: skip
         s_e, t_e = s_e / J_PER_KWH, t_e / J_PER_KWH  # the energy weighting is in kWh
-        s_offset = dict(zip(origin.edges, origin.offsets_m, strict=True))
-        d_offset = dict(zip(destination.edges, destination.offsets_m, strict=True))
+        s_offset = dict(zip(origin.start_edges, origin.start_offsets_m, strict=True))
+        d_offset = dict(zip(destination.end_edges, destination.end_offsets_m, strict=True))
         # A vertex that is both source and target is a route by itself only where the
         # destination lies ahead of the origin on it; those are added directly.
         shared = sorted(set(s_offset) & set(d_offset))
@@ -611,8 +689,8 @@ class RegionRouter:
                 break
             best = new_best
         deadline.check("evaluating the chosen routes")
-        summary = route_summary(evaluated)
-        chosen = select_routes(evaluated, options.k)
+        summary = route_summary(evaluated, self.region)
+        chosen = select_routes(evaluated, options.k, self.region)
         for ev in chosen:  # only the routes returned need the full powertrain (and these)
             self.complete(ev)
             ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
@@ -670,19 +748,38 @@ def _fastest_key(ev: EvaluatedRoute) -> tuple[bool, float, float]:
     return (not ev.feasible, ev.ttt_s, ev.energy_j)
 
 
-def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRoute]:
+def select_routes(
+    evaluated: list[EvaluatedRoute], k: int, region: RegionGraph | None = None
+) -> list[EvaluatedRoute]:
     """Keep the eco and the fastest route and fill up to ``k`` by energy; flag each.
 
-    A route the vehicle cannot drive (a stall) ranks after every one it can."""
+    A route the vehicle cannot drive (a stall) ranks after every one it can. The routes
+    added beside the eco and the fastest share at most :data:`ROUTE_OVERLAP` of the
+    shorter one's length with every route kept (:func:`shared_length_m`; the eco and the
+    fastest may be close, :func:`route_summary` says how close); that needs the routes'
+    ``region`` (the router passes it; without it, as for hand-made routes, no route is
+    held back).
+    """
     by_energy = sorted(evaluated, key=rank_key)
     eco = by_energy[0]
     fastest = min(evaluated, key=_fastest_key)
     chosen = [eco] if k == 1 else [eco] + ([fastest] if fastest is not eco else [])
+    # What each kept route drives of every road edge, [lo, hi] m (none: lo > hi), so a
+    # candidate's shared length is a few array operations (~30 candidates per query).
+    kept = [_driven_arrays(c, region) for c in chosen] if k > 1 and region is not None else []
     for ev in by_energy:
         if len(chosen) >= k:
             break
-        if all(ev is not c for c in chosen):
+        if any(ev is c for c in chosen):
+            continue
+        if region is None:
             chosen.append(ev)
+            continue
+        e, lo, hi = _driven(ev, region)
+        if all(_shared_m(e, lo, hi, klo, khi) <= ROUTE_OVERLAP * min(ev.distance_m, c.distance_m)
+               for c, (klo, khi) in zip(chosen, kept, strict=True)):  # fmt: skip
+            chosen.append(ev)
+            kept.append(_driven_arrays(ev, region))
     chosen.sort(key=rank_key)
     mask = pareto_mask(np.array([c.energy_j for c in chosen]), np.array([c.ttt_s for c in chosen]))
     for c, m in zip(chosen, mask, strict=True):
@@ -690,13 +787,61 @@ def select_routes(evaluated: list[EvaluatedRoute], k: int) -> list[EvaluatedRout
     return chosen
 
 
+ROUTE_OVERLAP = 0.8
+"""Largest share of the shorter route's length an alternative returned beside the eco and
+the fastest route drives in common with any other route returned."""
+
+
+def _driven(ev: EvaluatedRoute, region: RegionGraph):
+    """A route's road edges (a restricted copy is its road edge) and the part of each it
+    drives, [lo, hi] m from the edge's start."""
+    e = region.edge_original[np.asarray(ev.edges, dtype=np.int64)]
+    lo = np.zeros(e.size)
+    hi = region.edge_length_m[e].astype(np.float64)
+    lo[0] = ev.start_offset_m
+    hi[-1] = ev.end_offset_m
+    return e, lo, hi
+
+
+def _driven_arrays(ev: EvaluatedRoute, region: RegionGraph):
+    """:func:`_driven` over all the region's edges (lo > hi where it drives none)."""
+    e, lo, hi = _driven(ev, region)
+    all_lo, all_hi = np.ones(region.n_edges), np.zeros(region.n_edges)
+    all_lo[e], all_hi[e] = lo, hi
+    return all_lo, all_hi
+
+
+def _shared_m(e, lo, hi, other_lo, other_hi) -> float:
+    both = np.minimum(hi, other_hi[e]) - np.maximum(lo, other_lo[e])
+    return float(both[both > 0.0].sum())
+
+
+def shared_length_m(a: EvaluatedRoute, b: EvaluatedRoute, region: RegionGraph) -> float:
+    """Length two routes drive in common, m: on each road edge both use, the overlap of
+    the parts they drive (a route drives its first edge from its start offset, its last
+    one up to its end offset, the others whole)."""
+    e, lo, hi = _driven(a, region)
+    return _shared_m(e, lo, hi, *_driven_arrays(b, region))
+
+
+def shared_fraction(a: EvaluatedRoute, b: EvaluatedRoute, region: RegionGraph) -> float:
+    """:func:`shared_length_m` as a share of the shorter route's length (1 for two routes
+    of zero length)."""
+    shorter = min(a.distance_m, b.distance_m)
+    return shared_length_m(a, b, region) / shorter if shorter > 0 else 1.0
+
+
 SAVING_FLOOR_J = 0.1 * J_PER_KWH
 """Energy savings are relative to max(|fastest|, 0.1 kWh): a downhill route's net energy
 can be near zero, and a percentage of nearly nothing says nothing."""
 
 
-def route_summary(evaluated: list[EvaluatedRoute]) -> dict[str, float]:
-    """Energy saving and time penalty (%) of the least-energy route against the fastest.
+def route_summary(
+    evaluated: list[EvaluatedRoute], region: RegionGraph | None = None
+) -> dict[str, float]:
+    """Energy saving and time penalty (%) of the least-energy route against the fastest, and
+    (given the routes' ``region``) the share of the shorter one's length (%) they drive in
+    common (100: the eco route is the fastest).
 
     The saving is relative to ``max(|E_fastest|, 0.1 kWh)`` (:data:`SAVING_FLOOR_J`).
     """
@@ -704,4 +849,7 @@ def route_summary(evaluated: list[EvaluatedRoute]) -> dict[str, float]:
     fastest = min(evaluated, key=_fastest_key)
     saving = 100.0 * (fastest.energy_j - eco.energy_j) / max(abs(fastest.energy_j), SAVING_FLOOR_J)
     penalty = 100.0 * (eco.ttt_s - fastest.ttt_s) / fastest.ttt_s if fastest.ttt_s else 0.0
-    return {"eco_saving_pct": saving, "time_penalty_pct": penalty}
+    out = {"eco_saving_pct": saving, "time_penalty_pct": penalty}
+    if region is not None:
+        out["eco_fastest_shared_pct"] = 100.0 * shared_fraction(eco, fastest, region)
+    return out
