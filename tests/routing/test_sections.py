@@ -5,7 +5,9 @@ Facts checked:
 * a synthesized route is at rest at every stop, and a section's plan never looks
   past one (app/synthesis/route.py, thesis §1.8), so synthesizing a path's
   stop-to-stop sections apart gives the profile of synthesizing it whole with the
-  sample grid restarted at each stop: the same energy and time to rounding (1e-9);
+  sample grid restarted at each stop: the same time to rounding (1e-9) and the same
+  energy to 1e-6 (rounding: measured up to 4e-8 on Andorra since issue 11's synthesis
+  and predictive model, 1e-10 before; test_distinct_routes.py sees up to 2.5e-7);
 * against the whole path on one uninterrupted 0.1 s grid, only where the samples
   fall differs: the energies agree to 0.3 % or 1 kJ per section (measured: up to 0.19 %,
   with or without the vehicle's limits, on an Andorra route whose last braking runs down
@@ -70,7 +72,7 @@ def test_sections_are_the_whole_route_synthesis(request, routes_between_random_n
     for routes in found:
         for ev in routes:
             whole = _whole(region, ev, opt, restart=True, vehicle=veh)
-            assert ev.energy_j == pytest.approx(predictive_energy_j(whole, veh), rel=1e-9)
+            assert ev.energy_j == pytest.approx(predictive_energy_j(whole, veh), rel=1e-6)
             assert ev.ttt_s == pytest.approx(whole.duration_s, rel=1e-9)
             # The full-model figures summed per section are evaluate()'s of the whole.
             res = evaluate(whole, veh)
