@@ -433,9 +433,13 @@ def _cap(dur, a0, jk, v0, x0, breaks, values, tab, par):
             b = _grade_index(x, breaks)
             g = values[b]
             x_next_break = breaks[b + 1] if b + 1 < breaks.size else np.inf
+            # The acceleration the vehicle has at the step's highest speed: a_max falls
+            # with speed, so the step is within the limit at every instant, and so is any
+            # part of it an energy model samples (a mean-speed value is not, at the
+            # step's fast end, where a sample step ending on a grade break may fall).
             a_est = _accel(u, g, tab, par)
             u_est = max(u + a_est * h, 0.0)
-            a = _accel(0.5 * (u + u_est), g, tab, par)
+            a = _accel(max(u, u_est), g, tab, par)
             if a <= 0.0 and u + a * h <= STALL_MPS:
                 # Slowing to a halt on this grade: it cannot be climbed.
                 stalled = True
