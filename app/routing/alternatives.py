@@ -13,7 +13,6 @@ import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
 from app.routing.search import (
-    _NO_PRED,
     NoRouteError,
     Path,
     Weighting,
@@ -696,10 +695,11 @@ def _tree_path(pred: list[int], start: int, n: int) -> list[int]:
     trees ~100 times, and walking list items is several times faster than numpy scalars.
     """
     out = [start]
-    x = start
-    stop = (n, _NO_PRED)
-    while (x := pred[x]) not in stop:
-        out.append(x)
+    append = out.append
+    x = pred[start]
+    while x >= 0 and x != n:  # the virtual root n, or _NO_PRED (negative): the end
+        append(x)
+        x = pred[x]
     return out
 
 

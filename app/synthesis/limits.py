@@ -217,7 +217,7 @@ def cap_trajectory(
     values = np.ascontiguousarray(grade_values, dtype=np.float64)
     if breaks.size == 0:
         breaks, values = np.zeros(1), np.zeros(1)
-    par = np.append(limits.params(), (max_accel_mps2, step_s, CHECK_S))
+    par = _kernel_params(limits, max_accel_mps2, step_s)
     out = _cap(p["dur"], p["a0"], p["j"], p["v0"], p["x0"], breaks, values,
                np.ascontiguousarray(limits.max_force_n, dtype=np.float64), par)  # fmt: skip
     dur, a0, j, limited, done, stall_x, stall_g = out
@@ -235,6 +235,14 @@ def cap_trajectory(
         limited_t1_s=end_s[limited],
     )
     return capped, report, piece_end_s
+
+
+def _kernel_params(limits: TractionLimits, max_accel_mps2: float, step_s: float) -> np.ndarray:
+    """The kernels' scalars: the limits', the driver's peak, the step, the check interval,
+    and whether the force table never rises with speed (then a piece's least force is
+    the one at its highest speed, which :func:`_first_shortfall`'s bound uses)."""
+    monotone = float(np.all(np.diff(limits.max_force_n) <= 0.0))
+    return np.append(limits.params(), (max_accel_mps2, step_s, CHECK_S, monotone))
 
 
 # ---------------------------------------------------------------------- compiled kernels
@@ -335,6 +343,8 @@ def _first_shortfall(i, ts, dur, a0, jk, v0, x0, breaks, values, tab, par):
                 return max((breaks[b] - x0[i]) / v, ts)
             b += 1
         return -1.0
+    if par[9] > 0.0 and _never_short(i, ts, xe, b, dur, a0, jk, v0, breaks, values, tab, par):
+        return -1.0
     hc = par[8]
     t_prev = ts
     n = int(math.ceil((d - ts) / hc))  # noqa: RUF046 (numba's ceil of a float is a float)
@@ -357,6 +367,32 @@ def _first_shortfall(i, ts, dur, a0, jk, v0, x0, breaks, values, tab, par):
             return _refine(i, t_prev, t, a0, jk, v0, x0, breaks, values, tab, par)
         t_prev = t
     return -1.0
+
+
+@numba.njit(cache=True)
+def _never_short(i, ts, xe, b, dur, a0, jk, v0, breaks, values, tab, par):
+    """Whether wish piece i, from ts on, is within the limit by a bound: its highest
+    acceleration, speed and grade against the force at its highest speed (the table
+    never rises with speed) and the larger road load at either speed end (convex in
+    speed). Most pieces are far from the limit; for them the scan at every check
+    interval is skipped, and where the bound fails the scan decides as before."""
+    d = dur[i]
+    a_hi = max(a0[i] + jk[i] * ts, a0[i] + jk[i] * d)
+    v_s = v0[i] + ts * (a0[i] + 0.5 * jk[i] * ts)
+    v_e = v0[i] + d * (a0[i] + 0.5 * jk[i] * d)
+    v_lo, v_hi = min(v_s, v_e), max(v_s, v_e)
+    if jk[i] != 0.0:
+        tc = -a0[i] / jk[i]  # where the acceleration crosses zero: a speed extremum
+        if ts < tc < d:
+            vc = v0[i] + tc * (a0[i] + 0.5 * jk[i] * tc)
+            v_lo, v_hi = min(v_lo, vc), max(v_hi, vc)
+    g_hi = values[b]
+    k = b + 1
+    while k < breaks.size and breaks[k] <= xe + _AT_BREAK_M:
+        g_hi = max(g_hi, values[k])
+        k += 1
+    road_hi = max(_road(max(v_lo, 1e-9), g_hi, par), _road(v_hi, g_hi, par))
+    return _force(v_hi, par[0], tab) - road_hi - par[2] * a_hi >= 0.0
 
 
 @numba.njit(cache=True)
@@ -578,7 +614,7 @@ def cap_launches(
         ``n_samples`` mid-step samples per row (shape ``(R, n_samples)``) of the capped
         launch, and its duration and distance per row.
     """
-    par = np.append(limits.params(), (max_accel_mps2, step_s, CHECK_S))
+    par = _kernel_params(limits, max_accel_mps2, step_s)
     return _cap_launches(
         np.ascontiguousarray(v_lo, dtype=np.float64), np.ascontiguousarray(v_hi, dtype=np.float64),
         np.ascontiguousarray(peak_mps2, dtype=np.float64),
