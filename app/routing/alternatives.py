@@ -680,11 +680,30 @@ def _memo_tree_path(
     memo: dict[int, list[int]], pred: list[int], start: int, n: int, *, root_first: bool
 ) -> list[int]:
     """:func:`_tree_path` of ``start`` (reversed, root side first, if ``root_first``),
-    walked once per query: ``memo`` keeps it by ``start`` (lists shared, never mutated)."""
+    walked once per query: ``memo`` keeps it by ``start`` (lists shared, never mutated).
+
+    The walk stops at the first vertex whose path ``memo`` already holds and joins that
+    path on: a query's tree paths share most of their vertices (a third of the steps).
+    """
     path = memo.get(start)
-    if path is None:
-        path = _tree_path(pred, start, n)
-        path = memo[start] = path[::-1] if root_first else path
+    if path is not None:
+        return path
+    out = [start]
+    append, get = out.append, memo.get
+    rest = None
+    x = pred[start]
+    while x >= 0 and x != n:  # the virtual root n, or _NO_PRED (negative): the end
+        rest = get(x)
+        if rest is not None:
+            break
+        append(x)
+        x = pred[x]
+    if root_first:
+        out.reverse()
+        path = out if rest is None else rest + out
+    else:
+        path = out if rest is None else out + rest
+    memo[start] = path
     return path
 
 
