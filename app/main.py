@@ -36,6 +36,7 @@ from app.api import (
     vehicles,
 )
 from app.api.middleware import Limits, RequestContext
+from app.routing.alternatives import warm_up as warm_up_routing
 from app.settings import Settings
 from app.synthesis.limits import warm_up
 
@@ -54,6 +55,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     # from numba's cache: before serving, so that no request waits for it.
     t0 = time.perf_counter()
     warm_up()
+    warm_up_routing()
     log.info("synthesis kernels ready", extra={"seconds": round(time.perf_counter() - t0, 2)})
     if not hasattr(app.state, "regions"):
         app.state.regions = loading.load_configured_regions(app)

@@ -12,6 +12,11 @@ import networkx as nx
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
+import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+
+# isort: split
+import numba
+
 from app.routing.search import (
     NoRouteError,
     Path,
@@ -496,49 +501,18 @@ def via_alternatives(
     order = finite[np.argsort(via[finite], kind="stable")]
     s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
     t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
-    kept: list[Path] = []
-    kept_len: list[float] = []
-    kept_on: list[np.ndarray] = []  # each kept route's vertices, as a mask
-    on_kept = np.zeros(n, dtype=bool)
     pred_f_list, pred_b_list = pred_f.tolist(), pred_b.tolist()
-    # Tree paths by their end vertex, walked once per query (shared with deviations):
-    # heads[v] the forward tree's path to v (origin first), tails[v] the backward
-    # tree's from v. Lists shared, never mutated.
-    heads: dict[int, list[int]] = {}
-    tails: dict[int, list[int]] = {}
-    tries = 0
-    for v in order.tolist():
-        if on_kept[v]:
-            continue
-        # Only vias off the routes found so far count against the limit (a long best route
-        # alone holds the first hundreds of vertices by via cost).
-        tries += 1
-        if tries > max_vias:
-            break
-        head = _memo_tree_path(heads, pred_f_list, v, n, root_first=True)
-        walk = head + _memo_tree_path(tails, pred_b_list, v, n, root_first=False)[1:]
-        if len(walk) < 2 or len(set(walk)) < len(walk):  # one vertex, or not a simple path
-            continue
-        verts = np.array(walk, dtype=np.int64)
-        v_len = length[verts]
-        r_len = float(v_len.sum())  # a simple path: each vertex once
-        # (:func:`overlap_length_m` by the kept routes' masks: the loop tries ~100 vias.)
-        if any(
-            float(v_len[on[verts]].sum()) > max_overlap * min(r_len, k_len)
-            for on, k_len in zip(kept_on, kept_len, strict=True)
-        ):
-            if near_out is not None and n_near > 0:
-                n_near -= 1
-                near_out.append(_priced(weighting, verts, s_map, t_map))
-            on_kept[verts] = True  # its vertices would give the same near-duplicates
-            continue
-        kept.append(_priced(weighting, verts, s_map, t_map))
-        kept_len.append(r_len)
-        kept_on.append(np.zeros(n, dtype=bool))
-        kept_on[-1][verts] = True
-        on_kept[verts] = True
-        if len(kept) >= n_routes:
-            break
+    # The via loop, compiled (_via_scan): ~100 vias of ~80-vertex tree paths per query
+    # were a fifth of it in Python. The routes' vertices come back one after another.
+    flat, ends, near = _via_scan(
+        pred_f, pred_b, order, length, n, max_overlap, max_vias, n_routes,
+        n_near if near_out is not None else 0,
+    )  # fmt: skip
+    kept: list[Path] = []
+    starts = [0, *ends.tolist()]
+    for i, is_near in enumerate(near.tolist()):
+        verts = flat[starts[i] : starts[i + 1]]
+        (near_out if is_near else kept).append(_priced(weighting, verts, s_map, t_map))
     if sidetrack_out is not None and n_sidetracks > 0 and order.size:
         _sidetracks(
             weighting, d_f, d_b, pred_f, pred_b, pred_f_list, pred_b_list, via[order[0]],
@@ -552,8 +526,8 @@ def via_alternatives(
             pred_b=pred_b,
             pred_f_list=pred_f_list,
             pred_b_list=pred_b_list,
-            head_paths=heads,
-            tail_paths=tails,
+            head_paths={},
+            tail_paths={},
             s_red=dict(zip(srcs.tolist(), s_red.tolist(), strict=True)),
             s_map=s_map,
             t_map=t_map,
@@ -755,3 +729,148 @@ def _sidetracks(
         out.append(_priced(weighting, verts, s_map, t_map))
         if len(out) >= n_out:
             break
+
+
+@numba.njit(cache=True)
+def _block_sum(a, lo, n):
+    """numpy's sum of ``a[lo : lo + n]`` for ``n <= 128``: sequential below 8 items, else
+    8 running sums, joined pairwise, then the rest."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r = a[lo : lo + 8].copy()
+    i = 8
+    while i < n - n % 8:
+        for j in range(8):
+            r[j] += a[lo + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True)
+def _pairwise_sum(a, n):
+    """numpy's sum of ``a[:n]`` (float64), bit for bit: its pairwise summation (blocks of
+    up to 128 items, :func:`_block_sum`; beyond, the two halves summed apart and added),
+    so that the compiled via loop decides its overlaps by the floats of ``ndarray.sum``.
+    The halving is walked with a stack (numba's cache fails on recursive functions)."""
+    if n <= 128:
+        return _block_sum(a, 0, n)
+    todo = np.empty((128, 3), dtype=np.int64)  # (start, length, halves done) of each part
+    sums = np.empty(128)  # the sums of the parts done, left to right
+    todo[0, 0], todo[0, 1], todo[0, 2] = 0, n, 0
+    top, done = 1, 0
+    while top:
+        top -= 1
+        lo, m, stage = todo[top, 0], todo[top, 1], todo[top, 2]
+        if m <= 128:
+            sums[done] = _block_sum(a, lo, m)
+            done += 1
+        elif stage == 0:  # split: this part again (to join its halves), right, then left
+            half = m // 2 - (m // 2) % 8
+            todo[top, 2] = 1
+            todo[top + 1, 0], todo[top + 1, 1], todo[top + 1, 2] = lo + half, m - half, 0
+            todo[top + 2, 0], todo[top + 2, 1], todo[top + 2, 2] = lo, half, 0
+            top += 3
+        else:  # both halves done: left + right
+            done -= 1
+            sums[done - 1] = sums[done - 1] + sums[done]
+    return sums[0]
+
+
+@numba.njit(cache=True)
+def _via_scan(pred_f, pred_b, order, length, n, max_overlap, max_vias, n_routes, n_near):
+    """The via loop of :func:`via_alternatives` (its docstring), compiled: for each via
+    ``v`` of ``order`` not on a route found so far, the walk (forward tree path to ``v``,
+    backward tree path on), skipped unless simple and of two vertices or more; rejected
+    (the first ``n_near`` kept as near-duplicates) if it shares more than
+    ``max_overlap`` of the shorter length with a kept route, else kept. Returns the
+    routes' vertices one after another, where each ends, and whether each is a
+    near-duplicate, in the order found."""
+    on_kept = np.zeros(n, dtype=np.bool_)
+    rows = max(n_routes, 1)  # n_routes 0 still keeps the first route (the loop's test)
+    kept_on = np.zeros((rows, n), dtype=np.bool_)
+    kept_len = np.zeros(rows)
+    stamp = np.full(n, -1, dtype=np.int64)  # the try that last put a vertex on its walk
+    walk = np.empty(2 * n + 1, dtype=np.int64)
+    v_len = np.empty(2 * n + 1)
+    shared = np.empty(2 * n + 1)
+    flat = np.empty(0, dtype=np.int64)
+    ends = np.empty(0, dtype=np.int64)
+    near = np.empty(0, dtype=np.bool_)
+    n_kept = 0
+    tries = 0
+    for v in order:
+        if on_kept[v]:
+            continue
+        tries += 1
+        if tries > max_vias:
+            break
+        # The forward tree path to v, root side first (walked up, then reversed).
+        m = 0
+        x = v
+        while True:
+            walk[m] = x
+            m += 1
+            x = pred_f[x]
+            if x < 0 or x == n:  # _NO_PRED (negative) or the virtual root n: the end
+                break
+        walk[:m] = walk[:m][::-1].copy()
+        simple = True
+        for i in range(m):
+            stamp[walk[i]] = tries
+        x = pred_b[v]
+        while x >= 0 and x != n:
+            if stamp[x] == tries:
+                simple = False
+                break
+            stamp[x] = tries
+            walk[m] = x
+            m += 1
+            x = pred_b[x]
+        if m < 2 or not simple:
+            continue
+        for i in range(m):
+            v_len[i] = length[walk[i]]
+        r_len = _pairwise_sum(v_len, m)
+        too_close = False
+        for k in range(n_kept):
+            c = 0
+            for i in range(m):
+                if kept_on[k, walk[i]]:
+                    shared[c] = v_len[i]
+                    c += 1
+            if _pairwise_sum(shared, c) > max_overlap * min(r_len, kept_len[k]):
+                too_close = True
+                break
+        if too_close:
+            for i in range(m):
+                on_kept[walk[i]] = True  # its vertices would give the same near-duplicates
+            if n_near <= 0:
+                continue
+            n_near -= 1
+        else:
+            kept_len[n_kept] = r_len
+            for i in range(m):
+                kept_on[n_kept, walk[i]] = True
+                on_kept[walk[i]] = True
+            n_kept += 1
+        flat = np.concatenate((flat, walk[:m]))
+        ends = np.append(ends, flat.size)
+        near = np.append(near, too_close)
+        if n_kept >= n_routes:
+            break
+    return flat, ends, near
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) :func:`_via_scan` with a tiny case (two
+    vertices, one route), so that the first request a server answers does not pay for it."""
+    pred = np.array([1, 2, -9999], dtype=np.int32)  # scipy's trees: int32, -9999 for none
+    _via_scan(pred, np.full(3, -9999, dtype=np.int32), np.arange(2), np.ones(2), 2, 0.8, 100,
+              3, 2)  # fmt: skip

@@ -304,3 +304,89 @@ def test_deviations_include_entries_from_the_forward_tree(grid):
     assert expected >= 60
     assert found[4] == expected
     assert found[0] < 0.8 * expected, found
+
+
+def _via_reference(rw, s, t, length, *, n_routes, max_overlap, n_near, max_vias=100):
+    """The via loop written out in Python and numpy (as it was before it was compiled):
+    the vertex lists of the kept routes and of the near-duplicates, in the order found."""
+    from scipy.sparse.csgraph import dijkstra
+
+    from app.routing.search import virtual_source_csr
+
+    g, n = rw.graph, rw.graph.n_vertices
+    w = rw._reduced_csr
+    src, dst = np.array([s]), np.array([t])
+    d_f, pred_f = dijkstra(virtual_source_csr(g, w, src, np.zeros(1)), directed=True,
+                           indices=n, return_predecessors=True)  # fmt: skip
+    d_b, pred_b = dijkstra(virtual_source_csr(g, w, dst, np.zeros(1), reverse=True),
+                           directed=True, indices=n, return_predecessors=True)  # fmt: skip
+    via = d_f[:n] + d_b[:n]
+    finite = np.flatnonzero(np.isfinite(via))
+    order = finite[np.argsort(via[finite], kind="stable")]
+    kept, near, kept_len, kept_on = [], [], [], []
+    on_kept = np.zeros(n, dtype=bool)
+    tries = 0
+    for v in order.tolist():
+        if on_kept[v]:
+            continue
+        tries += 1
+        if tries > max_vias:
+            break
+        walk = _tree_path(pred_f.tolist(), v, n)[::-1] + _tree_path(pred_b.tolist(), v, n)[1:]
+        if len(walk) < 2 or len(set(walk)) < len(walk):
+            continue
+        verts = np.array(walk)
+        v_len = length[verts]
+        r_len = float(v_len.sum())
+        if any(float(v_len[on[verts]].sum()) > max_overlap * min(r_len, k_len)
+               for on, k_len in zip(kept_on, kept_len, strict=True)):  # fmt: skip
+            if len(near) < n_near:
+                near.append(walk)
+            on_kept[verts] = True
+            continue
+        kept.append(walk)
+        kept_len.append(r_len)
+        kept_on.append(np.zeros(n, dtype=bool))
+        kept_on[-1][verts] = True
+        on_kept[verts] = True
+        if len(kept) >= n_routes:
+            break
+    return kept, near
+
+
+@pytest.mark.parametrize(("n_routes", "max_overlap"), [(3, 0.8), (6, 0.5), (1, 0.8)])
+def test_compiled_via_loop_matches_its_python_form(grid, n_routes, max_overlap):
+    """The compiled via loop (_via_scan) keeps and rejects the same routes, in the same
+    order, as the loop written out in Python over numpy sums, on 15 seeded grid pairs."""
+    g, energy, _, length, phi = grid
+    rw = reweight(g, energy, phi=phi)
+    rng = np.random.default_rng(11)
+    n_near_seen = 0
+    for _ in range(15):
+        s, t = (int(x) for x in rng.choice(g.n_vertices, size=2, replace=False))
+        near: list = []
+        got = via_alternatives(rw, s, t, vertex_length_m=length, n_routes=n_routes,
+                               max_overlap=max_overlap, near_out=near, n_near=4)  # fmt: skip
+        kept, ref_near = _via_reference(rw, s, t, length, n_routes=n_routes,
+                                        max_overlap=max_overlap, n_near=4)  # fmt: skip
+        assert [p.vertices.tolist() for p in got] == kept
+        assert [p.vertices.tolist() for p in near] == ref_near
+        n_near_seen += len(ref_near)
+    if n_routes > 1:
+        assert n_near_seen > 0  # the rejection path is exercised
+
+
+def test_pairwise_sum_is_numpys_sum():
+    """_pairwise_sum gives ndarray.sum's float64 result bit for bit (numpy's pairwise
+    summation: blocks of 128, 8 running sums) for lengths 0 to 3000, so the compiled via
+    loop's overlap tests compare the same floats."""
+    from app.routing.alternatives import _pairwise_sum
+
+    rng = np.random.default_rng(3)
+    for n in [*range(0, 300), 511, 1024, 1031, 2047, 2999]:
+        a = rng.random(n) * 10.0 ** rng.uniform(-3, 4, n)
+        padded = np.concatenate((a, rng.random(3)))  # only the first n count
+        assert _pairwise_sum(padded, n) == a.sum(), n
+    # Not the sequential sum: a case where the two differ.
+    a = np.full(1000, 0.1)
+    assert _pairwise_sum(a, a.size) == a.sum() != sum(a.tolist())
