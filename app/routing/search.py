@@ -185,9 +185,9 @@ class TurnGraph:
             return np.zeros(0, dtype=np.int64)
         key = v[:-1] * self.n_vertices + v[1:]
         pos = np.searchsorted(self._key, key)
-        pos_c = np.minimum(pos, max(self.n_arcs - 1, 0))
-        bad = (pos >= self.n_arcs) | (self._key[pos_c] != key) if self.n_arcs else np.ones_like(pos)
-        if np.any(bad):
+        # A key past the last arc's is clipped onto it and differs (fewer calls: ~30 a query).
+        bad = self._key.take(pos, mode="clip") != key if self.n_arcs else np.ones_like(pos)
+        if bad.any():
             i = int(np.flatnonzero(bad)[0])
             msg = f"no arc from vertex {int(v[i])} to vertex {int(v[i + 1])} (path position {i})"
             raise ValueError(msg)
