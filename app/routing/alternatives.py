@@ -501,7 +501,6 @@ def via_alternatives(
     order = finite[np.argsort(via[finite], kind="stable")]
     s_map = dict(zip(srcs.tolist(), s_cost.tolist(), strict=True))
     t_map = dict(zip(tgts.tolist(), t_cost.tolist(), strict=True))
-    pred_f_list, pred_b_list = pred_f.tolist(), pred_b.tolist()
     # The via loop, compiled (_via_scan): ~100 vias of ~80-vertex tree paths per query
     # were a fifth of it in Python. The routes' vertices come back one after another.
     flat, ends, near = _via_scan(
@@ -515,8 +514,8 @@ def via_alternatives(
         (near_out if is_near else kept).append(_priced(weighting, verts, s_map, t_map))
     if sidetrack_out is not None and n_sidetracks > 0 and order.size:
         _sidetracks(
-            weighting, d_f, d_b, pred_f, pred_b, pred_f_list, pred_b_list, via[order[0]],
-            s_map, t_map, sidetrack_out, n_sidetracks, sidetrack_slack,
+            weighting, d_f, d_b, pred_f, pred_b, via[order[0]], s_map, t_map, sidetrack_out,
+            n_sidetracks, sidetrack_slack,
         )  # fmt: skip
     if trees_out is not None:
         trees_out.update(
@@ -524,10 +523,6 @@ def via_alternatives(
             pred_f=pred_f,
             d_b=d_b,
             pred_b=pred_b,
-            pred_f_list=pred_f_list,
-            pred_b_list=pred_b_list,
-            head_paths={},
-            tail_paths={},
             s_red=dict(zip(srcs.tolist(), s_red.tolist(), strict=True)),
             s_map=s_map,
             t_map=t_map,
@@ -563,11 +558,7 @@ def deviations(
     g = weighting.graph
     n = g.n_vertices
     w = weighting._reduced_csr
-    d_b, pred_b = trees["d_b"], trees["pred_b_list"]
-    # Tree paths already walked (via_alternatives's, and the rounds around one query's
-    # routes meet the same arcs): walked once per query. Lists shared, never mutated.
-    tails = trees.setdefault("tail_paths", {})
-    heads = trees.setdefault("head_paths", {})
+    d_b = trees["d_b"]
     verts = np.asarray(route.vertices, dtype=np.int64)
     if verts.size < 1 or int(verts[0]) not in trees["s_red"]:
         return []
@@ -611,10 +602,11 @@ def deviations(
         seen.add(key)
         return _priced(weighting, np.array(key, dtype=np.int64), s_map, t_map)
 
-    for i in np.argsort(score, kind="stable")[: 8 * n_routes].tolist():
+    top = np.argsort(score, kind="stable")[: 8 * n_routes]
+    tails = _tree_paths(trees["pred_b"], g._dst[arc_pos[top]], n, root_first=False)
+    for i, tail in zip(top.tolist(), tails, strict=True):
         if n_dev >= n_routes and n_det >= n_routes:
             break
-        tail = _memo_tree_path(tails, pred_b, int(g._dst[arc_pos[i]]), n, root_first=False)
         head = route_list[: at[i] + 1]
         if n_dev < n_routes and (p := take(tuple(head + tail))) is not None:
             found.append(p)
@@ -627,7 +619,6 @@ def deviations(
                 n_det += 1
     # Entries: the forward tree's path to an arc into the route, then the route's rest (the
     # mirror of a deviation; where that tree path shares the route's start, a detour).
-    pred_f = trees["pred_f_list"]
     n_in_max = n_routes if n_entries is None else n_entries
     if verts.size > 1 and n_in_max > 0:
         in_slot, at_in = _csr_runs(g._in_indptr, verts[1:])  # every arc into them
@@ -638,10 +629,11 @@ def deviations(
         ok = np.isfinite(score_in) & (score_in <= own + slack)
         pos_in, at_in, score_in = pos_in[ok], at_in[ok], score_in[ok]
         n_in = 0
-        for i in np.argsort(score_in, kind="stable")[: 8 * n_in_max].tolist():
+        top_in = np.argsort(score_in, kind="stable")[: 8 * n_in_max]
+        heads = _tree_paths(trees["pred_f"], g._src[pos_in[top_in]], n, root_first=True)
+        for i, head in zip(top_in.tolist(), heads, strict=True):
             if n_in >= n_in_max:
                 break
-            head = _memo_tree_path(heads, pred_f, int(g._src[pos_in[i]]), n, root_first=True)
             if head[0] not in s_map:
                 continue
             if (p := take(tuple(head + route_list[at_in[i] :]))) is not None:
@@ -650,35 +642,14 @@ def deviations(
     return out + sorted(found, key=lambda p: p.cost)
 
 
-def _memo_tree_path(
-    memo: dict[int, list[int]], pred: list[int], start: int, n: int, *, root_first: bool
-) -> list[int]:
-    """:func:`_tree_path` of ``start`` (reversed, root side first, if ``root_first``),
-    walked once per query: ``memo`` keeps it by ``start`` (lists shared, never mutated).
-
-    The walk stops at the first vertex whose path ``memo`` already holds and joins that
-    path on: a query's tree paths share most of their vertices (a third of the steps).
-    """
-    path = memo.get(start)
-    if path is not None:
-        return path
-    out = [start]
-    append, get = out.append, memo.get
-    rest = None
-    x = pred[start]
-    while x >= 0 and x != n:  # the virtual root n, or _NO_PRED (negative): the end
-        rest = get(x)
-        if rest is not None:
-            break
-        append(x)
-        x = pred[x]
-    if root_first:
-        out.reverse()
-        path = out if rest is None else rest + out
-    else:
-        path = out if rest is None else out + rest
-    memo[start] = path
-    return path
+def _tree_paths(pred: np.ndarray, starts: np.ndarray, n: int, *, root_first: bool) -> list:
+    """:func:`_tree_path` of each of ``starts`` (reversed, root side first, if
+    ``root_first``) as lists, walked in one compiled call (:func:`_tree_walks`): the
+    ~100 walks of a round of deviations cost less than the tree as a list."""
+    flat, ends = _tree_walks(pred, np.asarray(starts, dtype=np.int64), n, root_first)
+    walks = flat.tolist()
+    bounds = [0, *ends.tolist()]
+    return [walks[bounds[i] : bounds[i + 1]] for i in range(len(bounds) - 1)]
 
 
 def _tree_path(pred: list[int], start: int, n: int) -> list[int]:
@@ -703,12 +674,9 @@ def _priced(weighting: Weighting, verts: np.ndarray, s_map: dict, t_map: dict) -
     return Path(vertices=np.asarray(verts, dtype=np.int64), arcs=arcs, cost=cost)
 
 
-def _sidetracks(
-    weighting, d_f, d_b, pred_f, pred_b, pred_f_list, pred_b_list, best, s_map, t_map, out,
-    n_out, slack,
-):  # fmt: skip
-    """Sidetrack routes of :func:`via_alternatives`, best first (its docstring); the trees
-    both as arrays (for the arc mask) and as lists (for :func:`_tree_path`)."""
+def _sidetracks(weighting, d_f, d_b, pred_f, pred_b, best, s_map, t_map, out, n_out, slack):
+    """Sidetrack routes of :func:`via_alternatives`, best first (its docstring)."""
+    pred_f_list, pred_b_list = pred_f.tolist(), pred_b.tolist()  # for _tree_path
     g = weighting.graph
     n = g.n_vertices
     w = weighting._reduced_csr
@@ -868,9 +836,31 @@ def _via_scan(pred_f, pred_b, order, length, n, max_overlap, max_vias, n_routes,
     return flat, ends, near
 
 
+@numba.njit(cache=True)
+def _tree_walks(pred, starts, n, root_first):
+    """The tree paths of :func:`_tree_paths`, one after another, and where each ends."""
+    flat = np.empty(0, dtype=np.int64)
+    ends = np.empty(starts.size, dtype=np.int64)
+    walk = np.empty(n + 1, dtype=np.int64)
+    for k in range(starts.size):
+        m = 0
+        x = starts[k]
+        while True:
+            walk[m] = x
+            m += 1
+            x = pred[x]
+            if x < 0 or x == n:  # _NO_PRED (negative) or the virtual root n: the end
+                break
+        flat = np.concatenate((flat, walk[:m][::-1] if root_first else walk[:m]))
+        ends[k] = flat.size
+    return flat, ends
+
+
 def warm_up() -> None:
-    """Compile (or load from numba's cache) :func:`_via_scan` with a tiny case (two
-    vertices, one route), so that the first request a server answers does not pay for it."""
+    """Compile (or load from numba's cache) :func:`_via_scan` and :func:`_tree_walks` with
+    a tiny case (two vertices, one route), so that the first request a server answers does
+    not pay for it."""
     pred = np.array([1, 2, -9999], dtype=np.int32)  # scipy's trees: int32, -9999 for none
     _via_scan(pred, np.full(3, -9999, dtype=np.int32), np.arange(2), np.ones(2), 2, 0.8, 100,
               3, 2)  # fmt: skip
+    _tree_paths(pred, np.arange(2), 2, root_first=True)

@@ -269,7 +269,7 @@ def test_deviations_include_local_detours(grid):
             if tail is None or pv[len(pv) - (len(rv) - tail) - 1] in rv:
                 continue
             # ... and that rest is the route's own, not the backward tree's way on.
-            tree_on = _tree_path(trees["pred_b_list"], rv[tail], g.n_vertices)
+            tree_on = _tree_path(trees["pred_b"].tolist(), rv[tail], g.n_vertices)
             n_detours += tree_on != rv[tail:]
     assert n_detours >= 5  # (none without detours)
 
@@ -292,7 +292,7 @@ def test_deviations_include_entries_from_the_forward_tree(grid):
             for a, b in arcs:
                 if b != rv[j] or a == rv[j - 1]:
                     continue
-                cand = tuple(_tree_path(trees["pred_f_list"], a, g.n_vertices)[::-1] + rv[j:])
+                cand = tuple(_tree_path(trees["pred_f"].tolist(), a, g.n_vertices)[::-1] + rv[j:])
                 if cand[0] == s and len(set(cand)) == len(cand) and cand != tuple(rv):
                     entries[cand] = rw.path_cost(np.array(cand))
         cheapest = sorted(entries, key=entries.get)[:4]
