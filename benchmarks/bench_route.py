@@ -40,7 +40,9 @@ from app.graph import load_region
 from app.routing import planner as P
 from app.routing import sections as S
 from app.routing.alternatives import k_shortest_simple_paths
+from app.routing.alternatives import warm_up as warm_up_routing
 from app.routing.search import NoRouteError, reweight
+from app.synthesis.limits import warm_up as warm_up_synthesis
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 REGIONS = ("andorra", "monaco")
@@ -116,6 +118,8 @@ def latency(name: str, n: int) -> dict:
     veh = load_vehicle(VEHICLE)
     opt = P.RouteOptions(k=3, signals="expected")
     rr.weights(veh, opt)  # warm
+    warm_up_synthesis()  # the compiled kernels, as a server does at start (app/main.py)
+    warm_up_routing()
     pairs = _pairs(region, np.random.default_rng(2024), n)
 
     def one_pass() -> list[float]:
