@@ -780,14 +780,7 @@ def _via_scan(pred_f, pred_b, order, length, n, max_overlap, max_vias, n_routes,
         if tries > max_vias:
             break
         # The forward tree path to v, root side first (walked up, then reversed).
-        m = 0
-        x = v
-        while True:
-            walk[m] = x
-            m += 1
-            x = pred_f[x]
-            if x < 0 or x == n:  # _NO_PRED (negative) or the virtual root n: the end
-                break
+        m = _walk_up(pred_f, v, n, walk)
         walk[:m] = walk[:m][::-1].copy()
         simple = True
         for i in range(m):
@@ -837,20 +830,28 @@ def _via_scan(pred_f, pred_b, order, length, n, max_overlap, max_vias, n_routes,
 
 
 @numba.njit(cache=True)
+def _walk_up(pred, start, n, out):
+    """``start`` and its predecessors in a shortest-path tree, up to the virtual root
+    ``n``, written to ``out``: their number (the compiled :func:`_tree_path`)."""
+    m = 0
+    x = start
+    while True:
+        out[m] = x
+        m += 1
+        x = pred[x]
+        if x < 0 or x == n:  # _NO_PRED (negative) or the virtual root n: the end
+            break
+    return m
+
+
+@numba.njit(cache=True)
 def _tree_walks(pred, starts, n, root_first):
     """The tree paths of :func:`_tree_paths`, one after another, and where each ends."""
     flat = np.empty(0, dtype=np.int64)
     ends = np.empty(starts.size, dtype=np.int64)
     walk = np.empty(n + 1, dtype=np.int64)
     for k in range(starts.size):
-        m = 0
-        x = starts[k]
-        while True:
-            walk[m] = x
-            m += 1
-            x = pred[x]
-            if x < 0 or x == n:  # _NO_PRED (negative) or the virtual root n: the end
-                break
+        m = _walk_up(pred, starts[k], n, walk)
         flat = np.concatenate((flat, walk[:m][::-1] if root_first else walk[:m]))
         ends[k] = flat.size
     return flat, ends

@@ -30,6 +30,7 @@ The loops are compiled with numba: the capped integration is sequential by natur
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import tempfile
@@ -104,6 +105,12 @@ class TractionLimits:
     c1_n_per_mps: float
     c2_n_per_mps2: float
     name: str = ""
+
+    @functools.cached_property
+    def force_never_rises(self) -> bool:
+        """Whether ``max_force_n`` never rises with speed (then a stretch's least force is
+        the one at its highest speed, which :func:`_never_short`'s bound uses)."""
+        return bool(np.all(np.diff(self.max_force_n) <= 0.0))
 
     def params(self) -> np.ndarray:
         """The scalars the kernels read, in their order."""
@@ -239,9 +246,8 @@ def cap_trajectory(
 
 def _kernel_params(limits: TractionLimits, max_accel_mps2: float, step_s: float) -> np.ndarray:
     """The kernels' scalars: the limits', the driver's peak, the step, the check interval,
-    and whether the force table never rises with speed (then a piece's least force is
-    the one at its highest speed, which :func:`_first_shortfall`'s bound uses)."""
-    monotone = float(np.all(np.diff(limits.max_force_n) <= 0.0))
+    and whether the force table never rises with speed (for :func:`_never_short`)."""
+    monotone = float(limits.force_never_rises)
     return np.append(limits.params(), (max_accel_mps2, step_s, CHECK_S, monotone))
 
 
