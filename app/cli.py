@@ -56,18 +56,6 @@ def _load(name: str, settings: Settings, *, rebuild: bool = False):
         progress.close()
 
 
-def _settings(args: argparse.Namespace, regions: tuple[str, ...] = ()) -> Settings:
-    base = Settings.from_env()
-    return Settings(
-        regions=regions,
-        data_dir=Path(args.data_dir) if getattr(args, "data_dir", None) else base.data_dir,
-        cache_dir=Path(args.cache_dir) if getattr(args, "cache_dir", None) else base.cache_dir,
-        regions_file=(
-            Path(args.regions_file) if getattr(args, "regions_file", None) else base.regions_file
-        ),
-    )
-
-
 def _cmd_build(args: argparse.Namespace) -> int:
     from app.graph import region_from_files
     from app.graph.cache import load_or_build
@@ -130,7 +118,7 @@ def _cmd_fetch(args: argparse.Namespace) -> int:
 SERVE_OPTIONS = ("host", "port", "workers", "log_level")
 
 
-def _serve_settings(args: argparse.Namespace, regions: tuple[str, ...]) -> Settings:
+def _settings(args: argparse.Namespace, regions: tuple[str, ...] = ()) -> Settings:
     """The environment's settings with the command line's on top (only those given)."""
     given = {k: getattr(args, k) for k in SERVE_OPTIONS if getattr(args, k, None) is not None}
     if regions:
@@ -161,7 +149,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
 
     from app.graph.cache import CacheError
 
-    settings = _serve_settings(args, tuple(args.region or ()))
+    settings = _settings(args, tuple(args.region or ()))
     # Build (with a progress bar) before the server starts; the workers then load the
     # regions from the cache, memory-mapped: one copy of the arrays in the page cache.
     loaded, refused = {}, {}
