@@ -1,8 +1,8 @@
 """The FastAPI application: ``app.main:app``.
 
 Routers live in :mod:`app.api`, one module per resource; this module only
-assembles them with the middlewares (:mod:`app.api.middleware`: request ids, access
-log, metrics, limits; CORS) and the offline docs. Loaded state (regions, weight caches)
+assembles them with the middlewares (:mod:`app.api.middleware`: request ids, timings,
+access log, metrics, gzip, limits; CORS) and the offline docs. Loaded state (regions, weight caches)
 is attached to ``app.state`` at start-up (:mod:`app.api.loading`) and injected into
 handlers through :mod:`app.api.deps`, never read from module globals.
 """
@@ -35,7 +35,7 @@ from app.api import (
     synthesize,
     vehicles,
 )
-from app.api.middleware import Limits, RequestContext
+from app.api.middleware import Gzip, Limits, RequestContext
 from app.routing.alternatives import warm_up as warm_up_routing
 from app.settings import Settings
 from app.synthesis.limits import warm_up
@@ -114,8 +114,9 @@ def create_app(settings: Settings | None = None) -> FastAPI:
     for router in routers:
         app.include_router(router)
     docs.install(app)
-    # Added innermost first: Limits inside CORS (its 413/503/504 carry CORS headers),
-    # RequestContext outermost (ids, metrics and the access log see every answer).
+    # Added innermost first: Limits inside CORS (its 413/503/504 carry CORS headers), Gzip
+    # outside both (Limits bounds the answer's own size, whatever the client accepts),
+    # RequestContext outermost (ids, timings, metrics and the access log see every answer).
     app.add_middleware(Limits, settings=settings)
     if settings.cors_origins:
         app.add_middleware(
@@ -126,6 +127,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
             expose_headers=["X-Request-ID", "Retry-After"],
             max_age=600,
         )
+    app.add_middleware(Gzip)
     app.add_middleware(RequestContext, log_requests=settings.access_log)
     return app
 

@@ -5,11 +5,12 @@ from __future__ import annotations
 from typing import Annotated, Literal
 
 from fastapi import Depends, FastAPI, Query, Request
-from pydantic import Field
+from pydantic import AfterValidator, Field
 
 from app.api.errors import InputError
 from app.graph.region import RegionGraph
 from app.routing.planner import RegionRouter
+from app.synthesis.driver import MaxAccel
 
 INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1
 OsmId = Annotated[int, Field(ge=INT64_MIN, le=INT64_MAX)]
@@ -36,10 +37,17 @@ def get_regions(request: Request) -> dict[str, RegionGraph]:
 Regions = Annotated[dict[str, RegionGraph], Depends(get_regions)]
 """Handler parameter type: the loaded regions, injected."""
 
-# Query parameters shared by the endpoints that compute weights (GET /edges, edge energy).
-MaxAccelQuery = Annotated[
-    float, Query(ge=0.3, le=6.0, allow_inf_nan=False, description="peak acceleration, m/s²")
+# The driver option, in a body and in a query: a number in m/s² whose default, bounds and
+# description are MaxAccel's (app/synthesis/driver.py); validated into a MaxAccel.
+_MAX_ACCEL_RANGE = {"ge": MaxAccel.MIN_MPS2, "le": MaxAccel.MAX_MPS2, "allow_inf_nan": False,
+                    "description": MaxAccel.DESCRIPTION}  # fmt: skip
+MaxAccelBody = Annotated[
+    float, Field(validate_default=True, **_MAX_ACCEL_RANGE), AfterValidator(MaxAccel)
 ]
+"""A request body's ``max_accel`` (its default: ``MaxAccel.DEFAULT_MPS2``)."""
+MaxAccelQuery = Annotated[float, Query(**_MAX_ACCEL_RANGE), AfterValidator(MaxAccel)]
+"""A query's ``max_accel`` (its default: ``MaxAccel.DEFAULT_MPS2``)."""
+# Query parameters shared by the endpoints that compute weights (GET /edges, edge energy).
 SignalsQuery = Annotated[Literal["red", "green", "expected"], Query(description="signal case")]
 PRedQuery = Annotated[
     float, Query(ge=0.0, le=1.0, allow_inf_nan=False, description="probability a signal is red")

@@ -132,7 +132,7 @@ def _warm(app: FastAPI) -> None:
     from app.routing.planner import RouteOptions
 
     vehicle = load_vehicle(DEFAULT_VEHICLE)
-    options = RouteOptions(signals="expected", p_red=0.5, max_accel_mps2=2.5)
+    options = RouteOptions(signals="expected", p_red=0.5)  # the default driver (MaxAccel)
     for name, region in list(app.state.regions.items()):
         try:
             router_of(app, region).weights(vehicle, options)

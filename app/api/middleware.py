@@ -1,8 +1,10 @@
-"""The two ASGI middlewares around the routers: request context, and limits.
+"""The ASGI middlewares around the routers: request context, compression, and limits.
 
 :class:`RequestContext` (outermost) gives every request an id (``X-Request-ID``, the
-client's if it sent a sane one), echoes it, counts the request in the metrics and writes
-the access-log line. :class:`Limits` (inside CORS, so that its refusals carry CORS
+client's if it sent a sane one), echoes it, counts the request in the metrics, sends the
+request's timed phases back in ``Server-Timing`` (:mod:`app.timing`) and writes the
+access-log line. :class:`Gzip` compresses an answer of at least ``minimum_size`` bytes
+for a client that accepts gzip. :class:`Limits` (inside CORS, so that its refusals carry CORS
 headers) bounds what one request may cost:
 
 - a body over ``max_body_bytes`` is a 413, read no further;
@@ -27,11 +29,13 @@ import logging
 import re
 import time
 import uuid
+import zlib
 from typing import Any
 
+from starlette.datastructures import Headers, MutableHeaders
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from app import deadline
+from app import deadline, timing
 from app.api import metrics
 from app.api.errors import error_body
 from app.settings import Settings
@@ -91,21 +95,29 @@ class RequestContext:
         scope.setdefault("state", {})["request_id"] = request_id
         status = 0
         sent = 0
+        spans = timing.Spans()
+        spans.t0 = t0
 
         async def send_with_id(message: Message) -> None:
             nonlocal status, sent
             if message["type"] == "http.response.start":
                 status = message["status"]
+                # The answer's phases, and all the application's time up to its headers
+                # (with Gzip holding the headers until the body is compressed: nearly all).
+                spans["app"] = time.perf_counter() - t0
                 message["headers"] = [
                     *message.get("headers", []),
                     (b"x-request-id", request_id.encode()),
+                    (b"server-timing", timing.server_timing(spans).encode()),
                 ]
+                del spans["app"]
             elif message["type"] == "http.response.body":
                 sent += len(message.get("body", b""))
             await send(message)
 
         try:
-            await self.app(scope, receive, send_with_id)
+            with timing.record(spans):
+                await self.app(scope, receive, send_with_id)
         finally:
             duration = time.perf_counter() - t0
             route = scope.get("route")
@@ -126,8 +138,91 @@ class RequestContext:
                         "duration_ms": round(duration * 1e3, 2),
                         "bytes": sent,
                         "client": client[0] if client else None,
+                        "timings_ms": {k: round(1e3 * v, 2) for k, v in spans.items()},
                     },
                 )
+
+
+GZIP_TYPES = ("application/json", "text/", "application/javascript", "image/svg+xml",
+              "application/geo+json")  # fmt: skip
+"""Content types worth compressing (prefixes)."""
+
+
+class Gzip:
+    """Gzip the answer when the request's ``Accept-Encoding`` allows it.
+
+    An answer in one body (every JSON answer) is compressed whole when it has at least
+    ``minimum_size`` bytes, its ``Content-Length`` set to the compressed size and the
+    compression timed into the request's ``gzip`` span; a streamed one (static files) is
+    compressed as it goes. Already encoded answers and types in no :data:`GZIP_TYPES`
+    pass unchanged. ``level``: zlib's 1-9 (docs/latency_breakdown.md: its cost).
+    """
+
+    def __init__(self, app: ASGIApp, *, minimum_size: int = 1024, level: int = 5) -> None:
+        self.app = app
+        self.minimum_size = minimum_size
+        self.level = level
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http" or not _accepts_gzip(Headers(scope=scope)):
+            await self.app(scope, receive, send)
+            return
+        start: Message | None = None
+        stream = None  # a zlib compressor, for a streamed answer
+
+        async def send_gzip(message: Message) -> None:
+            nonlocal start, stream
+            if message["type"] == "http.response.start":
+                start = message  # held until the first body says how large the answer is
+                return
+            if message["type"] != "http.response.body" or (start is None and stream is None):
+                await send(message)
+                return
+            body = message.get("body", b"")
+            more = message.get("more_body", False)
+            if start is not None:
+                headers = MutableHeaders(raw=start["headers"])
+                ctype = headers.get("content-type", "")
+                eligible = "content-encoding" not in headers and ctype.startswith(GZIP_TYPES)
+                first, start = start, None
+                if not more:  # the whole answer in one body
+                    if eligible and len(body) >= self.minimum_size:
+                        t0 = time.perf_counter()
+                        c = zlib.compressobj(self.level, zlib.DEFLATED, 31)  # 31: gzip
+                        body = c.compress(body) + c.flush()
+                        timing.add("gzip", time.perf_counter() - t0)
+                        _gzip_headers(headers, len(body))
+                    await send(first)
+                    await send({"type": "http.response.body", "body": body})
+                    return
+                if eligible:
+                    stream = zlib.compressobj(self.level, zlib.DEFLATED, 31)
+                    _gzip_headers(headers, None)
+                await send(first)
+            if stream is not None:
+                body = stream.compress(body) + (b"" if more else stream.flush())
+            await send({"type": "http.response.body", "body": body, "more_body": more})
+
+        await self.app(scope, receive, send_gzip)
+
+
+def _accepts_gzip(headers: Headers) -> bool:
+    """Whether ``Accept-Encoding`` lists gzip with a non-zero quality."""
+    for part in headers.get("accept-encoding", "").lower().split(","):
+        name, _, params = part.strip().partition(";")
+        if name.strip() == "gzip":
+            q = params.strip()
+            return not (q.startswith("q=") and q[2:].strip() in ("0", "0.0", "0.00", "0.000"))
+    return False
+
+
+def _gzip_headers(headers: MutableHeaders, length: int | None) -> None:
+    headers["content-encoding"] = "gzip"
+    headers.add_vary_header("Accept-Encoding")
+    if length is None:
+        del headers["content-length"]
+    else:
+        headers["content-length"] = str(length)
 
 
 class Limits:

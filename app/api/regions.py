@@ -27,6 +27,7 @@ from app.api.errors import COMMON_ERRORS, InputError, responses
 from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
 from app.graph.region import RegionGraph
 from app.routing.planner import J_PER_KWH, RouteOptions
+from app.synthesis.driver import MaxAccel
 
 MAX_EDGE_FEATURES = 5000
 """Most features one ``GET /edges`` returns; a larger bbox is a 422 stating this cap
@@ -139,7 +140,7 @@ def list_edges(
     vehicle: Annotated[
         str | None, Query(description="adds energy_kwh and time_s per edge for this vehicle")
     ] = None,
-    max_accel: MaxAccelQuery = 2.5,
+    max_accel: MaxAccelQuery = MaxAccel.DEFAULT_MPS2,
     signals: SignalsQuery = "expected",
     p_red: PRedQuery = 0.5,
 ) -> Any:

@@ -14,10 +14,11 @@ from fastapi import APIRouter, Path, Query, Request
 from fastapi.responses import Response
 from pydantic import BaseModel, ConfigDict, Field
 
-from app import deadline
+from app import deadline, timing
 from app.api.deps import (
     INT64_MAX,
     INT64_MIN,
+    MaxAccelBody,
     MaxAccelQuery,
     OsmId,
     PRedQuery,
@@ -41,6 +42,7 @@ from app.routing.planner import (
     select_routes,
 )
 from app.routing.snap import MAX_SNAP_M, Snap, SnapError
+from app.synthesis.driver import MaxAccel
 
 router = APIRouter(tags=["routing"])
 MAX_EVALUATE_NODES = 20_000
@@ -54,9 +56,7 @@ class LatLon(Strict):
 
 class Options(Strict):
     vehicle: str = Field(default="leaf-2013", description="catalogue vehicle (GET /vehicles)")
-    max_accel: float = Field(
-        default=2.5, ge=0.3, le=6.0, description="driver's peak acceleration, m/s²"
-    )
+    max_accel: MaxAccelBody = MaxAccel.DEFAULT_MPS2
     signals: Literal["red", "green", "expected"] = Field(
         default="expected",
         description="every signal red (25 s stop), all green, or the p_red-weighted expectation",
@@ -239,39 +239,51 @@ def _check_profiles(request: Request, routes: list[EvaluatedRoute], req: Options
         check_samples(n, request.app.state.settings.max_response_bytes, field="profile")
 
 
+KWH_DECIMALS = 3
+"""Energies in kWh to the Wh."""
+S_DECIMALS = 1
+"""Times in s to 0.1 s."""
+M_DECIMALS = 1
+"""Distances in m to 0.1 m (end offsets, which locate a route on its edges for
+``/route/evaluate``, are not rounded)."""
+DEG_DECIMALS = 6
+"""Coordinates in degrees to 1e-6 (0.11 m of latitude)."""
+PCT_DECIMALS = 2
+"""Percentages to 0.01 %."""
+
+
 def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: bool) -> dict:
+    """One route of an answer, its numbers rounded to what they mean (the constants above)."""
+    coords = rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m)
     out: dict[str, Any] = {
         "rank": rank,
-        "energy_kwh": ev.energy_j / J_PER_KWH,
-        "energy_full_kwh": ev.energy_full_j / J_PER_KWH,
-        "tractive_kwh": ev.tractive_j / J_PER_KWH,
-        "ttt_s": ev.ttt_s,
-        "distance_m": ev.distance_m,
+        "energy_kwh": round(ev.energy_j / J_PER_KWH, KWH_DECIMALS),
+        "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS),
+        "tractive_kwh": round(ev.tractive_j / J_PER_KWH, KWH_DECIMALS),
+        "ttt_s": round(ev.ttt_s, S_DECIMALS),
+        "distance_m": round(ev.distance_m, M_DECIMALS),
         "stops": ev.stops,
         "eco": ev.flags.get("eco", False),
         "fastest": ev.flags.get("fastest", False),
         "pareto": ev.flags.get("pareto", False),
-        "additive_energy_kwh": _finite_or_none(ev.additive_energy_j, J_PER_KWH),
-        "additive_ttt_s": _finite_or_none(ev.additive_time_s, 1.0),
+        "additive_energy_kwh": _finite_or_none(ev.additive_energy_j, J_PER_KWH, KWH_DECIMALS),
+        "additive_ttt_s": _finite_or_none(ev.additive_time_s, 1.0, S_DECIMALS),
         "feasible": ev.feasible,
         "message": ev.message,
-        "limited_s": ev.limited_s,
+        "limited_s": round(ev.limited_s, S_DECIMALS),
         "nodes": rr.node_ids(ev.edges),
         "edges": rr.edge_keys(ev.edges),
         "start_offset_m": ev.start_offset_m,
         "end_offset_m": ev.end_offset_m,
-        "geometry": {
-            "type": "LineString",
-            "coordinates": rr.path_coordinates(ev.edges, ev.start_offset_m, ev.end_offset_m),
-        },
+        "geometry": {"type": "LineString", "coordinates": coords.round(DEG_DECIMALS)},
     }
     if with_profile and ev.profile is not None:
         out["profile"] = Samples.of(ev.profile).model_dump()
     return out
 
 
-def _finite_or_none(value: float | None, scale: float) -> float | None:
-    return None if value is None or not np.isfinite(value) else value / scale
+def _finite_or_none(value: float | None, scale: float, decimals: int) -> float | None:
+    return None if value is None or not np.isfinite(value) else round(value / scale, decimals)
 
 
 def _snap_both(
@@ -321,9 +333,9 @@ def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
     r = rr.region
     e = s.edges[0]
     return {
-        "lat": s.lat,
-        "lon": s.lon,
-        "distance_m": s.distance_m,
+        "lat": round(s.lat, DEG_DECIMALS),
+        "lon": round(s.lon, DEG_DECIMALS),
+        "distance_m": round(s.distance_m, M_DECIMALS),
         "edge": {
             "u": int(r.node_osmid[r.edge_u[e]]),
             "v": int(r.node_osmid[r.edge_v[e]]),
@@ -336,15 +348,18 @@ def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
 
 
 def _json(content: dict[str, Any]) -> Response:
-    """The response as JSON, serialized by orjson.
+    """The response as JSON, serialized by orjson (timed as the ``json`` span).
 
-    The content is plain Python values already: FastAPI's generic path would walk every
-    coordinate of three route geometries through ``jsonable_encoder`` (~1.5 ms of a
-    ~10 ms Monaco request) and then ``json.dumps`` them (~2.5 ms on Andorra); orjson
-    writes the same JSON in ~0.2 ms. Non-finite numbers (none are expected: fields that
-    can be undefined are None) become null, never invalid JSON.
+    The content is plain Python values and numpy arrays (the geometries): FastAPI's
+    generic path would walk every coordinate of three route geometries through
+    ``jsonable_encoder`` (~1.5 ms of a ~10 ms Monaco request) and then ``json.dumps``
+    them (~2.5 ms on Andorra); orjson writes the same JSON in ~0.2 ms. Non-finite numbers
+    (none are expected: fields that can be undefined are None) become null, never
+    invalid JSON.
     """
-    return Response(orjson.dumps(content), media_type="application/json")
+    with timing.span("json"):
+        raw = orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY)
+    return Response(raw, media_type="application/json")
 
 
 @router.post(
@@ -357,22 +372,26 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
     """Snap origin and destination to the nearest drivable edges, search candidates by
     additive energy and time weights, re-synthesize each end to end and rank them by
     predictive terminal energy (accessory included) beside total travel time."""
+    timing.lap("parse")  # reading, parsing and validating the body, up to here
     vehicle = vehicle_or_422(req.vehicle)
-    rr, so, sd = _snap_both(request, regions, req)
+    with timing.span("snap"):
+        rr, so, sd = _snap_both(request, regions, req)
     try:
         routes, summary = rr.route(so, sd, vehicle, _options(req, req.k))
     except RouteNotFoundError as exc:
         raise InputError("destination", str(exc), status_code=404) from exc
     _check_profiles(request, routes, req)
     deadline.check("writing the answer")
-    return _json({
-        "region": rr.region.name,
-        "vehicle": vehicle.name,
-        "signals": req.signals,
-        "routes": [_route_json(rr, ev, i + 1, req.profile) for i, ev in enumerate(routes)],
-        **summary,
-        "snap": {"origin": _snap_json(so, rr), "destination": _snap_json(sd, rr)},
-    })  # fmt: skip
+    with timing.span("answer"):
+        content = {
+            "region": rr.region.name,
+            "vehicle": vehicle.name,
+            "signals": req.signals,
+            "routes": [_route_json(rr, ev, i + 1, req.profile) for i, ev in enumerate(routes)],
+            **{k: round(v, PCT_DECIMALS) for k, v in summary.items()},
+            "snap": {"origin": _snap_json(so, rr), "destination": _snap_json(sd, rr)},
+        }
+    return _json(content)
 
 
 @router.post(
@@ -440,7 +459,7 @@ def get_edge_energy(
     v: Annotated[int, Path(ge=INT64_MIN, le=INT64_MAX, description="OSM id of the end node")],
     region: Annotated[str, Query(description="region name")],
     vehicle: Annotated[str, Query(description="catalogue vehicle")] = "leaf-2013",
-    max_accel: MaxAccelQuery = 2.5,
+    max_accel: MaxAccelQuery = MaxAccel.DEFAULT_MPS2,
     signals: SignalsQuery = "expected",
     p_red: PRedQuery = 0.5,
     key: Annotated[

@@ -13,6 +13,7 @@ from fastapi.responses import Response
 from pydantic import BaseModel, Field, model_validator
 
 from app import deadline
+from app.api.deps import MaxAccelBody
 from app.api.energy import EnergyOut, Strict, energy_out, vehicle_or_422
 from app.api.errors import BODY_ERRORS, InputError
 from app.energy import evaluate
@@ -25,6 +26,7 @@ from app.synthesis import (
     solve_cruise_speed,
     synthesize_route,
 )
+from app.synthesis.driver import MaxAccel
 from app.synthesis.trajectory import ProfileTooLongError
 
 router = APIRouter(tags=["synthesis"])
@@ -72,9 +74,7 @@ class SynthesizeRequest(Strict):
         max_length=MAX_SEGMENTS,
         description=f"the route in driving order, 1 to {MAX_SEGMENTS} segments",
     )
-    max_accel: float = Field(
-        default=2.5, ge=0.3, le=6.0, description="driver's peak acceleration, m/s² (0.3–6)"
-    )
+    max_accel: MaxAccelBody = MaxAccel.DEFAULT_MPS2
     duration_s: float | None = Field(
         default=None,
         gt=0,
@@ -196,7 +196,7 @@ def synthesize_request(
     """Validate and run a synthesis request; :class:`InputError` for impossible requests
     (and for profiles of more than ``max_samples`` samples, checked first on the least
     time the plan can take: every segment at its limit, plus the dwells)."""
-    driver = DriverModel(req.max_accel)
+    driver = req.max_accel.driver()
     segments = _segments(req)
     cruise_mps = None
     if req.duration_s is not None:

@@ -15,11 +15,12 @@ sections, and each distinct one is synthesized once.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from app import deadline
+from app import deadline, timing
 from app.energy import Vehicle, predictive_power_w
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
@@ -56,6 +57,7 @@ from app.routing.snap import (
 )
 from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
 from app.synthesis import DriverModel
+from app.synthesis.driver import DEFAULT_MAX_ACCEL, MaxAccel
 
 J_PER_KWH = 3.6e6
 G_MPS2 = 9.80665
@@ -91,10 +93,50 @@ DEVIATION_ROUNDS = 3
 
 
 @dataclass(frozen=True)
-class RouteOptions:
-    """What a route request may vary (all optional in the HTTP contract)."""
+class CandidatePlan:
+    """How wide :meth:`RegionRouter.route` searches for the ``k`` routes it returns.
 
-    max_accel_mps2: float = 2.5
+    ``n_diverse`` via-vertex routes (the first is the additive optimum's through the
+    trees) and ``n_near`` near-duplicates, the shortest path if ``shortest``, then up to
+    ``deviation_rounds`` rounds of ``deviation_pool`` deviations and detours and
+    ``entry_pool`` entries around the best route so far. The exact energy and time
+    optima are always in the pool (the summary needs the fastest route).
+    """
+
+    n_diverse: int
+    n_near: int
+    shortest: bool
+    deviation_pool: int
+    entry_pool: int
+    deviation_rounds: int
+
+
+ONE_ROUTE_PLAN = CandidatePlan(
+    n_diverse=0, n_near=0, shortest=True, deviation_pool=0, entry_pool=0, deviation_rounds=0
+)
+"""k = 1: only what finds the one eco route (docs/latency_breakdown.md: its measurement)."""
+
+
+def candidate_plan(k: int) -> CandidatePlan:
+    """The candidate plan for ``k`` routes: k = 1 searches only for the eco route (no
+    alternatives to show), k > 1 the diverse pool of ``k`` + :data:`POOL_EXTRA`."""
+    if k == 1:
+        return ONE_ROUTE_PLAN
+    return CandidatePlan(n_diverse=k + POOL_EXTRA, n_near=NEAR_POOL, shortest=True,
+                         deviation_pool=DEVIATION_POOL, entry_pool=ENTRY_POOL,
+                         deviation_rounds=DEVIATION_ROUNDS)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class RouteOptions:
+    """What a route request may vary (all optional in the HTTP contract).
+
+    ``max_accel_mps2`` is a :class:`~app.synthesis.driver.MaxAccel` (a plain number is
+    taken as one, checked against its bounds) and is passed as such to the weights and the
+    re-synthesis.
+    """
+
+    max_accel_mps2: MaxAccel = DEFAULT_MAX_ACCEL
     signals: str = "red"
     p_red: float = 0.5
     k: int = 3
@@ -103,6 +145,7 @@ class RouteOptions:
     """Cap the driver's wish by what the vehicle can deliver (False: the thesis's wish alone)."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "max_accel_mps2", MaxAccel(self.max_accel_mps2))
         if self.signals not in SIGNAL_MODES:
             msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {self.signals!r}"
             raise ValueError(msg)
@@ -112,6 +155,11 @@ class RouteOptions:
         if not 1 <= self.k <= 10:
             msg = f"k must be between 1 and 10, got {self.k}"
             raise ValueError(msg)
+
+    @property
+    def driver(self) -> DriverModel:
+        """The driver these options describe (the Calibrated Hill Model at ``max_accel``)."""
+        return self.max_accel_mps2.driver()
 
 
 @dataclass
@@ -220,7 +268,7 @@ class RegionRouter:
         a slider costs at most one set per step. Concurrent requests for a set not yet
         computed wait for one computation (:class:`~app.routing.flight.SingleFlight`).
         """
-        accel = _quantize(options.max_accel_mps2, self.max_accel_step_mps2)
+        accel = options.max_accel_mps2.quantized(self.max_accel_step_mps2)
         p_red = _quantize(options.p_red, self.p_red_step)
         key = (vehicle.name, accel, options.signals,
                p_red if options.signals == "expected" else None,
@@ -282,6 +330,11 @@ class RegionRouter:
         self, edges: list[int], start_offset_m: float, end_offset_m: float
     ) -> list[list[float]]:
         """[lon, lat] vertices of a path, its first and last edges cut at the offsets."""
+        return self.path_lonlat(edges, start_offset_m, end_offset_m).tolist()
+
+    def path_lonlat(self, edges: list[int], start_offset_m: float, end_offset_m: float
+                    ) -> np.ndarray:  # fmt: skip
+        """:meth:`path_coordinates` as an array of shape (n, 2), degrees."""
         r = self.region
         road = r.edge_original  # the snapping index holds road edges, not restricted copies
         first = edge_coords_between(
@@ -289,15 +342,17 @@ class RegionRouter:
             end_offset_m if len(edges) == 1 else float(r.edge_length_m[edges[0]]),
         )  # fmt: skip
         if len(edges) == 1:
-            return [list(p) for p in first]
+            return np.array(first, dtype=np.float64).reshape(-1, 2)
         last = edge_coords_between(self.index, self.piece_ptr, road[edges[-1]], 0.0, end_offset_m)
         # Inner edges: their whole geometry, each without its first point (the shared node).
         inner = np.asarray(edges[1:-1], dtype=np.int64)
         lo, hi = r.geom_ptr[inner] + 1, r.geom_ptr[inner + 1]
         n = hi - lo
         idx = np.repeat(lo - np.concatenate(([0], np.cumsum(n)[:-1])), n) + np.arange(n.sum())
-        middle = np.column_stack((r.geom_lon[idx], r.geom_lat[idx])).tolist()
-        return [list(p) for p in first] + middle + [list(p) for p in last[1:]]
+        ends = (np.array(first, dtype=np.float64).reshape(-1, 2),
+                np.column_stack((r.geom_lon[idx], r.geom_lat[idx])).astype(np.float64),
+                np.array(last[1:], dtype=np.float64).reshape(-1, 2))  # fmt: skip
+        return np.concatenate(ends)
 
     def find_edge(self, u_osm: int, v_osm: int, key: int | None = None) -> int | None:
         """Index of the edge ``u → v`` (OSM ids; the given key, else the shortest), or None."""
@@ -447,7 +502,7 @@ class RegionRouter:
         per signal case (:func:`~app.routing.sections.evaluate_sections`).
         """
         r = self.region
-        driver = DriverModel(options.max_accel_mps2)
+        driver = options.driver
         cache = SectionCache() if sections is None else sections
         traction = _traction(vehicle, options)
         cases_of = [self._signal_cases(p.edges, options) for p in paths]
@@ -600,8 +655,10 @@ class RegionRouter:
         if not (origin.start_edges and destination.end_edges):  # a node no edge leaves/enters
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
-        bundle = self.weights(vehicle, options)
+        with timing.span("weights"):
+            bundle = self.weights(vehicle, options)
         deadline.check("searching routes")
+        t_search = time.perf_counter()
         destination = self._with_copies(destination)
         L = self.region.edge_length_m
         # Where routes start and end (the end-offset rule, app/routing/snap.py): never on
@@ -623,18 +680,25 @@ class RegionRouter:
         # destination lies ahead of the origin on it; those are added directly.
         shared = sorted(set(s_offset) & set(d_offset))
         direct = [e for e in shared if d_offset[e] >= s_offset[e]]
+        plan = candidate_plan(options.k)
         trees: dict = {}  # the via method's shortest-path trees, for deviations
         slack = 0.0
         try:
             near: list = []
-            pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
-                                    n_routes=options.k + POOL_EXTRA, max_overlap=POOL_OVERLAP,
-                                    near_out=near, n_near=NEAR_POOL, vertex_length_m=L,
-                                    trees_out=trees)  # fmt: skip
-            # The energy optimum, exact, from the via method's forward tree (one search).
-            eco = path_in_tree(bundle.energy, trees["d_f"], trees["pred_f"], src, dst,
-                               source_costs=s_e, target_costs=t_e,
-                               allow_single_vertex=False)  # fmt: skip
+            pool: list = []
+            if plan.n_diverse > 0 or plan.deviation_rounds > 0:  # both trees
+                pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e,
+                                        target_costs=t_e, n_routes=plan.n_diverse,
+                                        max_overlap=POOL_OVERLAP, near_out=near,
+                                        n_near=plan.n_near, vertex_length_m=L,
+                                        trees_out=trees)  # fmt: skip
+                # The energy optimum, exact, from the via method's forward tree.
+                eco = path_in_tree(bundle.energy, trees["d_f"], trees["pred_f"], src, dst,
+                                   source_costs=s_e, target_costs=t_e,
+                                   allow_single_vertex=False)  # fmt: skip
+            else:  # the energy optimum alone: one tree, no backward one
+                eco = shortest_path(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
+                                    allow_single_vertex=False)  # fmt: skip
             # The routes found so far bound the time and length searches' radius (exact:
             # Dijkstra stops at the radius the best of them would need).
             fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
@@ -642,13 +706,14 @@ class RegionRouter:
                                     bound_paths=[eco, *pool])  # fmt: skip
             slack = DEVIATION_SLACK * max(abs(eco.cost), SAVING_FLOOR_J / J_PER_KWH)
             found = [eco, *pool, *near, fastest]
-            # Widen the pool with what the fitted weights may misjudge (module docstring).
-            shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False,
-                                     bound_paths=[eco, fastest, *pool])  # fmt: skip
-            found.append(shortest)
+            if plan.shortest:  # what the fitted weights may misjudge (module docstring)
+                shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False,
+                                         bound_paths=[eco, fastest, *pool])  # fmt: skip
+                found.append(shortest)
         except NoRouteError:
             found = []
         paths = [[int(v) for v in c.vertices] for c in found] + [[e] for e in direct]
+        timing.add("search", time.perf_counter() - t_search)
         if not paths:
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
@@ -663,7 +728,8 @@ class RegionRouter:
                 if tuple(edges) not in seen:
                     seen.add(tuple(edges))
                     new.append(PathSpec(edges, s_offset[edges[0]], d_offset[edges[-1]]))
-            return self.evaluate_paths(new, vehicle, options, sections=sections)
+            with timing.span("synthesis"):
+                return self.evaluate_paths(new, vehicle, options, sections=sections)
 
         evaluated = resynthesize(paths)
         # Search once more around the route the end-to-end ranking prefers: its one-arc
@@ -671,32 +737,37 @@ class RegionRouter:
         # again around a deviation that won, up to DEVIATION_ROUNDS times.
         best = min(evaluated, key=rank_key)
         deviated: set[tuple[int, ...]] = set()
-        for _ in range(DEVIATION_ROUNDS if trees and DEVIATION_POOL > 0 else 0):
+        for _ in range(plan.deviation_rounds if trees and plan.deviation_pool > 0 else 0):
             deadline.check("re-synthesizing deviations")
             ranked = sorted(evaluated, key=rank_key)
             bases = [ev for ev in ranked if tuple(ev.edges) not in deviated][:DEVIATION_BASES]
             batch = []
+            t_search = time.perf_counter()
             for base in bases:
                 deviated.add(tuple(base.edges))
                 route_path = Path(vertices=np.asarray(base.edges, dtype=np.int64),
                                   arcs=np.zeros(0, dtype=np.int64), cost=0.0)  # fmt: skip
-                devs = deviations(bundle.energy, trees, route_path, n_routes=DEVIATION_POOL,
-                                  slack=slack, n_entries=ENTRY_POOL)  # fmt: skip
+                devs = deviations(bundle.energy, trees, route_path,
+                                  n_routes=plan.deviation_pool, slack=slack,
+                                  n_entries=plan.entry_pool)  # fmt: skip
                 batch += [[int(v) for v in dev.vertices] for dev in devs]
+            timing.add("search", time.perf_counter() - t_search)
             evaluated += resynthesize(batch)
             new_best = min(evaluated, key=rank_key)
             if new_best is best:
                 break
             best = new_best
         deadline.check("evaluating the chosen routes")
-        summary = route_summary(evaluated, self.region)
-        chosen = select_routes(evaluated, options.k, self.region)
-        for ev in chosen:  # only the routes returned need the full powertrain (and these)
-            self.complete(ev)
-            ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
-                bundle, ev.edges, ev.start_offset_m, ev.end_offset_m,
-                ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
-            )  # fmt: skip
+        with timing.span("summary"):
+            summary = route_summary(evaluated, self.region)
+            chosen = select_routes(evaluated, options.k, self.region)
+        with timing.span("energy"):
+            for ev in chosen:  # only the routes returned need the full powertrain (and these)
+                self.complete(ev)
+                ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
+                    bundle, ev.edges, ev.start_offset_m, ev.end_offset_m,
+                    ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
+                )  # fmt: skip
         return chosen, summary
 
 

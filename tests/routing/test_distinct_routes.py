@@ -184,8 +184,9 @@ def test_no_stop_is_charged_at_an_end_node(client, graphs, routers, name):
             arrive_at_signal += int(region.edge_end_stop[edges[-1]] == STOP_SIGNAL)
             alone = client.post("/route/evaluate", json={"nodes": r["nodes"], "signals": "red",
                                                          "region": name}).json()  # fmt: skip
-            assert alone["ttt_s"] == pytest.approx(r["ttt_s"], rel=1e-6)
-            assert alone["energy_kwh"] == pytest.approx(r["energy_kwh"], rel=1e-6)
+            # Both rounded (0.1 s, 1 Wh; app/api/routes.py): at most a unit apart.
+            assert alone["ttt_s"] == pytest.approx(r["ttt_s"], abs=0.1 + 1e-9)
+            assert alone["energy_kwh"] == pytest.approx(r["energy_kwh"], abs=1e-3 + 1e-9)
             assert alone["stops"] == r["stops"]
     assert arrive_at_signal >= 3  # the routes do come in on a signal approach
 
@@ -203,9 +204,11 @@ def test_route_and_evaluate_agree_on_a_path(client, graphs, routers, name):
                 "end_offset_m": r["end_offset_m"]}).json()  # fmt: skip
             # (To 1e-6: a path synthesized alone or in a batch with other candidates, at
             # other times and positions, differs by rounding: 1e-10 before issue 11's
-            # synthesis and predictive model, 2.5e-7 since, with or without vehicle limits.)
+            # synthesis and predictive model, 2.5e-7 since, with or without vehicle limits;
+            # the answers round it to 0.1 m, 0.1 s and 1 Wh: then at most a unit apart.)
             for key in ("distance_m", "ttt_s", "energy_kwh", "energy_full_kwh", "tractive_kwh"):
-                assert back[key] == pytest.approx(r[key], rel=1e-6, abs=1e-9), key
+                unit = 1e-3 if key.endswith("kwh") else 0.1
+                assert back[key] == pytest.approx(r[key], abs=unit + 1e-9), key
             for key in ("stops", "nodes", "edges", "start_offset_m", "end_offset_m"):
                 assert back[key] == r[key], key
             assert back["geometry"] == r["geometry"]
@@ -214,13 +217,13 @@ def test_route_and_evaluate_agree_on_a_path(client, graphs, routers, name):
                 **base, "nodes": r["nodes"], "start_offset_m": r["start_offset_m"],
                 "end_offset_m": r["end_offset_m"]}).json()  # fmt: skip
             if by_nodes["edges"] == r["edges"]:
-                assert by_nodes["distance_m"] == pytest.approx(r["distance_m"], rel=1e-12)
+                assert by_nodes["distance_m"] == r["distance_m"]
             # Without offsets, the whole end edges: longer by what the route leaves of them.
             edges = rr.edges_from_keys(r["edges"])
             whole = client.post("/route/evaluate", json={**base, "edges": r["edges"]}).json()
             left = r["start_offset_m"] + L[edges[-1]] - r["end_offset_m"]
             if len(edges) > 1:
-                assert whole["distance_m"] == pytest.approx(r["distance_m"] + left, rel=1e-12)
+                assert whole["distance_m"] == pytest.approx(r["distance_m"] + left, abs=0.1 + 1e-9)
             n_cut += left > 1.0
     assert n_cut >= 3  # routes that start or end inside an edge
 

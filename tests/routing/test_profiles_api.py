@@ -51,18 +51,19 @@ def test_series_end_at_the_tables_figures(both):
     assert len(profiles["routes"]) == len(routes["routes"]) >= 2
     for r, p in zip(routes["routes"], profiles["routes"], strict=True):
         assert p["rank"] == r["rank"] and p["signal_case"] == "red" and p["case_weight"] == 1
-        assert p["energy_kwh"][-1] == pytest.approx(r["energy_kwh"], rel=1e-9)
+        # The table's figures are rounded (1 Wh, 0.1 m, 0.1 s, 1e-6 degrees; app/api/routes.py).
+        assert p["energy_kwh"][-1] == pytest.approx(r["energy_kwh"], abs=5e-4 + 1e-9)
         # The router sums the full model over its batch sections (cruises sampled at their
         # ends only), the series over the joined profile's full grid: ~1e-8 apart here.
-        assert p["energy_full_kwh"][-1] == pytest.approx(r["energy_full_kwh"], rel=1e-6)
-        assert p["x_m"][-1] == pytest.approx(r["distance_m"], rel=1e-9)
-        assert p["t_s"][-1] == pytest.approx(r["ttt_s"], rel=1e-9)
+        assert p["energy_full_kwh"][-1] == pytest.approx(r["energy_full_kwh"], abs=5e-4 + 1e-6)
+        assert p["x_m"][-1] == pytest.approx(r["distance_m"], abs=0.05 + 1e-9)
+        assert p["t_s"][-1] == pytest.approx(r["ttt_s"], abs=0.05 + 1e-9)
         assert p["x_m"][0] == 0 and p["energy_kwh"][0] == 0 and p["energy_full_kwh"][0] == 0
         assert np.all(np.diff(p["x_m"]) >= 0) and np.all(np.diff(p["t_s"]) > 0)
         assert len(p["x_m"]) <= 800 + 2 * sum(r["stops"].values()) + 2 < p["samples"]
         start, end = r["geometry"]["coordinates"][0], r["geometry"]["coordinates"][-1]
-        assert [p["lon"][0], p["lat"][0]] == pytest.approx(start, abs=1e-9)
-        assert [p["lon"][-1], p["lat"][-1]] == pytest.approx(end, abs=1e-7)
+        assert [p["lon"][0], p["lat"][0]] == pytest.approx(start, abs=5e-7 + 1e-9)
+        assert [p["lon"][-1], p["lat"][-1]] == pytest.approx(end, abs=5e-7 + 1e-7)
 
 
 def test_speed_limit_and_elevation(both, andorra):

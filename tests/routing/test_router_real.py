@@ -183,8 +183,9 @@ def test_profile_flag_adds_samples(client):
     route = client.post("/route", json=body).json()["routes"][0]
     prof = route["profile"]
     assert set(prof) == {"t_s", "x_m", "v_mps", "a_mps2", "grade"}
-    assert prof["t_s"][-1] == pytest.approx(route["ttt_s"], rel=1e-9)
-    assert prof["x_m"][-1] == pytest.approx(route["distance_m"], rel=1e-9)
+    # The totals are the profile's ends, rounded to 0.1 s and 0.1 m (app/api/routes.py).
+    assert prof["t_s"][-1] == pytest.approx(route["ttt_s"], abs=0.05 + 1e-9)
+    assert prof["x_m"][-1] == pytest.approx(route["distance_m"], abs=0.05 + 1e-9)
 
 
 def _signal_path(helsinki, min_signals=2):
@@ -213,7 +214,8 @@ def test_expected_signals_blend_red_and_green(client, helsinki):
     assert out["red"]["stops"]["signal"] == n_sig
     for key in ("energy_kwh", "energy_full_kwh", "ttt_s"):
         blend = 0.3 * out["red"][key] + 0.7 * out["green"][key]
-        assert out["expected"][key] == pytest.approx(blend, rel=1e-9)
+        # Each figure is rounded (kWh to 1e-3, s to 0.1; app/api/routes.py): a unit apart.
+        assert out["expected"][key] == pytest.approx(blend, abs=1e-3 if "kwh" in key else 0.1)
     # Each red signal adds its 25 s dwell plus the extra time of braking and relaunching.
     assert out["red"]["ttt_s"] - out["green"]["ttt_s"] > 25.0 * n_sig
     assert out["red"]["energy_kwh"] > out["green"]["energy_kwh"]

@@ -341,3 +341,148 @@ def test_saturated_server_answers_503_with_retry_after_and_probes_still_answer(b
             assert client.get("/health").status_code == 200  # same connection, not limited
         t.join(120)
         assert first["r"].status_code == 200
+
+
+# ---------------------------------------------------------------------- the driver option
+MAX_ACCEL_ENDPOINTS = (
+    ("post", "/route", "body", ROUTE),
+    ("post", "/route/evaluate", "body", {"nodes": [1, 2]}),
+    ("post", "/synthesize", "body", {"segments": [{"length_m": 100, "speed_kph": 50}]}),
+    ("get", "/edges", "query", {"region": "monaco", "bbox": "7.42,43.73,7.43,43.74",
+                                "vehicle": "leaf-2013"}),
+    ("get", "/edges/1/2/energy", "query", {"region": "monaco"}),
+)  # fmt: skip
+
+
+@pytest.mark.parametrize(("method", "path", "where", "base"), MAX_ACCEL_ENDPOINTS,
+                         ids=[p for _, p, _, _ in MAX_ACCEL_ENDPOINTS])  # fmt: skip
+@pytest.mark.parametrize("bad", [0.29, 6.01, "fast", float("inf")])
+def test_max_accel_out_of_its_bounds_is_a_422_naming_it_at_every_endpoint(
+    monaco, method, path, where, base, bad
+):
+    """MaxAccel's bounds (0.3-6 m/s², app/synthesis/driver.py) at every endpoint that takes
+    the option, refused before any work in the one error shape."""
+    c = _client(monaco)
+    if where == "body":
+        body = {**base, "max_accel": bad}
+        raw = __import__("json").dumps(body, allow_nan=True)
+        resp = c.post(path, content=raw, headers={"content-type": "application/json"})
+    else:
+        resp = c.get(path, params={**base, "max_accel": bad})
+    _one_error(resp, 422, [where, "max_accel"])
+
+
+def test_max_accel_is_declared_once_with_its_bounds_and_default():
+    from app.routing.planner import RouteOptions
+    from app.synthesis.driver import MaxAccel, MaxAccelError
+
+    assert (MaxAccel.MIN_MPS2, MaxAccel.DEFAULT_MPS2, MaxAccel.MAX_MPS2) == (0.3, 2.5, 6.0)
+    assert MaxAccel() == 2.5 and RouteOptions().max_accel_mps2 == MaxAccel()
+    # A plain number given to the router's options becomes the type, checked.
+    opts = RouteOptions(max_accel_mps2=0.3)
+    assert isinstance(opts.max_accel_mps2, MaxAccel) and opts.driver.max_accel_mps2 == 0.3
+    for bad in (0.29, 6.01, float("nan")):
+        with pytest.raises(MaxAccelError, match="max_accel"):
+            RouteOptions(max_accel_mps2=bad)
+    assert MaxAccel(2.47).quantized(0.1) == 2.5 and MaxAccel(0.31).quantized(0.1) == 0.3
+    c = _client()
+    for edge in (0.3, 6.0):  # the bounds themselves are in
+        plan = {"segments": [{"length_m": 100, "speed_kph": 50}], "max_accel": edge}
+        assert c.post("/synthesize", json=plan).status_code == 200
+    # Every endpoint publishes the same contract: a number in m/s², 0.3-6, default 2.5.
+    spec = c.get("/openapi.json").json()
+    schemas = spec["components"]["schemas"]
+    found = []
+    for model in ("RouteRequest", "EvaluateRequest", "SynthesizeRequest"):
+        found.append(schemas[model]["properties"]["max_accel"])
+    for path in ("/edges", "/edges/{u}/{v}/energy"):
+        (param,) = [p for p in spec["paths"][path]["get"]["parameters"]
+                    if p["name"] == "max_accel"]  # fmt: skip
+        found.append({**param["schema"], "default": param["schema"].get("default")})
+    for s in found:
+        assert (s["type"], s["minimum"], s["maximum"], s["default"]) == ("number", 0.3, 6.0, 2.5)
+        assert "m/s²" in s["description"]
+
+
+# ---------------------------------------------------------------------- the answer
+ROUTE_FIELDS = {"region", "vehicle", "signals", "routes", "eco_saving_pct", "time_penalty_pct",
+                "eco_fastest_shared_pct", "snap"}  # fmt: skip
+ROUTE_OUT_FIELDS = {"rank", "energy_kwh", "energy_full_kwh", "tractive_kwh", "ttt_s",
+                    "distance_m", "stops", "eco", "fastest", "pareto", "additive_energy_kwh",
+                    "additive_ttt_s", "feasible", "message", "limited_s", "nodes", "edges",
+                    "start_offset_m", "end_offset_m", "geometry"}  # fmt: skip
+SNAP_FIELDS = {"lat", "lon", "distance_m", "edge", "candidate_edges", "node"}
+
+
+def _decimals_at_most(x: float, n: int) -> bool:
+    return x == round(x, n)
+
+
+@pytest.mark.parametrize("k", [1, 3])
+def test_route_answer_keeps_its_field_names_and_rounds_its_numbers(monaco, k):
+    """The published field names, unchanged; coordinates to 1e-6 degrees, energies to the
+    Wh (kWh to 3 decimals), times to 0.1 s, distances to 0.1 m, percentages to 0.01."""
+    c = _client(monaco)
+    resp = c.post("/route", json={**ROUTE, "k": k})
+    assert resp.status_code == 200, resp.text
+    body = resp.json()
+    assert set(body) == ROUTE_FIELDS
+    assert set(body["snap"]["origin"]) == SNAP_FIELDS
+    assert 1 <= len(body["routes"]) <= k
+    for key in ("eco_saving_pct", "time_penalty_pct", "eco_fastest_shared_pct"):
+        assert _decimals_at_most(body[key], 2), body[key]
+    for route in body["routes"]:
+        assert set(route) == ROUTE_OUT_FIELDS
+        for key in ("energy_kwh", "energy_full_kwh", "tractive_kwh", "additive_energy_kwh"):
+            assert _decimals_at_most(route[key], 3), (key, route[key])
+        for key in ("ttt_s", "additive_ttt_s", "limited_s", "distance_m"):
+            assert _decimals_at_most(route[key], 1), (key, route[key])
+        coords = route["geometry"]["coordinates"]
+        assert len(coords) >= 2
+        assert all(_decimals_at_most(x, 6) for p in coords for x in p)
+    # Rounding only: the same route sent back to /route/evaluate with its exact offsets
+    # gets the same rounded figures.
+    eco = body["routes"][0]
+    again = c.post("/route/evaluate", json={"edges": eco["edges"], "region": "monaco",
+                                            "start_offset_m": eco["start_offset_m"],
+                                            "end_offset_m": eco["end_offset_m"]})  # fmt: skip
+    assert again.status_code == 200, again.text
+    for key, tol in (("energy_kwh", 1e-3), ("distance_m", 0.1), ("ttt_s", 0.1)):
+        assert again.json()[key] == pytest.approx(eco[key], abs=1.01 * tol)
+
+
+def test_gzip_answer_decodes_to_the_same_json(monaco):
+    """Accept-Encoding: gzip gives a gzip body (Content-Length its own size, Vary set) that
+    decodes to the bytes of the plain answer; small answers and clients that do not accept
+    gzip get plain bytes."""
+    import gzip
+
+    c = _client(monaco)
+    plain = c.post("/route", json=ROUTE, headers={"accept-encoding": "identity"})
+    assert plain.status_code == 200 and "content-encoding" not in plain.headers
+    with c.stream("POST", "/route", json=ROUTE, headers={"accept-encoding": "gzip"}) as resp:
+        raw = b"".join(resp.iter_raw())
+        assert resp.headers["content-encoding"] == "gzip"
+        assert int(resp.headers["content-length"]) == len(raw)
+        assert "accept-encoding" in resp.headers["vary"].lower()
+    assert gzip.decompress(raw) == plain.content
+    assert len(raw) < 0.5 * len(plain.content)  # JSON of coordinates: several times smaller
+    refused = c.post("/route", json=ROUTE, headers={"accept-encoding": "gzip;q=0"})
+    assert "content-encoding" not in refused.headers and refused.content == plain.content
+    small = c.get("/health", headers={"accept-encoding": "gzip"})
+    assert small.status_code == 200 and "content-encoding" not in small.headers
+
+
+def test_route_answer_says_where_its_time_went(monaco):
+    """Server-Timing names the phases of a /route answer, each a duration in ms, and the
+    access log carries the same."""
+    c = _client(monaco)
+    resp = c.post("/route", json=ROUTE, headers={"accept-encoding": "gzip"})
+    spans = {}
+    for part in resp.headers["server-timing"].split(","):
+        name, _, dur = part.strip().partition(";dur=")
+        spans[name] = float(dur)
+    for name in ("parse", "snap", "weights", "search", "synthesis", "energy", "summary",
+                 "answer", "json", "gzip", "app"):  # fmt: skip
+        assert name in spans and spans[name] >= 0.0, (name, spans)
+    assert sum(v for k, v in spans.items() if k != "app") <= spans["app"] + 0.05
