@@ -23,8 +23,12 @@ class ServedRegions(dict[str, RegionGraph]):
     refused: dict[str, str]
 
 
-def get_regions(request: Request) -> dict[str, RegionGraph]:
-    """The regions being served (``app.state.regions``), each checked intact first."""
+async def get_regions(request: Request) -> dict[str, RegionGraph]:
+    """The regions being served (``app.state.regions``), each checked intact first.
+
+    On the event loop (async): the check costs nothing while the caches' watch saw no
+    change, and a synchronous dependency would hop to a worker thread and back for it
+    before the handler's own hop (docs/latency_breakdown.md)."""
     from app.api.loading import check_all
 
     app = request.app

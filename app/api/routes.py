@@ -373,25 +373,27 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
     additive energy and time weights, re-synthesize each end to end and rank them by
     predictive terminal energy (accessory included) beside total travel time."""
     timing.lap("parse")  # reading, parsing and validating the body, up to here
-    vehicle = vehicle_or_422(req.vehicle)
-    with timing.span("snap"):
-        rr, so, sd = _snap_both(request, regions, req)
-    try:
-        routes, summary = rr.route(so, sd, vehicle, _options(req, req.k))
-    except RouteNotFoundError as exc:
-        raise InputError("destination", str(exc), status_code=404) from exc
-    _check_profiles(request, routes, req)
-    deadline.check("writing the answer")
-    with timing.span("answer"):
-        content = {
-            "region": rr.region.name,
-            "vehicle": vehicle.name,
-            "signals": req.signals,
-            "routes": [_route_json(rr, ev, i + 1, req.profile) for i, ev in enumerate(routes)],
-            **{k: round(v, PCT_DECIMALS) for k, v in summary.items()},
-            "snap": {"origin": _snap_json(so, rr), "destination": _snap_json(sd, rr)},
-        }
-    return _json(content)
+    with timing.span("handler"):  # what follows; its parts are spans of their own
+        vehicle = vehicle_or_422(req.vehicle)
+        with timing.span("snap"):
+            rr, so, sd = _snap_both(request, regions, req)
+        try:
+            with timing.span("route"):
+                routes, summary = rr.route(so, sd, vehicle, _options(req, req.k))
+        except RouteNotFoundError as exc:
+            raise InputError("destination", str(exc), status_code=404) from exc
+        _check_profiles(request, routes, req)
+        deadline.check("writing the answer")
+        with timing.span("answer"):
+            content = {
+                "region": rr.region.name,
+                "vehicle": vehicle.name,
+                "signals": req.signals,
+                "routes": [_route_json(rr, ev, i + 1, req.profile) for i, ev in enumerate(routes)],
+                **{k: round(v, PCT_DECIMALS) for k, v in summary.items()},
+                "snap": {"origin": _snap_json(so, rr), "destination": _snap_json(sd, rr)},
+            }
+        return _json(content)
 
 
 @router.post(

@@ -111,7 +111,8 @@ def _shared(rr, a, b):
     """Share of the shorter route's length that two routes drive in common."""
     pa, pb = _driven(rr, a), _driven(rr, b)
     both = sum(max(min(pa[e][1], pb[e][1]) - max(pa[e][0], pb[e][0]), 0.0) for e in pa.keys() & pb)
-    return both / min(a["distance_m"], b["distance_m"])
+    length = [sum(hi - lo for lo, hi in p.values()) for p in (pa, pb)]  # exact, not rounded
+    return both / min(length)
 
 
 def _check_answer(rr, data):
@@ -133,7 +134,9 @@ def _check_answer(rr, data):
             for other in routes:
                 if other is not r:
                     assert _shared(rr, r, other) <= 0.8 + 1e-9
-    assert data["eco_fastest_shared_pct"] == pytest.approx(100.0 * _shared(rr, eco, fastest))
+    # (The answer's percentages are rounded to 0.01.)
+    assert data["eco_fastest_shared_pct"] == pytest.approx(100.0 * _shared(rr, eco, fastest),
+                                                           abs=0.005 + 1e-9)  # fmt: skip
     return len(routes)
 
 
@@ -242,13 +245,13 @@ def test_evaluate_takes_the_parallel_edge_named(client, andorra, routers):
     (u, v), key = ends(e), int(r.edge_key[e])
     by_key = client.post("/route/evaluate", json={"edges": [[u, v, key]], "region": "andorra"})
     assert by_key.status_code == 200, by_key.text
-    assert by_key.json()["distance_m"] == pytest.approx(r.edge_length_m[e])
+    assert by_key.json()["distance_m"] == pytest.approx(r.edge_length_m[e], abs=0.05 + 1e-9)
     assert by_key.json()["edges"] == [[u, v, key]]
     by_nodes = client.post("/route/evaluate", json={"nodes": [u, v], "region": "andorra"}).json()
     parallel = [
         x for x in range(r.n_edges) if r.edge_u[x] == r.edge_u[e] and r.edge_v[x] == r.edge_v[e]
     ]
-    assert by_nodes["distance_m"] == pytest.approx(min(r.edge_length_m[parallel]))
+    assert by_nodes["distance_m"] == pytest.approx(min(r.edge_length_m[parallel]), abs=0.05 + 1e-9)
 
 
 def test_evaluate_edge_errors_name_the_field(client, monaco):
@@ -280,7 +283,8 @@ def test_evaluate_edge_errors_name_the_field(client, monaco):
         assert resp.status_code == status, (body, resp.text)
         assert field in resp.json()["detail"][0]["loc"], (body, resp.json())
     ok = post(edges=[[u, v, k]], start_offset_m=10.0, end_offset_m=L - 10.0)
-    assert ok.status_code == 200 and ok.json()["distance_m"] == pytest.approx(L - 20.0)
+    assert ok.status_code == 200
+    assert ok.json()["distance_m"] == pytest.approx(L - 20.0, abs=0.05 + 1e-9)  # to 0.1 m
 
 
 def test_origin_and_destination_on_one_point_are_refused(client, krems):

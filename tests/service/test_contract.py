@@ -482,7 +482,9 @@ def test_route_answer_says_where_its_time_went(monaco):
     for part in resp.headers["server-timing"].split(","):
         name, _, dur = part.strip().partition(";dur=")
         spans[name] = float(dur)
-    for name in ("parse", "snap", "weights", "search", "synthesis", "energy", "summary",
-                 "answer", "json", "gzip", "app"):  # fmt: skip
-        assert name in spans and spans[name] >= 0.0, (name, spans)
-    assert sum(v for k, v in spans.items() if k != "app") <= spans["app"] + 0.05
+    inside = {"app": ("parse", "handler", "gzip"), "handler": ("snap", "route", "answer", "json"),
+              "route": ("weights", "search", "synthesis", "energy", "summary")}  # fmt: skip
+    for outer, parts in inside.items():
+        for name in parts:
+            assert name in spans and spans[name] >= 0.0, (name, spans)
+        assert sum(spans[p] for p in parts) <= spans[outer] + 0.05, (outer, spans)
