@@ -349,10 +349,10 @@ class RegionRouter:
         lo, hi = r.geom_ptr[inner] + 1, r.geom_ptr[inner + 1]
         n = hi - lo
         idx = np.repeat(lo - np.concatenate(([0], np.cumsum(n)[:-1])), n) + np.arange(n.sum())
-        ends = (np.array(first, dtype=np.float64).reshape(-1, 2),
-                np.column_stack((r.geom_lon[idx], r.geom_lat[idx])).astype(np.float64),
-                np.array(last[1:], dtype=np.float64).reshape(-1, 2))  # fmt: skip
-        return np.concatenate(ends)
+        parts = (np.array(first, dtype=np.float64).reshape(-1, 2),
+                 np.column_stack((r.geom_lon[idx], r.geom_lat[idx])).astype(np.float64),
+                 np.array(last[1:], dtype=np.float64).reshape(-1, 2))  # fmt: skip
+        return np.concatenate(parts)
 
     def find_edge(self, u_osm: int, v_osm: int, key: int | None = None) -> int | None:
         """Index of the edge ``u → v`` (OSM ids; the given key, else the shortest), or None."""
@@ -642,7 +642,9 @@ class RegionRouter:
         path (:func:`select_routes`), whose ``flags`` mark ``eco`` (least energy),
         ``fastest`` (least TTT among the candidates evaluated) and ``pareto``
         (efficient in energy and TTT), and the eco route's saving and time penalty
-        against the fastest and the length they share (:func:`route_summary`).
+        against the fastest and the length they share (:func:`route_summary`). How wide
+        the candidates are searched depends on k (:func:`candidate_plan`: k = 1 only
+        the energy and time optima and the shortest path).
 
         Raises
         ------

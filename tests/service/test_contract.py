@@ -471,6 +471,15 @@ def test_gzip_answer_decodes_to_the_same_json(monaco):
     assert "content-encoding" not in refused.headers and refused.content == plain.content
     small = c.get("/health", headers={"accept-encoding": "gzip"})
     assert small.status_code == 200 and "content-encoding" not in small.headers
+    # A streamed answer (a 1.8 MB static file, sent in chunks) is compressed as it goes.
+    from app.api.docs import ASSETS
+
+    with c.stream("GET", "/docs/assets/swagger-ui-bundle.js",
+                  headers={"accept-encoding": "gzip"}) as resp:  # fmt: skip
+        raw = b"".join(resp.iter_raw())
+        assert resp.headers["content-encoding"] == "gzip"
+        assert "content-length" not in resp.headers
+    assert gzip.decompress(raw) == (ASSETS / "swagger-ui-bundle.js").read_bytes()
 
 
 def test_route_answer_says_where_its_time_went(monaco):
