@@ -1,6 +1,6 @@
 """Issue 18's latency targets, each a ratio measured in the same run as its reference.
 
-``python -m benchmarks latency [--pairs N] [--rounds R] [--vehicle NAME]`` (Andorra):
+``python -m benchmarks latency [--pairs=N] [--rounds=R] [--vehicle=NAME]`` (Andorra):
 
 - RouteE Compass 0.19.5 in-process (its Python API, ``CompassApp.run``), energy-optimal, on
   the Compass dataset of the same road network, speeds and SRTM grades
@@ -17,13 +17,15 @@ Compass's vehicle is its bundled 2017 Chevrolet Bolt model; ours is ``bolt-2017`
 ``--vehicle`` says otherwise. Compass's per-query progress bars go to stderr, which is
 pointed at /dev/null while it is timed (the printing is not counted against it).
 
-``python -m benchmarks latency --region PATH_OR_NAME [--dem FILE] [--country CC]`` (a big
+``python -m benchmarks latency --region=PATH_OR_NAME [--dem=FILE] [--country=CC]`` (a big
 region: a built-in or already built region's name, or an OSM file, built first with
-``ecoroute build`` into the cache):
+``ecoroute build`` into the cache; options take ``=``, as ``python -m benchmarks`` reads bare
+words as benchmark names; vehicle ``leaf-2013``, the server's default, unless ``--vehicle``):
 
 - HTTP ``POST /route`` k = 3, one worker, warm, on N pairs 10-60 km apart as the crow flies:
   p50 / p95 (targets <= 100 ms / <= 250 ms);
-- 1 and 2 workers (``--workers``), 8 closed-loop clients for ``--seconds`` each: answers per
+- 1 and 2 workers (``--workers=1,2``), 8 closed-loop clients for ``--seconds=15`` each, after
+  a warm-up load that every worker answers: answers per
   second (target: 2 workers >= 1.6 x one), RSS and PSS of each worker
   (``/proc/PID/smaps_rollup``) and the RSS of its mapped cache files.
 
@@ -195,7 +197,11 @@ def versus_compass(n_pairs: int, rounds: int, vehicle: str) -> dict:
         out[key] = _stats_ms([x for row in per_round for x in row])
         out[key]["round_p50"] = [_stats_ms(row)["p50"] for row in per_round]
         out[key]["failed"] = failed[key]
+    ref = np.array(times["compass"])  # rounds x pairs
+    for key in ("k1", "k3"):  # per pair and round, ours over Compass's: robust to drift
+        out[key]["pair_ratio"] = float(np.nanmedian(np.array(times[key]) / ref))
     out["compass_inner"] = _stats_ms(inner_s)
+    out["loadavg"] = os.getloadavg()
     out["median_length_km"] = {key: float(np.median(v)) / 1e3 for key, v in dist_m.items()}
     out["server_mem"] = mem
     return out
@@ -206,7 +212,7 @@ def print_versus(res: dict) -> None:
     print(f"\n-- Andorra, {res['pairs']} seeded pairs, {res['rounds']} timed rounds after one "
           f"warm-up round; our vehicle {res['vehicle']}, Compass 2017_CHEVROLET_Bolt")  # fmt: skip
     print(f"{'':34} {'p50 ms':>7} {'p95 ms':>7} {'p50 per round':>20} {'/ Compass p50':>14}"
-          f" {'target':>8} {'failed':>6}")  # fmt: skip
+          f" {'target':>8} {'failed':>6} {'median pair ratio':>18}")  # fmt: skip
     rows = (("Compass 0.19.5, in-process", "compass", "ref"),
             ("ours, HTTP POST /route, k=1", "k1", f"<= {TARGET_RATIO_COMPASS:.1f}"),
             ("ours, HTTP POST /route, k=3", "k3", f"<= {TARGET_RATIO_COMPASS:.1f}"))  # fmt: skip
@@ -215,8 +221,9 @@ def print_versus(res: dict) -> None:
         per = " ".join(f"{x:.1f}" for x in s["round_p50"])
         ratio = s["p50"] / c
         mark = "" if key == "compass" else (" ok" if ratio <= TARGET_RATIO_COMPASS else " MISS")
+        pair = f"{s['pair_ratio']:.2f}" if "pair_ratio" in s else ""
         print(f"{label:34} {s['p50']:7.1f} {s['p95']:7.1f} {per:>20} {ratio:14.2f} "
-              f"{target:>8}{mark:5} {s['failed']:3d}")  # fmt: skip
+              f"{target:>8}{mark:5} {s['failed']:3d} {pair:>18}")  # fmt: skip
     k = res["k1"]["p50"] / res["k3"]["p50"]
     mark = "ok" if k <= TARGET_K1_OVER_K3 else "MISS"
     print(f"k=1 p50 / k=3 p50: {k:.2f} (target <= {TARGET_K1_OVER_K3}) {mark}")
@@ -229,6 +236,9 @@ def print_versus(res: dict) -> None:
     print(f"median route length: Compass {lk['compass']:.2f} km, ours (eco, k=1) {lk['k1']:.2f} "
           f"km; server ready in {res['ready_s']:.1f} s, RSS {m['rss']:.0f} MiB, PSS "
           f"{m['pss']:.0f} MiB; Compass app loaded in {res['compass_load_s']:.1f} s")  # fmt: skip
+    la = res["loadavg"]
+    print(f"host load average at the end (1/5/15 min): {la[0]:.1f} / {la[1]:.1f} / {la[2]:.1f}"
+          f" on {os.cpu_count()} cores")  # fmt: skip
 
 
 # ------------------------------------------------------------------ big region
@@ -289,8 +299,12 @@ def big_region(arg: str, *, n_pairs: int, dem: str | None, country: str, vehicle
     for n in worker_counts:
         server = Server(name, cache, workers=n)
         try:
-            # each worker warms its own weights at start; one warm-up second of load first
-            asyncio.run(_closed_loop(server.url, bodies, 8, seconds=1.0))
+            # Warm-up load until every worker answers (each holds its own weights and
+            # compiled kernels): 2 s rounds until one has only 200s, fast.
+            for _ in range(30):
+                w = asyncio.run(_closed_loop(server.url, bodies, 8, seconds=2.0))
+                if set(w["statuses"]) == {200} and w["p95"] < 5_000:
+                    break
             r = asyncio.run(_closed_loop(server.url, bodies, 8, seconds=seconds))
             mems = [_memory(p, str(cache)) for p in server.pids()]
         finally:
@@ -321,7 +335,10 @@ def print_big(res: dict) -> None:
         scale = w[2]["ok_per_s"] / w[1]["ok_per_s"]
         mark = "ok" if scale >= TARGET_WORKER_SCALING else "MISS"
         print(f"2 workers / 1 worker answers per second: {scale:.2f} (target >= "
-              f"{TARGET_WORKER_SCALING}) {mark}; machine cores: {os.cpu_count()}")  # fmt: skip
+              f"{TARGET_WORKER_SCALING}) {mark}")  # fmt: skip
+    la = os.getloadavg()
+    print(f"host load average at the end (1/5/15 min): {la[0]:.1f} / {la[1]:.1f} / {la[2]:.1f}"
+          f" on {os.cpu_count()} cores")  # fmt: skip
 
 
 def _opt(argv: list[str], name: str, default: str | None = None) -> str | None:
@@ -339,8 +356,10 @@ def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     logging.getLogger("httpx").setLevel(logging.WARNING)  # one INFO line per request otherwise
     n_pairs = int(_opt(argv, "--pairs", "200"))
-    vehicle = _opt(argv, "--vehicle", "bolt-2017")
     region = _opt(argv, "--region")
+    # Against Compass: the vehicle its Bolt model stands for; a big region: the server's
+    # default vehicle, whose weights it builds before /ready.
+    vehicle = _opt(argv, "--vehicle", "bolt-2017" if region is None else "leaf-2013")
     if region is None:
         print_versus(versus_compass(n_pairs, int(_opt(argv, "--rounds", "3")), vehicle))
         return
