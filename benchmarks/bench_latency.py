@@ -361,6 +361,13 @@ def main(argv: list[str] | None = None) -> None:
     # default vehicle, whose weights it builds before /ready.
     vehicle = _opt(argv, "--vehicle", "bolt-2017" if region is None else "leaf-2013")
     if region is None:
+        from benchmarks.compass_andorra import import_compass
+
+        try:
+            import_compass()
+        except ImportError as exc:  # `python -m benchmarks` runs every benchmark: go on
+            print(f"skipped: {exc}")
+            return
         print_versus(versus_compass(n_pairs, int(_opt(argv, "--rounds", "3")), vehicle))
         return
     workers = tuple(int(w) for w in _opt(argv, "--workers", "1,2").split(","))
