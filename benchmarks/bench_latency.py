@@ -27,7 +27,10 @@ words as benchmark names; vehicle ``leaf-2013``, the server's default, unless ``
 - 1 and 2 workers (``--workers=1,2``), 8 closed-loop clients for ``--seconds=15`` each, after
   a warm-up load that every worker answers: answers per
   second (target: 2 workers >= 1.6 x one), RSS and PSS of each worker
-  (``/proc/PID/smaps_rollup``) and the RSS of its mapped cache files.
+  (``/proc/PID/smaps_rollup``) and the RSS of its mapped cache files, and the workers' CPU
+  seconds per answer (``/proc/PID/stat``): on a host whose cores other processes hold, the
+  answers per second of 2 workers cannot scale, but their CPU per answer still shows
+  whether a second worker adds work of its own.
 
 The numbers are written to ``docs/performance.md`` by hand from the printed tables, with
 the machine's state; this module only prints.
@@ -106,6 +109,28 @@ class Server:
             self.proc.kill()
             self.proc.wait()
         Path(self.log.name).unlink(missing_ok=True)
+
+
+def _cpu_s(pids: list[int]) -> float:
+    """CPU seconds (user + system) the processes have used so far (/proc/PID/stat)."""
+    tick = os.sysconf("SC_CLK_TCK")
+    total = 0
+    for pid in pids:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += int(fields[11]) + int(fields[12])  # utime, stime (fields 14, 15)
+    return total / tick
+
+
+def _wait_idle(pids: list[int], cache: str, *, timeout_s: float = 600) -> None:
+    """Until every process maps the region's cache files and used < 10 % of a core over
+    the last second (done warming)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        c0 = [_cpu_s([p]) for p in pids]
+        time.sleep(1.0)
+        busy = [_cpu_s([p]) - c for p, c in zip(pids, c0, strict=True)]
+        if max(busy) < 0.1 and all(_memory(p, cache)["mapped_cache"] > 0 for p in pids):
+            return
 
 
 def _body(o: tuple, d: tuple, k: int, vehicle: str) -> dict:
@@ -299,14 +324,19 @@ def big_region(arg: str, *, n_pairs: int, dem: str | None, country: str, vehicle
     for n in worker_counts:
         server = Server(name, cache, workers=n)
         try:
-            # Warm-up load until every worker answers (each holds its own weights and
-            # compiled kernels): 2 s rounds until one has only 200s, fast.
+            # Every worker warms its default weight set in the background after it starts
+            # accepting (app/main.py), so /ready can come from the first one alone: wait
+            # until each maps the cache and idles, then load until all answers are 200s.
+            _wait_idle(server.pids(), str(cache))
             for _ in range(30):
                 w = asyncio.run(_closed_loop(server.url, bodies, 8, seconds=2.0))
                 if set(w["statuses"]) == {200} and w["p95"] < 5_000:
                     break
+            pids = server.pids()
+            cpu0 = _cpu_s(pids)
             r = asyncio.run(_closed_loop(server.url, bodies, 8, seconds=seconds))
-            mems = [_memory(p, str(cache)) for p in server.pids()]
+            r["cpu_ms_per_answer"] = 1e3 * (_cpu_s(pids) - cpu0) / max(r["statuses"].get(200, 0), 1)
+            mems = [_memory(p, str(cache)) for p in pids]
         finally:
             server.stop()
         out["workers"][n] = {**r, "mem": mems}
@@ -323,13 +353,13 @@ def print_big(res: dict) -> None:
     print(f"HTTP POST /route k=3, 1 worker, warm: p50 {s['p50']:.1f} ms (target <= "
           f"{TARGET_P50_MS:.0f}) {ok50}, p95 {s['p95']:.1f} ms (target <= {TARGET_P95_MS:.0f}) "
           f"{ok95}; median eco route {s['route_km']:.1f} km; failed {s['failed']}")  # fmt: skip
-    print(f"{'workers':>7} {'ok/s':>7} {'p50 ms':>7} {'p95 ms':>7}  per worker RSS / PSS / "
-          f"mapped cache MiB   statuses")  # fmt: skip
+    print(f"{'workers':>7} {'ok/s':>7} {'p50 ms':>7} {'p95 ms':>7} {'CPU ms/answer':>13}  per "
+          f"worker RSS / PSS / mapped cache MiB   statuses")  # fmt: skip
     for n, r in res["workers"].items():
         per = ", ".join(f"{m['rss']:.0f} / {m['pss']:.0f} / {m['mapped_cache']:.0f}"
                         for m in r["mem"])  # fmt: skip
-        print(f"{n:7d} {r['ok_per_s']:7.1f} {r['p50']:7.1f} {r['p95']:7.1f}  {per}   "
-              f"{r['statuses']}")  # fmt: skip
+        print(f"{n:7d} {r['ok_per_s']:7.1f} {r['p50']:7.1f} {r['p95']:7.1f} "
+              f"{r['cpu_ms_per_answer']:13.1f}  {per}   {r['statuses']}")  # fmt: skip
     w = res["workers"]
     if 1 in w and 2 in w:
         scale = w[2]["ok_per_s"] / w[1]["ok_per_s"]
