@@ -61,10 +61,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
+import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+
+# isort: split
+import numba
+
 from app.graph.region import RegionGraph
 from app.routing.plan import dwell_table
 from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
+from app.synthesis.hill import launch_samples, transition_distances_m, transition_pieces
 from app.synthesis.limits import TractionLimits, cap_launches
 
 # Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
@@ -87,6 +93,8 @@ CAP_GRADE_POINTS = 48
 CAP_EXTENT_FACTOR = 3.0
 CAP_EXTENT_M = 100.0
 """A capped launch is followed over at most this factor of the wish's distance plus this."""
+CHUNK_SAMPLES = 1 << 16
+"""Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
 ENDPOINT_OFFSETS = 5
 """Offsets per edge (0, L/4, …, L) at which the launch from rest (the route's start) and the
 braking to rest (its end) are tabulated; a snapped point's are interpolated between them."""
@@ -160,67 +168,6 @@ class Weights:
             name: p * getattr(a, name) + (1.0 - p) * getattr(b, name)
             for name in Weights.__dataclass_fields__
         })  # fmt: skip
-
-
-# ---------------------------------------------------------------------- kinematics
-def _pieces(v_lo, v_hi, driver: DriverModel):
-    """R1–R3 durations and peak acceleration of launches ``v_lo → v_hi`` (arrays)."""
-    a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
-    dv = np.maximum(v_hi - v_lo, 0.0)
-    dv_full = driver.full_accel_speed_change_mps
-    full = dv >= dv_full
-    with np.errstate(invalid="ignore", over="ignore"):
-        peak = np.where(full, a, np.sqrt(2.0 * jerk * dv * n / (1.0 + n)))
-        t1 = peak / jerk
-        t3 = peak / (n * jerk)
-    t2 = np.where(full, (dv - dv_full) / a, 0.0)
-    return t1, t2, t3, peak
-
-
-def transition_distance_m(v_lo, v_hi, driver: DriverModel) -> np.ndarray:
-    """Vectorized distance of a speed change (the scalar twin is in app.synthesis.hill)."""
-    v_lo = np.asarray(v_lo, dtype=np.float64)
-    t1, t2, t3, peak = _pieces(v_lo, np.asarray(v_hi, dtype=np.float64), driver)
-    # J·t1 = peak and n·J·t3 = peak keep this finite for the trapezoid (J = ∞, t1 = t3 = 0).
-    v1 = v_lo + 0.5 * peak * t1
-    v2 = v1 + peak * t2
-    return (
-        (v_lo * t1 + peak * t1**2 / 6.0)
-        + (v1 * t2 + 0.5 * peak * t2**2)
-        + (v2 * t3 + peak * t3**2 / 3.0)
-    )
-
-
-def _sample_launch(v_lo, v_hi, driver: DriverModel, n_samples: int):
-    """Mid-step samples of launches ``v_lo → v_hi``: (dt, x, v, a) arrays of shape (M, N)."""
-    t1, t2, t3, peak = _pieces(v_lo, v_hi, driver)
-    total = t1 + t2 + t3
-    frac = (np.arange(n_samples) + 0.5) / n_samples
-    tau = total[:, None] * frac[None, :]
-    t1c, t2c, pk = t1[:, None], t2[:, None], peak[:, None]
-    v0 = v_lo[:, None]
-    v1 = v0 + 0.5 * pk * t1c
-    x1 = v0 * t1c + pk * t1c**2 / 6.0
-    v2 = v1 + pk * t2c
-    x2 = x1 + v1 * t2c + 0.5 * pk * t2c**2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        jerk = np.where(t1c > 0, pk / t1c, 0.0)
-        taper = np.where(t3[:, None] > 0, pk / t3[:, None], 0.0)
-    s2 = tau - t1c
-    s3 = tau - t1c - t2c
-    in1 = tau < t1c
-    in2 = ~in1 & (s3 < 0)
-    v = np.where(
-        in1,
-        v0 + 0.5 * jerk * tau**2,
-        np.where(in2, v1 + pk * s2, v2 + pk * s3 - 0.5 * taper * s3**2),
-    )
-    a = np.where(in1, jerk * tau, np.where(in2, pk, pk - taper * s3))
-    x = np.where(in1, v0 * tau + jerk * tau**3 / 6.0,
-                 np.where(in2, x1 + v1 * s2 + 0.5 * pk * s2**2,
-                          x2 + v2 * s3 + 0.5 * pk * s3**2 - taper * s3**3 / 6.0))  # fmt: skip
-    dt = np.broadcast_to((total / n_samples)[:, None], tau.shape)
-    return dt, x, v, a, total
 
 
 # ---------------------------------------------------------------------- forced chains
@@ -379,15 +326,12 @@ class _GradeLookup:
     """Grade at a position along an edge, from the region's grade-profile CSR."""
 
     def __init__(self, region: RegionGraph) -> None:
-        lengths = np.asarray(region.edge_length_m, dtype=np.float64)
-        self.edge_start = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))
-        n_pieces = np.diff(region.gp_ptr)
-        edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
-        self.piece_start = self.edge_start[edge_of_piece] + region.gp_offset_m
-        self.piece_grade = np.asarray(region.gp_grade, dtype=np.float64)
-        self.lengths = lengths
-        self.has_pieces = n_pieces > 0
-        self.edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
+        self.lengths = np.ascontiguousarray(region.edge_length_m, dtype=np.float64)
+        self.gp_ptr = np.ascontiguousarray(region.gp_ptr, dtype=np.int64)
+        self.gp_offset = np.ascontiguousarray(region.gp_offset_m, dtype=np.float64)
+        self.piece_grade = np.ascontiguousarray(region.gp_grade, dtype=np.float64)
+        self.edge_grade = np.ascontiguousarray(region.edge_grade, dtype=np.float64)
+        self._none = np.full(1, -1, dtype=np.int64)
 
     def at(self, edge, x_m, cont: Continuations | None = None):
         """Grade on ``edge`` at ``x_m`` from its start, broadcasting.
@@ -396,31 +340,48 @@ class _GradeLookup:
         (:func:`continuations`), a position before the edge's start or past its end is
         read on the likely previous (or next) edges, hop by hop, clamped where there is
         none; along a forced chain those are the chain's own edges (its only road).
+        The piece is found among the edge's own pieces, in its own coordinate.
         """
-        edge = np.asarray(edge)
-        if cont is not None:
-            edge, x_m = np.broadcast_arrays(edge, np.asarray(x_m, dtype=np.float64))
-            shape = edge.shape
-            edge, x_m = edge.ravel().copy(), x_m.ravel().copy()
-            idx = np.flatnonzero((x_m < 0.0) | (x_m >= self.lengths[edge]))
-            for _ in range(MAX_SPILL_HOPS):  # only the samples off their edge, hop by hop
-                e, x = edge[idx], x_m[idx]
-                fwd = (x >= self.lengths[e]) & (cont.next_edge[e] >= 0)
-                back = (x < 0.0) & (cont.prev_edge[e] >= 0)
-                idx, e, x, fwd = idx[fwd | back], e[fwd | back], x[fwd | back], fwd[fwd | back]
-                if idx.size == 0:
+        edge, x = np.broadcast_arrays(np.asarray(edge, dtype=np.int64),
+                                      np.asarray(x_m, dtype=np.float64))  # fmt: skip
+        nxt = self._none if cont is None else np.asarray(cont.next_edge, dtype=np.int64)
+        prv = self._none if cont is None else np.asarray(cont.prev_edge, dtype=np.int64)
+        out = _grade_at(np.ascontiguousarray(edge).ravel(), np.ascontiguousarray(x).ravel(),
+                        self.lengths, self.gp_ptr, self.gp_offset, self.piece_grade,
+                        self.edge_grade, nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
+        return out.reshape(edge.shape)
+
+
+@numba.njit(cache=True)
+def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
+    out = np.empty(edge.size)
+    for i in range(edge.size):
+        e, x = edge[i], x_m[i]
+        if spill:
+            for _ in range(hops):
+                if x >= lengths[e] and nxt[e] >= 0:
+                    x -= lengths[e]
+                    e = nxt[e]
+                elif x < 0.0 and prv[e] >= 0:
+                    e = prv[e]
+                    x += lengths[e]
+                else:
                     break
-                pe = np.where(fwd, cont.next_edge[e], cont.prev_edge[e])
-                x = np.where(fwd, x - self.lengths[e], x + self.lengths[pe])
-                edge[idx], x_m[idx] = pe, x
-                still = (x < 0.0) | (x >= self.lengths[pe])
-                idx = idx[still]
-            edge, x_m = edge.reshape(shape), x_m.reshape(shape)
-        x = np.clip(x_m, 0.0, self.lengths[edge] * (1 - 1e-12))
-        pos = self.edge_start[edge] + x
-        i = np.clip(np.searchsorted(self.piece_start, pos, side="right") - 1, 0,
-                    len(self.piece_grade) - 1)  # fmt: skip
-        return np.where(self.has_pieces[edge], self.piece_grade[i], self.edge_grade[edge])
+        lo, hi = ptr[e], ptr[e + 1]
+        if hi == lo:
+            out[i] = edge_grade[e]
+            continue
+        x = min(max(x, 0.0), lengths[e] * (1 - 1e-12))
+        # The last piece starting at or before x (its first starts at 0).
+        a, b = lo + 1, hi
+        while a < b:
+            m = (a + b) // 2
+            if offset[m] <= x:
+                a = m + 1
+            else:
+                b = m
+        out[i] = piece_grade[a - 1]
+    return out
 
 
 # ---------------------------------------------------------------------- pieces of the model
@@ -478,7 +439,7 @@ def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
     """Vectorized :func:`app.synthesis.hill.max_plateau_mps` (bisection on every edge at once)."""
 
     def needed(p):
-        return transition_distance_m(np.minimum(before, p), p, driver) + transition_distance_m(
+        return transition_distances_m(np.minimum(before, p), p, driver) + transition_distances_m(
             np.minimum(after, p), p, driver
         )
 
@@ -523,65 +484,75 @@ def _transition_costs(
     offsets: the results are then ``(N, K)``. With ``traction``, a launch that asks for
     more force than the vehicle has is driven at its limit, as the synthesis drives it
     (:func:`~app.synthesis.limits.cap_launches`); brakings are never limited.
+
+    The transitions are integrated :data:`CHUNK_SAMPLES` samples at a time, so memory
+    stays bounded whatever their number.
     """
     v_lo = np.asarray(v_lo, dtype=np.float64)
     v_hi = np.asarray(v_hi, dtype=np.float64)
-    active = v_hi > v_lo
+    edge = np.asarray(edge, dtype=np.int64)
+    v_cruise = np.asarray(v_cruise, dtype=np.float64)
     if at_m is None:
         ends = np.asarray(grades.lengths[edge] if braking else np.zeros(v_lo.shape))[:, None]
     else:
         ends = np.asarray(at_m, dtype=np.float64)
     e_out = np.zeros(ends.shape)
     t_out = np.zeros(ends.shape)
-    if np.any(active):
-        idx = np.flatnonzero(active)
-        lo, hi, ed, vc = v_lo[idx], v_hi[idx], np.asarray(edge)[idx], np.asarray(v_cruise)[idx]
-        dt, x, v, a, total = _sample_launch(lo, hi, driver, TRANSITION_SAMPLES)
-        dist = transition_distance_m(lo, hi, driver)
-        if braking:
-            # Time mirror of the launch, ending at the edge's end (or at at_m).
-            v, a = v[:, ::-1], -a[:, ::-1]
-            x = dist[:, None] - x[:, ::-1]
-            x = x - dist[:, None]
-        # Samples (N, S) against offsets (N, K): positions (N, K, S).
-        k = ends.shape[1]
-        shape = (idx.size, k, TRANSITION_SAMPLES)
-        x3 = np.broadcast_to(x[:, None, :], shape)
-        pos = ends[idx][:, :, None] + x3
-        g = grades.at(ed[:, None, None], pos, cont)
-        v3, a3, dt3 = (np.broadcast_to(q[:, None, :], shape) for q in (v, a, dt))
-        total3 = np.broadcast_to(total[:, None], shape[:2])
-        dist3 = np.broadcast_to(dist[:, None], shape[:2])
-        if traction is not None and not braking:
-            short = (traction.max_accel_mps2(v3, g) < a3).any(axis=2)
-            if short.any():
-                v3, a3, dt3, g, total3, dist3 = (np.array(q) for q in (v3, a3, dt3, g, total3,
-                                                                        dist3))  # fmt: skip
-                n_i, k_i = np.nonzero(short)
-                cap = _capped_launches(lo[n_i], hi[n_i], ed[n_i], ends[idx][n_i, k_i], dist[n_i],
-                                       grades, cont, traction, driver)  # fmt: skip
-                dt3[n_i, k_i], xc, v3[n_i, k_i], a3[n_i, k_i] = cap[:4]
-                total3[n_i, k_i], dist3[n_i, k_i] = cap[4:]
-                g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[idx][n_i, k_i][:, None] + xc, cont)
-        e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
-        # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
-        # sustainable one, where less), same grade.
-        vc3 = np.broadcast_to(vc[:, None, None], shape)
-        if traction is not None:
-            vc3 = traction.sustainable_speed_mps(g, vc3)
-        e_cruise = np.sum(power(vc3, np.zeros_like(g), g) * (v3 * dt3) / vc3, axis=2)
-        e_out[idx] = e_trans - e_cruise
-        if traction is None:
-            t_out[idx] = (total - dist / vc)[:, None]
-        else:
-            # The cruise time of the same distance, sample by sample (the sustainable speed
-            # may vary along it); dist / vc where nothing is limited.
-            slow = (vc3 < vc[:, None, None]).any(axis=2)
-            t_cruise = np.where(slow, np.sum(v3 * dt3 / vc3, axis=2), dist3 / vc[:, None])
-            t_out[idx] = total3 - t_cruise
+    idx = np.flatnonzero(v_hi > v_lo)
+    step = max(1, CHUNK_SAMPLES // (ends.shape[1] * TRANSITION_SAMPLES))
+    for c in range(0, idx.size, step):
+        i = idx[c : c + step]
+        e_out[i], t_out[i] = _transition_chunk(
+            v_lo[i], v_hi[i], edge[i], ends[i], v_cruise[i], grades, power, driver,
+            braking=braking, cont=cont, traction=traction,
+        )  # fmt: skip
     if at_m is None:
         return e_out[:, 0], t_out[:, 0]
     return e_out, t_out
+
+
+def _transition_chunk(lo, hi, ed, ends, vc, grades, power, driver, *, braking, cont, traction):
+    """:func:`_transition_costs` of active transitions (``hi > lo``): (N, K) J and s."""
+    dt, x, v, a, total, dist = launch_samples(lo, hi, driver, TRANSITION_SAMPLES)
+    if braking:
+        # Time mirror of the launch, ending at the edge's end (or at at_m).
+        v, a = v[:, ::-1], -a[:, ::-1]
+        x = dist[:, None] - x[:, ::-1]
+        x = x - dist[:, None]
+    # Samples (N, S) against offsets (N, K): positions (N, K, S).
+    k = ends.shape[1]
+    shape = (lo.size, k, TRANSITION_SAMPLES)
+    pos = ends[:, :, None] + x[:, None, :]
+    g = grades.at(np.broadcast_to(ed[:, None, None], shape), pos, cont)
+    v3, a3, dt3 = (np.broadcast_to(q[:, None, :], shape) for q in (v, a, dt))
+    total3 = np.broadcast_to(total[:, None], shape[:2])
+    dist3 = np.broadcast_to(dist[:, None], shape[:2])
+    if traction is not None and not braking:
+        short = (traction.max_accel_mps2(v3, g) < a3).any(axis=2)
+        if short.any():
+            v3, a3, dt3, total3, dist3 = (np.array(q) for q in (v3, a3, dt3, total3, dist3))
+            n_i, k_i = np.nonzero(short)
+            cap = _capped_launches(lo[n_i], hi[n_i], ed[n_i], ends[n_i, k_i], dist[n_i],
+                                   grades, cont, traction, driver)  # fmt: skip
+            dt3[n_i, k_i], xc, v3[n_i, k_i], a3[n_i, k_i] = cap[:4]
+            total3[n_i, k_i], dist3[n_i, k_i] = cap[4:]
+            g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + xc, cont)
+    e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
+    # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
+    # sustainable one, where less), same grade.
+    vc3 = np.broadcast_to(vc[:, None, None], shape)
+    if traction is not None:
+        vc3 = traction.sustainable_speed_mps(g, vc3)
+    e_cruise = np.sum(power(vc3, np.zeros_like(g), g) * (v3 * dt3) / vc3, axis=2)
+    if traction is None:
+        t = np.broadcast_to((total - dist / vc)[:, None], shape[:2])
+    else:
+        # The cruise time of the same distance, sample by sample (the sustainable speed
+        # may vary along it); dist / vc where nothing is limited.
+        slow = (vc3 < vc[:, None, None]).any(axis=2)
+        t_cruise = np.where(slow, np.sum(v3 * dt3 / vc3, axis=2), dist3 / vc[:, None])
+        t = total3 - t_cruise
+    return e_trans - e_cruise, t
 
 
 def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver):
@@ -589,7 +560,7 @@ def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver
     ``start_m`` on ``edge``, their grade read along the likely continuations (on a grid
     of :data:`CAP_GRADE_POINTS` over a few times the wish's distance). Returns their
     (dt, x, v, a) samples, duration and distance."""
-    t1, t2, t3, peak = _pieces(lo, hi, driver)
+    peak, t1, t2, t3, _ = transition_pieces(lo, hi, driver)
     extent = CAP_EXTENT_FACTOR * dist + CAP_EXTENT_M
     step = extent / CAP_GRADE_POINTS
     at = start_m[:, None] + step[:, None] * np.arange(CAP_GRADE_POINTS)[None, :]

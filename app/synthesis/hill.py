@@ -17,9 +17,11 @@ braking starts gently and ends sharply.
 
 Everything here is scalar closed-form arithmetic on Python floats: a route has
 tens of transitions, and each is evaluated many times while a route plan is
-solved, where numpy's per-call overhead would dominate. The exception,
-``_transition_arrays``, is the same arithmetic over arrays: for the first look at
-all of a plan's segments at once, and for the pieces of all its runs.
+solved, where numpy's per-call overhead would dominate. The exceptions,
+``_transition_arrays`` and the public :func:`transition_pieces`,
+:func:`transition_distances_m` and :func:`launch_samples`, are the same arithmetic
+over arrays: for all of a plan's segments at once, and for the router's weights of
+every edge and turn of a region.
 """
 
 from __future__ import annotations
@@ -195,6 +197,66 @@ def _transition_arrays(
 def _distances(k: _Kinematics, v_lo: np.ndarray, v_hi: np.ndarray) -> np.ndarray:
     """:func:`_distance` over arrays, by the same expressions (the same floats)."""
     return _transition_arrays(k, v_lo, v_hi)[4]
+
+
+def transition_pieces(
+    v_lo_mps, v_hi_mps, driver: DriverModel
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Peak acceleration (m/s²), R1/R2/R3 durations (s) and distance (m) of every
+    speed-up ``v_lo → v_hi`` over arrays (0 where ``v_hi <= v_lo``); a slow-down is
+    its time mirror between the same speeds. The vectorized :func:`accel_pieces`."""
+    v_lo = np.asarray(v_lo_mps, dtype=np.float64)
+    v_hi = np.asarray(v_hi_mps, dtype=np.float64)
+    return _transition_arrays(_kinematics(driver), v_lo, v_hi)
+
+
+def transition_distances_m(v_lo_mps, v_hi_mps, driver: DriverModel) -> np.ndarray:
+    """The vectorized :func:`transition_distance_m` (the same floats)."""
+    return transition_pieces(v_lo_mps, v_hi_mps, driver)[4]
+
+
+def launch_samples(
+    v_lo_mps, v_hi_mps, driver: DriverModel, n_samples: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``n_samples`` mid-step samples of every speed-up ``v_lo → v_hi`` (R1–R3).
+
+    Returns
+    -------
+    dt_s, x_m, v_mps, a_mps2
+        Step, distance from the start, speed and acceleration, shape ``(N, n_samples)``.
+    duration_s, distance_m
+        Per speed-up, shape ``(N,)``.
+
+    A slow-down is the time mirror: ``v``, ``−a`` and ``distance − x`` reversed.
+    """
+    peak, t1, t2, t3, dist = transition_pieces(v_lo_mps, v_hi_mps, driver)
+    total = t1 + t2 + t3
+    frac = (np.arange(n_samples) + 0.5) / n_samples
+    tau = total[:, None] * frac[None, :]
+    t1c, t2c, pk = t1[:, None], t2[:, None], peak[:, None]
+    v0 = np.asarray(v_lo_mps, dtype=np.float64)[:, None]
+    v1 = v0 + 0.5 * pk * t1c
+    x1 = v0 * t1c + pk * t1c**2 / 6.0
+    v2 = v1 + pk * t2c
+    x2 = x1 + v1 * t2c + 0.5 * pk * t2c**2
+    with np.errstate(invalid="ignore", divide="ignore"):
+        jerk = np.where(t1c > 0, pk / t1c, 0.0)
+        taper = np.where(t3[:, None] > 0, pk / t3[:, None], 0.0)
+    s2 = tau - t1c
+    s3 = s2 - t2c
+    in1 = tau < t1c
+    in2 = ~in1 & (s3 < 0)
+    v = np.where(
+        in1,
+        v0 + 0.5 * jerk * tau**2,
+        np.where(in2, v1 + pk * s2, v2 + pk * s3 - 0.5 * taper * s3**2),
+    )
+    a = np.where(in1, jerk * tau, np.where(in2, pk, pk - taper * s3))
+    x = np.where(in1, v0 * tau + jerk * tau**3 / 6.0,
+                 np.where(in2, x1 + v1 * s2 + 0.5 * pk * s2**2,
+                          x2 + v2 * s3 + 0.5 * pk * s3**2 - taper * s3**3 / 6.0))  # fmt: skip
+    dt = np.broadcast_to((total / n_samples)[:, None], tau.shape)
+    return dt, x, v, a, total, dist
 
 
 def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float:

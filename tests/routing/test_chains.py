@@ -20,9 +20,9 @@ from app.routing.weights import (
     continuations,
     find_chains,
     sustainable_speeds,
-    transition_distance_m,
 )
 from app.synthesis import DriverModel
+from app.synthesis.hill import transition_distances_m
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +79,7 @@ def test_a_short_last_edge_brakes_on_its_chain(setup):
     limit = r.edge_speed_kph / 3.6
     v_chain = sustainable_speeds(r, rr.turn_ids, stops, driver, ch)
     v_edge = sustainable_speeds(r, rr.turn_ids, stops, driver)
-    brake_m = transition_distance_m(0.0, limit, driver)
+    brake_m = transition_distances_m(0.0, limit, driver)
     sizes = np.bincount(ch.chain_of_edge)
     cases = np.flatnonzero(
         stops & (r.edge_length_m < brake_m) & (sizes[ch.chain_of_edge] > 1)

@@ -13,8 +13,8 @@ import pytest
 
 from app.energy import load_vehicle
 from app.routing import planner as P
-from app.routing.weights import transition_distance_m
 from app.synthesis import DriverModel
+from app.synthesis.hill import transition_distances_m
 
 
 @pytest.fixture(scope="module")
@@ -29,7 +29,7 @@ def _cases(rr, w, n=12):
     """Long edges whose grade at their start and halfway along differ by > 4 points."""
     r = rr.region
     L = r.edge_length_m
-    launch = transition_distance_m(0.0, w.cruise_speed_mps, DriverModel(2.5))
+    launch = transition_distances_m(0.0, w.cruise_speed_mps, DriverModel(2.5))
     out = []
     for e in np.flatnonzero(L > 2.0 * launch + 200.0):
         lo, hi = r.gp_ptr[e], r.gp_ptr[e + 1]
