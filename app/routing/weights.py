@@ -56,6 +56,7 @@ limits and ranks by that.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -95,23 +96,74 @@ CAP_EXTENT_M = 100.0
 """A capped launch is followed over at most this factor of the wish's distance plus this."""
 CHUNK_SAMPLES = 1 << 16
 """Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
+ENDPOINT_CACHE = 1 << 14
+"""Edges whose endpoint tables a weight set keeps, per side (then the cache restarts)."""
 ENDPOINT_OFFSETS = 5
 """Offsets per edge (0, L/4, …, L) at which the launch from rest (the route's start) and the
 braking to rest (its end) are tabulated; a snapped point's are interpolated between them."""
+
+
+class EndpointTables:
+    """The launch from rest starting, and the braking to rest ending, at
+    :data:`ENDPOINT_OFFSETS` offsets ``i·L/(ENDPOINT_OFFSETS − 1)`` of edges, computed
+    on demand for the edges a query ends on and kept (up to :data:`ENDPOINT_CACHE`
+    edges per side): a route has two ends, and tabulating every edge of a region would
+    be most of a weight set's work and memory.
+
+    ``compute(edges, start)`` gives the energies (J) and times (s), each
+    ``(len(edges), ENDPOINT_OFFSETS)``.
+    """
+
+    def __init__(self, compute: Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray]]):
+        self._compute = compute
+        self._cache: tuple[dict[int, np.ndarray], dict[int, np.ndarray]] = ({}, {})
+        self._lock = threading.Lock()
+
+    def rows(self, edges, *, start: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Energies (J) and times (s) of ``edges`` at the offsets, ``(len(edges), K)``."""
+        keys = np.asarray(edges, dtype=np.int64).ravel().tolist()
+        cache = self._cache[start]
+        with self._lock:
+            missing = sorted({k for k in keys if k not in cache})
+        new: dict[int, np.ndarray] = {}
+        if missing:
+            en, ti = self._compute(np.asarray(missing, dtype=np.int64), start)
+            new = {k: np.stack((en[i], ti[i])) for i, k in enumerate(missing)}
+        with self._lock:
+            tab = [new[k] if k in new else cache[k] for k in keys]
+            if len(cache) + len(new) > ENDPOINT_CACHE:
+                cache.clear()
+            cache.update(new)
+        if not tab:
+            return np.zeros((0, ENDPOINT_OFFSETS)), np.zeros((0, ENDPOINT_OFFSETS))
+        both = np.stack(tab)
+        return both[:, 0], both[:, 1]
+
+    def all(self, n_edges: int, *, start: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The tables of every edge (for inspection; not cached)."""
+        return self._compute(np.arange(n_edges), start)
+
+    @staticmethod
+    def blend(a: EndpointTables, b: EndpointTables, p: float) -> EndpointTables:
+        """``p·a + (1 − p)·b`` (the expected value of two signal cases)."""
+
+        def compute(edges, start):
+            (ae, at), (be, bt) = a._compute(edges, start), b._compute(edges, start)
+            return p * ae + (1.0 - p) * be, p * at + (1.0 - p) * bt
+
+        return EndpointTables(compute)
 
 
 @dataclass(frozen=True)
 class Weights:
     """Additive weights of every edge and turn (energies in J, times in s).
 
-    ``turn_*`` are indexed like ``region.turn_from_edge``; ``edge_*``,
-    ``start_*``, ``end_*`` and ``cruise_speed_mps`` like the edges. ``start_*`` is the
-    launch from rest at an edge's start, ``end_*`` the braking to rest at its end;
-    ``start_at_*`` / ``end_at_*`` (edges × :data:`ENDPOINT_OFFSETS`) the same launch
-    starting, and braking ending, at offsets ``i·L/(ENDPOINT_OFFSETS − 1)`` (a route's
-    ends lie inside edges: :meth:`endpoint`), and ``piece_cruise_j`` the cruise energy
-    of every grade piece (``region.gp_*``), for the part of an end edge a route drives,
-    ``piece_cruise_s`` its time.
+    ``turn_*`` are indexed like ``region.turn_from_edge``; ``edge_*`` and
+    ``cruise_speed_mps`` like the edges; ``piece_cruise_j`` is the cruise energy of
+    every grade piece (``region.gp_*``), for the part of an end edge a route drives,
+    ``piece_cruise_s`` its time. ``ends`` (:class:`EndpointTables`) gives the launch
+    from rest and the braking to rest inside an edge, where a route starts and ends
+    (:meth:`endpoint`); ``start_*`` / ``end_*`` are those at every edge's start and end.
     """
 
     cruise_speed_mps: np.ndarray
@@ -119,16 +171,9 @@ class Weights:
     edge_time_s: np.ndarray
     turn_energy_j: np.ndarray
     turn_time_s: np.ndarray
-    start_energy_j: np.ndarray
-    start_time_s: np.ndarray
-    end_energy_j: np.ndarray
-    end_time_s: np.ndarray
-    start_at_energy_j: np.ndarray
-    start_at_time_s: np.ndarray
-    end_at_energy_j: np.ndarray
-    end_at_time_s: np.ndarray
     piece_cruise_j: np.ndarray
     piece_cruise_s: np.ndarray
+    ends: EndpointTables
 
     def endpoint(
         self, region: RegionGraph, edges, offsets_m, *, start: bool
@@ -149,10 +194,10 @@ class Weights:
         f = np.divide(x, L, out=np.zeros(e.size), where=L > 0) * k
         i = np.minimum(f.astype(np.int64), k - 1)
         w = f - i
-        tab_e = self.start_at_energy_j if start else self.end_at_energy_j
-        tab_t = self.start_at_time_s if start else self.end_at_time_s
-        trans_e = (1.0 - w) * tab_e[e, i] + w * tab_e[e, i + 1]
-        trans_t = (1.0 - w) * tab_t[e, i] + w * tab_t[e, i + 1]
+        tab_e, tab_t = self.ends.rows(e, start=start)
+        rows = np.arange(e.size)
+        trans_e = (1.0 - w) * tab_e[rows, i] + w * tab_e[rows, i + 1]
+        trans_t = (1.0 - w) * tab_t[rows, i] + w * tab_t[rows, i + 1]
         pieces = (self.piece_cruise_j, self.piece_cruise_s)
         rest_e, rest_t = _cruise_beyond(
             region, pieces, (self.edge_energy_j, self.edge_time_s), e, x
@@ -161,13 +206,37 @@ class Weights:
             return trans_e + rest_e, trans_t + rest_t
         return trans_e - rest_e, trans_t - rest_t
 
+    @property
+    def start_energy_j(self) -> np.ndarray:
+        """The launch from rest at every edge's start, J (all edges: for inspection)."""
+        return self.ends.all(self.edge_energy_j.size, start=True)[0][:, 0]
+
+    @property
+    def start_time_s(self) -> np.ndarray:
+        return self.ends.all(self.edge_energy_j.size, start=True)[1][:, 0]
+
+    @property
+    def end_energy_j(self) -> np.ndarray:
+        """The braking to rest at every edge's end, J (all edges: for inspection)."""
+        return self.ends.all(self.edge_energy_j.size, start=False)[0][:, -1]
+
+    @property
+    def end_time_s(self) -> np.ndarray:
+        return self.ends.all(self.edge_energy_j.size, start=False)[1][:, -1]
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays of this weight set (the endpoint cache aside)."""
+        return sum(getattr(self, f).nbytes for f in self.__dataclass_fields__ if f != "ends")
+
     @staticmethod
     def blend(a: Weights, b: Weights, p: float) -> Weights:
         """``p·a + (1 − p)·b`` for every weight (expected value of two cases)."""
-        return Weights(**{
+        arrays = {
             name: p * getattr(a, name) + (1.0 - p) * getattr(b, name)
-            for name in Weights.__dataclass_fields__
-        })  # fmt: skip
+            for name in Weights.__dataclass_fields__ if name != "ends"
+        }  # fmt: skip
+        return Weights(**arrays, ends=EndpointTables.blend(a.ends, b.ends, p))
 
 
 # ---------------------------------------------------------------------- forced chains
@@ -436,33 +505,37 @@ def sustainable_speeds(
 
 
 def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
-    """Vectorized :func:`app.synthesis.hill.max_plateau_mps` (bisection on every edge at once)."""
+    """Vectorized :func:`app.synthesis.hill.max_plateau_mps` (bisection on every edge at once;
+    each step on the edges still open only)."""
 
-    def needed(p):
-        return transition_distances_m(np.minimum(before, p), p, driver) + transition_distances_m(
-            np.minimum(after, p), p, driver
+    def needed(p, i=slice(None)):
+        return transition_distances_m(np.minimum(before[i], p), p, driver) + (
+            transition_distances_m(np.minimum(after[i], p), p, driver)
         )
 
     lo = np.minimum(np.minimum(before, after), cap)
     hi = cap.copy()
     ok = needed(hi) <= length
     lo = np.where(ok, hi, lo)
-    todo = ~ok & (length > 0)
-    hi = np.where(todo, hi, lo)
+    t = np.flatnonzero(~ok & (length > 0))
+    lo_t, hi_t = lo[t], hi[t]
     for _ in range(60):
-        if not np.any(todo):
+        if t.size == 0:
             break
-        mid = 0.5 * (lo + hi)
-        fits = needed(mid) <= length
-        lo = np.where(todo & fits, mid, lo)
-        hi = np.where(todo & ~fits, mid, hi)
-        todo = todo & (hi - lo > 1e-9)
+        mid = 0.5 * (lo_t + hi_t)
+        fits = needed(mid, t) <= length[t]
+        lo_t = np.where(fits, mid, lo_t)
+        hi_t = np.where(fits, hi_t, mid)
+        lo[t] = lo_t
+        go = hi_t - lo_t > 1e-9
+        t, lo_t, hi_t = t[go], lo_t[go], hi_t[go]
     # As in the scalar version: a plateau a hair from a neighbour's speed is set to it
     # (a transition's length grows like sqrt(Δv), so near-equal speeds would otherwise
     # lower each other in ever smaller steps).
     for nb in (before, after):
-        snap = (np.abs(nb - lo) < SNAP_MPS) & (nb <= cap)
-        lo = np.where(snap & (needed(np.where(snap, nb, lo)) <= length), nb, lo)
+        s = np.flatnonzero((np.abs(nb - lo) < SNAP_MPS) & (nb <= cap))
+        if s.size:
+            lo[s] = np.where(needed(nb[s], s) <= length[s], nb[s], lo[s])
     return lo
 
 
@@ -641,37 +714,37 @@ def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x:
 
 
 def _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver, accessory_w, traction):
-    """Energy (J) and time (s) of the region's ``turns`` at cruise speeds ``v``."""
+    """Energy (J) and time (s) of the region's ``turns`` at cruise speeds ``v``.
+
+    A braking depends only on its edge and the speed it ends at, a launch on its edge
+    and the speed it starts from: each distinct one is integrated once."""
     frm = r.turn_from_edge[turns]
     to = r.turn_to_edge[turns]
     stop_turn = stops[frm]
     node_v = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
-    e_brake, t_brake = _transition_costs(
-        node_v,
-        v[frm],
-        frm,
-        grades,
-        power,
-        driver,
-        braking=True,
-        v_cruise=v[frm],
-        cont=cont,
-        traction=traction,
-    )
-    e_launch, t_launch = _transition_costs(
-        node_v,
-        v[to],
-        to,
-        grades,
-        power,
-        driver,
-        braking=False,
-        v_cruise=v[to],
-        cont=cont,
-        traction=traction,
-    )
+    out = []
+    for edge, braking in ((frm, True), (to, False)):
+        first, inverse = _distinct_pairs(edge, node_v)
+        e_u, vl = edge[first], node_v[first]
+        en, ti = _transition_costs(vl, v[e_u], e_u, grades, power, driver, braking=braking,
+                                   v_cruise=v[e_u], cont=cont, traction=traction)  # fmt: skip
+        out.append((en[inverse], ti[inverse]))
+    (e_brake, t_brake), (e_launch, t_launch) = out
     turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
     return e_brake + e_launch + turn_dwell * accessory_w, t_brake + t_launch + turn_dwell
+
+
+def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the distinct (edge, speed) pairs and, per pair, the index of its own."""
+    if edge.size == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    order = np.lexsort((speed, edge))
+    e, sp = edge[order], speed[order]
+    new = np.r_[True, (e[1:] != e[:-1]) | (sp[1:] != sp[:-1])]
+    group = np.cumsum(new) - 1
+    inverse = np.empty(edge.size, dtype=np.int64)
+    inverse[order] = group
+    return order[new], inverse
 
 
 def _case_weights(
@@ -723,20 +796,18 @@ def _case_weights(
         turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
                                        accessory_w, traction)  # fmt: skip
 
-    zeros = np.zeros(r.n_edges)
-    edges = np.arange(r.n_edges)
-    # The route's ends lie inside edges: the launch from rest starting, and the braking
-    # to rest ending, at ENDPOINT_OFFSETS offsets of every edge (a launch that runs past
-    # the edge's end reads its forced chain's grades, as any other).
-    at = np.linspace(0.0, 1.0, ENDPOINT_OFFSETS)[None, :] * r.edge_length_m[:, None]
-    sa_e, sa_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=False,
-                                   v_cruise=v, at_m=at, cont=cont, traction=traction)  # fmt: skip
-    ea_e, ea_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=True,
-                                   v_cruise=v, at_m=at, cont=cont, traction=traction)  # fmt: skip
-    start_e, start_t = sa_e[:, 0], sa_t[:, 0]  # at the edge's start
-    end_e, end_t = ea_e[:, -1], ea_t[:, -1]  # at its end
-    return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t,
-                   sa_e, sa_t, ea_e, ea_t, piece_energy, piece_time)  # fmt: skip
+    def ends(edges: np.ndarray, start: bool) -> tuple[np.ndarray, np.ndarray]:
+        # The route's ends lie inside edges: the launch from rest starting, or the
+        # braking to rest ending, at ENDPOINT_OFFSETS offsets of each edge (a launch that
+        # runs past the edge's end reads its forced chain's grades, as any other).
+        at = np.linspace(0.0, 1.0, ENDPOINT_OFFSETS)[None, :] * r.edge_length_m[edges][:, None]
+        ve = v[edges]
+        return _transition_costs(np.zeros(edges.size), ve, edges, grades, power, driver,
+                                 braking=not start, v_cruise=ve, at_m=at, cont=cont,
+                                 traction=traction)  # fmt: skip
+
+    return Weights(v, edge_energy, edge_time, turn_e, turn_t, piece_energy, piece_time,
+                   EndpointTables(ends))  # fmt: skip
 
 
 def compute_weights(
