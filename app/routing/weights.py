@@ -289,25 +289,13 @@ def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndar
         (out_deg[frm] == 1) & (in_deg[to] == 1) & (limit[frm] == limit[to])
         & ~stops_at_end[frm] & (frm != to)
     )  # fmt: skip
-    nxt = np.full(n, -1)
+    nxt = np.full(n, -1, dtype=np.int64)
     nxt[frm[forced]] = to[forced]
     has_prev = np.zeros(n, dtype=bool)
     has_prev[to[forced]] = True
-    # Walk each chain from its head (by hand: a few thousand short walks, and the
-    # pure cycles, a loop of forced turns with no way out, need the same treatment).
-    chain = np.full(n, -1)
-    order: list[int] = []
-    n_chains = 0
-    for head in [*np.flatnonzero(~has_prev).tolist(), *range(n)]:
-        if chain[head] >= 0:
-            continue
-        x = head
-        while x >= 0 and chain[x] < 0:
-            chain[x] = n_chains
-            order.append(x)
-            x = int(nxt[x])
-        n_chains += 1
-    order_a = np.asarray(order, dtype=np.int64)
+    # Walk each chain from its head (compiled: one short walk per edge, and the pure
+    # cycles, a loop of forced turns with no way out, need the same treatment).
+    chain, order_a, n_chains = _walk_chains(nxt, np.flatnonzero(~has_prev))
     lengths = np.asarray(r.edge_length_m, dtype=np.float64)
     cum = np.concatenate(([0.0], np.cumsum(lengths[order_a])))
     start = np.empty(n)
@@ -315,6 +303,29 @@ def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndar
     length = np.bincount(chain, weights=lengths, minlength=n_chains)
     base = np.concatenate(([0.0], np.cumsum(length)[:-1]))
     return Chains(chain, start, base, length, order_a, cum[:-1], forced)
+
+
+@numba.njit(cache=True)
+def _walk_chains(nxt, heads):
+    """Chain id of every edge and the edges in chain order: walked from each head, then
+    from every edge not reached (the pure cycles)."""
+    n = nxt.size
+    chain = np.full(n, -1, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    k = 0
+    n_chains = 0
+    for j in range(heads.size + n):
+        head = heads[j] if j < heads.size else j - heads.size
+        if chain[head] >= 0:
+            continue
+        x = head
+        while x >= 0 and chain[x] < 0:
+            chain[x] = n_chains
+            order[k] = x
+            k += 1
+            x = nxt[x]
+        n_chains += 1
+    return chain, order[:k], n_chains
 
 
 # ---------------------------------------------------------------------- continuations
@@ -380,14 +391,29 @@ def likely_run_speeds(
     out_stop = stops_at_end[tail] | (after_e < 0)
     in_stop = (before_e < 0) | stops_at_end[np.maximum(before_e, 0)]
     v = lim.copy()
+    seen = None
     for _ in range(FIXPOINT_ROUNDS):
         v_in = np.where(in_stop, 0.0, np.minimum(v[np.maximum(before_e, 0)], v))
         v_out = np.where(out_stop, 0.0, np.minimum(v[np.maximum(after_e, 0)], v))
-        best = _max_plateau(v_in, v_out, run_len, v, driver)
-        if not np.any(best < v - 1e-12):
+        # Only the runs whose inputs changed since the last round can change now.
+        c = _changed(seen, (v_in, v_out, v))
+        seen = (v_in, v_out, v)
+        best = _max_plateau(v_in[c], v_out[c], run_len[c], v[c], driver)
+        if not np.any(best < v[c] - 1e-12):
             break
-        v = np.minimum(v, best)
+        v = v.copy()
+        v[c] = np.minimum(v[c], best)
     return v
+
+
+def _changed(seen, now) -> np.ndarray:
+    """Indices where any array of ``now`` differs from ``seen`` (all when ``seen`` is None)."""
+    if seen is None:
+        return np.arange(now[0].size)
+    diff = np.zeros(now[0].size, dtype=bool)
+    for a, b in zip(seen, now, strict=True):
+        diff |= a != b
+    return np.flatnonzero(diff)
 
 
 # ---------------------------------------------------------------------- grades
@@ -488,6 +514,7 @@ def sustainable_speeds(
     tail_stops[cid[stops_at_end]] = True  # only a chain's last edge can stop
     v = np.zeros(n)
     v[cid] = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6  # one limit per chain
+    seen = None
     for _ in range(FIXPOINT_ROUNDS):
         # Slowest speed at each chain's start (over its predecessors) and end (successors).
         node_speed = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
@@ -497,10 +524,14 @@ def sustainable_speeds(
         np.minimum.at(after, frm, node_speed)
         before = np.where(np.isfinite(before), before, 0.0)  # no predecessor: from rest
         after = np.where(np.isfinite(after), after, 0.0)
-        best = _max_plateau(before, after, chains.length, v, driver)
-        if not np.any(best < v):
+        # Only the chains whose inputs changed since the last round can change now.
+        c = _changed(seen, (before, after, v))
+        seen = (before, after, v)
+        best = _max_plateau(before[c], after[c], chains.length[c], v[c], driver)
+        if not np.any(best < v[c]):
             break
-        v = np.minimum(v, best)
+        v = v.copy()
+        v[c] = np.minimum(v[c], best)
     return v[cid]
 
 

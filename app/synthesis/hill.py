@@ -33,6 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
+from app.synthesis._jit import numba
+
 SNAP_MPS = 1e-6
 """Plateaus closer than this to a neighbouring speed are set equal to it (see max_plateau_mps)."""
 
@@ -229,34 +231,48 @@ def launch_samples(
 
     A slow-down is the time mirror: ``v``, ``−a`` and ``distance − x`` reversed.
     """
-    peak, t1, t2, t3, dist = transition_pieces(v_lo_mps, v_hi_mps, driver)
+    v_lo = np.ascontiguousarray(v_lo_mps, dtype=np.float64)
+    peak, t1, t2, t3, dist = transition_pieces(v_lo, v_hi_mps, driver)
     total = t1 + t2 + t3
-    frac = (np.arange(n_samples) + 0.5) / n_samples
-    tau = total[:, None] * frac[None, :]
-    t1c, t2c, pk = t1[:, None], t2[:, None], peak[:, None]
-    v0 = np.asarray(v_lo_mps, dtype=np.float64)[:, None]
-    v1 = v0 + 0.5 * pk * t1c
-    x1 = v0 * t1c + pk * t1c**2 / 6.0
-    v2 = v1 + pk * t2c
-    x2 = x1 + v1 * t2c + 0.5 * pk * t2c**2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        jerk = np.where(t1c > 0, pk / t1c, 0.0)
-        taper = np.where(t3[:, None] > 0, pk / t3[:, None], 0.0)
-    s2 = tau - t1c
-    s3 = s2 - t2c
-    in1 = tau < t1c
-    in2 = ~in1 & (s3 < 0)
-    v = np.where(
-        in1,
-        v0 + 0.5 * jerk * tau**2,
-        np.where(in2, v1 + pk * s2, v2 + pk * s3 - 0.5 * taper * s3**2),
-    )
-    a = np.where(in1, jerk * tau, np.where(in2, pk, pk - taper * s3))
-    x = np.where(in1, v0 * tau + jerk * tau**3 / 6.0,
-                 np.where(in2, x1 + v1 * s2 + 0.5 * pk * s2**2,
-                          x2 + v2 * s3 + 0.5 * pk * s3**2 - taper * s3**3 / 6.0))  # fmt: skip
-    dt = np.broadcast_to((total / n_samples)[:, None], tau.shape)
+    x, v, a = _launch_samples(v_lo, peak, t1, t2, t3, total, int(n_samples))
+    dt = np.broadcast_to((total / n_samples)[:, None], x.shape)
     return dt, x, v, a, total, dist
+
+
+@numba.njit(cache=True)
+def _launch_samples(v_lo, peak, t1, t2, t3, total, n_s):
+    """:func:`launch_samples`' mid-step samples, sample by sample (compiled: ~40 array
+    passes in numpy). Jerk J = peak/t1 in R1 and taper n·J = peak/t3 in R3 (0 where
+    the piece has no duration: the trapezoid's R1 and R3)."""
+    rows = v_lo.size
+    x_o = np.empty((rows, n_s))
+    v_o = np.empty((rows, n_s))
+    a_o = np.empty((rows, n_s))
+    for r in range(rows):
+        v0, pk, d1, d2 = v_lo[r], peak[r], t1[r], t2[r]
+        jerk = pk / d1 if d1 > 0 else 0.0
+        taper = pk / t3[r] if t3[r] > 0 else 0.0
+        v1 = v0 + 0.5 * pk * d1
+        x1 = v0 * d1 + pk * d1 * d1 / 6.0
+        v2 = v1 + pk * d2
+        x2 = x1 + v1 * d2 + 0.5 * pk * d2 * d2
+        for s in range(n_s):
+            tau = total[r] * ((s + 0.5) / n_s)
+            s2 = tau - d1
+            s3 = s2 - d2
+            if tau < d1:
+                v_o[r, s] = v0 + 0.5 * jerk * (tau * tau)
+                a_o[r, s] = jerk * tau
+                x_o[r, s] = v0 * tau + jerk * (tau * tau * tau) / 6.0
+            elif s3 < 0:
+                v_o[r, s] = v1 + pk * s2
+                a_o[r, s] = pk
+                x_o[r, s] = x1 + v1 * s2 + 0.5 * pk * (s2 * s2)
+            else:
+                v_o[r, s] = v2 + pk * s3 - 0.5 * taper * (s3 * s3)
+                a_o[r, s] = pk - taper * s3
+                x_o[r, s] = x2 + v2 * s3 + 0.5 * pk * (s3 * s3) - taper * (s3 * s3 * s3) / 6.0
+    return x_o, v_o, a_o
 
 
 def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float:

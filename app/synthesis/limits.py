@@ -32,34 +32,12 @@ from __future__ import annotations
 
 import functools
 import math
-import os
-import tempfile
 from dataclasses import dataclass
-from pathlib import Path
 
+import numpy as np
 
-def _numba_cache_dir() -> None:
-    """Numba caches the compiled kernels beside this module. Where that folder is not
-    writable (an installed package served by another user) and no ``NUMBA_CACHE_DIR`` is
-    set, use a private folder in the temp dir: the kernels then compile once per machine
-    and user, not once per process (numba's own fallback, ``~/.cache``, is often not
-    writable for a service user either)."""
-    if "NUMBA_CACHE_DIR" in os.environ:
-        return
-    here = Path(__file__).resolve().parent
-    pycache = here / "__pycache__"
-    if os.access(pycache if pycache.exists() else here, os.W_OK):
-        return
-    uid = os.getuid() if hasattr(os, "getuid") else 0
-    os.environ["NUMBA_CACHE_DIR"] = str(Path(tempfile.gettempdir()) / f"ecoroute-numba-{uid}")
-
-
-_numba_cache_dir()
-
-import numba  # noqa: E402 (after the cache folder is chosen: numba reads it on import)
-import numpy as np  # noqa: E402
-
-from app.synthesis.trajectory import Trajectory  # noqa: E402
+from app.synthesis._jit import numba
+from app.synthesis.trajectory import Trajectory
 
 G_MPS2 = 9.80665  # as app.energy.vehicle.G_MPS2 (synthesis does not import the energy layer)
 STEP_S = 0.1
