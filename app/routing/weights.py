@@ -368,23 +368,13 @@ def likely_run_speeds(
     """Plateau (m/s) of every edge on the run the synthesis would merge it into if the
     route went on along the likely continuations both ways (same limit, no stop)."""
     r = region
-    n = r.n_edges
     lim = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
     L = np.asarray(r.edge_length_m, dtype=np.float64)
     nxt, prv = cont.next_edge, cont.prev_edge
     ns, ps = np.maximum(nxt, 0), np.maximum(prv, 0)
     jf = (nxt >= 0) & ~stops_at_end & (lim[ns] == lim)
     jb = (prv >= 0) & ~stops_at_end[ps] & (lim[ps] == lim)
-    fwd, back = L.copy(), L.copy()
-    tail, head = np.arange(n), np.arange(n)
-    for _ in range(MAX_SPILL_HOPS):
-        fwd_new = L + np.where(jf, fwd[ns], 0.0)
-        back_new = L + np.where(jb, back[ps], 0.0)
-        tail = np.where(jf, tail[ns], tail)
-        head = np.where(jb, head[ps], head)
-        if np.array_equal(fwd_new, fwd) and np.array_equal(back_new, back):
-            break
-        fwd, back = np.minimum(fwd_new, RUN_CAP_M), np.minimum(back_new, RUN_CAP_M)
+    fwd, back, tail, head = _runs(L, ns, ps, jf, jb, MAX_SPILL_HOPS, RUN_CAP_M)
     run_len = fwd + back - L
     after_e = nxt[tail]
     before_e = prv[head]
@@ -404,6 +394,34 @@ def likely_run_speeds(
         v = v.copy()
         v[c] = np.minimum(v[c], best)
     return v
+
+
+@numba.njit(cache=True)
+def _runs(L, ns, ps, jf, jb, hops, cap_m):
+    """Length of every edge's run ahead (``fwd``) and behind (``back``), itself included,
+    capped at ``cap_m``, and the edges the run ends on: rounds in which each edge takes
+    its continuation's figures (at most ``hops``, until the lengths stop changing)."""
+    n = L.size
+    fwd, back = L.copy(), L.copy()
+    tail, head = np.arange(n), np.arange(n)
+    fwd_new, back_new = np.empty(n), np.empty(n)
+    tail_new, head_new = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    for _ in range(hops):
+        same = True
+        for i in range(n):
+            fwd_new[i] = L[i] + (fwd[ns[i]] if jf[i] else 0.0)
+            back_new[i] = L[i] + (back[ps[i]] if jb[i] else 0.0)
+            tail_new[i] = tail[ns[i]] if jf[i] else tail[i]
+            head_new[i] = head[ps[i]] if jb[i] else head[i]
+            same = same and fwd_new[i] == fwd[i] and back_new[i] == back[i]
+        tail, tail_new = tail_new, tail
+        head, head_new = head_new, head
+        if same:
+            break
+        for i in range(n):
+            fwd[i] = min(fwd_new[i], cap_m)
+            back[i] = min(back_new[i], cap_m)
+    return fwd, back, tail, head
 
 
 def _changed(seen, now) -> np.ndarray:
@@ -682,24 +700,50 @@ def cruise_energy_j(
 
 
 def _cruise_pieces(
-    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn, traction: TractionLimits | None
-):
+    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn, traction: TractionLimits | None,
+    *, update=None,
+):  # fmt: skip
     """Cruise energy (J) and time (s) of every edge and of every grade piece at ``speed_mps``
     (with ``traction``, at the speed the vehicle sustains on a piece where that is less,
-    at least :data:`CRAWL_MPS`): (edge J, piece J, edge s, piece s)."""
-    n_pieces = np.diff(region.gp_ptr)
-    edge_of_piece, piece_len = _piece_lengths(region)
-    grade = np.asarray(region.gp_grade, dtype=np.float64)
-    v = _cruise_speeds(speed_mps[edge_of_piece], grade, traction)
+    at least :data:`CRAWL_MPS`): (edge J, piece J, edge s, piece s). ``update``
+    ``(previous result, edges)``: only those edges' speeds changed since it."""
+    if update is not None:
+        (energy, e_piece, time, t_piece), edges = update
+        energy, e_piece, time, t_piece = energy.copy(), e_piece.copy(), time.copy(), t_piece.copy()
+        n_p = np.diff(region.gp_ptr)[edges]
+        pieces = np.repeat(region.gp_ptr[edges], n_p) + (
+            np.arange(n_p.sum()) - np.repeat(np.cumsum(n_p) - n_p, n_p)
+        )
+        own = np.repeat(np.arange(edges.size), n_p)
+        sub = _cruise_of(region, speed_mps, power, traction, edges, pieces, own)
+        energy[edges], e_piece[pieces], time[edges], t_piece[pieces] = sub
+        return energy, e_piece, time, t_piece
+    edge_of_piece = np.repeat(np.arange(region.n_edges), np.diff(region.gp_ptr))
+    return _cruise_of(region, speed_mps, power, traction, np.arange(region.n_edges),
+                      np.arange(edge_of_piece.size), edge_of_piece)  # fmt: skip
+
+
+def _cruise_of(region, speed_mps, power, traction, edges, pieces, own):
+    """:func:`_cruise_pieces` of ``edges`` and their ``pieces`` (``own``: each piece's
+    position in ``edges``)."""
+    n_pieces = np.diff(region.gp_ptr)[edges]
+    edge_of = edges[own]
+    off = region.gp_offset_m
+    last = pieces == region.gp_ptr[edge_of + 1] - 1
+    end = np.where(last, region.edge_length_m[edge_of], off[np.minimum(pieces + 1, off.size - 1)])
+    piece_len = np.maximum(end - off[pieces], 0.0)
+    grade = np.asarray(region.gp_grade[pieces], dtype=np.float64)
+    v = _cruise_speeds(speed_mps[edges][own], grade, traction)
     t_piece = piece_len / v
     e_piece = t_piece * power(v, np.zeros_like(v), grade)
-    energy = np.bincount(edge_of_piece, weights=e_piece, minlength=region.n_edges)
-    time = np.bincount(edge_of_piece, weights=t_piece, minlength=region.n_edges)
+    energy = np.bincount(own, weights=e_piece, minlength=edges.size)
+    time = np.bincount(own, weights=t_piece, minlength=edges.size)
     bare = n_pieces == 0  # no grade profile (none in built regions): the net grade
     if np.any(bare):
-        gb = np.asarray(region.edge_grade[bare], dtype=np.float64)
-        vb = _cruise_speeds(speed_mps[bare], gb, traction)
-        time[bare] = region.edge_length_m[bare] / vb
+        eb = edges[bare]
+        gb = np.asarray(region.edge_grade[eb], dtype=np.float64)
+        vb = _cruise_speeds(speed_mps[eb], gb, traction)
+        time[bare] = region.edge_length_m[eb] / vb
         energy[bare] = time[bare] * power(vb, np.zeros_like(vb), gb)
     return energy, e_piece, time, t_piece
 
@@ -712,18 +756,6 @@ def _cruise_speeds(v_mps, grade, traction: TractionLimits | None):
     return np.maximum(traction.sustainable_speed_mps(grade, v_mps), np.minimum(CRAWL_MPS, v_mps))
 
 
-def _piece_lengths(region: RegionGraph) -> tuple[np.ndarray, np.ndarray]:
-    """Edge of every grade piece and the piece's length, m."""
-    ptr = region.gp_ptr
-    n_pieces = np.diff(ptr)
-    edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
-    nxt = np.append(region.gp_offset_m[1:], 0.0)
-    is_last = np.zeros(len(region.gp_offset_m), dtype=bool)
-    is_last[ptr[1:][n_pieces > 0] - 1] = True
-    end = np.where(is_last, region.edge_length_m[edge_of_piece], nxt)
-    return edge_of_piece, np.maximum(end - region.gp_offset_m, 0.0)
-
-
 def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x: np.ndarray):
     """Cruise figures from ``x`` to the end of each edge ``e``, over its grade pieces: for
     each pair of per-piece and per-edge arrays (energy J, time s), one array over ``e``."""
@@ -734,7 +766,7 @@ def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x:
     for m in np.flatnonzero(ptr[e + 1] > ptr[e]):  # a route has two ends: a loop is fine
         lo, hi = ptr[e[m]], ptr[e[m] + 1]
         start = np.asarray(region.gp_offset_m[lo:hi], dtype=np.float64)
-        # This edge's piece lengths, as _piece_lengths gives them (the last to its end):
+        # This edge's piece lengths, as _cruise_of gives them (the last to its end):
         # per query, only the few end edges' pieces, not the region's.
         length = np.maximum(np.append(start[1:], L[m]) - start, 0.0)
         frac = np.divide(np.clip(start + length - x[m], 0.0, length), length,
@@ -778,6 +810,15 @@ def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np
     return order[new], inverse
 
 
+@dataclass(frozen=True)
+class _Case:
+    """One signal case's weights and what they were computed from (for the other case)."""
+
+    weights: Weights
+    stops: np.ndarray
+    dwell: np.ndarray
+
+
 def _case_weights(
     region: RegionGraph,
     turn_ids: np.ndarray,
@@ -787,8 +828,13 @@ def _case_weights(
     *,
     red: bool,
     traction: TractionLimits | None,
-) -> Weights:
-    """Weights for one signal case (all red or all green)."""
+    cont: Continuations | None = None,
+    other: _Case | None = None,
+) -> _Case:
+    """Weights for one signal case (all red or all green). With ``other`` (the other case,
+    same driver and vehicle), a turn whose two edges have the same speeds and stop as
+    there is taken from it instead of integrated again (most turns: a case changes
+    only the speeds near its signals)."""
     r = region
     stops_tab, dwell_tab = dwell_table(red)  # the same rule as path_plan's
     stops = stops_tab[r.edge_end_stop]
@@ -797,7 +843,7 @@ def _case_weights(
     stops[r.turn_from_edge[turn_ids][r.turn_uturn[turn_ids]]] = True
 
     chains = find_chains(r, turn_ids, stops)
-    cont = continuations(r, turn_ids)
+    cont = continuations(r, turn_ids) if cont is None else cont
     grades = _GradeLookup(r)
     # Run speeds, checked for negative cycles; an edge on one falls back to its
     # sustainable speed (module docstring), until none is left.
@@ -805,11 +851,24 @@ def _case_weights(
     v_run = np.maximum(likely_run_speeds(r, stops, cont, driver), v_safe)
     graph = TurnGraph(r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids], n_vertices=r.n_edges)
     v = v_run.copy()
-    turns = np.arange(r.turn_from_edge.size)
-    turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
-                                   accessory_w, traction)  # fmt: skip
+    frm, to = r.turn_from_edge, r.turn_to_edge
+
+    def turn_weights(turns):
+        return _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
+                             accessory_w, traction)  # fmt: skip
+
+    if other is None:
+        turn_e, turn_t = turn_weights(np.arange(frm.size))
+    else:
+        ow = other.weights
+        same = ((v[frm] == ow.cruise_speed_mps[frm]) & (v[to] == ow.cruise_speed_mps[to])
+                & (stops[frm] == other.stops[frm]) & (dwell[frm] == other.dwell[frm]))  # fmt: skip
+        turn_e, turn_t = ow.turn_energy_j.copy(), ow.turn_time_s.copy()
+        redo = np.flatnonzero(~same)
+        turn_e[redo], turn_t[redo] = turn_weights(redo)
+    cruise = _cruise_pieces(r, v, power, traction)
     for _ in range(REPAIR_ROUNDS):
-        edge_energy, piece_energy, edge_time, piece_time = _cruise_pieces(r, v, power, traction)
+        edge_energy = cruise[0]
         arc_e = turn_e[turn_ids] + edge_energy[r.turn_to_edge[turn_ids]]
         cycles = negative_cycles(graph, arc_e)
         if not cycles:
@@ -817,15 +876,15 @@ def _case_weights(
         on_cycle = np.zeros(r.n_edges, dtype=bool)
         on_cycle[np.concatenate(cycles)] = True
         v = np.where(on_cycle, v_safe, v)
-        # Only the turns into or out of a lowered edge change.
-        redo = np.flatnonzero(on_cycle[r.turn_from_edge] | on_cycle[r.turn_to_edge])
-        turn_e[redo], turn_t[redo] = _turn_weights(r, v, redo, stops, dwell, grades, cont, power,
-                                                   driver, accessory_w, traction)  # fmt: skip
+        # Only the turns into or out of a lowered edge change, and its cruise.
+        redo = np.flatnonzero(on_cycle[frm] | on_cycle[to])
+        turn_e[redo], turn_t[redo] = turn_weights(redo)
+        cruise = _cruise_pieces(r, v, power, traction, update=(cruise, np.flatnonzero(on_cycle)))
     else:  # not seen: the all-sustainable weights have no negative cycle (module docstring)
         v = v_safe
-        edge_energy, piece_energy, edge_time, piece_time = _cruise_pieces(r, v, power, traction)
-        turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
-                                       accessory_w, traction)  # fmt: skip
+        cruise = _cruise_pieces(r, v, power, traction)
+        turn_e, turn_t = turn_weights(np.arange(frm.size))
+    edge_energy, piece_energy, edge_time, piece_time = cruise
 
     def ends(edges: np.ndarray, start: bool) -> tuple[np.ndarray, np.ndarray]:
         # The route's ends lie inside edges: the launch from rest starting, or the
@@ -837,8 +896,9 @@ def _case_weights(
                                  braking=not start, v_cruise=ve, at_m=at, cont=cont,
                                  traction=traction)  # fmt: skip
 
-    return Weights(v, edge_energy, edge_time, turn_e, turn_t, piece_energy, piece_time,
-                   EndpointTables(ends))  # fmt: skip
+    w = Weights(v, edge_energy, edge_time, turn_e, turn_t, piece_energy, piece_time,
+                EndpointTables(ends))  # fmt: skip
+    return _Case(w, stops, dwell)
 
 
 def compute_weights(
@@ -876,9 +936,9 @@ def compute_weights(
     if turn_ids is None:
         turn_ids = np.arange(len(region.turn_from_edge))
     args = (region, turn_ids, driver, power, accessory_w)
-    if signals == "red":
-        return _case_weights(*args, red=True, traction=traction)
-    if signals == "green":
-        return _case_weights(*args, red=False, traction=traction)
-    return Weights.blend(_case_weights(*args, red=True, traction=traction),
-                         _case_weights(*args, red=False, traction=traction), p_red)  # fmt: skip
+    if signals != "expected":
+        return _case_weights(*args, red=signals == "red", traction=traction).weights
+    cont = continuations(region, turn_ids)
+    red = _case_weights(*args, red=True, traction=traction, cont=cont)
+    green = _case_weights(*args, red=False, traction=traction, cont=cont, other=red)
+    return Weights.blend(red.weights, green.weights, p_red)
