@@ -71,7 +71,7 @@ from app.graph.region import RegionGraph
 from app.routing.plan import dwell_table
 from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
-from app.synthesis.hill import launch_samples, transition_distances_m, transition_pieces
+from app.synthesis.hill import launch_samples, max_plateaus_mps, transition_pieces
 from app.synthesis.limits import TractionLimits, cap_launches
 
 # Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
@@ -82,7 +82,6 @@ SIGNAL_MODES = ("red", "green", "expected")
 TRANSITION_SAMPLES = 48
 """Mid-step samples per transition (0 → 90 km/h in 21 s: 0.44 s steps; the integrand is
 smooth but for the coefficient switching where the power changes sign)."""
-SNAP_MPS = 1e-6
 FIXPOINT_ROUNDS = 500
 MAX_SPILL_HOPS = 64
 RUN_CAP_M = 5000.0
@@ -388,7 +387,7 @@ def likely_run_speeds(
         # Only the runs whose inputs changed since the last round can change now.
         c = _changed(seen, (v_in, v_out, v))
         seen = (v_in, v_out, v)
-        best = _max_plateau(v_in[c], v_out[c], run_len[c], v[c], driver)
+        best = max_plateaus_mps(v_in[c], v_out[c], run_len[c], v[c], driver)
         if not np.any(best < v[c] - 1e-12):
             break
         v = v.copy()
@@ -545,47 +544,12 @@ def sustainable_speeds(
         # Only the chains whose inputs changed since the last round can change now.
         c = _changed(seen, (before, after, v))
         seen = (before, after, v)
-        best = _max_plateau(before[c], after[c], chains.length[c], v[c], driver)
+        best = max_plateaus_mps(before[c], after[c], chains.length[c], v[c], driver)
         if not np.any(best < v[c]):
             break
         v = v.copy()
         v[c] = np.minimum(v[c], best)
     return v[cid]
-
-
-def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
-    """Vectorized :func:`app.synthesis.hill.max_plateau_mps` (bisection on every edge at once;
-    each step on the edges still open only)."""
-
-    def needed(p, i=slice(None)):
-        return transition_distances_m(np.minimum(before[i], p), p, driver) + (
-            transition_distances_m(np.minimum(after[i], p), p, driver)
-        )
-
-    lo = np.minimum(np.minimum(before, after), cap)
-    hi = cap.copy()
-    ok = needed(hi) <= length
-    lo = np.where(ok, hi, lo)
-    t = np.flatnonzero(~ok & (length > 0))
-    lo_t, hi_t = lo[t], hi[t]
-    for _ in range(60):
-        if t.size == 0:
-            break
-        mid = 0.5 * (lo_t + hi_t)
-        fits = needed(mid, t) <= length[t]
-        lo_t = np.where(fits, mid, lo_t)
-        hi_t = np.where(fits, hi_t, mid)
-        lo[t] = lo_t
-        go = hi_t - lo_t > 1e-9
-        t, lo_t, hi_t = t[go], lo_t[go], hi_t[go]
-    # As in the scalar version: a plateau a hair from a neighbour's speed is set to it
-    # (a transition's length grows like sqrt(Δv), so near-equal speeds would otherwise
-    # lower each other in ever smaller steps).
-    for nb in (before, after):
-        s = np.flatnonzero((np.abs(nb - lo) < SNAP_MPS) & (nb <= cap))
-        if s.size:
-            lo[s] = np.where(needed(nb[s], s) <= length[s], nb[s], lo[s])
-    return lo
 
 
 def _transition_costs(

@@ -179,21 +179,91 @@ def _transition_arrays(
     ``v_lo → v_hi`` over arrays (durations and distance 0 where ``v_hi <= v_lo``), by
     :func:`_distance`'s and :func:`accel_pieces`'s expressions (the same floats); a
     slow-down is the time mirror of the speed-up between the same speeds."""
+    v_lo, v_hi = np.broadcast_arrays(np.asarray(v_lo, dtype=np.float64),
+                                     np.asarray(v_hi, dtype=np.float64))  # fmt: skip
+    out = _pieces_of(np.ascontiguousarray(v_lo).ravel(), np.ascontiguousarray(v_hi).ravel(),
+                     _constants(k))  # fmt: skip
+    return tuple(q.reshape(v_lo.shape) for q in out)  # type: ignore[return-value]
+
+
+def _constants(k: _Kinematics) -> np.ndarray:
+    """The constants :func:`_piece` reads, in its order."""
+    return np.array((k.a, k.n, k.jerk, k.n_jerk, k.two_jerk, k.one_plus_n, k.dv_full))
+
+
+@numba.njit(cache=True)
+def _piece(v_lo, v_hi, c):
+    """Peak, t1, t2, t3 and distance of one speed-up, by :func:`_distance`'s expressions."""
+    a, n, jerk, n_jerk, two_jerk, one_plus_n, dv_full = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
     dv = v_hi - v_lo
-    active = dv > 0.0
-    full = dv >= k.dv_full
-    with np.errstate(invalid="ignore"):  # the trapezoid's J = ∞ times pieces of no duration
-        peak = np.where(full, k.a, np.sqrt(np.maximum(k.two_jerk * dv * k.n / k.one_plus_n, 0.0)))
-        t1 = np.where(active, peak / k.jerk, 0.0)
-        t2 = np.where(active & full, (dv - k.dv_full) / k.a, 0.0)
-        t3 = np.where(active, peak / k.n_jerk, 0.0)
-        v1 = v_lo + 0.5 * peak * t1
-        v2 = v1 + peak * t2
-        dist = (
-            v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
-            + v2 * t3 + peak * t3 * t3 / 3.0
-        )  # fmt: skip
+    if dv >= dv_full:
+        peak = a
+    else:
+        q = two_jerk * dv * n / one_plus_n
+        peak = math.sqrt(q) if q > 0.0 else 0.0
+    if not dv > 0.0:
+        return peak, 0.0, 0.0, 0.0, 0.0
+    t1 = peak / jerk
+    t2 = (dv - dv_full) / a if dv >= dv_full else 0.0
+    t3 = peak / n_jerk
+    v1 = v_lo + 0.5 * peak * t1
+    v2 = v1 + peak * t2
+    dist = (
+        v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+        + v2 * t3 + peak * t3 * t3 / 3.0
+    )  # fmt: skip
     return peak, t1, t2, t3, dist
+
+
+@numba.njit(cache=True)
+def _pieces_of(v_lo, v_hi, c):
+    m = v_lo.size
+    peak, t1, t2, t3, dist = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for i in range(m):
+        peak[i], t1[i], t2[i], t3[i], dist[i] = _piece(v_lo[i], v_hi[i], c)
+    return peak, t1, t2, t3, dist
+
+
+@numba.njit(cache=True)
+def _needed(before, after, p, c):
+    return _piece(min(before, p), p, c)[4] + _piece(min(after, p), p, c)[4]
+
+
+@numba.njit(cache=True)
+def _plateaus(before, after, length, cap, c, snap_mps):
+    m = before.size
+    out = np.empty(m)
+    for i in range(m):
+        b, f, d, top = before[i], after[i], length[i], cap[i]
+        lo = min(min(b, f), top)
+        hi = top
+        if _needed(b, f, hi, c) <= d:
+            lo = hi
+        elif d > 0.0:
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if _needed(b, f, mid, c) <= d:
+                    lo = mid
+                else:
+                    hi = mid
+                if not hi - lo > 1e-9:
+                    break
+        for nb in (b, f):
+            if abs(nb - lo) < snap_mps and nb <= top and _needed(b, f, nb, c) <= d:
+                lo = nb
+        out[i] = lo
+    return out
+
+
+def max_plateaus_mps(before_mps, after_mps, length_m, cap_mps, driver: DriverModel) -> np.ndarray:
+    """:func:`max_plateau_mps` over arrays, by bisection to 1e-9 m/s on each element (not
+    the scalar closed forms: the router's weights of a whole region at once), with the
+    same snapping to a neighbour's speed."""
+    given = (before_mps, after_mps, length_m, cap_mps)
+    arrays = np.broadcast_arrays(*(np.asarray(q, dtype=np.float64) for q in given))
+    flat = [np.ascontiguousarray(q).ravel() for q in arrays]
+    out = _plateaus(*flat, _constants(_kinematics(driver)), SNAP_MPS)
+    return out.reshape(arrays[0].shape)
 
 
 def _distances(k: _Kinematics, v_lo: np.ndarray, v_hi: np.ndarray) -> np.ndarray:
