@@ -237,6 +237,8 @@ class RegionRouter:
         def power(v, a, g):
             return predictive_power_w(v, a, g, vehicle) + vehicle.accessory_w
 
+        glider = vehicle.glider
+        height_j = glider.mass_kg * G_MPS2 * r.node_elev_m[r.edge_v]
         w = compute_weights(
             r,
             DriverModel(options.max_accel_mps2),
@@ -246,6 +248,7 @@ class RegionRouter:
             signals=options.signals,
             p_red=options.p_red,
             traction=_traction(vehicle, options),
+            potential_j=height_j,
         )
         to_edge = r.turn_to_edge[self.turn_ids]
         arc_e = (w.turn_energy_j[self.turn_ids] + w.edge_energy_j[to_edge]) / J_PER_KWH
@@ -253,9 +256,8 @@ class RegionRouter:
         # Physical potential at the end of each edge (MODEL.md §5): height and speed
         # energy. Propulsion is charged at ≥ 1× and regeneration credited at ≤ 1×, so it
         # leaves few arcs negative; Johnson's pass in reweight() removes the rest exactly.
-        glider = vehicle.glider
         phi_j = (
-            glider.mass_kg * G_MPS2 * r.node_elev_m[r.edge_v]
+            height_j
             + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2
         )
         energy = reweight(self.graph, arc_e, phi=phi_j / J_PER_KWH)

@@ -794,6 +794,7 @@ def _case_weights(
     traction: TractionLimits | None,
     cont: Continuations | None = None,
     other: _Case | None = None,
+    potential_j: np.ndarray | None = None,
 ) -> _Case:
     """Weights for one signal case (all red or all green). With ``other`` (the other case,
     same driver and vehicle), a turn whose two edges have the same speeds and stop as
@@ -831,9 +832,17 @@ def _case_weights(
         redo = np.flatnonzero(~same)
         turn_e[redo], turn_t[redo] = turn_weights(redo)
     cruise = _cruise_pieces(r, v, power, traction)
+    arc_frm, arc_to = r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids]
     for _ in range(REPAIR_ROUNDS):
         edge_energy = cruise[0]
-        arc_e = turn_e[turn_ids] + edge_energy[r.turn_to_edge[turn_ids]]
+        arc_e = turn_e[turn_ids] + edge_energy[arc_to]
+        # First on the reduced costs of a potential (the same cycles, far fewer negative
+        # arcs: Bellman-Ford converges in a few rounds); where that finds a cycle, the
+        # plain weights give the cycles the repair lowers (the same as without it).
+        if potential_j is not None and not negative_cycles(
+            graph, arc_e + potential_j[arc_frm] - potential_j[arc_to]
+        ):
+            break
         cycles = negative_cycles(graph, arc_e)
         if not cycles:
             break
@@ -875,6 +884,7 @@ def compute_weights(
     signals: str = "red",
     p_red: float = 0.5,
     traction: TractionLimits | None = None,
+    potential_j: np.ndarray | None = None,
 ) -> Weights:
     """Cruise, transition, start and end weights of ``region`` (module docstring).
 
@@ -893,6 +903,11 @@ def compute_weights(
     traction
         The vehicle's limits: launches it cannot follow are driven at its limit and
         cruises it cannot hold at its sustainable speed, as the synthesis drives them.
+    potential_j
+        Optional, per edge (J): a potential at each edge's end, e.g. the height energy
+        ``m·g·h``, under which most arcs are non-negative. It only speeds up the check
+        for negative cycles (their weight does not depend on it); the weights are the
+        same with or without.
     """
     if signals not in SIGNAL_MODES:
         msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {signals!r}"
@@ -900,9 +915,10 @@ def compute_weights(
     if turn_ids is None:
         turn_ids = np.arange(len(region.turn_from_edge))
     args = (region, turn_ids, driver, power, accessory_w)
+    kw = {"traction": traction, "potential_j": potential_j}
     if signals != "expected":
-        return _case_weights(*args, red=signals == "red", traction=traction).weights
+        return _case_weights(*args, red=signals == "red", **kw).weights
     cont = continuations(region, turn_ids)
-    red = _case_weights(*args, red=True, traction=traction, cont=cont)
-    green = _case_weights(*args, red=False, traction=traction, cont=cont, other=red)
+    red = _case_weights(*args, red=True, cont=cont, **kw)
+    green = _case_weights(*args, red=False, cont=cont, other=red, **kw)
     return Weights.blend(red.weights, green.weights, p_red)
