@@ -96,6 +96,15 @@ def tractive_forces(
     )
 
 
+def road_load_n(v_mps: ArrayLike, grade: ArrayLike, glider: Glider) -> FloatArray:
+    """Force in N to hold speed ``v_mps`` on ``grade``: rolling resistance, drag and grade
+    (:func:`tractive_forces` without inertia), broadcasting. ``glider`` is anything with
+    the :class:`~app.energy.vehicle.Glider` road-load fields (the synthesis's
+    :class:`~app.synthesis.limits.TractionLimits` carries them too)."""
+    f = tractive_forces(v_mps, 0.0, grade, glider)
+    return f.rolling_const_n + f.rolling_linear_n + f.drag_n + f.grade_n
+
+
 def tractive_power_w(
     v_mps: ArrayLike, a_mps2: ArrayLike, grade: ArrayLike, glider: Glider
 ) -> FloatArray:

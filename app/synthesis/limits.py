@@ -39,7 +39,7 @@ import numpy as np
 from app.synthesis._jit import numba
 from app.synthesis.trajectory import Trajectory
 
-G_MPS2 = 9.80665  # as app.energy.vehicle.G_MPS2 (synthesis does not import the energy layer)
+G_MPS2 = 9.80665  # as app.energy.vehicle.G_MPS2, for the compiled kernels
 STEP_S = 0.1
 """Longest constant-acceleration step of a capped stretch, s (the profiles' sample step)."""
 CHECK_S = 0.05
@@ -105,12 +105,12 @@ class TractionLimits:
             return np.where(v > v_top, f[-1] * v_top / np.maximum(v, 1e-300), grid)
 
     def road_force_n(self, v_mps, grade) -> np.ndarray:
-        """Road load plus grade force (N) at constant speed, as the glider model has it."""
-        v = np.asarray(v_mps, dtype=np.float64)
-        g = np.asarray(grade, dtype=np.float64)
-        cos_b = 1.0 / np.sqrt(1.0 + g * g)
-        rolling = np.where(v > 0, self.c0_n, 0.0) * cos_b + self.c1_n_per_mps * v * cos_b
-        return rolling + self.c2_n_per_mps2 * v * v + self.mass_kg * G_MPS2 * g * cos_b
+        """Road load plus grade force (N) at constant speed: the glider model's
+        (:func:`app.energy.tractive.road_load_n`, on these coefficients). The compiled
+        kernels below carry its scalar twin, ``_road``."""
+        from app.energy.tractive import road_load_n  # at call time: energy imports synthesis
+
+        return road_load_n(v_mps, grade, self)
 
     def max_accel_mps2(self, v_mps, grade) -> np.ndarray:
         """Largest acceleration (m/s²) the vehicle can reach at ``v_mps`` on ``grade``."""
@@ -245,6 +245,7 @@ def _force(v, dv, tab):
 
 @numba.njit(cache=True)
 def _road(v, g, par):
+    """:func:`app.energy.tractive.road_load_n` for one speed and grade (compiled twin)."""
     cos_b = 1.0 / math.sqrt(1.0 + g * g)
     f = par[4] * v * cos_b + par[5] * v * v + par[1] * G_MPS2 * g * cos_b
     if v > 0.0:
