@@ -47,8 +47,14 @@ without spilling), whose predictive energy is at least its road load
 check.
 
 Transitions are evaluated on the profile itself: each is sampled at
-:data:`TRANSITION_SAMPLES` mid-step points, with the grade read from the
-edge's grade profile at the position of each sample, all turns at once.
+:data:`TRANSITION_SAMPLES` mid-step points (:func:`app.synthesis.hill.launch_samples`,
+the synthesis's own kinematics), with the grade read from the edge's grade profile
+at the position of each sample; each distinct (edge, speed) braking or launch once,
+:data:`CHUNK_SAMPLES` samples at a time, so a weight set costs a few arrays per arc
+whatever the region's size. The launch from rest and the braking to rest inside an
+edge, where a route starts and ends, are tabulated on demand for the edges a query
+snaps to (:class:`EndpointTables`). Measurements: ``docs/cost_model.md``
+(``python -m benchmarks weights``).
 
 The planner still re-synthesizes every candidate end to end with the true
 limits and ranks by that.

@@ -1,0 +1,113 @@
+"""The cost model's bounded-memory machinery (app/routing/weights.py), on real graphs.
+
+The weights are integrated in chunks, the endpoint tables on demand, and the grade of a
+sample read in its edge's own coordinate; none of that may change a number.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.energy import load_vehicle, predictive_power_w
+from app.energy.limits import traction_limits
+from app.energy.tractive import road_load_n
+from app.routing import planner as P
+from app.routing import weights as W
+from app.synthesis import DriverModel
+from app.synthesis.hill import launch_samples, transition_distances_m
+
+
+def _weights(region, turn_ids, vehicle, signals="red"):
+    def power(v, a, g):
+        return predictive_power_w(v, a, g, vehicle) + vehicle.accessory_w
+
+    return W.compute_weights(region, DriverModel(2.5), power, vehicle.accessory_w,
+                             turn_ids=turn_ids, signals=signals, p_red=0.4,
+                             traction=traction_limits(vehicle))  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def monaco_router(monaco):
+    return P.RegionRouter(monaco)
+
+
+def test_chunk_size_does_not_change_a_weight(monaco_router, monkeypatch):
+    """Every transition is integrated on its own row: 2^16 samples per chunk or 48 (one
+    transition at a time) give the same weights (to rounding: numpy may sum a row's
+    samples in another order for another number of rows)."""
+    rr = monaco_router
+    veh = load_vehicle("leaf-2013")
+    big = _weights(rr.region, rr.turn_ids, veh)
+    monkeypatch.setattr(W, "CHUNK_SAMPLES", W.TRANSITION_SAMPLES)
+    small = _weights(rr.region, rr.turn_ids, veh)
+    for name in ("cruise_speed_mps", "edge_energy_j", "turn_energy_j", "turn_time_s"):
+        assert np.allclose(getattr(big, name), getattr(small, name), rtol=1e-12, atol=1e-9)
+    e = np.arange(0, rr.region.n_edges, 7)
+    for start in (True, False):
+        a, b = big.ends.rows(e, start=start), small.ends.all(rr.region.n_edges, start=start)
+        assert np.allclose(a[0], b[0][e], rtol=1e-12, atol=1e-9)
+        assert np.allclose(a[1], b[1][e], rtol=1e-12, atol=1e-12)
+
+
+def test_endpoint_tables_on_demand_equal_the_whole_table(monaco_router):
+    """A query's end edges, asked in any order and twice (the second time from the cache),
+    get the rows of the table computed for every edge (to rounding: numpy may sum a
+    row's 48 samples in another order for another number of rows); "expected" blends the
+    two cases' tables with p_red as it blends every other weight."""
+    rr = monaco_router
+    veh = load_vehicle("bolt-2017")
+    w = _weights(rr.region, rr.turn_ids, veh, signals="expected")
+    red = _weights(rr.region, rr.turn_ids, veh, signals="red")
+    green = _weights(rr.region, rr.turn_ids, veh, signals="green")
+    n = rr.region.n_edges
+    e = np.array([5, 3, 5, n - 1, 0])
+    for start in (True, False):
+        whole = w.ends.all(n, start=start)
+        for _ in range(2):
+            got = w.ends.rows(e, start=start)
+            assert np.allclose(got[0], whole[0][e], rtol=1e-12, atol=1e-9)
+            assert np.allclose(got[1], whole[1][e], rtol=1e-12, atol=1e-12)
+        r_e, g_e = red.ends.all(n, start=start)[0], green.ends.all(n, start=start)[0]
+        assert np.array_equal(whole[0], 0.4 * r_e + 0.6 * g_e)
+    assert np.array_equal(w.turn_energy_j, 0.4 * red.turn_energy_j + 0.6 * green.turn_energy_j)
+
+
+def test_a_position_past_an_edge_end_reads_that_edge(andorra):
+    """With no continuation, a position past an edge's end is clamped to it and reads the
+    edge's own last grade piece. (The lookup in a region-wide coordinate did not: at
+    ~5.5e5 m the float spacing exceeds the 1e-12·L clamp, and Andorra's edge 1507 read the
+    next edge's -0.4 % instead of its own 15.1 % at its end.)"""
+    r = andorra
+    g = W._GradeLookup(r)
+    e = np.arange(r.n_edges)
+    last = r.gp_grade[r.gp_ptr[1:] - 1]
+    assert np.array_equal(g.at(e, r.edge_length_m + 50.0), last)
+    assert np.array_equal(g.at(e, r.edge_length_m), last)
+    assert np.array_equal(g.at(e, np.full(e.size, -3.0)), r.gp_grade[r.gp_ptr[:-1]])
+
+
+def test_launch_samples_integrate_to_the_closed_form_distance():
+    """The midpoint samples of a launch 0 → 50 km/h at 2.5 m/s² cover the closed-form
+    distance of MODEL.md §1 (hill.transition_distance_m) to the midpoint rule's O(dt²)
+    error, end at the target speed, and keep the peak acceleration."""
+    d = DriverModel(2.5)
+    lo, hi = np.array([0.0, 5.0]), np.array([50 / 3.6, 6.0])
+    dt, _, v, a, _, dist = launch_samples(lo, hi, d, 480)
+    assert np.allclose(dist, transition_distances_m(lo, hi, d))
+    assert np.allclose(np.sum(v * dt, axis=1), dist, rtol=1e-5)
+    assert np.all(v[:, -1] < hi) and np.allclose(v[:, -1], hi, atol=1e-3)
+    assert a.max() <= 2.5 + 1e-12 and np.isclose(a[0].max(), 2.5, atol=1e-3)
+
+
+def test_traction_limits_road_load_is_the_glider_model():
+    """The synthesis's road load is the energy layer's: leaf-2013 at 20 m/s on +5 % is
+    c0·cosβ + c1·v·cosβ + c2·v² + m·g·sinβ (thesis Eq. 1-4), by hand."""
+    veh = load_vehicle("leaf-2013")
+    lim = traction_limits(veh)
+    gl = veh.glider
+    cos_b = 1.0 / np.sqrt(1.0 + 0.05**2)
+    hand = (gl.c0_n + gl.c1_n_per_mps * 20.0) * cos_b + gl.c2_n_per_mps2 * 400.0
+    hand += gl.mass_kg * 9.80665 * 0.05 * cos_b
+    assert np.isclose(lim.road_force_n(20.0, 0.05), hand, rtol=1e-12)
+    assert np.isclose(road_load_n(20.0, 0.05, gl), hand, rtol=1e-12)
