@@ -15,6 +15,7 @@ sections, and each distinct one is synthesized once.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -54,7 +55,12 @@ from app.routing.snap import (
     same_point,
     snap,
 )
-from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
+from app.routing.weights import (
+    ENDPOINT_PREFILL_EDGES,
+    SIGNAL_MODES,
+    Weights,
+    compute_weights,
+)
 from app.synthesis import DriverModel
 
 J_PER_KWH = 3.6e6
@@ -256,13 +262,12 @@ class RegionRouter:
         # Physical potential at the end of each edge (MODEL.md §5): height and speed
         # energy. Propulsion is charged at ≥ 1× and regeneration credited at ≤ 1×, so it
         # leaves few arcs negative; Johnson's pass in reweight() removes the rest exactly.
-        phi_j = (
-            height_j
-            + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2
-        )
+        phi_j = height_j + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2
         energy = reweight(self.graph, arc_e, phi=phi_j / J_PER_KWH)
         time = reweight(self.graph, arc_t)
         length = reweight(self.graph, r.edge_length_m[to_edge])
+        if r.n_edges <= ENDPOINT_PREFILL_EDGES:  # the route ends' tables, off the request
+            threading.Thread(target=w.ends.prefill, args=(r.n_edges,), daemon=True).start()
         return WeightBundle(w, energy, time, length)
 
     # ---------------------------------------------------------------- snapping

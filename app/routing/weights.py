@@ -103,6 +103,9 @@ CHUNK_SAMPLES = 1 << 16
 """Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
 ENDPOINT_CACHE = 1 << 14
 """Edges whose endpoint tables a weight set keeps, per side (then the cache restarts)."""
+ENDPOINT_PREFILL_EDGES = 100_000
+"""Regions up to this many edges tabulate every edge's ends once a set is served
+(:meth:`EndpointTables.prefill`); larger ones only the edges their queries end on."""
 ENDPOINT_OFFSETS = 5
 """Offsets per edge (0, L/4, …, L) at which the launch from rest (the route's start) and the
 braking to rest (its end) are tabulated; a snapped point's are interpolated between them."""
@@ -122,10 +125,25 @@ class EndpointTables:
     def __init__(self, compute: Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray]]):
         self._compute = compute
         self._cache: tuple[dict[int, np.ndarray], dict[int, np.ndarray]] = ({}, {})
+        self._dense: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
         self._lock = threading.Lock()
+
+    def prefill(self, n_edges: int, *, chunk_edges: int = 4096) -> None:
+        """Tabulate every edge (in chunks), so that no query computes its ends: for small
+        regions, where the tables cost little (Andorra: ~0.1 s, 160 bytes per edge),
+        e.g. from a background thread once the weight set is served."""
+        for start in (False, True):
+            parts = [self._compute(np.arange(i, min(i + chunk_edges, n_edges)), start)
+                     for i in range(0, n_edges, chunk_edges)]  # fmt: skip
+            self._dense[start] = (np.concatenate([p[0] for p in parts]),
+                                  np.concatenate([p[1] for p in parts]))  # fmt: skip
 
     def rows(self, edges, *, start: bool) -> tuple[np.ndarray, np.ndarray]:
         """Energies (J) and times (s) of ``edges`` at the offsets, ``(len(edges), K)``."""
+        dense = self._dense[start]
+        if dense is not None:
+            e = np.asarray(edges, dtype=np.int64).ravel()
+            return dense[0][e], dense[1][e]
         keys = np.asarray(edges, dtype=np.int64).ravel().tolist()
         cache = self._cache[start]
         with self._lock:
