@@ -138,6 +138,7 @@ def child(spec: dict) -> dict:
     """One region's measurements (run in a fresh process)."""
     from app.energy import load_vehicle
     from app.routing import planner as P
+    from app.routing import weights as W
     from app.synthesis.limits import warm_up
 
     warm_up()
@@ -173,6 +174,11 @@ def child(spec: dict) -> dict:
         lambda: run("expected", max_accel_mps2=3.0, signals="expected", p_red=0.5)
     )
     out["bytes_per_arc"] = _bundle_bytes(bundle["red"]) / out["arcs"]
+    settle()
+    if region.n_edges <= W.ENDPOINT_PREFILL_EDGES:  # what the background fill costs
+        c = time.process_time()
+        bundle["red"].weights.ends.prefill(region.n_edges)
+        out["prefill_cpu_s"] = time.process_time() - c
     return out
 
 
@@ -213,16 +219,18 @@ def main(argv: list[str] | None = None) -> None:
 def _header() -> str:
     return (
         "| region | edges | arcs | first s | red s (CPU s) | red +MiB | expected s (CPU s) "
-        "| expected +MiB | B/arc |\n|---|---|---|---|---|---|---|---|---|\n"
+        "| expected +MiB | B/arc | ends prefill CPU s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|\n"
     )
 
 
 def _row(r: dict) -> str:
+    prefill = f"{r['prefill_cpu_s']:.3f}" if "prefill_cpu_s" in r else "(on demand)"
     return (
         f"| {r['region']} | {r['edges']:,} | {r['arcs']:,} | {r['first_s']:.2f} | "
         f"{r['red_s']:.3f} ({r['red_cpu_s']:.3f}) | {r['red_mib']:.0f} | "
         f"{r['expected_s']:.3f} ({r['expected_cpu_s']:.3f}) | "
-        f"{r['expected_mib']:.0f} | {r['bytes_per_arc']:.0f} |"
+        f"{r['expected_mib']:.0f} | {r['bytes_per_arc']:.0f} | {prefill} |"
     )
 
 

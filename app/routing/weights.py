@@ -130,8 +130,8 @@ class EndpointTables:
 
     def prefill(self, n_edges: int, *, chunk_edges: int = 4096) -> None:
         """Tabulate every edge (in chunks), so that no query computes its ends: for small
-        regions, where the tables cost little (Andorra: ~0.1 s, 160 bytes per edge),
-        e.g. from a background thread once the weight set is served."""
+        regions, where the tables cost little (Andorra: ~0.5 s CPU, 160 bytes per
+        edge), e.g. from a background thread once the weight set is served."""
         for start in (False, True):
             parts = [self._compute(np.arange(i, min(i + chunk_edges, n_edges)), start)
                      for i in range(0, n_edges, chunk_edges)]  # fmt: skip
