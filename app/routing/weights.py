@@ -649,18 +649,29 @@ def _transition_chunk(lo, hi, ed, ends, vc, grades, power, driver, *, braking, c
             g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + xc, cont)
     e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
     # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
-    # sustainable one, where less), same grade.
-    vc3 = np.broadcast_to(vc[:, None, None], shape)
-    if traction is not None:
-        vc3 = traction.sustainable_speed_mps(g, vc3)
-    e_cruise = np.sum(power(vc3, np.zeros_like(g), g) * (v3 * dt3) / vc3, axis=2)
+    # sustainable one, where less), same grade. The grade is piecewise constant, so the
+    # samples are summed per run of one grade and the cruise is evaluated once per run.
+    rows = shape[0] * shape[1]
+    g2 = g.reshape(rows, TRANSITION_SAMPLES)
+    first = np.ones(g2.shape, dtype=bool)
+    first[:, 1:] = g2[:, 1:] != g2[:, :-1]
+    starts = np.flatnonzero(first)
+    run_row = starts // TRANSITION_SAMPLES
+    run_g = g2.ravel()[starts]
+    run_d = np.add.reduceat((v3 * dt3).ravel(), starts)
+    run_vc = np.broadcast_to(vc[:, None], shape[:2]).ravel()[run_row]
+    run_vs = run_vc if traction is None else traction.sustainable_speed_mps(run_g, run_vc)
+    run_e = power(run_vs, np.zeros_like(run_g), run_g) * run_d / run_vs
+    e_cruise = np.bincount(run_row, weights=run_e, minlength=rows).reshape(shape[:2])
     if traction is None:
         t = np.broadcast_to((total - dist / vc)[:, None], shape[:2])
     else:
-        # The cruise time of the same distance, sample by sample (the sustainable speed
-        # may vary along it); dist / vc where nothing is limited.
-        slow = (vc3 < vc[:, None, None]).any(axis=2)
-        t_cruise = np.where(slow, np.sum(v3 * dt3 / vc3, axis=2), dist3 / vc[:, None])
+        # The cruise time of the same distance, run by run (the sustainable speed may vary
+        # along it); dist / vc where nothing is limited.
+        slow = np.bincount(run_row, weights=run_vs < run_vc, minlength=rows) > 0
+        t_run = np.bincount(run_row, weights=run_d / run_vs, minlength=rows)
+        t_cruise = np.where(slow.reshape(shape[:2]), t_run.reshape(shape[:2]),
+                            dist3 / vc[:, None])  # fmt: skip
         t = total3 - t_cruise
     return e_trans - e_cruise, t
 
