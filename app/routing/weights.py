@@ -717,9 +717,23 @@ def _cruise_pieces(
         sub = _cruise_of(region, speed_mps, power, traction, edges, pieces, own)
         energy[edges], e_piece[pieces], time[edges], t_piece[pieces] = sub
         return energy, e_piece, time, t_piece
-    edge_of_piece = np.repeat(np.arange(region.n_edges), np.diff(region.gp_ptr))
-    return _cruise_of(region, speed_mps, power, traction, np.arange(region.n_edges),
-                      np.arange(edge_of_piece.size), edge_of_piece)  # fmt: skip
+    # In blocks of edges of about CHUNK_SAMPLES pieces (the power's temporaries bounded).
+    ptr = np.asarray(region.gp_ptr)
+    n = region.n_edges
+    parts = []
+    e0 = 0
+    while e0 < n:
+        e1 = min(max(int(np.searchsorted(ptr, ptr[e0] + CHUNK_SAMPLES, side="right")) - 1,
+                     e0 + 1), n)  # fmt: skip
+        edges = np.arange(e0, e1)
+        own = np.repeat(np.arange(e1 - e0), np.diff(ptr[e0 : e1 + 1]))
+        pieces = np.arange(ptr[e0], ptr[e1])
+        parts.append(_cruise_of(region, speed_mps, power, traction, edges, pieces, own))
+        e0 = e1
+    if not parts:
+        return _cruise_of(region, speed_mps, power, traction, np.arange(0), np.arange(0),
+                          np.arange(0))  # fmt: skip
+    return tuple(np.concatenate(q) for q in zip(*parts, strict=True))
 
 
 def _cruise_of(region, speed_mps, power, traction, edges, pieces, own):
