@@ -266,8 +266,10 @@ class RegionRouter:
         energy = reweight(self.graph, arc_e, phi=phi_j / J_PER_KWH)
         time = reweight(self.graph, arc_t)
         length = reweight(self.graph, r.edge_length_m[to_edge])
-        if r.n_edges <= ENDPOINT_PREFILL_EDGES:  # the route ends' tables, off the request
-            threading.Thread(target=w.ends.prefill, args=(r.n_edges,), daemon=True).start()
+        if r.n_edges <= ENDPOINT_PREFILL_EDGES:  # the route ends' tables, after the request
+            fill = threading.Timer(0.1, w.ends.prefill, args=(r.n_edges,))
+            fill.daemon = True
+            fill.start()
         return WeightBundle(w, energy, time, length)
 
     # ---------------------------------------------------------------- snapping

@@ -103,7 +103,7 @@ CHUNK_SAMPLES = 1 << 16
 """Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
 ENDPOINT_CACHE = 1 << 14
 """Edges whose endpoint tables a weight set keeps, per side (then the cache restarts)."""
-ENDPOINT_PREFILL_EDGES = 100_000
+ENDPOINT_PREFILL_EDGES = 20_000
 """Regions up to this many edges tabulate every edge's ends once a set is served
 (:meth:`EndpointTables.prefill`); larger ones only the edges their queries end on."""
 ENDPOINT_OFFSETS = 5
@@ -131,7 +131,8 @@ class EndpointTables:
     def prefill(self, n_edges: int, *, chunk_edges: int = 4096) -> None:
         """Tabulate every edge (in chunks), so that no query computes its ends: for small
         regions, where the tables cost little (Andorra: ~0.5 s CPU, 160 bytes per
-        edge), e.g. from a background thread once the weight set is served."""
+        edge; a 27.5k-edge grid 2.8 s), e.g. from a background thread once the weight
+        set is served."""
         for start in (False, True):
             parts = [self._compute(np.arange(i, min(i + chunk_edges, n_edges)), start)
                      for i in range(0, n_edges, chunk_edges)]  # fmt: skip
