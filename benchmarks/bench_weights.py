@@ -1,6 +1,6 @@
 """What a new weight set costs: time, peak memory and bytes per arc, per region.
 
-``python -m benchmarks weights [--pbf PATH] [--grid SIDE] [--tile N] [--regions a,b]``
+``python -m benchmarks weights [--pbf=PATH] [--dem=PATH] [--grid=SIDE] [--tile=N] [--regions=a,b]``
 
 For each region, in a fresh subprocess (so that the peak RSS is that process's alone):
 load the region, build its :class:`~app.routing.planner.RegionRouter`, compute one weight
@@ -15,11 +15,11 @@ energy, time and length of every arc) over the allowed turns (arcs of the turn g
 Regions:
 
 * ``andorra``, ``monaco`` (the built real regions);
-* ``--pbf PATH``: any OSM extract, built by ``region_from_files`` + ``load_region`` on the
-  Andorra SRTM tile (``--dem`` to change it) into a temporary cache;
-* ``--grid SIDE``: the synthetic street grid of ``bench_route_scale`` at ``SIDE × SIDE``
+* ``--pbf=PATH``: any OSM extract, built by ``region_from_files`` + ``load_region`` on the
+  Andorra SRTM tile (``--dem=PATH`` to change it) into a temporary cache;
+* ``--grid=SIDE``: the synthetic street grid of ``bench_route_scale`` at ``SIDE × SIDE``
   intersections (155: 27.6k edges), written and built the same way;
-* ``--tile N``: Andorra's graph repeated ``N`` times side by side (disjoint copies, with
+* ``--tile=N``: Andorra's graph repeated ``N`` times side by side (disjoint copies, with
   their real grades, turns, limits and stops; 360 copies: 1.0 × 10^6 edges). It stands in
   for a country-size region until one is built here (a 10^6-edge build takes ~7 GiB).
 """
