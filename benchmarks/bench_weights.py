@@ -16,7 +16,8 @@ Regions:
 
 * ``andorra``, ``monaco`` (the built real regions);
 * ``--pbf=PATH``: any OSM extract, built by ``region_from_files`` + ``load_region`` on the
-  Andorra SRTM tile (``--dem=PATH`` to change it) into a temporary cache;
+  Andorra SRTM tile (``--dem=PATH`` to change it) with Andorra's speed defaults
+  (``--country=XX``) into a temporary cache;
 * ``--grid=SIDE``: the synthetic street grid of ``bench_route_scale`` at ``SIDE × SIDE``
   intersections (155: 27.6k edges), written and built the same way;
 * ``--tile=N``: Andorra's graph repeated ``N`` times side by side (disjoint copies, with
@@ -103,7 +104,8 @@ def _region(spec: dict):
     else:
         osm = Path(spec["pbf"])
         name = osm.name.split(".")[0]
-    return load_region(region_from_files(name, [osm], [dem], "AD"), cache_dir=CACHE)
+    country = spec.get("country") or "AD"
+    return load_region(region_from_files(name, [osm], [dem], country), cache_dir=CACHE)
 
 
 def _status_kib(field: str) -> int:
@@ -187,7 +189,8 @@ def _specs(argv: list[str]) -> list[dict]:
     names = opts.get("regions", "andorra,monaco").split(",")
     specs = [{"kind": "named", "name": n} for n in names if n]
     if "pbf" in opts:
-        specs.append({"kind": "pbf", "pbf": opts["pbf"], "dem": opts.get("dem")})
+        specs.append({"kind": "pbf", "pbf": opts["pbf"], "dem": opts.get("dem"),
+                      "country": opts.get("country")})  # fmt: skip
     if "grid" in opts:
         specs.append({"kind": "grid", "side": int(opts["grid"]), "dem": opts.get("dem")})
     if "tile" in opts:
