@@ -15,6 +15,7 @@ sections, and each distinct one is synthesized once.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field, replace
 
@@ -55,7 +56,12 @@ from app.routing.snap import (
     same_point,
     snap,
 )
-from app.routing.weights import SIGNAL_MODES, Weights, compute_weights
+from app.routing.weights import (
+    ENDPOINT_PREFILL_EDGES,
+    SIGNAL_MODES,
+    Weights,
+    compute_weights,
+)
 from app.synthesis import DriverModel
 from app.synthesis.driver import DEFAULT_MAX_ACCEL, MaxAccel
 
@@ -285,15 +291,18 @@ class RegionRouter:
         def power(v, a, g):
             return predictive_power_w(v, a, g, vehicle) + vehicle.accessory_w
 
+        glider = vehicle.glider
+        height_j = glider.mass_kg * G_MPS2 * r.node_elev_m[r.edge_v]
         w = compute_weights(
             r,
-            DriverModel(options.max_accel_mps2),
+            options.driver,
             power,
             vehicle.accessory_w,
             turn_ids=self.turn_ids,
             signals=options.signals,
             p_red=options.p_red,
             traction=_traction(vehicle, options),
+            potential_j=height_j,
         )
         to_edge = r.turn_to_edge[self.turn_ids]
         arc_e = (w.turn_energy_j[self.turn_ids] + w.edge_energy_j[to_edge]) / J_PER_KWH
@@ -301,15 +310,15 @@ class RegionRouter:
         # Physical potential at the end of each edge (MODEL.md §5): height and speed
         # energy. Propulsion is charged at ≥ 1× and regeneration credited at ≤ 1×, so it
         # leaves few arcs negative; Johnson's pass in reweight() removes the rest exactly.
-        glider = vehicle.glider
-        phi_j = (
-            glider.mass_kg * G_MPS2 * r.node_elev_m[r.edge_v]
-            + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2
-        )
+        phi_j = height_j + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2
         energy = reweight(self.graph, arc_e, phi=phi_j / J_PER_KWH)
-        time = reweight(self.graph, arc_t)
+        time_s = reweight(self.graph, arc_t)
         length = reweight(self.graph, r.edge_length_m[to_edge])
-        return WeightBundle(w, energy, time, length)
+        if r.n_edges <= ENDPOINT_PREFILL_EDGES:  # the route ends' tables, after the request
+            fill = threading.Timer(0.1, w.ends.prefill, args=(r.n_edges,))
+            fill.daemon = True
+            fill.start()
+        return WeightBundle(w, energy, time_s, length)
 
     # ---------------------------------------------------------------- snapping
     def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:

@@ -47,8 +47,14 @@ without spilling), whose predictive energy is at least its road load
 check.
 
 Transitions are evaluated on the profile itself: each is sampled at
-:data:`TRANSITION_SAMPLES` mid-step points, with the grade read from the
-edge's grade profile at the position of each sample, all turns at once.
+:data:`TRANSITION_SAMPLES` mid-step points (:func:`app.synthesis.hill.launch_samples`,
+the synthesis's own kinematics), with the grade read from the edge's grade profile
+at the position of each sample; each distinct (edge, speed) braking or launch once,
+:data:`CHUNK_SAMPLES` samples at a time, so a weight set costs a few arrays per arc
+whatever the region's size. The launch from rest and the braking to rest inside an
+edge, where a route starts and ends, are tabulated on demand for the edges a query
+snaps to (:class:`EndpointTables`). Measurements: ``docs/cost_model.md``
+(``python -m benchmarks weights``).
 
 The planner still re-synthesizes every candidate end to end with the true
 limits and ranks by that.
@@ -56,15 +62,22 @@ limits and ranks by that.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
+import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+
+# isort: split
+import numba
+
 from app.graph.region import RegionGraph
 from app.routing.plan import dwell_table
 from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
+from app.synthesis.hill import launch_samples, max_plateaus_mps, transition_pieces
 from app.synthesis.limits import TractionLimits, cap_launches
 
 # Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
@@ -75,7 +88,6 @@ SIGNAL_MODES = ("red", "green", "expected")
 TRANSITION_SAMPLES = 48
 """Mid-step samples per transition (0 → 90 km/h in 21 s: 0.44 s steps; the integrand is
 smooth but for the coefficient switching where the power changes sign)."""
-SNAP_MPS = 1e-6
 FIXPOINT_ROUNDS = 500
 MAX_SPILL_HOPS = 64
 RUN_CAP_M = 5000.0
@@ -87,23 +99,95 @@ CAP_GRADE_POINTS = 48
 CAP_EXTENT_FACTOR = 3.0
 CAP_EXTENT_M = 100.0
 """A capped launch is followed over at most this factor of the wish's distance plus this."""
+CHUNK_SAMPLES = 1 << 16
+"""Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
+ENDPOINT_CACHE = 1 << 14
+"""Edges whose endpoint tables a weight set keeps, per side (then the cache restarts)."""
+ENDPOINT_PREFILL_EDGES = 20_000
+"""Regions up to this many edges tabulate every edge's ends once a set is served
+(:meth:`EndpointTables.prefill`); larger ones only the edges their queries end on."""
 ENDPOINT_OFFSETS = 5
 """Offsets per edge (0, L/4, …, L) at which the launch from rest (the route's start) and the
 braking to rest (its end) are tabulated; a snapped point's are interpolated between them."""
+
+
+class EndpointTables:
+    """The launch from rest starting, and the braking to rest ending, at
+    :data:`ENDPOINT_OFFSETS` offsets ``i·L/(ENDPOINT_OFFSETS − 1)`` of edges, computed
+    on demand for the edges a query ends on and kept (up to :data:`ENDPOINT_CACHE`
+    edges per side): a route has two ends, and tabulating every edge of a region would
+    be most of a weight set's work and memory.
+
+    ``compute(edges, start)`` gives the energies (J) and times (s), each
+    ``(len(edges), ENDPOINT_OFFSETS)``.
+    """
+
+    def __init__(self, compute: Callable[[np.ndarray, bool], tuple[np.ndarray, np.ndarray]]):
+        self._compute = compute
+        self._cache: tuple[dict[int, np.ndarray], dict[int, np.ndarray]] = ({}, {})
+        self._dense: list[tuple[np.ndarray, np.ndarray] | None] = [None, None]
+        self._lock = threading.Lock()
+
+    def prefill(self, n_edges: int, *, chunk_edges: int = 4096) -> None:
+        """Tabulate every edge (in chunks), so that no query computes its ends: for small
+        regions, where the tables cost little (Andorra: ~0.5 s CPU, 160 bytes per
+        edge; a 27.5k-edge grid 2.8 s), e.g. from a background thread once the weight
+        set is served."""
+        for start in (False, True):
+            parts = [self._compute(np.arange(i, min(i + chunk_edges, n_edges)), start)
+                     for i in range(0, n_edges, chunk_edges)]  # fmt: skip
+            self._dense[start] = (np.concatenate([p[0] for p in parts]),
+                                  np.concatenate([p[1] for p in parts]))  # fmt: skip
+
+    def rows(self, edges, *, start: bool) -> tuple[np.ndarray, np.ndarray]:
+        """Energies (J) and times (s) of ``edges`` at the offsets, ``(len(edges), K)``."""
+        dense = self._dense[start]
+        if dense is not None:
+            e = np.asarray(edges, dtype=np.int64).ravel()
+            return dense[0][e], dense[1][e]
+        keys = np.asarray(edges, dtype=np.int64).ravel().tolist()
+        cache = self._cache[start]
+        with self._lock:
+            missing = sorted({k for k in keys if k not in cache})
+        new: dict[int, np.ndarray] = {}
+        if missing:
+            en, ti = self._compute(np.asarray(missing, dtype=np.int64), start)
+            new = {k: np.stack((en[i], ti[i])) for i, k in enumerate(missing)}
+        with self._lock:
+            tab = [new[k] if k in new else cache[k] for k in keys]
+            if len(cache) + len(new) > ENDPOINT_CACHE:
+                cache.clear()
+            cache.update(new)
+        if not tab:
+            return np.zeros((0, ENDPOINT_OFFSETS)), np.zeros((0, ENDPOINT_OFFSETS))
+        both = np.stack(tab)
+        return both[:, 0], both[:, 1]
+
+    def all(self, n_edges: int, *, start: bool) -> tuple[np.ndarray, np.ndarray]:
+        """The tables of every edge (for inspection; not cached)."""
+        return self._compute(np.arange(n_edges), start)
+
+    @staticmethod
+    def blend(a: EndpointTables, b: EndpointTables, p: float) -> EndpointTables:
+        """``p·a + (1 − p)·b`` (the expected value of two signal cases)."""
+
+        def compute(edges, start):
+            (ae, at), (be, bt) = a._compute(edges, start), b._compute(edges, start)
+            return p * ae + (1.0 - p) * be, p * at + (1.0 - p) * bt
+
+        return EndpointTables(compute)
 
 
 @dataclass(frozen=True)
 class Weights:
     """Additive weights of every edge and turn (energies in J, times in s).
 
-    ``turn_*`` are indexed like ``region.turn_from_edge``; ``edge_*``,
-    ``start_*``, ``end_*`` and ``cruise_speed_mps`` like the edges. ``start_*`` is the
-    launch from rest at an edge's start, ``end_*`` the braking to rest at its end;
-    ``start_at_*`` / ``end_at_*`` (edges × :data:`ENDPOINT_OFFSETS`) the same launch
-    starting, and braking ending, at offsets ``i·L/(ENDPOINT_OFFSETS − 1)`` (a route's
-    ends lie inside edges: :meth:`endpoint`), and ``piece_cruise_j`` the cruise energy
-    of every grade piece (``region.gp_*``), for the part of an end edge a route drives,
-    ``piece_cruise_s`` its time.
+    ``turn_*`` are indexed like ``region.turn_from_edge``; ``edge_*`` and
+    ``cruise_speed_mps`` like the edges; ``piece_cruise_j`` is the cruise energy of
+    every grade piece (``region.gp_*``), for the part of an end edge a route drives,
+    ``piece_cruise_s`` its time. ``ends`` (:class:`EndpointTables`) gives the launch
+    from rest and the braking to rest inside an edge, where a route starts and ends
+    (:meth:`endpoint`); ``start_*`` / ``end_*`` are those at every edge's start and end.
     """
 
     cruise_speed_mps: np.ndarray
@@ -111,16 +195,9 @@ class Weights:
     edge_time_s: np.ndarray
     turn_energy_j: np.ndarray
     turn_time_s: np.ndarray
-    start_energy_j: np.ndarray
-    start_time_s: np.ndarray
-    end_energy_j: np.ndarray
-    end_time_s: np.ndarray
-    start_at_energy_j: np.ndarray
-    start_at_time_s: np.ndarray
-    end_at_energy_j: np.ndarray
-    end_at_time_s: np.ndarray
     piece_cruise_j: np.ndarray
     piece_cruise_s: np.ndarray
+    ends: EndpointTables
 
     def endpoint(
         self, region: RegionGraph, edges, offsets_m, *, start: bool
@@ -141,10 +218,10 @@ class Weights:
         f = np.divide(x, L, out=np.zeros(e.size), where=L > 0) * k
         i = np.minimum(f.astype(np.int64), k - 1)
         w = f - i
-        tab_e = self.start_at_energy_j if start else self.end_at_energy_j
-        tab_t = self.start_at_time_s if start else self.end_at_time_s
-        trans_e = (1.0 - w) * tab_e[e, i] + w * tab_e[e, i + 1]
-        trans_t = (1.0 - w) * tab_t[e, i] + w * tab_t[e, i + 1]
+        tab_e, tab_t = self.ends.rows(e, start=start)
+        rows = np.arange(e.size)
+        trans_e = (1.0 - w) * tab_e[rows, i] + w * tab_e[rows, i + 1]
+        trans_t = (1.0 - w) * tab_t[rows, i] + w * tab_t[rows, i + 1]
         pieces = (self.piece_cruise_j, self.piece_cruise_s)
         rest_e, rest_t = _cruise_beyond(
             region, pieces, (self.edge_energy_j, self.edge_time_s), e, x
@@ -153,74 +230,37 @@ class Weights:
             return trans_e + rest_e, trans_t + rest_t
         return trans_e - rest_e, trans_t - rest_t
 
+    @property
+    def start_energy_j(self) -> np.ndarray:
+        """The launch from rest at every edge's start, J (all edges: for inspection)."""
+        return self.ends.all(self.edge_energy_j.size, start=True)[0][:, 0]
+
+    @property
+    def start_time_s(self) -> np.ndarray:
+        return self.ends.all(self.edge_energy_j.size, start=True)[1][:, 0]
+
+    @property
+    def end_energy_j(self) -> np.ndarray:
+        """The braking to rest at every edge's end, J (all edges: for inspection)."""
+        return self.ends.all(self.edge_energy_j.size, start=False)[0][:, -1]
+
+    @property
+    def end_time_s(self) -> np.ndarray:
+        return self.ends.all(self.edge_energy_j.size, start=False)[1][:, -1]
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the arrays of this weight set (the endpoint cache aside)."""
+        return sum(getattr(self, f).nbytes for f in self.__dataclass_fields__ if f != "ends")
+
     @staticmethod
     def blend(a: Weights, b: Weights, p: float) -> Weights:
         """``p·a + (1 − p)·b`` for every weight (expected value of two cases)."""
-        return Weights(**{
+        arrays = {
             name: p * getattr(a, name) + (1.0 - p) * getattr(b, name)
-            for name in Weights.__dataclass_fields__
-        })  # fmt: skip
-
-
-# ---------------------------------------------------------------------- kinematics
-def _pieces(v_lo, v_hi, driver: DriverModel):
-    """R1–R3 durations and peak acceleration of launches ``v_lo → v_hi`` (arrays)."""
-    a, n, jerk = driver.max_accel_mps2, driver.taper_ratio, driver.peak_jerk_mps3
-    dv = np.maximum(v_hi - v_lo, 0.0)
-    dv_full = driver.full_accel_speed_change_mps
-    full = dv >= dv_full
-    with np.errstate(invalid="ignore", over="ignore"):
-        peak = np.where(full, a, np.sqrt(2.0 * jerk * dv * n / (1.0 + n)))
-        t1 = peak / jerk
-        t3 = peak / (n * jerk)
-    t2 = np.where(full, (dv - dv_full) / a, 0.0)
-    return t1, t2, t3, peak
-
-
-def transition_distance_m(v_lo, v_hi, driver: DriverModel) -> np.ndarray:
-    """Vectorized distance of a speed change (the scalar twin is in app.synthesis.hill)."""
-    v_lo = np.asarray(v_lo, dtype=np.float64)
-    t1, t2, t3, peak = _pieces(v_lo, np.asarray(v_hi, dtype=np.float64), driver)
-    # J·t1 = peak and n·J·t3 = peak keep this finite for the trapezoid (J = ∞, t1 = t3 = 0).
-    v1 = v_lo + 0.5 * peak * t1
-    v2 = v1 + peak * t2
-    return (
-        (v_lo * t1 + peak * t1**2 / 6.0)
-        + (v1 * t2 + 0.5 * peak * t2**2)
-        + (v2 * t3 + peak * t3**2 / 3.0)
-    )
-
-
-def _sample_launch(v_lo, v_hi, driver: DriverModel, n_samples: int):
-    """Mid-step samples of launches ``v_lo → v_hi``: (dt, x, v, a) arrays of shape (M, N)."""
-    t1, t2, t3, peak = _pieces(v_lo, v_hi, driver)
-    total = t1 + t2 + t3
-    frac = (np.arange(n_samples) + 0.5) / n_samples
-    tau = total[:, None] * frac[None, :]
-    t1c, t2c, pk = t1[:, None], t2[:, None], peak[:, None]
-    v0 = v_lo[:, None]
-    v1 = v0 + 0.5 * pk * t1c
-    x1 = v0 * t1c + pk * t1c**2 / 6.0
-    v2 = v1 + pk * t2c
-    x2 = x1 + v1 * t2c + 0.5 * pk * t2c**2
-    with np.errstate(invalid="ignore", divide="ignore"):
-        jerk = np.where(t1c > 0, pk / t1c, 0.0)
-        taper = np.where(t3[:, None] > 0, pk / t3[:, None], 0.0)
-    s2 = tau - t1c
-    s3 = tau - t1c - t2c
-    in1 = tau < t1c
-    in2 = ~in1 & (s3 < 0)
-    v = np.where(
-        in1,
-        v0 + 0.5 * jerk * tau**2,
-        np.where(in2, v1 + pk * s2, v2 + pk * s3 - 0.5 * taper * s3**2),
-    )
-    a = np.where(in1, jerk * tau, np.where(in2, pk, pk - taper * s3))
-    x = np.where(in1, v0 * tau + jerk * tau**3 / 6.0,
-                 np.where(in2, x1 + v1 * s2 + 0.5 * pk * s2**2,
-                          x2 + v2 * s3 + 0.5 * pk * s3**2 - taper * s3**3 / 6.0))  # fmt: skip
-    dt = np.broadcast_to((total / n_samples)[:, None], tau.shape)
-    return dt, x, v, a, total
+            for name in Weights.__dataclass_fields__ if name != "ends"
+        }  # fmt: skip
+        return Weights(**arrays, ends=EndpointTables.blend(a.ends, b.ends, p))
 
 
 # ---------------------------------------------------------------------- forced chains
@@ -273,25 +313,13 @@ def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndar
         (out_deg[frm] == 1) & (in_deg[to] == 1) & (limit[frm] == limit[to])
         & ~stops_at_end[frm] & (frm != to)
     )  # fmt: skip
-    nxt = np.full(n, -1)
+    nxt = np.full(n, -1, dtype=np.int64)
     nxt[frm[forced]] = to[forced]
     has_prev = np.zeros(n, dtype=bool)
     has_prev[to[forced]] = True
-    # Walk each chain from its head (by hand: a few thousand short walks, and the
-    # pure cycles, a loop of forced turns with no way out, need the same treatment).
-    chain = np.full(n, -1)
-    order: list[int] = []
-    n_chains = 0
-    for head in [*np.flatnonzero(~has_prev).tolist(), *range(n)]:
-        if chain[head] >= 0:
-            continue
-        x = head
-        while x >= 0 and chain[x] < 0:
-            chain[x] = n_chains
-            order.append(x)
-            x = int(nxt[x])
-        n_chains += 1
-    order_a = np.asarray(order, dtype=np.int64)
+    # Walk each chain from its head (compiled: one short walk per edge, and the pure
+    # cycles, a loop of forced turns with no way out, need the same treatment).
+    chain, order_a, n_chains = _walk_chains(nxt, np.flatnonzero(~has_prev))
     lengths = np.asarray(r.edge_length_m, dtype=np.float64)
     cum = np.concatenate(([0.0], np.cumsum(lengths[order_a])))
     start = np.empty(n)
@@ -299,6 +327,29 @@ def find_chains(region: RegionGraph, turn_ids: np.ndarray, stops_at_end: np.ndar
     length = np.bincount(chain, weights=lengths, minlength=n_chains)
     base = np.concatenate(([0.0], np.cumsum(length)[:-1]))
     return Chains(chain, start, base, length, order_a, cum[:-1], forced)
+
+
+@numba.njit(cache=True)
+def _walk_chains(nxt, heads):
+    """Chain id of every edge and the edges in chain order: walked from each head, then
+    from every edge not reached (the pure cycles)."""
+    n = nxt.size
+    chain = np.full(n, -1, dtype=np.int64)
+    order = np.empty(n, dtype=np.int64)
+    k = 0
+    n_chains = 0
+    for j in range(heads.size + n):
+        head = heads[j] if j < heads.size else j - heads.size
+        if chain[head] >= 0:
+            continue
+        x = head
+        while x >= 0 and chain[x] < 0:
+            chain[x] = n_chains
+            order[k] = x
+            k += 1
+            x = nxt[x]
+        n_chains += 1
+    return chain, order[:k], n_chains
 
 
 # ---------------------------------------------------------------------- continuations
@@ -341,37 +392,70 @@ def likely_run_speeds(
     """Plateau (m/s) of every edge on the run the synthesis would merge it into if the
     route went on along the likely continuations both ways (same limit, no stop)."""
     r = region
-    n = r.n_edges
     lim = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6
     L = np.asarray(r.edge_length_m, dtype=np.float64)
     nxt, prv = cont.next_edge, cont.prev_edge
     ns, ps = np.maximum(nxt, 0), np.maximum(prv, 0)
     jf = (nxt >= 0) & ~stops_at_end & (lim[ns] == lim)
     jb = (prv >= 0) & ~stops_at_end[ps] & (lim[ps] == lim)
-    fwd, back = L.copy(), L.copy()
-    tail, head = np.arange(n), np.arange(n)
-    for _ in range(MAX_SPILL_HOPS):
-        fwd_new = L + np.where(jf, fwd[ns], 0.0)
-        back_new = L + np.where(jb, back[ps], 0.0)
-        tail = np.where(jf, tail[ns], tail)
-        head = np.where(jb, head[ps], head)
-        if np.array_equal(fwd_new, fwd) and np.array_equal(back_new, back):
-            break
-        fwd, back = np.minimum(fwd_new, RUN_CAP_M), np.minimum(back_new, RUN_CAP_M)
+    fwd, back, tail, head = _runs(L, ns, ps, jf, jb, MAX_SPILL_HOPS, RUN_CAP_M)
     run_len = fwd + back - L
     after_e = nxt[tail]
     before_e = prv[head]
     out_stop = stops_at_end[tail] | (after_e < 0)
     in_stop = (before_e < 0) | stops_at_end[np.maximum(before_e, 0)]
     v = lim.copy()
+    seen = None
     for _ in range(FIXPOINT_ROUNDS):
         v_in = np.where(in_stop, 0.0, np.minimum(v[np.maximum(before_e, 0)], v))
         v_out = np.where(out_stop, 0.0, np.minimum(v[np.maximum(after_e, 0)], v))
-        best = _max_plateau(v_in, v_out, run_len, v, driver)
-        if not np.any(best < v - 1e-12):
+        # Only the runs whose inputs changed since the last round can change now.
+        c = _changed(seen, (v_in, v_out, v))
+        seen = (v_in, v_out, v)
+        best = max_plateaus_mps(v_in[c], v_out[c], run_len[c], v[c], driver)
+        if not np.any(best < v[c] - 1e-12):
             break
-        v = np.minimum(v, best)
+        v = v.copy()
+        v[c] = np.minimum(v[c], best)
     return v
+
+
+@numba.njit(cache=True)
+def _runs(L, ns, ps, jf, jb, hops, cap_m):
+    """Length of every edge's run ahead (``fwd``) and behind (``back``), itself included,
+    capped at ``cap_m``, and the edges the run ends on: rounds in which each edge takes
+    its continuation's figures (at most ``hops``, until the lengths stop changing)."""
+    n = L.size
+    fwd, back = L.copy(), L.copy()
+    tail, head = np.arange(n), np.arange(n)
+    fwd_new, back_new = np.empty(n), np.empty(n)
+    tail_new, head_new = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+    for _ in range(hops):
+        same = True
+        for i in range(n):
+            fwd_new[i] = L[i] + (fwd[ns[i]] if jf[i] else 0.0)
+            back_new[i] = L[i] + (back[ps[i]] if jb[i] else 0.0)
+            tail_new[i] = tail[ns[i]] if jf[i] else tail[i]
+            head_new[i] = head[ps[i]] if jb[i] else head[i]
+            same = same and fwd_new[i] == fwd[i] and back_new[i] == back[i]
+        tail, tail_new = tail_new, tail
+        head, head_new = head_new, head
+        if same:
+            break
+        for i in range(n):
+            fwd[i] = min(fwd_new[i], cap_m)
+            back[i] = min(back_new[i], cap_m)
+    return fwd, back, tail, head
+
+
+def _changed(seen, now) -> np.ndarray:
+    """Indices where any array of ``now`` differs from ``seen`` (all when ``seen`` is None)."""
+    if seen is None:
+        return np.arange(now[0].size)
+    diff = np.zeros(now[0].size, dtype=bool)
+    for a, b in zip(seen, now, strict=True):
+        diff |= a != b
+    return np.flatnonzero(diff)
 
 
 # ---------------------------------------------------------------------- grades
@@ -379,15 +463,12 @@ class _GradeLookup:
     """Grade at a position along an edge, from the region's grade-profile CSR."""
 
     def __init__(self, region: RegionGraph) -> None:
-        lengths = np.asarray(region.edge_length_m, dtype=np.float64)
-        self.edge_start = np.concatenate(([0.0], np.cumsum(lengths)[:-1]))
-        n_pieces = np.diff(region.gp_ptr)
-        edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
-        self.piece_start = self.edge_start[edge_of_piece] + region.gp_offset_m
-        self.piece_grade = np.asarray(region.gp_grade, dtype=np.float64)
-        self.lengths = lengths
-        self.has_pieces = n_pieces > 0
-        self.edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
+        self.lengths = np.ascontiguousarray(region.edge_length_m, dtype=np.float64)
+        self.gp_ptr = np.ascontiguousarray(region.gp_ptr, dtype=np.int64)
+        self.gp_offset = np.ascontiguousarray(region.gp_offset_m, dtype=np.float64)
+        self.piece_grade = np.ascontiguousarray(region.gp_grade, dtype=np.float64)
+        self.edge_grade = np.ascontiguousarray(region.edge_grade, dtype=np.float64)
+        self._none = np.full(1, -1, dtype=np.int64)
 
     def at(self, edge, x_m, cont: Continuations | None = None):
         """Grade on ``edge`` at ``x_m`` from its start, broadcasting.
@@ -396,31 +477,48 @@ class _GradeLookup:
         (:func:`continuations`), a position before the edge's start or past its end is
         read on the likely previous (or next) edges, hop by hop, clamped where there is
         none; along a forced chain those are the chain's own edges (its only road).
+        The piece is found among the edge's own pieces, in its own coordinate.
         """
-        edge = np.asarray(edge)
-        if cont is not None:
-            edge, x_m = np.broadcast_arrays(edge, np.asarray(x_m, dtype=np.float64))
-            shape = edge.shape
-            edge, x_m = edge.ravel().copy(), x_m.ravel().copy()
-            idx = np.flatnonzero((x_m < 0.0) | (x_m >= self.lengths[edge]))
-            for _ in range(MAX_SPILL_HOPS):  # only the samples off their edge, hop by hop
-                e, x = edge[idx], x_m[idx]
-                fwd = (x >= self.lengths[e]) & (cont.next_edge[e] >= 0)
-                back = (x < 0.0) & (cont.prev_edge[e] >= 0)
-                idx, e, x, fwd = idx[fwd | back], e[fwd | back], x[fwd | back], fwd[fwd | back]
-                if idx.size == 0:
+        edge, x = np.broadcast_arrays(np.asarray(edge, dtype=np.int64),
+                                      np.asarray(x_m, dtype=np.float64))  # fmt: skip
+        nxt = self._none if cont is None else np.asarray(cont.next_edge, dtype=np.int64)
+        prv = self._none if cont is None else np.asarray(cont.prev_edge, dtype=np.int64)
+        out = _grade_at(np.ascontiguousarray(edge).ravel(), np.ascontiguousarray(x).ravel(),
+                        self.lengths, self.gp_ptr, self.gp_offset, self.piece_grade,
+                        self.edge_grade, nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
+        return out.reshape(edge.shape)
+
+
+@numba.njit(cache=True)
+def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
+    out = np.empty(edge.size)
+    for i in range(edge.size):
+        e, x = edge[i], x_m[i]
+        if spill:
+            for _ in range(hops):
+                if x >= lengths[e] and nxt[e] >= 0:
+                    x -= lengths[e]
+                    e = nxt[e]
+                elif x < 0.0 and prv[e] >= 0:
+                    e = prv[e]
+                    x += lengths[e]
+                else:
                     break
-                pe = np.where(fwd, cont.next_edge[e], cont.prev_edge[e])
-                x = np.where(fwd, x - self.lengths[e], x + self.lengths[pe])
-                edge[idx], x_m[idx] = pe, x
-                still = (x < 0.0) | (x >= self.lengths[pe])
-                idx = idx[still]
-            edge, x_m = edge.reshape(shape), x_m.reshape(shape)
-        x = np.clip(x_m, 0.0, self.lengths[edge] * (1 - 1e-12))
-        pos = self.edge_start[edge] + x
-        i = np.clip(np.searchsorted(self.piece_start, pos, side="right") - 1, 0,
-                    len(self.piece_grade) - 1)  # fmt: skip
-        return np.where(self.has_pieces[edge], self.piece_grade[i], self.edge_grade[edge])
+        lo, hi = ptr[e], ptr[e + 1]
+        if hi == lo:
+            out[i] = edge_grade[e]
+            continue
+        x = min(max(x, 0.0), lengths[e] * (1 - 1e-12))
+        # The last piece starting at or before x (its first starts at 0).
+        a, b = lo + 1, hi
+        while a < b:
+            m = (a + b) // 2
+            if offset[m] <= x:
+                a = m + 1
+            else:
+                b = m
+        out[i] = piece_grade[a - 1]
+    return out
 
 
 # ---------------------------------------------------------------------- pieces of the model
@@ -458,6 +556,7 @@ def sustainable_speeds(
     tail_stops[cid[stops_at_end]] = True  # only a chain's last edge can stop
     v = np.zeros(n)
     v[cid] = np.asarray(r.edge_speed_kph, dtype=np.float64) / 3.6  # one limit per chain
+    seen = None
     for _ in range(FIXPOINT_ROUNDS):
         # Slowest speed at each chain's start (over its predecessors) and end (successors).
         node_speed = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
@@ -467,42 +566,15 @@ def sustainable_speeds(
         np.minimum.at(after, frm, node_speed)
         before = np.where(np.isfinite(before), before, 0.0)  # no predecessor: from rest
         after = np.where(np.isfinite(after), after, 0.0)
-        best = _max_plateau(before, after, chains.length, v, driver)
-        if not np.any(best < v):
+        # Only the chains whose inputs changed since the last round can change now.
+        c = _changed(seen, (before, after, v))
+        seen = (before, after, v)
+        best = max_plateaus_mps(before[c], after[c], chains.length[c], v[c], driver)
+        if not np.any(best < v[c]):
             break
-        v = np.minimum(v, best)
+        v = v.copy()
+        v[c] = np.minimum(v[c], best)
     return v[cid]
-
-
-def _max_plateau(before, after, length, cap, driver: DriverModel) -> np.ndarray:
-    """Vectorized :func:`app.synthesis.hill.max_plateau_mps` (bisection on every edge at once)."""
-
-    def needed(p):
-        return transition_distance_m(np.minimum(before, p), p, driver) + transition_distance_m(
-            np.minimum(after, p), p, driver
-        )
-
-    lo = np.minimum(np.minimum(before, after), cap)
-    hi = cap.copy()
-    ok = needed(hi) <= length
-    lo = np.where(ok, hi, lo)
-    todo = ~ok & (length > 0)
-    hi = np.where(todo, hi, lo)
-    for _ in range(60):
-        if not np.any(todo):
-            break
-        mid = 0.5 * (lo + hi)
-        fits = needed(mid) <= length
-        lo = np.where(todo & fits, mid, lo)
-        hi = np.where(todo & ~fits, mid, hi)
-        todo = todo & (hi - lo > 1e-9)
-    # As in the scalar version: a plateau a hair from a neighbour's speed is set to it
-    # (a transition's length grows like sqrt(Δv), so near-equal speeds would otherwise
-    # lower each other in ever smaller steps).
-    for nb in (before, after):
-        snap = (np.abs(nb - lo) < SNAP_MPS) & (nb <= cap)
-        lo = np.where(snap & (needed(np.where(snap, nb, lo)) <= length), nb, lo)
-    return lo
 
 
 def _transition_costs(
@@ -523,65 +595,86 @@ def _transition_costs(
     offsets: the results are then ``(N, K)``. With ``traction``, a launch that asks for
     more force than the vehicle has is driven at its limit, as the synthesis drives it
     (:func:`~app.synthesis.limits.cap_launches`); brakings are never limited.
+
+    The transitions are integrated :data:`CHUNK_SAMPLES` samples at a time, so memory
+    stays bounded whatever their number.
     """
     v_lo = np.asarray(v_lo, dtype=np.float64)
     v_hi = np.asarray(v_hi, dtype=np.float64)
-    active = v_hi > v_lo
+    edge = np.asarray(edge, dtype=np.int64)
+    v_cruise = np.asarray(v_cruise, dtype=np.float64)
     if at_m is None:
         ends = np.asarray(grades.lengths[edge] if braking else np.zeros(v_lo.shape))[:, None]
     else:
         ends = np.asarray(at_m, dtype=np.float64)
     e_out = np.zeros(ends.shape)
     t_out = np.zeros(ends.shape)
-    if np.any(active):
-        idx = np.flatnonzero(active)
-        lo, hi, ed, vc = v_lo[idx], v_hi[idx], np.asarray(edge)[idx], np.asarray(v_cruise)[idx]
-        dt, x, v, a, total = _sample_launch(lo, hi, driver, TRANSITION_SAMPLES)
-        dist = transition_distance_m(lo, hi, driver)
-        if braking:
-            # Time mirror of the launch, ending at the edge's end (or at at_m).
-            v, a = v[:, ::-1], -a[:, ::-1]
-            x = dist[:, None] - x[:, ::-1]
-            x = x - dist[:, None]
-        # Samples (N, S) against offsets (N, K): positions (N, K, S).
-        k = ends.shape[1]
-        shape = (idx.size, k, TRANSITION_SAMPLES)
-        x3 = np.broadcast_to(x[:, None, :], shape)
-        pos = ends[idx][:, :, None] + x3
-        g = grades.at(ed[:, None, None], pos, cont)
-        v3, a3, dt3 = (np.broadcast_to(q[:, None, :], shape) for q in (v, a, dt))
-        total3 = np.broadcast_to(total[:, None], shape[:2])
-        dist3 = np.broadcast_to(dist[:, None], shape[:2])
-        if traction is not None and not braking:
-            short = (traction.max_accel_mps2(v3, g) < a3).any(axis=2)
-            if short.any():
-                v3, a3, dt3, g, total3, dist3 = (np.array(q) for q in (v3, a3, dt3, g, total3,
-                                                                        dist3))  # fmt: skip
-                n_i, k_i = np.nonzero(short)
-                cap = _capped_launches(lo[n_i], hi[n_i], ed[n_i], ends[idx][n_i, k_i], dist[n_i],
-                                       grades, cont, traction, driver)  # fmt: skip
-                dt3[n_i, k_i], xc, v3[n_i, k_i], a3[n_i, k_i] = cap[:4]
-                total3[n_i, k_i], dist3[n_i, k_i] = cap[4:]
-                g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[idx][n_i, k_i][:, None] + xc, cont)
-        e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
-        # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
-        # sustainable one, where less), same grade.
-        vc3 = np.broadcast_to(vc[:, None, None], shape)
-        if traction is not None:
-            vc3 = traction.sustainable_speed_mps(g, vc3)
-        e_cruise = np.sum(power(vc3, np.zeros_like(g), g) * (v3 * dt3) / vc3, axis=2)
-        e_out[idx] = e_trans - e_cruise
-        if traction is None:
-            t_out[idx] = (total - dist / vc)[:, None]
-        else:
-            # The cruise time of the same distance, sample by sample (the sustainable speed
-            # may vary along it); dist / vc where nothing is limited.
-            slow = (vc3 < vc[:, None, None]).any(axis=2)
-            t_cruise = np.where(slow, np.sum(v3 * dt3 / vc3, axis=2), dist3 / vc[:, None])
-            t_out[idx] = total3 - t_cruise
+    idx = np.flatnonzero(v_hi > v_lo)
+    step = max(1, CHUNK_SAMPLES // (ends.shape[1] * TRANSITION_SAMPLES))
+    for c in range(0, idx.size, step):
+        i = idx[c : c + step]
+        e_out[i], t_out[i] = _transition_chunk(
+            v_lo[i], v_hi[i], edge[i], ends[i], v_cruise[i], grades, power, driver,
+            braking=braking, cont=cont, traction=traction,
+        )  # fmt: skip
     if at_m is None:
         return e_out[:, 0], t_out[:, 0]
     return e_out, t_out
+
+
+def _transition_chunk(lo, hi, ed, ends, vc, grades, power, driver, *, braking, cont, traction):
+    """:func:`_transition_costs` of active transitions (``hi > lo``): (N, K) J and s."""
+    dt, x, v, a, total, dist = launch_samples(lo, hi, driver, TRANSITION_SAMPLES)
+    if braking:
+        # Time mirror of the launch, ending at the edge's end (or at at_m).
+        v, a = v[:, ::-1], -a[:, ::-1]
+        x = dist[:, None] - x[:, ::-1]
+        x = x - dist[:, None]
+    # Samples (N, S) against offsets (N, K): positions (N, K, S).
+    k = ends.shape[1]
+    shape = (lo.size, k, TRANSITION_SAMPLES)
+    pos = ends[:, :, None] + x[:, None, :]
+    g = grades.at(np.broadcast_to(ed[:, None, None], shape), pos, cont)
+    v3, a3, dt3 = (np.broadcast_to(q[:, None, :], shape) for q in (v, a, dt))
+    total3 = np.broadcast_to(total[:, None], shape[:2])
+    dist3 = np.broadcast_to(dist[:, None], shape[:2])
+    if traction is not None and not braking:
+        short = (traction.max_accel_mps2(v3, g) < a3).any(axis=2)
+        if short.any():
+            v3, a3, dt3, total3, dist3 = (np.array(q) for q in (v3, a3, dt3, total3, dist3))
+            n_i, k_i = np.nonzero(short)
+            cap = _capped_launches(lo[n_i], hi[n_i], ed[n_i], ends[n_i, k_i], dist[n_i],
+                                   grades, cont, traction, driver)  # fmt: skip
+            dt3[n_i, k_i], xc, v3[n_i, k_i], a3[n_i, k_i] = cap[:4]
+            total3[n_i, k_i], dist3[n_i, k_i] = cap[4:]
+            g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + xc, cont)
+    e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
+    # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
+    # sustainable one, where less), same grade. The grade is piecewise constant, so the
+    # samples are summed per run of one grade and the cruise is evaluated once per run.
+    rows = shape[0] * shape[1]
+    g2 = g.reshape(rows, TRANSITION_SAMPLES)
+    first = np.ones(g2.shape, dtype=bool)
+    first[:, 1:] = g2[:, 1:] != g2[:, :-1]
+    starts = np.flatnonzero(first)
+    run_row = starts // TRANSITION_SAMPLES
+    run_g = g2.ravel()[starts]
+    run_d = np.add.reduceat((v3 * dt3).ravel(), starts)
+    run_vc = np.broadcast_to(vc[:, None], shape[:2]).ravel()[run_row]
+    run_vs = run_vc if traction is None else traction.sustainable_speed_mps(run_g, run_vc)
+    run_e = power(run_vs, np.zeros_like(run_g), run_g) * run_d / run_vs
+    e_cruise = np.bincount(run_row, weights=run_e, minlength=rows).reshape(shape[:2])
+    if traction is None:
+        t = np.broadcast_to((total - dist / vc)[:, None], shape[:2])
+    else:
+        # The cruise time of the same distance, run by run (the sustainable speed may vary
+        # along it); dist / vc where nothing is limited.
+        slow = np.bincount(run_row, weights=run_vs < run_vc, minlength=rows) > 0
+        t_run = np.bincount(run_row, weights=run_d / run_vs, minlength=rows)
+        t_cruise = np.where(slow.reshape(shape[:2]), t_run.reshape(shape[:2]),
+                            dist3 / vc[:, None])  # fmt: skip
+        t = total3 - t_cruise
+    return e_trans - e_cruise, t
 
 
 def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver):
@@ -589,7 +682,7 @@ def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver
     ``start_m`` on ``edge``, their grade read along the likely continuations (on a grid
     of :data:`CAP_GRADE_POINTS` over a few times the wish's distance). Returns their
     (dt, x, v, a) samples, duration and distance."""
-    t1, t2, t3, peak = _pieces(lo, hi, driver)
+    peak, t1, t2, t3, _ = transition_pieces(lo, hi, driver)
     extent = CAP_EXTENT_FACTOR * dist + CAP_EXTENT_M
     step = extent / CAP_GRADE_POINTS
     at = start_m[:, None] + step[:, None] * np.arange(CAP_GRADE_POINTS)[None, :]
@@ -607,24 +700,64 @@ def cruise_energy_j(
 
 
 def _cruise_pieces(
-    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn, traction: TractionLimits | None
-):
+    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn, traction: TractionLimits | None,
+    *, update=None,
+):  # fmt: skip
     """Cruise energy (J) and time (s) of every edge and of every grade piece at ``speed_mps``
     (with ``traction``, at the speed the vehicle sustains on a piece where that is less,
-    at least :data:`CRAWL_MPS`): (edge J, piece J, edge s, piece s)."""
-    n_pieces = np.diff(region.gp_ptr)
-    edge_of_piece, piece_len = _piece_lengths(region)
-    grade = np.asarray(region.gp_grade, dtype=np.float64)
-    v = _cruise_speeds(speed_mps[edge_of_piece], grade, traction)
+    at least :data:`CRAWL_MPS`): (edge J, piece J, edge s, piece s). ``update``
+    ``(previous result, edges)``: only those edges' speeds changed since it."""
+    if update is not None:
+        (energy, e_piece, time, t_piece), edges = update
+        energy, e_piece, time, t_piece = energy.copy(), e_piece.copy(), time.copy(), t_piece.copy()
+        n_p = np.diff(region.gp_ptr)[edges]
+        pieces = np.repeat(region.gp_ptr[edges], n_p) + (
+            np.arange(n_p.sum()) - np.repeat(np.cumsum(n_p) - n_p, n_p)
+        )
+        own = np.repeat(np.arange(edges.size), n_p)
+        sub = _cruise_of(region, speed_mps, power, traction, edges, pieces, own)
+        energy[edges], e_piece[pieces], time[edges], t_piece[pieces] = sub
+        return energy, e_piece, time, t_piece
+    # In blocks of edges of about CHUNK_SAMPLES pieces (the power's temporaries bounded).
+    ptr = np.asarray(region.gp_ptr)
+    n = region.n_edges
+    parts = []
+    e0 = 0
+    while e0 < n:
+        e1 = min(max(int(np.searchsorted(ptr, ptr[e0] + CHUNK_SAMPLES, side="right")) - 1,
+                     e0 + 1), n)  # fmt: skip
+        edges = np.arange(e0, e1)
+        own = np.repeat(np.arange(e1 - e0), np.diff(ptr[e0 : e1 + 1]))
+        pieces = np.arange(ptr[e0], ptr[e1])
+        parts.append(_cruise_of(region, speed_mps, power, traction, edges, pieces, own))
+        e0 = e1
+    if not parts:
+        return _cruise_of(region, speed_mps, power, traction, np.arange(0), np.arange(0),
+                          np.arange(0))  # fmt: skip
+    return tuple(np.concatenate(q) for q in zip(*parts, strict=True))
+
+
+def _cruise_of(region, speed_mps, power, traction, edges, pieces, own):
+    """:func:`_cruise_pieces` of ``edges`` and their ``pieces`` (``own``: each piece's
+    position in ``edges``)."""
+    n_pieces = np.diff(region.gp_ptr)[edges]
+    edge_of = edges[own]
+    off = region.gp_offset_m
+    last = pieces == region.gp_ptr[edge_of + 1] - 1
+    end = np.where(last, region.edge_length_m[edge_of], off[np.minimum(pieces + 1, off.size - 1)])
+    piece_len = np.maximum(end - off[pieces], 0.0)
+    grade = np.asarray(region.gp_grade[pieces], dtype=np.float64)
+    v = _cruise_speeds(speed_mps[edges][own], grade, traction)
     t_piece = piece_len / v
     e_piece = t_piece * power(v, np.zeros_like(v), grade)
-    energy = np.bincount(edge_of_piece, weights=e_piece, minlength=region.n_edges)
-    time = np.bincount(edge_of_piece, weights=t_piece, minlength=region.n_edges)
+    energy = np.bincount(own, weights=e_piece, minlength=edges.size)
+    time = np.bincount(own, weights=t_piece, minlength=edges.size)
     bare = n_pieces == 0  # no grade profile (none in built regions): the net grade
     if np.any(bare):
-        gb = np.asarray(region.edge_grade[bare], dtype=np.float64)
-        vb = _cruise_speeds(speed_mps[bare], gb, traction)
-        time[bare] = region.edge_length_m[bare] / vb
+        eb = edges[bare]
+        gb = np.asarray(region.edge_grade[eb], dtype=np.float64)
+        vb = _cruise_speeds(speed_mps[eb], gb, traction)
+        time[bare] = region.edge_length_m[eb] / vb
         energy[bare] = time[bare] * power(vb, np.zeros_like(vb), gb)
     return energy, e_piece, time, t_piece
 
@@ -637,18 +770,6 @@ def _cruise_speeds(v_mps, grade, traction: TractionLimits | None):
     return np.maximum(traction.sustainable_speed_mps(grade, v_mps), np.minimum(CRAWL_MPS, v_mps))
 
 
-def _piece_lengths(region: RegionGraph) -> tuple[np.ndarray, np.ndarray]:
-    """Edge of every grade piece and the piece's length, m."""
-    ptr = region.gp_ptr
-    n_pieces = np.diff(ptr)
-    edge_of_piece = np.repeat(np.arange(region.n_edges), n_pieces)
-    nxt = np.append(region.gp_offset_m[1:], 0.0)
-    is_last = np.zeros(len(region.gp_offset_m), dtype=bool)
-    is_last[ptr[1:][n_pieces > 0] - 1] = True
-    end = np.where(is_last, region.edge_length_m[edge_of_piece], nxt)
-    return edge_of_piece, np.maximum(end - region.gp_offset_m, 0.0)
-
-
 def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x: np.ndarray):
     """Cruise figures from ``x`` to the end of each edge ``e``, over its grade pieces: for
     each pair of per-piece and per-edge arrays (energy J, time s), one array over ``e``."""
@@ -659,7 +780,7 @@ def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x:
     for m in np.flatnonzero(ptr[e + 1] > ptr[e]):  # a route has two ends: a loop is fine
         lo, hi = ptr[e[m]], ptr[e[m] + 1]
         start = np.asarray(region.gp_offset_m[lo:hi], dtype=np.float64)
-        # This edge's piece lengths, as _piece_lengths gives them (the last to its end):
+        # This edge's piece lengths, as _cruise_of gives them (the last to its end):
         # per query, only the few end edges' pieces, not the region's.
         length = np.maximum(np.append(start[1:], L[m]) - start, 0.0)
         frac = np.divide(np.clip(start + length - x[m], 0.0, length), length,
@@ -670,37 +791,46 @@ def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x:
 
 
 def _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver, accessory_w, traction):
-    """Energy (J) and time (s) of the region's ``turns`` at cruise speeds ``v``."""
+    """Energy (J) and time (s) of the region's ``turns`` at cruise speeds ``v``.
+
+    A braking depends only on its edge and the speed it ends at, a launch on its edge
+    and the speed it starts from: each distinct one is integrated once."""
     frm = r.turn_from_edge[turns]
     to = r.turn_to_edge[turns]
     stop_turn = stops[frm]
     node_v = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
-    e_brake, t_brake = _transition_costs(
-        node_v,
-        v[frm],
-        frm,
-        grades,
-        power,
-        driver,
-        braking=True,
-        v_cruise=v[frm],
-        cont=cont,
-        traction=traction,
-    )
-    e_launch, t_launch = _transition_costs(
-        node_v,
-        v[to],
-        to,
-        grades,
-        power,
-        driver,
-        braking=False,
-        v_cruise=v[to],
-        cont=cont,
-        traction=traction,
-    )
+    out = []
+    for edge, braking in ((frm, True), (to, False)):
+        first, inverse = _distinct_pairs(edge, node_v)
+        e_u, vl = edge[first], node_v[first]
+        en, ti = _transition_costs(vl, v[e_u], e_u, grades, power, driver, braking=braking,
+                                   v_cruise=v[e_u], cont=cont, traction=traction)  # fmt: skip
+        out.append((en[inverse], ti[inverse]))
+    (e_brake, t_brake), (e_launch, t_launch) = out
     turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
     return e_brake + e_launch + turn_dwell * accessory_w, t_brake + t_launch + turn_dwell
+
+
+def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indices of the distinct (edge, speed) pairs and, per pair, the index of its own."""
+    if edge.size == 0:
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    order = np.lexsort((speed, edge))
+    e, sp = edge[order], speed[order]
+    new = np.r_[True, (e[1:] != e[:-1]) | (sp[1:] != sp[:-1])]
+    group = np.cumsum(new) - 1
+    inverse = np.empty(edge.size, dtype=np.int64)
+    inverse[order] = group
+    return order[new], inverse
+
+
+@dataclass(frozen=True)
+class _Case:
+    """One signal case's weights and what they were computed from (for the other case)."""
+
+    weights: Weights
+    stops: np.ndarray
+    dwell: np.ndarray
 
 
 def _case_weights(
@@ -712,8 +842,14 @@ def _case_weights(
     *,
     red: bool,
     traction: TractionLimits | None,
-) -> Weights:
-    """Weights for one signal case (all red or all green)."""
+    cont: Continuations | None = None,
+    other: _Case | None = None,
+    potential_j: np.ndarray | None = None,
+) -> _Case:
+    """Weights for one signal case (all red or all green). With ``other`` (the other case,
+    same driver and vehicle), a turn whose two edges have the same speeds and stop as
+    there is taken from it instead of integrated again (most turns: a case changes
+    only the speeds near its signals)."""
     r = region
     stops_tab, dwell_tab = dwell_table(red)  # the same rule as path_plan's
     stops = stops_tab[r.edge_end_stop]
@@ -722,7 +858,7 @@ def _case_weights(
     stops[r.turn_from_edge[turn_ids][r.turn_uturn[turn_ids]]] = True
 
     chains = find_chains(r, turn_ids, stops)
-    cont = continuations(r, turn_ids)
+    cont = continuations(r, turn_ids) if cont is None else cont
     grades = _GradeLookup(r)
     # Run speeds, checked for negative cycles; an edge on one falls back to its
     # sustainable speed (module docstring), until none is left.
@@ -730,42 +866,62 @@ def _case_weights(
     v_run = np.maximum(likely_run_speeds(r, stops, cont, driver), v_safe)
     graph = TurnGraph(r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids], n_vertices=r.n_edges)
     v = v_run.copy()
-    turns = np.arange(r.turn_from_edge.size)
-    turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
-                                   accessory_w, traction)  # fmt: skip
+    frm, to = r.turn_from_edge, r.turn_to_edge
+
+    def turn_weights(turns):
+        return _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
+                             accessory_w, traction)  # fmt: skip
+
+    if other is None:
+        turn_e, turn_t = turn_weights(np.arange(frm.size))
+    else:
+        ow = other.weights
+        same = ((v[frm] == ow.cruise_speed_mps[frm]) & (v[to] == ow.cruise_speed_mps[to])
+                & (stops[frm] == other.stops[frm]) & (dwell[frm] == other.dwell[frm]))  # fmt: skip
+        turn_e, turn_t = ow.turn_energy_j.copy(), ow.turn_time_s.copy()
+        redo = np.flatnonzero(~same)
+        turn_e[redo], turn_t[redo] = turn_weights(redo)
+    cruise = _cruise_pieces(r, v, power, traction)
+    arc_frm, arc_to = r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids]
     for _ in range(REPAIR_ROUNDS):
-        edge_energy, piece_energy, edge_time, piece_time = _cruise_pieces(r, v, power, traction)
-        arc_e = turn_e[turn_ids] + edge_energy[r.turn_to_edge[turn_ids]]
+        edge_energy = cruise[0]
+        arc_e = turn_e[turn_ids] + edge_energy[arc_to]
+        # First on the reduced costs of a potential (the same cycles, far fewer negative
+        # arcs: Bellman-Ford converges in a few rounds); where that finds a cycle, the
+        # plain weights give the cycles the repair lowers (the same as without it).
+        if potential_j is not None and not negative_cycles(
+            graph, arc_e + potential_j[arc_frm] - potential_j[arc_to]
+        ):
+            break
         cycles = negative_cycles(graph, arc_e)
         if not cycles:
             break
         on_cycle = np.zeros(r.n_edges, dtype=bool)
         on_cycle[np.concatenate(cycles)] = True
         v = np.where(on_cycle, v_safe, v)
-        # Only the turns into or out of a lowered edge change.
-        redo = np.flatnonzero(on_cycle[r.turn_from_edge] | on_cycle[r.turn_to_edge])
-        turn_e[redo], turn_t[redo] = _turn_weights(r, v, redo, stops, dwell, grades, cont, power,
-                                                   driver, accessory_w, traction)  # fmt: skip
+        # Only the turns into or out of a lowered edge change, and its cruise.
+        redo = np.flatnonzero(on_cycle[frm] | on_cycle[to])
+        turn_e[redo], turn_t[redo] = turn_weights(redo)
+        cruise = _cruise_pieces(r, v, power, traction, update=(cruise, np.flatnonzero(on_cycle)))
     else:  # not seen: the all-sustainable weights have no negative cycle (module docstring)
         v = v_safe
-        edge_energy, piece_energy, edge_time, piece_time = _cruise_pieces(r, v, power, traction)
-        turn_e, turn_t = _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver,
-                                       accessory_w, traction)  # fmt: skip
+        cruise = _cruise_pieces(r, v, power, traction)
+        turn_e, turn_t = turn_weights(np.arange(frm.size))
+    edge_energy, piece_energy, edge_time, piece_time = cruise
 
-    zeros = np.zeros(r.n_edges)
-    edges = np.arange(r.n_edges)
-    # The route's ends lie inside edges: the launch from rest starting, and the braking
-    # to rest ending, at ENDPOINT_OFFSETS offsets of every edge (a launch that runs past
-    # the edge's end reads its forced chain's grades, as any other).
-    at = np.linspace(0.0, 1.0, ENDPOINT_OFFSETS)[None, :] * r.edge_length_m[:, None]
-    sa_e, sa_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=False,
-                                   v_cruise=v, at_m=at, cont=cont, traction=traction)  # fmt: skip
-    ea_e, ea_t = _transition_costs(zeros, v, edges, grades, power, driver, braking=True,
-                                   v_cruise=v, at_m=at, cont=cont, traction=traction)  # fmt: skip
-    start_e, start_t = sa_e[:, 0], sa_t[:, 0]  # at the edge's start
-    end_e, end_t = ea_e[:, -1], ea_t[:, -1]  # at its end
-    return Weights(v, edge_energy, edge_time, turn_e, turn_t, start_e, start_t, end_e, end_t,
-                   sa_e, sa_t, ea_e, ea_t, piece_energy, piece_time)  # fmt: skip
+    def ends(edges: np.ndarray, start: bool) -> tuple[np.ndarray, np.ndarray]:
+        # The route's ends lie inside edges: the launch from rest starting, or the
+        # braking to rest ending, at ENDPOINT_OFFSETS offsets of each edge (a launch that
+        # runs past the edge's end reads its forced chain's grades, as any other).
+        at = np.linspace(0.0, 1.0, ENDPOINT_OFFSETS)[None, :] * r.edge_length_m[edges][:, None]
+        ve = v[edges]
+        return _transition_costs(np.zeros(edges.size), ve, edges, grades, power, driver,
+                                 braking=not start, v_cruise=ve, at_m=at, cont=cont,
+                                 traction=traction)  # fmt: skip
+
+    w = Weights(v, edge_energy, edge_time, turn_e, turn_t, piece_energy, piece_time,
+                EndpointTables(ends))  # fmt: skip
+    return _Case(w, stops, dwell)
 
 
 def compute_weights(
@@ -778,6 +934,7 @@ def compute_weights(
     signals: str = "red",
     p_red: float = 0.5,
     traction: TractionLimits | None = None,
+    potential_j: np.ndarray | None = None,
 ) -> Weights:
     """Cruise, transition, start and end weights of ``region`` (module docstring).
 
@@ -796,6 +953,11 @@ def compute_weights(
     traction
         The vehicle's limits: launches it cannot follow are driven at its limit and
         cruises it cannot hold at its sustainable speed, as the synthesis drives them.
+    potential_j
+        Optional, per edge (J): a potential at each edge's end, e.g. the height energy
+        ``m·g·h``, under which most arcs are non-negative. It only speeds up the check
+        for negative cycles (their weight does not depend on it); the weights are the
+        same with or without.
     """
     if signals not in SIGNAL_MODES:
         msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {signals!r}"
@@ -803,9 +965,10 @@ def compute_weights(
     if turn_ids is None:
         turn_ids = np.arange(len(region.turn_from_edge))
     args = (region, turn_ids, driver, power, accessory_w)
-    if signals == "red":
-        return _case_weights(*args, red=True, traction=traction)
-    if signals == "green":
-        return _case_weights(*args, red=False, traction=traction)
-    return Weights.blend(_case_weights(*args, red=True, traction=traction),
-                         _case_weights(*args, red=False, traction=traction), p_red)  # fmt: skip
+    kw = {"traction": traction, "potential_j": potential_j}
+    if signals != "expected":
+        return _case_weights(*args, red=signals == "red", **kw).weights
+    cont = continuations(region, turn_ids)
+    red = _case_weights(*args, red=True, cont=cont, **kw)
+    green = _case_weights(*args, red=False, cont=cont, other=red, **kw)
+    return Weights.blend(red.weights, green.weights, p_red)

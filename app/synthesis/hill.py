@@ -17,9 +17,11 @@ braking starts gently and ends sharply.
 
 Everything here is scalar closed-form arithmetic on Python floats: a route has
 tens of transitions, and each is evaluated many times while a route plan is
-solved, where numpy's per-call overhead would dominate. The exception,
-``_transition_arrays``, is the same arithmetic over arrays: for the first look at
-all of a plan's segments at once, and for the pieces of all its runs.
+solved, where numpy's per-call overhead would dominate. The exceptions,
+``_transition_arrays`` and the public :func:`transition_pieces`,
+:func:`transition_distances_m` and :func:`launch_samples`, are the same arithmetic
+over arrays: for all of a plan's segments at once, and for the router's weights of
+every edge and turn of a region.
 """
 
 from __future__ import annotations
@@ -30,6 +32,8 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.optimize import brentq
+
+from app.synthesis._jit import numba
 
 SNAP_MPS = 1e-6
 """Plateaus closer than this to a neighbouring speed are set equal to it (see max_plateau_mps)."""
@@ -175,26 +179,170 @@ def _transition_arrays(
     ``v_lo → v_hi`` over arrays (durations and distance 0 where ``v_hi <= v_lo``), by
     :func:`_distance`'s and :func:`accel_pieces`'s expressions (the same floats); a
     slow-down is the time mirror of the speed-up between the same speeds."""
+    v_lo, v_hi = np.broadcast_arrays(np.asarray(v_lo, dtype=np.float64),
+                                     np.asarray(v_hi, dtype=np.float64))  # fmt: skip
+    out = _pieces_of(np.ascontiguousarray(v_lo).ravel(), np.ascontiguousarray(v_hi).ravel(),
+                     _constants(k))  # fmt: skip
+    return tuple(q.reshape(v_lo.shape) for q in out)  # type: ignore[return-value]
+
+
+def _constants(k: _Kinematics) -> np.ndarray:
+    """The constants :func:`_piece` reads, in its order."""
+    return np.array((k.a, k.n, k.jerk, k.n_jerk, k.two_jerk, k.one_plus_n, k.dv_full))
+
+
+@numba.njit(cache=True)
+def _piece(v_lo, v_hi, c):
+    """Peak, t1, t2, t3 and distance of one speed-up, by :func:`_distance`'s expressions."""
+    a, n, jerk, n_jerk, two_jerk, one_plus_n, dv_full = c[0], c[1], c[2], c[3], c[4], c[5], c[6]
     dv = v_hi - v_lo
-    active = dv > 0.0
-    full = dv >= k.dv_full
-    with np.errstate(invalid="ignore"):  # the trapezoid's J = ∞ times pieces of no duration
-        peak = np.where(full, k.a, np.sqrt(np.maximum(k.two_jerk * dv * k.n / k.one_plus_n, 0.0)))
-        t1 = np.where(active, peak / k.jerk, 0.0)
-        t2 = np.where(active & full, (dv - k.dv_full) / k.a, 0.0)
-        t3 = np.where(active, peak / k.n_jerk, 0.0)
-        v1 = v_lo + 0.5 * peak * t1
-        v2 = v1 + peak * t2
-        dist = (
-            v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
-            + v2 * t3 + peak * t3 * t3 / 3.0
-        )  # fmt: skip
+    if dv >= dv_full:
+        peak = a
+    else:
+        q = two_jerk * dv * n / one_plus_n
+        peak = math.sqrt(q) if q > 0.0 else 0.0
+    if not dv > 0.0:
+        return peak, 0.0, 0.0, 0.0, 0.0
+    t1 = peak / jerk
+    t2 = (dv - dv_full) / a if dv >= dv_full else 0.0
+    t3 = peak / n_jerk
+    v1 = v_lo + 0.5 * peak * t1
+    v2 = v1 + peak * t2
+    dist = (
+        v_lo * t1 + peak * t1 * t1 / 6.0 + v1 * t2 + 0.5 * peak * t2 * t2
+        + v2 * t3 + peak * t3 * t3 / 3.0
+    )  # fmt: skip
     return peak, t1, t2, t3, dist
+
+
+@numba.njit(cache=True)
+def _pieces_of(v_lo, v_hi, c):
+    m = v_lo.size
+    peak, t1, t2, t3, dist = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
+    for i in range(m):
+        peak[i], t1[i], t2[i], t3[i], dist[i] = _piece(v_lo[i], v_hi[i], c)
+    return peak, t1, t2, t3, dist
+
+
+@numba.njit(cache=True)
+def _needed(before, after, p, c):
+    return _piece(min(before, p), p, c)[4] + _piece(min(after, p), p, c)[4]
+
+
+@numba.njit(cache=True)
+def _plateaus(before, after, length, cap, c, snap_mps):
+    m = before.size
+    out = np.empty(m)
+    for i in range(m):
+        b, f, d, top = before[i], after[i], length[i], cap[i]
+        lo = min(min(b, f), top)
+        hi = top
+        if _needed(b, f, hi, c) <= d:
+            lo = hi
+        elif d > 0.0:
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if _needed(b, f, mid, c) <= d:
+                    lo = mid
+                else:
+                    hi = mid
+                if not hi - lo > 1e-9:
+                    break
+        for nb in (b, f):
+            if abs(nb - lo) < snap_mps and nb <= top and _needed(b, f, nb, c) <= d:
+                lo = nb
+        out[i] = lo
+    return out
+
+
+def max_plateaus_mps(before_mps, after_mps, length_m, cap_mps, driver: DriverModel) -> np.ndarray:
+    """:func:`max_plateau_mps` over arrays, by bisection to 1e-9 m/s on each element (not
+    the scalar closed forms: the router's weights of a whole region at once), with the
+    same snapping to a neighbour's speed."""
+    given = (before_mps, after_mps, length_m, cap_mps)
+    arrays = np.broadcast_arrays(*(np.asarray(q, dtype=np.float64) for q in given))
+    flat = [np.ascontiguousarray(q).ravel() for q in arrays]
+    out = _plateaus(*flat, _constants(_kinematics(driver)), SNAP_MPS)
+    return out.reshape(arrays[0].shape)
 
 
 def _distances(k: _Kinematics, v_lo: np.ndarray, v_hi: np.ndarray) -> np.ndarray:
     """:func:`_distance` over arrays, by the same expressions (the same floats)."""
     return _transition_arrays(k, v_lo, v_hi)[4]
+
+
+def transition_pieces(
+    v_lo_mps, v_hi_mps, driver: DriverModel
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Peak acceleration (m/s²), R1/R2/R3 durations (s) and distance (m) of every
+    speed-up ``v_lo → v_hi`` over arrays (0 where ``v_hi <= v_lo``); a slow-down is
+    its time mirror between the same speeds. The vectorized :func:`accel_pieces`."""
+    v_lo = np.asarray(v_lo_mps, dtype=np.float64)
+    v_hi = np.asarray(v_hi_mps, dtype=np.float64)
+    return _transition_arrays(_kinematics(driver), v_lo, v_hi)
+
+
+def transition_distances_m(v_lo_mps, v_hi_mps, driver: DriverModel) -> np.ndarray:
+    """The vectorized :func:`transition_distance_m` (the same floats)."""
+    return transition_pieces(v_lo_mps, v_hi_mps, driver)[4]
+
+
+def launch_samples(
+    v_lo_mps, v_hi_mps, driver: DriverModel, n_samples: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``n_samples`` mid-step samples of every speed-up ``v_lo → v_hi`` (R1–R3).
+
+    Returns
+    -------
+    dt_s, x_m, v_mps, a_mps2
+        Step, distance from the start, speed and acceleration, shape ``(N, n_samples)``.
+    duration_s, distance_m
+        Per speed-up, shape ``(N,)``.
+
+    A slow-down is the time mirror: ``v``, ``−a`` and ``distance − x`` reversed.
+    """
+    v_lo = np.ascontiguousarray(v_lo_mps, dtype=np.float64)
+    peak, t1, t2, t3, dist = transition_pieces(v_lo, v_hi_mps, driver)
+    total = t1 + t2 + t3
+    x, v, a = _launch_samples(v_lo, peak, t1, t2, t3, total, int(n_samples))
+    dt = np.broadcast_to((total / n_samples)[:, None], x.shape)
+    return dt, x, v, a, total, dist
+
+
+@numba.njit(cache=True)
+def _launch_samples(v_lo, peak, t1, t2, t3, total, n_s):
+    """:func:`launch_samples`' mid-step samples, sample by sample (compiled: ~40 array
+    passes in numpy). Jerk J = peak/t1 in R1 and taper n·J = peak/t3 in R3 (0 where
+    the piece has no duration: the trapezoid's R1 and R3)."""
+    rows = v_lo.size
+    x_o = np.empty((rows, n_s))
+    v_o = np.empty((rows, n_s))
+    a_o = np.empty((rows, n_s))
+    for r in range(rows):
+        v0, pk, d1, d2 = v_lo[r], peak[r], t1[r], t2[r]
+        jerk = pk / d1 if d1 > 0 else 0.0
+        taper = pk / t3[r] if t3[r] > 0 else 0.0
+        v1 = v0 + 0.5 * pk * d1
+        x1 = v0 * d1 + pk * d1 * d1 / 6.0
+        v2 = v1 + pk * d2
+        x2 = x1 + v1 * d2 + 0.5 * pk * d2 * d2
+        for s in range(n_s):
+            tau = total[r] * ((s + 0.5) / n_s)
+            s2 = tau - d1
+            s3 = s2 - d2
+            if tau < d1:
+                v_o[r, s] = v0 + 0.5 * jerk * (tau * tau)
+                a_o[r, s] = jerk * tau
+                x_o[r, s] = v0 * tau + jerk * (tau * tau * tau) / 6.0
+            elif s3 < 0:
+                v_o[r, s] = v1 + pk * s2
+                a_o[r, s] = pk
+                x_o[r, s] = x1 + v1 * s2 + 0.5 * pk * (s2 * s2)
+            else:
+                v_o[r, s] = v2 + pk * s3 - 0.5 * taper * (s3 * s3)
+                a_o[r, s] = pk - taper * s3
+                x_o[r, s] = x2 + v2 * s3 + 0.5 * pk * (s3 * s3) - taper * (s3 * s3 * s3) / 6.0
+    return x_o, v_o, a_o
 
 
 def _one_transition_speed(k: _Kinematics, v_lo: float, length_m: float) -> float:
