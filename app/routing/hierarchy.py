@@ -45,8 +45,6 @@ from app.routing.search import (
     Path,
     TurnGraph,
     Weighting,
-    _csr_runs,
-    _endpoint_costs,
 )
 
 __all__ = [
@@ -197,6 +195,8 @@ class CustomizedHierarchy:
     up, down : numpy.ndarray of float64, shape (n_cch_arcs,)
         Shortest reduced cost from the lower end of each supergraph arc to the
         upper one (``up``) and back (``down``) through lower ranks; ``inf`` if none.
+    last_search_space : int
+        Vertices the last query of this thread scanned (both searches).
     """
 
     def __init__(self, hierarchy, weighting, up, down, mid_up, mid_down, orig_up, orig_down):
@@ -205,14 +205,21 @@ class CustomizedHierarchy:
         self.up, self.down = up, down
         self._mid_up, self._mid_down = mid_up, mid_down
         self._orig_up, self._orig_down = orig_up, orig_down
+        g = hierarchy.graph
+        self._w_csr = np.ascontiguousarray(weighting.weights[g._order])  # original, CSR order
         self._local = threading.local()  # per-thread query labels (reset after each query)
 
     @property
     def nbytes(self) -> int:
         """Bytes held by this weight set's arrays."""
         arrays = (self.up, self.down, self._mid_up, self._mid_down, self._orig_up,
-                  self._orig_down)  # fmt: skip
+                  self._orig_down, self._w_csr)  # fmt: skip
         return int(sum(a.nbytes for a in arrays))
+
+    @property
+    def last_search_space(self) -> int:
+        s = getattr(self._local, "scratch", None)
+        return 0 if s is None else int(s.counts[0] + s.counts[1])
 
     def _scratch(self) -> _Scratch:
         s = getattr(self._local, "scratch", None)
@@ -221,30 +228,18 @@ class CustomizedHierarchy:
             self._local.scratch = s
         return s
 
-    def _searches(self, srcs, s_init, tgts, t_init):
-        """Both upward searches; returns the scratch (labels valid until reset)."""
-        h = self.hierarchy
-        s = self._scratch()
-        s.n_f = _upward(h.up_ptr, h.up_head, h.parent, self.up, h.rank[srcs], s_init,
-                        s.dist_f, s.pred_f, s.mark, 1, s.space_f)  # fmt: skip
-        s.n_b = _upward(h.up_ptr, h.up_head, h.parent, self.down, h.rank[tgts], t_init,
-                        s.dist_b, s.pred_b, s.mark, 2, s.space_b)  # fmt: skip
-        return s
-
-    def _unpack(self, s, meet: int) -> np.ndarray:
-        """Turn-graph vertices of the route through rank ``meet`` (both labels set)."""
-        h = self.hierarchy
-        g = h.graph
-        pos = _unpack_route(h.up_ptr, h.up_head, h.tail, self._mid_up, self._mid_down,
-                            self._orig_up, self._orig_down, s.pred_f, s.pred_b,
-                            meet)  # fmt: skip
-        if pos.size == 0:
-            return np.array([int(h.order[meet])], dtype=np.int64)
-        return np.concatenate(([g._src[pos[0]]], g._dst[pos])).astype(np.int64)
+    def _args(self):
+        """The kernels' arrays: hierarchy, weight set, graph, then this thread's labels."""
+        h, g, s = self.hierarchy, self.hierarchy.graph, self._scratch()
+        return (h.up_ptr, h.up_head, h.tail, h.parent, h.rank, h.order, self.up, self.down,
+                self._mid_up, self._mid_down, self._orig_up, self._orig_down, g._src, g._dst,
+                g._in_indptr, g._in_pos, self.weighting._reduced_csr, self._w_csr,
+                self.weighting.potential, s.dist_f, s.dist_b, s.pred_f, s.pred_b, s.mark,
+                s.space_f, s.space_b, s.end_pos, s.tag, s.counts)  # fmt: skip
 
 
 class _Scratch:
-    """Labels of one thread's queries, kept at inf / -1 between queries."""
+    """Labels of one thread's queries, kept at inf / -1 / 0 between queries."""
 
     def __init__(self, n: int):
         self.dist_f = np.full(n, np.inf)
@@ -254,52 +249,39 @@ class _Scratch:
         self.mark = np.zeros(n, dtype=np.int8)
         self.space_f = np.empty(n, dtype=_INT)
         self.space_b = np.empty(n, dtype=_INT)
-        self.n_f = self.n_b = 0
-
-    def reset(self) -> None:
-        _reset(self.space_f, self.n_f, self.dist_f, self.pred_f, self.mark)
-        _reset(self.space_b, self.n_b, self.dist_b, self.pred_b, self.mark)
-        self.n_f = self.n_b = 0
+        self.end_pos = np.full(n, -1, dtype=np.int64)  # arrival arc into a target, per rank
+        self.tag = np.zeros(n, dtype=np.int64)  # via routes: simple-path and overlap marks
+        self.counts = np.zeros(2, dtype=np.int64)  # sizes of the last two search spaces
 
 
-def _endpoints(m: CustomizedHierarchy, sources, targets, source_costs, target_costs,
-               allow_single_vertex: bool):  # fmt: skip
-    """Validated endpoints and the searches' initial labels (reduced, as search.py's)."""
-    g = m.hierarchy.graph
-    n = g.n_vertices
-    p = m.weighting.potential
-    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
-    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
-    s_init = s_cost - p[srcs]
-    s_init = s_init - s_init.min()
-    t_extra = p[tgts] + t_cost
-    if allow_single_vertex:
-        return srcs, s_cost, tgts, t_cost, s_init, tgts, t_extra - t_extra.min(), None
-    # At least one turn: end on a vertex with an arc into a target, that arc's reduced
-    # weight added to the target's (search.py's _tree_best does the same at the end).
-    slots, owner = _csr_runs(g._in_indptr, tgts)
-    if slots.size == 0:
-        msg = "no target vertex has an incoming turn"
-        raise NoRouteError(msg)
-    pos = g._in_pos[slots]
-    last = g._src[pos]
-    init = m.weighting._reduced_csr[pos] + t_extra[owner]
-    # A vertex before several targets keeps its cheapest arrival.
-    srt = np.lexsort((init, last))
-    first = np.ones(srt.size, dtype=bool)
-    first[1:] = last[srt][1:] != last[srt][:-1]
-    keep = srt[first]
-    t_init = init[keep]
-    return srcs, s_cost, tgts, t_cost, s_init, last[keep], t_init - t_init.min(), tgts[owner[keep]]
-
-
-def _priced(m: CustomizedHierarchy, verts, srcs, s_cost, tgts, t_cost) -> Path:
-    g = m.hierarchy.graph
-    pos = g._positions(verts)
-    i_s = int(np.searchsorted(srcs, verts[0]))
-    i_t = int(np.searchsorted(tgts, verts[-1]))
-    cost = float(s_cost[i_s]) + float(m.weighting.weights[g._order[pos]].sum()) + float(t_cost[i_t])
-    return Path(vertices=verts, arcs=g._order[pos], cost=cost)
+def _endpoint_array(values, costs, *, name: str, n_vertices: int):
+    """Endpoint vertices (int64) and costs (float64), checked; duplicates are allowed
+    (the searches keep a vertex's cheapest cost)."""
+    v = np.asarray(values)
+    if v.ndim == 0:
+        v = v.reshape(1)
+    if v.ndim != 1 or v.size == 0:
+        msg = f"{name} must be a non-empty one-dimensional array of vertex ids, got {v.shape}"
+        raise ValueError(msg)
+    if v.dtype.kind not in "iu":
+        msg = f"{name} must hold integer vertex ids, got dtype {v.dtype}"
+        raise ValueError(msg)
+    v = v.astype(np.int64, copy=False)
+    if costs is None:
+        c = np.zeros(v.size)
+    else:
+        c = np.asarray(costs, dtype=np.float64).reshape(-1)
+        if c.shape != v.shape:
+            msg = f"{name} has {v.size} vertices but its costs have {c.size} values"
+            raise ValueError(msg)
+    i = _first_bad(v, c, n_vertices)  # one compiled pass: cheaper than numpy's reductions
+    if i >= 0:
+        if not 0 <= v[i] < n_vertices:
+            msg = f"{name} has vertex id {int(v[i])} outside 0..{n_vertices - 1}"
+        else:
+            msg = f"cost {c[i]} of {name}[{i}] (vertex {int(v[i])}) is not finite"
+        raise ValueError(msg)
+    return v, c
 
 
 def shortest_path(
@@ -332,27 +314,15 @@ def shortest_path(
         If no target can be reached.
     """
     m = hierarchy
-    srcs, s_cost, tgts, t_cost, s_init, ends, e_init, via = _endpoints(
-        m, sources, targets, source_costs, target_costs, allow_single_vertex
-    )
-    s = m._searches(srcs, s_init, ends, e_init)
-    try:
-        meet, best = _meet(s.space_f, s.n_f, s.dist_f, s.dist_b)
-        if not np.isfinite(best):
-            msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
-            raise NoRouteError(msg)
-        verts = m._unpack(s, meet)
-    finally:
-        s.reset()
-    if via is not None:
-        verts = np.append(verts, _arrival_target(via, ends, verts[-1]))
-    return _priced(m, verts, srcs, s_cost, tgts, t_cost)
-
-
-def _arrival_target(via, ends, last) -> int:
-    """The target reached from end vertex ``last`` (the one its initial label came from)."""
-    i = int(np.flatnonzero(ends == last)[0])
-    return int(via[i])
+    g = m.hierarchy.graph
+    srcs, s_cost = _endpoint_array(sources, source_costs, name="sources", n_vertices=g.n_vertices)
+    tgts, t_cost = _endpoint_array(targets, target_costs, name="targets", n_vertices=g.n_vertices)
+    found, verts, pos, cost = _route(*m._args(), srcs, s_cost, tgts, t_cost,
+                                     bool(allow_single_vertex))  # fmt: skip
+    if not found:
+        msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
+        raise NoRouteError(msg)
+    return Path(vertices=verts, arcs=g._order[pos], cost=cost)
 
 
 def via_alternatives(
@@ -370,11 +340,11 @@ def via_alternatives(
     """Diverse near-optimal routes through the meeting vertices of the two searches.
 
     The via-vertex method on a hierarchy (Abraham, Delling, Goldberg, Werneck
-    2013): every vertex ``x`` settled by both upward searches gives the route
+    2013): every vertex ``x`` scanned by both upward searches gives the route
     ``sources -> x -> targets`` of cost ``d_up(x) + d_down(x)``. Candidates are
     taken in increasing cost, unpacked, and kept when the route is a simple path
-    of at least one turn and shares at most
-    ``max_overlap`` of the shorter route's length with every route kept, as
+    of at least one turn and shares at most ``max_overlap`` of the shorter
+    route's length with every route kept, as
     :func:`app.routing.alternatives.via_alternatives` keeps them.
 
     Parameters
@@ -385,7 +355,7 @@ def via_alternatives(
     vertex_length_m : array_like of float, shape (n_vertices,)
         Length of each vertex (road edge), m; for the overlap test.
     n_routes : int
-        Most routes returned.
+        Most routes returned (1..63).
     max_overlap : float
         Largest share of the shorter route's length two kept routes may share.
     max_vias : int
@@ -394,52 +364,39 @@ def via_alternatives(
     Returns
     -------
     list of Path
-        In increasing cost order; the first is the optimum of at least one turn.
+        In increasing cost order; the first is the optimum of at least one turn
+        when that optimum is a simple path.
+
+    Raises
+    ------
+    NoRouteError
+        If no target can be reached.
     """
     if not 0.0 <= max_overlap <= 1.0:
         msg = f"max_overlap must be in [0, 1], got {max_overlap}"
         raise ValueError(msg)
+    if not 1 <= n_routes <= 63:
+        msg = f"n_routes must be in 1..63, got {n_routes}"
+        raise ValueError(msg)
     m = hierarchy
-    n = m.hierarchy.graph.n_vertices
+    g = m.hierarchy.graph
+    n = g.n_vertices
     length = np.asarray(vertex_length_m, dtype=np.float64)
     if length.shape != (n,):
         msg = f"vertex_length_m must have shape ({n},), got {length.shape}"
         raise ValueError(msg)
-    srcs, s_cost, tgts, t_cost, s_init, ends, e_init, via = _endpoints(
-        m, sources, targets, source_costs, target_costs, False
-    )
-    s = m._searches(srcs, s_init, ends, e_init)
-    try:
-        cand, score = _meetings(s.space_f, s.n_f, s.dist_f, s.dist_b)
-        if cand.size == 0 or not np.isfinite(score[0]):
-            msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
-            raise NoRouteError(msg)
-        routes = [m._unpack(s, int(c)) for c in cand[:max_vias]]
-    finally:
-        s.reset()
-    kept: list[Path] = []
-    kept_sets: list[tuple[set, float]] = []
-    seen: set[tuple[int, ...]] = set()
-    for verts in routes:
-        verts = np.append(verts, _arrival_target(via, ends, verts[-1]))
-        key = tuple(verts.tolist())
-        if key in seen:
-            continue
-        seen.add(key)
-        if np.unique(verts).size != verts.size:  # a via route through a loop
-            continue
-        vs = set(key)
-        r_len = float(length[verts].sum())
-        if any(
-            float(length[list(vs & other)].sum()) > max_overlap * min(r_len, o_len)
-            for other, o_len in kept_sets
-        ):
-            continue
-        kept.append(_priced(m, verts, srcs, s_cost, tgts, t_cost))
-        kept_sets.append((vs, r_len))
-        if len(kept) >= n_routes:
-            break
-    return kept
+    srcs, s_cost = _endpoint_array(sources, source_costs, name="sources", n_vertices=n)
+    tgts, t_cost = _endpoint_array(targets, target_costs, name="targets", n_vertices=n)
+    opts = (float(max_overlap), int(max_vias), int(n_routes))
+    found, verts, pos, ptr, costs = _via(*m._args(), srcs, s_cost, tgts, t_cost, length, *opts)
+    if not found:
+        msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
+        raise NoRouteError(msg)
+    return [
+        Path(vertices=verts[ptr[i] : ptr[i + 1]],
+             arcs=g._order[pos[ptr[i] - i : ptr[i + 1] - i - 1]], cost=float(costs[i]))
+        for i in range(costs.size)
+    ]  # fmt: skip
 
 
 # --------------------------------------------------------------------------- kernels
@@ -559,15 +516,22 @@ def _customize(ptr, head, arc_cch, arc_up, w):
 
 
 @numba.njit(cache=True)
-def _upward(ptr, head, parent, w, starts, init, dist, pred, mark, bit, space):
-    """Relax the arcs out of every ancestor of ``starts`` in rank order (a DAG, so each
-    label is final when its vertex is reached). Fills ``space`` with the ancestors,
-    sorted; returns their count. ``pred``: the arc that set each label (-1: initial)."""
+def _first_bad(v, c, n):
+    for i in range(v.size):
+        if v[i] < 0 or v[i] >= n or not np.isfinite(c[i]):
+            return i
+    return -1
+
+
+@numba.njit(cache=True)
+def _climb(ptr, head, parent, w, starts, dist, pred, mark, bit, space):
+    """Relax the arcs out of every ancestor of ``starts`` (labels already set there) in
+    rank order: a DAG, so each label is final when its vertex is reached. Fills
+    ``space`` with the ancestors, sorted; returns their count. ``pred``: the arc that
+    set each label (-1: an initial label)."""
     k = 0
     for i in range(starts.size):
         r = starts[i]
-        if init[i] < dist[r]:
-            dist[r] = init[i]
         while r != -1 and (mark[r] & bit) == 0:
             mark[r] |= bit
             space[k] = r
@@ -589,48 +553,86 @@ def _upward(ptr, head, parent, w, starts, init, dist, pred, mark, bit, space):
 
 
 @numba.njit(cache=True)
-def _reset(space, k, dist, pred, mark):
-    for t in range(k):
-        v = space[t]
-        dist[v] = np.inf
-        pred[v] = -1
+def _search(ptr, head, parent, rank, up, down, src_csr, in_ptr, in_pos, red_csr, pot,
+            dist_f, dist_b, pred_f, pred_b, mark, space_f, space_b, end_pos, counts,
+            srcs, s_cost, tgts, t_cost, single):  # fmt: skip
+    """Both upward searches; returns the best meeting rank (-1 if none).
+
+    Initial labels as :func:`app.routing.search.shortest_path`'s virtual arcs: a source
+    ``s_cost - p(s)`` (shifted so the least is 0), a target ``p(t) + t_cost``; without
+    ``single``, the backward search starts at the tails of the arcs into the targets,
+    the arc's reduced weight added (``end_pos`` keeps that arc per start rank)."""
+    mn = np.inf
+    for i in range(srcs.size):
+        mn = min(mn, s_cost[i] - pot[srcs[i]])
+    s_rank = np.empty(srcs.size, dtype=np.int64)
+    for i in range(srcs.size):
+        r = rank[srcs[i]]
+        s_rank[i] = r
+        c = s_cost[i] - pot[srcs[i]] - mn
+        if c < dist_f[r]:
+            dist_f[r] = c
+    counts[0] = _climb(ptr, head, parent, up, s_rank, dist_f, pred_f, mark, 1, space_f)
+    if single:
+        e_rank = np.empty(tgts.size, dtype=np.int64)
+        for j in range(tgts.size):
+            r = rank[tgts[j]]
+            e_rank[j] = r
+            c = pot[tgts[j]] + t_cost[j]
+            if c < dist_b[r]:
+                dist_b[r] = c
+                end_pos[r] = -1
+    else:
+        n_in = 0
+        for j in range(tgts.size):
+            n_in += in_ptr[tgts[j] + 1] - in_ptr[tgts[j]]
+        e_rank = np.empty(n_in, dtype=np.int64)
+        k = 0
+        for j in range(tgts.size):
+            t = tgts[j]
+            for q in range(in_ptr[t], in_ptr[t + 1]):
+                p = in_pos[q]
+                r = rank[src_csr[p]]
+                e_rank[k] = r
+                k += 1
+                c = red_csr[p] + pot[t] + t_cost[j]
+                if c < dist_b[r]:
+                    dist_b[r] = c
+                    end_pos[r] = p
+    counts[1] = _climb(ptr, head, parent, down, e_rank, dist_b, pred_b, mark, 2, space_b)
+    best = np.inf
+    meet = -1
+    for t in range(counts[0]):
+        v = space_f[t]
+        if mark[v] & 2:
+            c = dist_f[v] + dist_b[v]
+            if c < best:
+                best = c
+                meet = v
+    return meet
+
+
+@numba.njit(cache=True)
+def _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark):
+    for t in range(counts[0]):
+        v = space_f[t]
+        dist_f[v] = np.inf
+        pred_f[v] = -1
+        mark[v] = 0
+    for t in range(counts[1]):
+        v = space_b[t]
+        dist_b[v] = np.inf
+        pred_b[v] = -1
         mark[v] = 0
 
 
 @numba.njit(cache=True)
-def _meet(space, k, dist_f, dist_b):
-    best = np.inf
-    meet = -1
-    for t in range(k):
-        v = space[t]
-        c = dist_f[v] + dist_b[v]
-        if c < best:
-            best = c
-            meet = v
-    return meet, best
-
-
-@numba.njit(cache=True)
-def _meetings(space, k, dist_f, dist_b):
-    """Vertices settled from both sides, by increasing ``d_up + d_down``."""
-    score = np.empty(k)
-    for t in range(k):
-        v = space[t]
-        score[t] = dist_f[v] + dist_b[v]
-    idx = np.argsort(score, kind="mergesort")
-    out = space[:k][idx]
-    sc = score[idx]
-    n_fin = 0
-    while n_fin < k and sc[n_fin] < np.inf:
-        n_fin += 1
-    return out[:n_fin].copy(), sc[:n_fin].copy()
-
-
-@numba.njit(cache=True)
-def _unpack_route(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_b, meet):
-    """Turn-graph arcs (CSR positions) of sources -> ``meet`` (upward arcs, read back)
-    then ``meet`` -> targets (downward arcs), every shortcut unpacked."""
-    chain = []  # (supergraph arc, upward?) in route order
+def _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_b, meet):
+    """Turn-graph arcs (CSR positions) of sources -> rank ``meet`` (upward arcs, read
+    back) then ``meet`` -> the backward search's start (downward arcs), every shortcut
+    unpacked; and that start's rank."""
+    chain = [(np.int64(0), True)]  # (supergraph arc, upward?) in route order
+    chain.pop()
     r = meet
     while pred_f[r] != -1:
         a = pred_f[r]
@@ -643,35 +645,169 @@ def _unpack_route(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f,
         chain.append((a, False))
         r = tail[a]
     out = []
-    stack = []
+    stack = [(np.int64(0), True)]
+    stack.pop()
     for i in range(len(chain)):
         stack.append(chain[i])
         while len(stack) > 0:
             a, is_up = stack.pop()
             v = tail[a]
             u = head[a]
-            if is_up:  # v -> u through mid: v -> mid (down of {mid, v}), mid -> u (up)
-                mid = mid_up[a]
-                if mid == -1:
-                    out.append(orig_up[a])
-                    continue
-                a1 = _find(head, ptr[mid], ptr[mid + 1], v)
-                a2 = _find(head, ptr[mid], ptr[mid + 1], u)
-                stack.append((a2, True))
-                stack.append((a1, False))
-            else:  # u -> v through mid: u -> mid (down of {mid, u}), mid -> v (up)
-                mid = mid_down[a]
-                if mid == -1:
-                    out.append(orig_down[a])
-                    continue
-                a1 = _find(head, ptr[mid], ptr[mid + 1], u)
-                a2 = _find(head, ptr[mid], ptr[mid + 1], v)
-                stack.append((a2, True))
-                stack.append((a1, False))
+            # Upward v -> u through mid: v -> mid (downward on {mid, v}), mid -> u (upward);
+            # downward u -> v through mid: u -> mid (downward on {mid, u}), mid -> v (upward).
+            mid = mid_up[a] if is_up else mid_down[a]
+            if mid == -1:
+                out.append(orig_up[a] if is_up else orig_down[a])
+                continue
+            first, second = (v, u) if is_up else (u, v)
+            stack.append((_find(head, ptr[mid], ptr[mid + 1], second), True))
+            stack.append((_find(head, ptr[mid], ptr[mid + 1], first), False))
     res = np.empty(len(out), dtype=np.int64)
     for i in range(len(out)):
         res[i] = out[i]
-    return res
+    return res, r
+
+
+@numba.njit(cache=True)
+def _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up, orig_down, src_csr, dst_csr,
+              w_csr, pred_f, pred_b, end_pos, srcs, s_cost, tgts, t_cost, meet):  # fmt: skip
+    """Vertices, arcs (CSR positions) and original cost of the route through ``meet``."""
+    pos, r_end = _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f,
+                         pred_b, meet)  # fmt: skip
+    e = end_pos[r_end]
+    n_pos = pos.size + (1 if e >= 0 else 0)
+    arcs = np.empty(n_pos, dtype=np.int64)
+    arcs[: pos.size] = pos
+    if e >= 0:
+        arcs[pos.size] = e
+    verts = np.empty(n_pos + 1, dtype=np.int64)
+    verts[0] = src_csr[arcs[0]] if n_pos else order[meet]
+    for i in range(n_pos):
+        verts[i + 1] = dst_csr[arcs[i]]
+    cost = 0.0
+    for i in range(n_pos):
+        cost += w_csr[arcs[i]]
+    c_s = np.inf
+    for i in range(srcs.size):
+        if srcs[i] == verts[0]:
+            c_s = min(c_s, s_cost[i])
+    c_t = np.inf
+    for j in range(tgts.size):
+        if tgts[j] == verts[-1]:
+            c_t = min(c_t, t_cost[j])
+    return verts, arcs, c_s + cost + c_t
+
+
+@numba.njit(cache=True)
+def _route(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_up,
+           orig_down, src_csr, dst_csr, in_ptr, in_pos, red_csr, w_csr, pot, dist_f, dist_b,
+           pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
+           srcs, s_cost, tgts, t_cost, single):  # fmt: skip
+    """One exact query: (found, vertices, arcs as CSR positions, original cost)."""
+    meet = _search(ptr, head, parent, rank, up, down, src_csr, in_ptr, in_pos, red_csr, pot,
+                   dist_f, dist_b, pred_f, pred_b, mark, space_f, space_b, end_pos, counts,
+                   srcs, s_cost, tgts, t_cost, single)  # fmt: skip
+    if meet == -1:
+        _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
+        return False, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.inf
+    verts, arcs, cost = _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up, orig_down,
+                                  src_csr, dst_csr, w_csr, pred_f, pred_b, end_pos, srcs,
+                                  s_cost, tgts, t_cost, meet)  # fmt: skip
+    _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
+    return True, verts, arcs, cost
+
+
+_CURRENT = np.int64(1) << np.int64(62)  # tag bit: on the candidate being checked
+
+
+@numba.njit(cache=True)
+def _via(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_up,
+         orig_down, src_csr, dst_csr, in_ptr, in_pos, red_csr, w_csr, pot, dist_f, dist_b,
+         pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
+         srcs, s_cost, tgts, t_cost, length, max_overlap, max_vias, n_routes):  # fmt: skip
+    """Via-vertex routes (at least one turn): (found, vertices, arcs, route offsets, costs).
+
+    ``tag`` bit ``k`` marks the vertices of kept route ``k`` (shared length in one pass
+    over a candidate); bit 62 the candidate's own vertices (a vertex twice: a loop)."""
+    meet = _search(ptr, head, parent, rank, up, down, src_csr, in_ptr, in_pos, red_csr, pot,
+                   dist_f, dist_b, pred_f, pred_b, mark, space_f, space_b, end_pos, counts,
+                   srcs, s_cost, tgts, t_cost, False)  # fmt: skip
+    all_v = [np.int64(0)]
+    all_v.pop()
+    all_a = [np.int64(0)]
+    all_a.pop()
+    offs = [np.int64(0)]
+    costs = [0.0]
+    costs.pop()
+    if meet == -1:
+        _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
+        return (
+            False,
+            np.zeros(0, np.int64),
+            np.zeros(0, np.int64),
+            np.zeros(1, np.int64),
+            np.zeros(0),
+        )
+    k = counts[0]
+    score = np.full(k, np.inf)
+    for t in range(k):
+        v = space_f[t]
+        if mark[v] & 2:
+            score[t] = dist_f[v] + dist_b[v]
+    idx = np.argsort(score, kind="mergesort")
+    kept_len = np.zeros(n_routes)
+    kept_n = np.zeros(n_routes, dtype=np.int64)
+    shared = np.zeros(n_routes)
+    shared_n = np.zeros(n_routes, dtype=np.int64)
+    n_kept = 0
+    for c in range(min(max_vias, k)):
+        if score[idx[c]] == np.inf or n_kept >= n_routes:
+            break
+        x = space_f[idx[c]]
+        verts, arcs, cost = _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up,
+                                      orig_down, src_csr, dst_csr, w_csr, pred_f, pred_b,
+                                      end_pos, srcs, s_cost, tgts, t_cost, x)  # fmt: skip
+        simple = True
+        for v in verts:
+            if tag[v] & _CURRENT:
+                simple = False
+            tag[v] |= _CURRENT
+        for v in verts:
+            tag[v] &= ~_CURRENT
+        if not simple:
+            continue
+        r_len = 0.0
+        shared[:n_kept] = 0.0
+        shared_n[:n_kept] = 0
+        for v in verts:
+            r_len += length[v]
+            bits = tag[v]
+            for q in range(n_kept):
+                if (bits >> q) & 1:
+                    shared[q] += length[v]
+                    shared_n[q] += 1
+        ok = True
+        for q in range(n_kept):
+            if shared[q] > max_overlap * min(r_len, kept_len[q]):
+                ok = False
+            if shared_n[q] == verts.size and kept_n[q] == verts.size:
+                ok = False  # the same route (possible only at max_overlap 1)
+        if not ok:
+            continue
+        for v in verts:
+            tag[v] |= np.int64(1) << np.int64(n_kept)
+            all_v.append(v)
+        for a in arcs:
+            all_a.append(a)
+        offs.append(offs[-1] + verts.size)
+        costs.append(cost)
+        kept_len[n_kept] = r_len
+        kept_n[n_kept] = verts.size
+        n_kept += 1
+    for v in all_v:
+        tag[v] = 0
+    _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
+    return True, np.array(all_v), np.array(all_a), np.array(offs), np.array(costs)
 
 
 def warm_up() -> None:

@@ -1,0 +1,307 @@
+"""The contraction hierarchy against plain Dijkstra, and RoutingKit's own CCH query.
+
+``python -m benchmarks hierarchy [--quick] [--pbf PATH] [--turn-grid SIDE] [--no-grid]``
+
+Per region: preprocessing (order, contraction) time and RSS growth,
+customization time and size, then per seeded query (snapped random node
+pairs, the planner's start/end edges and energy costs, at least one turn) the
+latency of
+
+* ``dijkstra``: :func:`app.routing.search.shortest_path` (scipy, the reference);
+* ``cch``: :func:`app.routing.hierarchy.shortest_path` (float64, exact);
+* ``rk``: RoutingKit's own query (``routingkit_cch.CCHQuery.run_multi``) on
+  the same order with the reduced weights floored to integers (module
+  ``docs/hierarchy.md``: why it is not the one used), with its worst error;
+* ``via`` / ``cch via``: :func:`app.routing.alternatives.via_alternatives` (two
+  full trees) against :func:`app.routing.hierarchy.via_alternatives`, 5 routes.
+
+Regions: Andorra, Monaco, Krems, the 155×155 grid of ``bench_route_scale``,
+``--pbf PATH`` (a big region, with time/length weights only unless
+``--model-weights``: the cost model's weights need more memory there than this
+machine's budget), and ``--turn-grid SIDE`` (``bench_search``'s synthetic turn
+graph with regenerative energy, ~4·SIDE² vertices; 500 gives 10^6).
+"""
+
+from __future__ import annotations
+
+import gc
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from app.energy.vehicle import load_vehicle
+from app.graph import default_data_dir, load_region, region_from_files
+from app.routing import hierarchy as hier
+from app.routing import search
+from app.routing.alternatives import via_alternatives
+from app.routing.alternatives import warm_up as warm_alternatives
+from app.routing.planner import J_PER_KWH, RegionRouter, RouteOptions
+
+BIG_PBF = Path("/work/wt/i18-bigregion/graph_cache/big_region.osm.pbf")
+
+
+def _rss_mib() -> float:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    return float("nan")
+
+
+def _pct(samples) -> tuple[float, float]:
+    s = np.asarray(samples) * 1e3
+    return float(np.percentile(s, 50)), float(np.percentile(s, 95))
+
+
+def _timed(fn, *args, **kw):
+    t = time.perf_counter()
+    out = fn(*args, **kw)
+    return out, time.perf_counter() - t
+
+
+def _rk_setup(h: hier.Hierarchy, weighting: search.Weighting, queries):
+    """RoutingKit's CCH on the same order; reduced weights floored at a scale that keeps
+    paths below its 2^31 infinity: 2^29 units for the farthest vertex from a query's
+    sources (an estimate of the diameter, with 4x headroom)."""
+    import routingkit_cch as rk
+    from scipy.sparse.csgraph import dijkstra
+
+    g = h.graph
+    t = time.perf_counter()
+    cch = rk.CCH(h.order.tolist(), g._src.tolist(), g._dst.tolist(), False)
+    build_s = time.perf_counter() - t
+    w = weighting._reduced_csr
+    src = queries[0][0]
+    d = dijkstra(search.virtual_source_csr(g, w, src, np.zeros(src.size)), indices=g.n_vertices)
+    scale = 2**29 / max(float(d[np.isfinite(d)].max()), 1e-12)
+    wi = np.where(np.isfinite(w), np.floor(w * scale), 2**31 - 1).astype(np.int64)
+    t = time.perf_counter()
+    metric = rk.CCHMetric(cch, wi.tolist())
+    cust_s = time.perf_counter() - t
+    return cch, metric, scale, build_s, cust_s
+
+
+def _rk_query(q, srcs, s_init, ends, e_init, scale):
+    s_int = np.floor(s_init * scale).astype(int).tolist()
+    e_int = np.floor(e_init * scale).astype(int).tolist()
+    res = q.run_multi(list(zip(srcs.tolist(), s_int, strict=True)),
+                      list(zip(ends.tolist(), e_int, strict=True)))  # fmt: skip
+    return res.arc_path
+
+
+def _labels(weighting, src, sc, dst, tc):
+    """search.py's initial labels for a route of at least one turn: sources at
+    ``cost - p``, and the tails of the arcs into the targets at ``reduced arc + p + cost``
+    (the cheapest per tail, with its arc)."""
+    g = weighting.graph
+    p = weighting.potential
+    s_init = sc - p[src]
+    s_init -= s_init.min()
+    lo, hi = g._in_indptr[dst], g._in_indptr[dst + 1]
+    owner = np.repeat(np.arange(dst.size), hi - lo)
+    pos = g._in_pos[np.concatenate([np.arange(a, b) for a, b in zip(lo, hi, strict=True)])]
+    e = weighting._reduced_csr[pos] + p[dst[owner]] + tc[owner]
+    e -= e.min()
+    ends = g._src[pos]
+    keep = np.lexsort((e, ends))  # RoutingKit's targets: one label per vertex, the cheapest
+    keep = keep[np.concatenate(([True], ends[keep][1:] != ends[keep][:-1]))]
+    return s_init, ends[keep], e[keep], pos[keep]
+
+
+def bench_router(name: str, rr: RegionRouter, n_q: int, *, model_weights: bool = True) -> dict:
+    """One region's row."""
+    r = rr.region
+    g = rr.graph
+    row = {"region": name, "vertices": g.n_vertices, "arcs": g.n_arcs}
+    if model_weights:
+        bundle, row["weights_s"] = _timed(rr.weights, load_vehicle("leaf-2013"), RouteOptions())
+        weighting = bundle.energy
+    else:
+        arc_t = (r.edge_length_m / (r.edge_speed_kph / 3.6))[g.arc_to]
+        weighting, row["weights_s"] = _timed(search.reweight, g, arc_t)
+        bundle = None
+    lat = 0.5 * (r.node_lat[r.edge_u] + r.node_lat[r.edge_v])
+    lon = 0.5 * (r.node_lon[r.edge_u] + r.node_lon[r.edge_v])
+    queries = []
+    rng = np.random.default_rng(18)
+    while len(queries) < n_q:
+        a, b = rng.integers(r.n_nodes, size=2)
+        o = rr.snap(float(r.node_lon[a]), float(r.node_lat[a]))
+        d = rr.snap(float(r.node_lon[b]), float(r.node_lat[b]))
+        if not (o.start_edges and d.end_edges) or a == b:
+            continue
+        src, dst = np.array(o.start_edges), np.array(d.end_edges)
+        if bundle is not None:
+            s_e, _ = rr.endpoint_costs(bundle.weights, src, o.start_offsets_m, start=True)
+            t_e, _ = rr.endpoint_costs(bundle.weights, dst, d.end_offsets_m, start=False)
+            queries.append((src, dst, s_e / J_PER_KWH, t_e / J_PER_KWH))
+        else:
+            queries.append((src, dst, np.zeros(src.size), np.zeros(dst.size)))
+    return _bench(row, g, weighting, lat, lon, queries, r.edge_length_m)
+
+
+def _bench(row, g, weighting, lat, lon, queries, length_m) -> dict:
+    gc.collect()
+    rss0 = _rss_mib()
+    t = time.perf_counter()
+    import routingkit_cch as rk
+
+    tail, head = g.arc_from.tolist(), g.arc_to.tolist()
+    order = np.asarray(rk.compute_order_inertial(g.n_vertices, tail, head, lat.tolist(),
+                                                 lon.tolist()))  # fmt: skip
+    row["order_s"] = time.perf_counter() - t
+    h, row["contract_s"] = _timed(hier.build_hierarchy, g, lat, lon, order=order)
+    row["pre_rss_mib"] = _rss_mib() - rss0
+    row["pre_mib"] = h.nbytes / 2**20
+    row["cch_arcs"] = h.n_cch_arcs
+    m, _ = _timed(h.customize, weighting)  # the first allocates; time the next ones
+    times = [_timed(h.customize, weighting)[1] for _ in range(3)]
+    row["cust_s"] = float(np.median(times))
+    row["cust_mib"] = m.nbytes / 2**20
+
+    t_dij, t_cch, t_rk, t_via, t_cvia, space, n_via, n_cvia = [], [], [], [], [], [], [], []
+    worst_rk = 0.0
+    mismatch = 0
+    _cch, metric, scale, row["rk_build_s"], row["rk_cust_s"] = _rk_setup(h, weighting, queries)
+    import routingkit_cch as rk
+
+    q = rk.CCHQuery(metric)
+    for src, dst, sc, tc in queries:
+        kw = dict(source_costs=sc, target_costs=tc, allow_single_vertex=False)
+        try:
+            ref, dt = _timed(search.shortest_path, weighting, src, dst, **kw)
+        except search.NoRouteError:
+            continue
+        t_dij.append(dt)
+        got, dt = _timed(hier.shortest_path, m, src, dst, **kw)
+        t_cch.append(dt)
+        mismatch += not np.isclose(got.cost, ref.cost, rtol=1e-9, atol=1e-9)
+        space.append(m.last_search_space)
+        # RoutingKit, the same initial labels (search.py's), integer weights.
+        t0 = time.perf_counter()
+        s_init, ends, e_init, end_pos = _labels(weighting, src, sc, dst, tc)
+        arcs = _rk_query(q, src, s_init, ends, e_init, scale)
+        t_rk.append(time.perf_counter() - t0)
+        if arcs:
+            pos = np.append(arcs, end_pos[np.flatnonzero(ends == g._dst[arcs[-1]])[0]])
+            verts = np.concatenate(([g._src[pos[0]]], g._dst[pos]))
+            cost = (sc[src == verts[0]].min() + weighting.weights[g._order[pos]].sum()
+                    + tc[dst == verts[-1]].min())  # fmt: skip
+            worst_rk = max(worst_rk, (cost - ref.cost) / max(abs(ref.cost), 1e-9))
+        v, dt = _timed(via_alternatives, weighting, src, dst, source_costs=sc,
+                       target_costs=tc, vertex_length_m=length_m, n_routes=5)  # fmt: skip
+        t_via.append(dt)
+        n_via.append(len(v))
+        v, dt = _timed(hier.via_alternatives, m, src, dst, source_costs=sc, target_costs=tc,
+                       vertex_length_m=length_m, n_routes=5)  # fmt: skip
+        t_cvia.append(dt)
+        n_cvia.append(len(v))
+    row["queries"] = len(t_dij)
+    row["mismatch"] = mismatch
+    row["dij_p50"], row["dij_p95"] = _pct(t_dij)
+    row["cch_p50"], row["cch_p95"] = _pct(t_cch)
+    row["rk_p50"], row["rk_p95"] = _pct(t_rk)
+    row["rk_worst_rel"] = worst_rk
+    row["via_p50"], row["via_p95"] = _pct(t_via)
+    row["cvia_p50"], row["cvia_p95"] = _pct(t_cvia)
+    row["via_routes"], row["cvia_routes"] = float(np.mean(n_via)), float(np.mean(n_cvia))
+    row["space"] = float(np.mean(space))
+    row["speedup"] = row["dij_p50"] / row["cch_p50"]
+    row["via_speedup"] = row["via_p50"] / row["cvia_p50"]
+    return row
+
+
+def bench_turn_grid(side: int, n_q: int) -> dict:
+    """``bench_search``'s synthetic turn graph (regenerative energy, a physical phi)."""
+    from benchmarks.bench_search import grid_turn_graph
+
+    rng = np.random.default_rng(5)
+    t = time.perf_counter()
+    g, energy, _dur, length, phi = grid_turn_graph(side, rng)
+    weighting = search.reweight(g, energy, phi=phi)
+    row = {"region": f"turn grid {side}", "vertices": g.n_vertices, "arcs": g.n_arcs,
+           "weights_s": time.perf_counter() - t}  # fmt: skip
+    # The same segments as grid_turn_graph: midpoints of a unit grid (~100 m cells).
+    idx = np.arange(side * side).reshape(side, side)
+    a = np.concatenate((idx[:, :-1].ravel(), idx[:-1, :].ravel()))
+    b = np.concatenate((idx[:, 1:].ravel(), idx[1:, :].ravel()))
+    mid_r = np.stack((a, b), axis=1).ravel() // side + np.stack((b, a), axis=1).ravel() // side
+    mid_c = np.stack((a, b), axis=1).ravel() % side + np.stack((b, a), axis=1).ravel() % side
+    lat, lon = 42.0 + mid_r * 0.5e-3, 1.5 + mid_c * 0.5e-3
+    rng = np.random.default_rng(18)
+    queries = []
+    for _ in range(n_q):
+        s, t_ = rng.integers(g.n_vertices, size=2)
+        src, dst = np.array([s, s ^ 1]), np.array([t_, t_ ^ 1])  # both directions of a street
+        queries.append((src, dst, rng.uniform(0, 0.01, 2), rng.uniform(0, 0.01, 2)))
+    return _bench(row, g, weighting, lat, lon, queries, length)
+
+
+COLUMNS = [
+    ("region", "region", "{}"), ("vertices", "vertices", "{:,}"), ("cch_arcs", "CCH arcs", "{:,}"),
+    ("weights_s", "weights s", "{:.2f}"), ("order_s", "order s", "{:.2f}"),
+    ("contract_s", "contract s", "{:.2f}"), ("pre_rss_mib", "pre ΔRSS MiB", "{:.0f}"),
+    ("pre_mib", "pre MiB", "{:.1f}"), ("cust_s", "custom. s", "{:.3f}"),
+    ("cust_mib", "custom. MiB", "{:.1f}"), ("queries", "queries", "{}"),
+    ("mismatch", "≠ Dijkstra", "{}"), ("space", "search space", "{:.0f}"),
+    ("dij_p50", "Dijkstra p50 ms", "{:.2f}"), ("dij_p95", "p95", "{:.2f}"),
+    ("cch_p50", "CCH p50 ms", "{:.3f}"), ("cch_p95", "p95", "{:.3f}"),
+    ("speedup", "speed-up p50", "{:.1f}×"),
+    ("rk_p50", "RK int p50 ms", "{:.3f}"), ("rk_worst_rel", "RK worst rel. err", "{:.1e}"),
+    ("rk_cust_s", "RK custom. s", "{:.3f}"),
+    ("via_p50", "via p50 ms", "{:.2f}"), ("cvia_p50", "CCH via p50 ms", "{:.2f}"),
+    ("via_speedup", "via speed-up", "{:.1f}×"),
+    ("via_routes", "via routes", "{:.2f}"), ("cvia_routes", "CCH via routes", "{:.2f}"),
+]  # fmt: skip
+
+
+def table(rows: list[dict]) -> str:
+    lines = ["| " + " | ".join(c[1] for c in COLUMNS) + " |",
+             "|" + "---|" * len(COLUMNS)]  # fmt: skip
+    for row in rows:
+        cells = [fmt.format(row[k]) if k in row else "–" for k, _, fmt in COLUMNS]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    argv = sys.argv[1:] if argv is None else argv
+    n_q = 50 if "--quick" in argv else 300
+    hier.warm_up()
+    warm_alternatives()
+    rows = []
+    data = default_data_dir() / "osm"
+    regions = [
+        ("andorra", lambda: load_region("andorra")),
+        ("monaco", lambda: load_region("monaco")),
+        (
+            "krems",
+            lambda: load_region(region_from_files("krems", [data / "krems.osm.gz"], country="AT")),
+        ),
+    ]
+    if "--no-grid" not in argv:
+        from benchmarks.bench_route_scale import large_region
+
+        regions.append(("grid155", lambda: large_region()[0]))
+    for name, load in regions:
+        rows.append(bench_router(name, RegionRouter(load()), n_q))
+        print(table(rows[-1:]), flush=True)
+    pbf = next((Path(a.split("=", 1)[1]) for a in argv if a.startswith("--pbf=")), None)
+    if "--pbf" in argv:
+        pbf = Path(argv[argv.index("--pbf") + 1])
+    if pbf is not None:
+        dem = default_data_dir() / "dem" / "N42E001.hgt.zip"
+        region = load_region(region_from_files(pbf.name.split(".")[0], [pbf], [dem], "AD"))
+        rows.append(bench_router(pbf.name, RegionRouter(region), n_q,
+                                 model_weights="--model-weights" in argv))  # fmt: skip
+        print(table(rows[-1:]), flush=True)
+    if "--turn-grid" in argv:
+        side = int(argv[argv.index("--turn-grid") + 1])
+        rows.append(bench_turn_grid(side, min(n_q, 40)))
+    print("\n" + table(rows))
+
+
+if __name__ == "__main__":
+    main()
