@@ -1,6 +1,7 @@
 """The contraction hierarchy against plain Dijkstra, and RoutingKit's own CCH query.
 
-``python -m benchmarks hierarchy [--quick] [--pbf PATH] [--turn-grid SIDE] [--no-grid]``
+``python -m benchmarks hierarchy [--quick] [--no-grid] [--pbf PATH] [--mosaic K]``
+``[--turn-grid SIDE]``
 
 Per region: preprocessing (order, contraction) time and RSS growth,
 customization time and size, then per seeded query (snapped random node
@@ -13,13 +14,17 @@ latency of
   the same order with the reduced weights floored to integers (module
   ``docs/hierarchy.md``: why it is not the one used), with its worst error;
 * ``via`` / ``cch via``: :func:`app.routing.alternatives.via_alternatives` (two
-  full trees) against :func:`app.routing.hierarchy.via_alternatives`, 5 routes.
+  full trees) against :func:`app.routing.hierarchy.via_alternatives`, 5 routes:
+  latency, routes found, and the median extra cost of the second route over the
+  first (weight units: kWh for energy, s for time).
 
 Regions: Andorra, Monaco, Krems, the 155×155 grid of ``bench_route_scale``,
 ``--pbf PATH`` (a big region, with time/length weights only unless
 ``--model-weights``: the cost model's weights need more memory there than this
-machine's budget), and ``--turn-grid SIDE`` (``bench_search``'s synthetic turn
-graph with regenerative energy, ~4·SIDE² vertices; 500 gives 10^6).
+machine's budget), ``--mosaic K`` (Andorra's turn graph tiled K × K with
+connector turns: real topology at K² times the size; 19 gives 10^6 vertices) and
+``--turn-grid SIDE`` (``bench_search``'s perfect grid with regenerative energy,
+~4·SIDE² vertices: a hierarchy's worst case, fill-in ~ n log n).
 """
 
 from __future__ import annotations
@@ -162,6 +167,7 @@ def _bench(row, g, weighting, lat, lon, queries, length_m) -> dict:
     row["cust_mib"] = m.nbytes / 2**20
 
     t_dij, t_cch, t_rk, t_via, t_cvia, space, n_via, n_cvia = [], [], [], [], [], [], [], []
+    extra_via, extra_cvia = [], []  # the second route's extra cost over the first
     worst_rk = 0.0
     mismatch = 0
     _cch, metric, scale, row["rk_build_s"], row["rk_cust_s"] = _rk_setup(h, weighting, queries)
@@ -194,10 +200,14 @@ def _bench(row, g, weighting, lat, lon, queries, length_m) -> dict:
                        target_costs=tc, vertex_length_m=length_m, n_routes=5)  # fmt: skip
         t_via.append(dt)
         n_via.append(len(v))
+        if len(v) > 1:
+            extra_via.append(v[1].cost - v[0].cost)
         v, dt = _timed(hier.via_alternatives, m, src, dst, source_costs=sc, target_costs=tc,
                        vertex_length_m=length_m, n_routes=5)  # fmt: skip
         t_cvia.append(dt)
         n_cvia.append(len(v))
+        if len(v) > 1:
+            extra_cvia.append(v[1].cost - v[0].cost)
     row["queries"] = len(t_dij)
     row["mismatch"] = mismatch
     row["dij_p50"], row["dij_p95"] = _pct(t_dij)
@@ -208,6 +218,8 @@ def _bench(row, g, weighting, lat, lon, queries, length_m) -> dict:
     row["cvia_p50"], row["cvia_p95"] = _pct(t_cvia)
     row["via_routes"], row["cvia_routes"] = float(np.mean(n_via)), float(np.mean(n_cvia))
     row["space"] = float(np.mean(space))
+    row["via_extra"] = float(np.median(extra_via)) if extra_via else float("nan")
+    row["cvia_extra"] = float(np.median(extra_cvia)) if extra_cvia else float("nan")
     row["speedup"] = row["dij_p50"] / row["cch_p50"]
     row["via_speedup"] = row["via_p50"] / row["cvia_p50"]
     return row
@@ -239,6 +251,60 @@ def bench_turn_grid(side: int, n_q: int) -> dict:
     return _bench(row, g, weighting, lat, lon, queries, length)
 
 
+def bench_mosaic(k: int, n_q: int) -> dict:
+    """Andorra's turn graph tiled k × k (real topology at k² times the size), next tiles
+    joined by 20 connector turns each way between random vertices near their common
+    border. Energy: Andorra's weights per tile with its potential; a connector costs
+    0.02 kWh above its potential difference (so none is negative once reduced)."""
+    rr = RegionRouter(load_region("andorra"))
+    r, g0 = rr.region, rr.graph
+    w0 = rr.weights(load_vehicle("leaf-2013"), RouteOptions()).energy
+    n0 = g0.n_vertices
+    lat0 = 0.5 * (r.node_lat[r.edge_u] + r.node_lat[r.edge_v])
+    lon0 = 0.5 * (r.node_lon[r.edge_u] + r.node_lon[r.edge_v])
+    d_lat, d_lon = np.ptp(lat0) * 1.05, np.ptp(lon0) * 1.05
+    rng = np.random.default_rng(7)
+    tiles = np.arange(k * k)
+    off = np.repeat(tiles * n0, g0.n_arcs)
+    src = [np.tile(g0.arc_from, k * k) + off]
+    dst = [np.tile(g0.arc_to, k * k) + off]
+    pot = np.tile(w0.potential, k * k)
+    east = np.flatnonzero(lon0 > lon0.max() - 0.15 * d_lon)
+    west = np.flatnonzero(lon0 < lon0.min() + 0.15 * d_lon)
+    north = np.flatnonzero(lat0 > lat0.max() - 0.15 * d_lat)
+    south = np.flatnonzero(lat0 < lat0.min() + 0.15 * d_lat)
+    for t in tiles:
+        i, j = divmod(int(t), k)
+        for (ni, nj), (here, there) in (((i, j + 1), (east, west)), ((i + 1, j), (north, south))):
+            if ni < k and nj < k:
+                u = rng.choice(here, 20) + t * n0
+                v = rng.choice(there, 20) + (ni * k + nj) * n0
+                src += [u, v]
+                dst += [v, u]
+    arc_from, arc_to = np.concatenate(src), np.concatenate(dst)
+    key = np.unique(arc_from * (n0 * k * k) + arc_to, return_index=True)[1]
+    arc_from, arc_to = arc_from[np.sort(key)], arc_to[np.sort(key)]
+    is_conn = np.ones(arc_from.size, dtype=bool)
+    is_conn[: k * k * g0.n_arcs] = False
+    w = np.empty(arc_from.size)
+    w[~is_conn] = np.tile(w0.weights, k * k)
+    w[is_conn] = pot[arc_to[is_conn]] - pot[arc_from[is_conn]] + 0.02
+    t = time.perf_counter()
+    g = search.TurnGraph(arc_from, arc_to, n_vertices=n0 * k * k)
+    weighting = search.reweight(g, w, phi=pot)
+    row = {"region": f"andorra mosaic {k}×{k}", "vertices": g.n_vertices, "arcs": g.n_arcs,
+           "weights_s": time.perf_counter() - t}  # fmt: skip
+    ti, tj = np.divmod(np.repeat(tiles, n0), k)
+    lat = np.tile(lat0, k * k) + ti * d_lat
+    lon = np.tile(lon0, k * k) + tj * d_lon
+    rng = np.random.default_rng(18)
+    queries = []
+    for _ in range(n_q):
+        a, b = rng.integers(g.n_vertices, size=(2, 2))
+        queries.append((a, b, np.zeros(2), np.zeros(2)))
+    return _bench(row, g, weighting, lat, lon, queries, np.tile(r.edge_length_m, k * k))
+
+
 COLUMNS = [
     ("region", "region", "{}"), ("vertices", "vertices", "{:,}"), ("cch_arcs", "CCH arcs", "{:,}"),
     ("weights_s", "weights s", "{:.2f}"), ("order_s", "order s", "{:.2f}"),
@@ -254,6 +320,7 @@ COLUMNS = [
     ("via_p50", "via p50 ms", "{:.2f}"), ("cvia_p50", "CCH via p50 ms", "{:.2f}"),
     ("via_speedup", "via speed-up", "{:.1f}×"),
     ("via_routes", "via routes", "{:.2f}"), ("cvia_routes", "CCH via routes", "{:.2f}"),
+    ("via_extra", "via 2nd +cost", "{:.3g}"), ("cvia_extra", "CCH via 2nd +cost", "{:.3g}"),
 ]  # fmt: skip
 
 
@@ -297,6 +364,8 @@ def main(argv: list[str] | None = None) -> None:
         rows.append(bench_router(pbf.name, RegionRouter(region), n_q,
                                  model_weights="--model-weights" in argv))  # fmt: skip
         print(table(rows[-1:]), flush=True)
+    if "--mosaic" in argv:
+        rows.append(bench_mosaic(int(argv[argv.index("--mosaic") + 1]), min(n_q, 40)))
     if "--turn-grid" in argv:
         side = int(argv[argv.index("--turn-grid") + 1])
         rows.append(bench_turn_grid(side, min(n_q, 40)))
