@@ -16,7 +16,8 @@ latency of
 * ``via`` / ``cch via``: :func:`app.routing.alternatives.via_alternatives` (two
   full trees) against :func:`app.routing.hierarchy.via_alternatives`, 5 routes:
   latency, routes found, and the median extra cost of the second route over the
-  first (weight units: kWh for energy, s for time).
+  first (weight units: kWh for energy, s for time) on the queries where both
+  methods found a second route.
 
 Regions: Andorra, Monaco, Krems, the 155×155 grid of ``bench_route_scale``,
 ``--pbf PATH`` (a big region, with time/length weights only unless
@@ -200,13 +201,13 @@ def _bench(row, g, weighting, lat, lon, queries, length_m) -> dict:
                        target_costs=tc, vertex_length_m=length_m, n_routes=5)  # fmt: skip
         t_via.append(dt)
         n_via.append(len(v))
-        if len(v) > 1:
-            extra_via.append(v[1].cost - v[0].cost)
+        plain = v
         v, dt = _timed(hier.via_alternatives, m, src, dst, source_costs=sc, target_costs=tc,
                        vertex_length_m=length_m, n_routes=5)  # fmt: skip
         t_cvia.append(dt)
         n_cvia.append(len(v))
-        if len(v) > 1:
+        if len(v) > 1 and len(plain) > 1:  # the same queries for both
+            extra_via.append(plain[1].cost - plain[0].cost)
             extra_cvia.append(v[1].cost - v[0].cost)
     row["queries"] = len(t_dij)
     row["mismatch"] = mismatch

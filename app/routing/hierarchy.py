@@ -340,11 +340,12 @@ def via_alternatives(
     """Diverse near-optimal routes through the meeting vertices of the two searches.
 
     The via-vertex method on a hierarchy (Abraham, Delling, Goldberg, Werneck
-    2013): every vertex ``x`` scanned by both upward searches gives the route
-    ``sources -> x -> targets`` of cost ``d_up(x) + d_down(x)``. Candidates are
-    taken in increasing cost, unpacked, and kept when the route is a simple path
-    of at least one turn and shares at most ``max_overlap`` of the shorter
-    route's length with every route kept, as
+    2013): every vertex ``x`` scanned by both upward searches (the separators
+    above both ends) gives the route ``sources -> x -> targets``, here the
+    shortest one through ``x``: a downward pass over each search space makes its
+    labels exact distances. Candidates are taken in increasing cost, unpacked,
+    and kept when the route is a simple path of at least one turn and shares at
+    most ``max_overlap`` of the shorter route's length with every route kept, as
     :func:`app.routing.alternatives.via_alternatives` keeps them.
 
     Parameters
@@ -613,6 +614,21 @@ def _search(ptr, head, parent, rank, up, down, src_csr, in_ptr, in_pos, red_csr,
 
 
 @numba.njit(cache=True)
+def _descend(ptr, head, space, k, w, dist, pred):
+    """Exact distances to every vertex of a search space: after the upward pass, a pass
+    in decreasing rank that also walks each arc downward. A shortest path from the
+    sources to an ancestor ``v`` is upward, or ends with a downward arc from one of
+    ``v``'s upward neighbours, all ancestors too and final before ``v``."""
+    for t in range(k - 1, -1, -1):
+        v = space[t]
+        for a in range(ptr[v], ptr[v + 1]):
+            c = dist[head[a]] + w[a]
+            if c < dist[v]:
+                dist[v] = c
+                pred[v] = -(a + 2)
+
+
+@numba.njit(cache=True)
 def _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark):
     for t in range(counts[0]):
         v = space_f[t]
@@ -631,19 +647,29 @@ def _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_
     """Turn-graph arcs (CSR positions) of sources -> rank ``meet`` (upward arcs, read
     back) then ``meet`` -> the backward search's start (downward arcs), every shortcut
     unpacked; and that start's rank."""
+    # A label's arc ``a >= 0`` is the supergraph arc climbed to it (forward: tail -> head;
+    # backward: head -> tail); ``-(a + 2)``, set by _descend, the arc walked the other way.
     chain = [(np.int64(0), True)]  # (supergraph arc, upward?) in route order
     chain.pop()
     r = meet
     while pred_f[r] != -1:
-        a = pred_f[r]
-        chain.append((a, True))
-        r = tail[a]
+        p = pred_f[r]
+        if p >= 0:
+            chain.append((p, True))
+            r = tail[p]
+        else:
+            chain.append((-p - 2, False))
+            r = head[-p - 2]
     chain.reverse()
     r = meet
     while pred_b[r] != -1:
-        a = pred_b[r]
-        chain.append((a, False))
-        r = tail[a]
+        p = pred_b[r]
+        if p >= 0:
+            chain.append((p, False))
+            r = tail[p]
+        else:
+            chain.append((-p - 2, True))
+            r = head[-p - 2]
     out = []
     stack = [(np.int64(0), True)]
     stack.pop()
@@ -748,6 +774,10 @@ def _via(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_
             np.zeros(1, np.int64),
             np.zeros(0),
         )
+    # Exact d(sources, x) and d(x, targets) for both spaces: a via route is then the
+    # shortest route through x, as with alternatives.via_alternatives' full trees.
+    _descend(ptr, head, space_f, counts[0], down, dist_f, pred_f)
+    _descend(ptr, head, space_b, counts[1], up, dist_b, pred_b)
     k = counts[0]
     score = np.full(k, np.inf)
     for t in range(k):
