@@ -86,6 +86,9 @@ class Hierarchy:
         if order.shape != (n,) or not np.array_equal(np.sort(order), np.arange(n)):
             msg = f"order must be a permutation of 0..{n - 1}, got shape {order.shape}"
             raise ValueError(msg)
+        if graph.n_arcs >= 2**31:  # arc positions are kept as int32
+            msg = f"the turn graph has {graph.n_arcs} arcs; at most 2**31 - 1 are supported"
+            raise ValueError(msg)
         self.graph = graph
         self.order = order.astype(_INT)
         rank = np.empty(n, dtype=_INT)
@@ -483,8 +486,8 @@ def _customize(ptr, head, arc_cch, arc_up, w):
     down = np.full(m, np.inf)
     mid_up = np.full(m, -1, dtype=np.int32)
     mid_down = np.full(m, -1, dtype=np.int32)
-    orig_up = np.full(m, -1, dtype=np.int64)
-    orig_down = np.full(m, -1, dtype=np.int64)
+    orig_up = np.full(m, -1, dtype=np.int32)
+    orig_down = np.full(m, -1, dtype=np.int32)
     for i in range(w.size):
         a = arc_cch[i]
         if a < 0:
@@ -683,7 +686,7 @@ def _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_
             # downward u -> v through mid: u -> mid (downward on {mid, u}), mid -> v (upward).
             mid = mid_up[a] if is_up else mid_down[a]
             if mid == -1:
-                out.append(orig_up[a] if is_up else orig_down[a])
+                out.append(np.int64(orig_up[a] if is_up else orig_down[a]))
                 continue
             first, second = (v, u) if is_up else (u, v)
             stack.append((_find(head, ptr[mid], ptr[mid + 1], second), True))
