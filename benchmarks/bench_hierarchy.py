@@ -11,8 +11,8 @@ latency of
 * ``dijkstra``: :func:`app.routing.search.shortest_path` (scipy, the reference);
 * ``cch``: :func:`app.routing.hierarchy.shortest_path` (float64, exact);
 * ``rk``: RoutingKit's own query (``routingkit_cch.CCHQuery.run_multi``) on
-  the same order with the reduced weights floored to integers (module
-  ``docs/hierarchy.md``: why it is not the one used), with its worst error;
+  the same order with the reduced weights floored to integers (why it is not
+  the one used: ``docs/hierarchy.md``), with its worst relative error;
 * ``via`` / ``cch via``: :func:`app.routing.alternatives.via_alternatives` (two
   full trees) against :func:`app.routing.hierarchy.via_alternatives`, 5 routes:
   latency, routes found, and the median extra cost of the second route over the
@@ -20,7 +20,8 @@ latency of
   methods found a second route.
 
 Regions: Andorra, Monaco, Krems, the 155×155 grid of ``bench_route_scale``,
-``--pbf PATH`` (a big region, with time/length weights only unless
+``--pbf PATH [--country CC]`` (a big region on the N42E001 tile, country ES by
+default as ``benchmarks/big_region.py`` writes it; time weights only unless
 ``--model-weights``: the cost model's weights need more memory there than this
 machine's budget), ``--mosaic K`` (Andorra's turn graph tiled K × K with
 connector turns: real topology at K² times the size; 19 gives 10^6 vertices) and
@@ -44,8 +45,6 @@ from app.routing import search
 from app.routing.alternatives import via_alternatives
 from app.routing.alternatives import warm_up as warm_alternatives
 from app.routing.planner import J_PER_KWH, RegionRouter, RouteOptions
-
-BIG_PBF = Path("/work/wt/i18-bigregion/graph_cache/big_region.osm.pbf")
 
 
 def _rss_mib() -> float:
@@ -361,7 +360,9 @@ def main(argv: list[str] | None = None) -> None:
         pbf = Path(argv[argv.index("--pbf") + 1])
     if pbf is not None:
         dem = default_data_dir() / "dem" / "N42E001.hgt.zip"
-        region = load_region(region_from_files(pbf.name.split(".")[0], [pbf], [dem], "AD"))
+        country = argv[argv.index("--country") + 1] if "--country" in argv else "ES"
+        name = pbf.name.split(".")[0]
+        region = load_region(region_from_files(name, [pbf], [dem], country=country))
         rows.append(bench_router(pbf.name, RegionRouter(region), n_q,
                                  model_weights="--model-weights" in argv))  # fmt: skip
         print(table(rows[-1:]), flush=True)
