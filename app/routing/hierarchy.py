@@ -108,6 +108,16 @@ class Hierarchy:
         self._arc_cch[keep] = _find_arcs(self.up_ptr, self.up_head, lo[keep], hi[keep])
         self._arc_up = ru < rv
         self.tail = np.repeat(np.arange(n, dtype=_INT), np.diff(self.up_ptr))
+        # Query labels per thread, shared by the weight sets (~57 bytes per vertex), reset
+        # after each query.
+        self._local = threading.local()
+
+    def _scratch(self) -> _Scratch:
+        s = getattr(self._local, "scratch", None)
+        if s is None:
+            s = _Scratch(self.graph.n_vertices)
+            self._local.scratch = s
+        return s
 
     def __repr__(self) -> str:
         return (
@@ -199,7 +209,7 @@ class CustomizedHierarchy:
         Shortest reduced cost from the lower end of each supergraph arc to the
         upper one (``up``) and back (``down``) through lower ranks; ``inf`` if none.
     last_search_space : int
-        Vertices the last query of this thread scanned (both searches).
+        Vertices the last query of this thread on the hierarchy scanned (both searches).
     """
 
     def __init__(self, hierarchy, weighting, up, down, mid_up, mid_down, orig_up, orig_down):
@@ -210,7 +220,6 @@ class CustomizedHierarchy:
         self._orig_up, self._orig_down = orig_up, orig_down
         g = hierarchy.graph
         self._w_csr = np.ascontiguousarray(weighting.weights[g._order])  # original, CSR order
-        self._local = threading.local()  # per-thread query labels (reset after each query)
 
     @property
     def nbytes(self) -> int:
@@ -221,15 +230,11 @@ class CustomizedHierarchy:
 
     @property
     def last_search_space(self) -> int:
-        s = getattr(self._local, "scratch", None)
+        s = getattr(self.hierarchy._local, "scratch", None)
         return 0 if s is None else int(s.counts[0] + s.counts[1])
 
     def _scratch(self) -> _Scratch:
-        s = getattr(self._local, "scratch", None)
-        if s is None:
-            s = _Scratch(self.hierarchy.graph.n_vertices)
-            self._local.scratch = s
-        return s
+        return self.hierarchy._scratch()
 
     def _args(self):
         """The kernels' arrays: hierarchy, weight set, graph, then this thread's labels."""
