@@ -152,3 +152,25 @@ def test_rejects_foreign_weighting(andorra):
     h = hier.build_hierarchy(rr.graph, *_midpoints(rr.region))
     with pytest.raises(ValueError, match="another TurnGraph"):
         h.customize(search.reweight(g, [1.0, 1.0]))
+
+
+def test_regeneration_without_phi_on_a_grid():
+    """Johnson's potential alone (no physical phi): a grid turn graph whose downhill arcs
+    regenerate (benchmarks/bench_search.py's energy), hundreds of arcs negative before
+    reweighting; the hierarchy on the reduced costs still finds Dijkstra's optimum."""
+    from benchmarks.bench_search import grid_turn_graph
+
+    g, energy, _time, _length, _phi = grid_turn_graph(20, np.random.default_rng(3))
+    weighting = search.reweight(g, energy)
+    assert weighting.n_negative_after_phi > 100 and weighting.bellman_ford_rounds > 0
+    n = g.n_vertices
+    lat = np.arange(n) // 2 % 20 * 1e-3  # any coordinates give an exact hierarchy
+    lon = np.arange(n) // 40 * 1e-3
+    m = hier.build_hierarchy(g, lat, lon).customize(weighting)
+    rng = np.random.default_rng(4)
+    queries = [
+        (rng.integers(n, size=2), rng.integers(n, size=2), rng.uniform(-0.01, 0.01, 2),
+         rng.uniform(-0.01, 0.01, 2), bool(rng.integers(2)))
+        for _ in range(300)
+    ]  # fmt: skip
+    assert _check_same_optimum(weighting, m, queries) > 250
