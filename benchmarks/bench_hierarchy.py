@@ -1,7 +1,7 @@
 """The contraction hierarchy against plain Dijkstra, and RoutingKit's own CCH query.
 
-``python -m benchmarks hierarchy [--quick] [--no-grid] [--pbf PATH] [--mosaic K]``
-``[--turn-grid SIDE]``
+``python -m benchmarks hierarchy [--quick] [--no-grid] [--no-regions] [--pbf PATH]``
+``[--mosaic K] [--turn-grid SIDE]`` (the last three: 40 queries, full trees are slow there)
 
 Per region: preprocessing (order, contraction) time and RSS growth,
 customization time and size, then per seeded query (snapped random node
@@ -352,6 +352,8 @@ def main(argv: list[str] | None = None) -> None:
         from benchmarks.bench_route_scale import large_region
 
         regions.append(("grid155", lambda: large_region()[0]))
+    if "--no-regions" in argv:  # only the --pbf / --mosaic / --turn-grid rows
+        regions = []
     for name, load in regions:
         rows.append(bench_router(name, RegionRouter(load()), n_q))
         print(table(rows[-1:]), flush=True)
@@ -363,7 +365,7 @@ def main(argv: list[str] | None = None) -> None:
         country = argv[argv.index("--country") + 1] if "--country" in argv else "ES"
         name = pbf.name.split(".")[0]
         region = load_region(region_from_files(name, [pbf], [dem], country=country))
-        rows.append(bench_router(pbf.name, RegionRouter(region), n_q,
+        rows.append(bench_router(pbf.name, RegionRouter(region), min(n_q, 40),
                                  model_weights="--model-weights" in argv))  # fmt: skip
         print(table(rows[-1:]), flush=True)
     if "--mosaic" in argv:
