@@ -1,7 +1,7 @@
 """The contraction hierarchy against plain Dijkstra, and RoutingKit's own CCH query.
 
-``python -m benchmarks hierarchy [--quick] [--no-grid] [--no-regions] [--pbf PATH]``
-``[--mosaic K] [--turn-grid SIDE]`` (the last three: 40 queries, full trees are slow there)
+``python -m benchmarks hierarchy [--quick] [--no-grid] [--no-regions] [--pbf=PATH]``
+``[--mosaic=K] [--turn-grid=SIDE]`` (the last three: 40 queries, full trees are slow there)
 
 Per region: preprocessing (order, contraction) time and RSS growth,
 customization time and size, then per seeded query (snapped random node
@@ -20,12 +20,12 @@ latency of
   methods found a second route.
 
 Regions: Andorra, Monaco, Krems, the 155×155 grid of ``bench_route_scale``,
-``--pbf PATH [--country CC]`` (a big region on the N42E001 tile, country ES by
+``--pbf=PATH [--country=CC]`` (a big region on the N42E001 tile, country ES by
 default as ``benchmarks/big_region.py`` writes it; time weights only unless
 ``--model-weights``: the cost model's weights need more memory there than this
-machine's budget), ``--mosaic K`` (Andorra's turn graph tiled K × K with
+machine's budget), ``--mosaic=K`` (Andorra's turn graph tiled K × K with
 connector turns: real topology at K² times the size; 19 gives 10^6 vertices) and
-``--turn-grid SIDE`` (``bench_search``'s perfect grid with regenerative energy,
+``--turn-grid=SIDE`` (``bench_search``'s perfect grid with regenerative energy,
 ~4·SIDE² vertices: a hierarchy's worst case, fill-in ~ n log n).
 """
 
@@ -333,6 +333,11 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+def _option(argv: list[str], name: str) -> str | None:
+    """``--name=value`` (``python -m benchmarks`` reads bare words as benchmark names)."""
+    return next((a.split("=", 1)[1] for a in argv if a.startswith(f"--{name}=")), None)
+
+
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
     n_q = 50 if "--quick" in argv else 300
@@ -357,22 +362,20 @@ def main(argv: list[str] | None = None) -> None:
     for name, load in regions:
         rows.append(bench_router(name, RegionRouter(load()), n_q))
         print(table(rows[-1:]), flush=True)
-    pbf = next((Path(a.split("=", 1)[1]) for a in argv if a.startswith("--pbf=")), None)
-    if "--pbf" in argv:
-        pbf = Path(argv[argv.index("--pbf") + 1])
+    pbf = _option(argv, "pbf")
     if pbf is not None:
+        pbf = Path(pbf)
         dem = default_data_dir() / "dem" / "N42E001.hgt.zip"
-        country = argv[argv.index("--country") + 1] if "--country" in argv else "ES"
+        country = _option(argv, "country") or "ES"
         name = pbf.name.split(".")[0]
         region = load_region(region_from_files(name, [pbf], [dem], country=country))
         rows.append(bench_router(pbf.name, RegionRouter(region), min(n_q, 40),
                                  model_weights="--model-weights" in argv))  # fmt: skip
         print(table(rows[-1:]), flush=True)
-    if "--mosaic" in argv:
-        rows.append(bench_mosaic(int(argv[argv.index("--mosaic") + 1]), min(n_q, 40)))
-    if "--turn-grid" in argv:
-        side = int(argv[argv.index("--turn-grid") + 1])
-        rows.append(bench_turn_grid(side, min(n_q, 40)))
+    if _option(argv, "mosaic"):
+        rows.append(bench_mosaic(int(_option(argv, "mosaic")), min(n_q, 40)))
+    if _option(argv, "turn-grid"):
+        rows.append(bench_turn_grid(int(_option(argv, "turn-grid")), min(n_q, 40)))
     print("\n" + table(rows))
 
 
