@@ -411,7 +411,7 @@ def via_alternatives(
 # --------------------------------------------------------------------------- kernels
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _contract(n, o_ptr, o_hi):
     """Chordal supergraph of the order: each rank's upward neighbours (sorted) are its
     original ones and its elimination-tree children's, itself removed; the lowest is
@@ -481,7 +481,7 @@ def _find_arcs(ptr, head, lo, hi):
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _customize(ptr, head, arc_cch, arc_up, w):
     """Basic customization: input weights, then every lower triangle ``{v, x, y}``,
     ``v`` below ``x`` below ``y``, in increasing ``v`` (arcs out of ``v`` are final by
@@ -732,7 +732,7 @@ def _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up, orig_down, src_
     return verts, arcs, c_s + cost + c_t
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _route(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_up,
            orig_down, src_csr, dst_csr, in_ptr, in_pos, red_csr, w_csr, pot, dist_f, dist_b,
            pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
@@ -754,7 +754,7 @@ def _route(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, ori
 _CURRENT = np.int64(1) << np.int64(62)  # tag bit: on the candidate being checked
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _via(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_up,
          orig_down, src_csr, dst_csr, in_ptr, in_pos, red_csr, w_csr, pot, dist_f, dist_b,
          pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
