@@ -37,6 +37,7 @@ from app.api import (
 )
 from app.api.middleware import Gzip, Limits, RequestContext
 from app.routing.alternatives import warm_up as warm_up_routing
+from app.routing.hierarchy import warm_up as warm_up_hierarchy
 from app.settings import Settings
 from app.synthesis.limits import warm_up
 
@@ -56,6 +57,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     t0 = time.perf_counter()
     warm_up()
     warm_up_routing()
+    warm_up_hierarchy()
     log.info("synthesis kernels ready", extra={"seconds": round(time.perf_counter() - t0, 2)})
     if not hasattr(app.state, "regions"):
         app.state.regions = loading.load_configured_regions(app)

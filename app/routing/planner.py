@@ -15,6 +15,10 @@ sections, and each distinct one is synthesized once.
 
 from __future__ import annotations
 
+import contextlib
+import math
+import os
+import resource
 import threading
 import time
 from dataclasses import dataclass, field, replace
@@ -27,6 +31,7 @@ from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
+from app.routing import hierarchy as hier
 from app.routing.alternatives import deviations, pareto_mask, via_alternatives
 from app.routing.flight import SingleFlight
 from app.routing.search import (
@@ -36,7 +41,6 @@ from app.routing.search import (
     Weighting,
     path_in_tree,
     reweight,
-    shortest_path,
 )
 from app.routing.sections import (
     PathSpec,
@@ -73,6 +77,21 @@ MAX_ACCEL_STEP_MPS2 = 0.1
 """Resolution of ``max_accel`` in the weight sets' key, m/s² (docs/deploy.md: its effect)."""
 P_RED_STEP = 0.05
 """Resolution of ``p_red`` in the weight sets' key."""
+TREE_SEARCH_MAX_EDGES = 100_000
+"""Up to this many road edges, k > 1 grows the full shortest-path trees for its via pool
+and deviations (their candidates are better, docs/hierarchy.md); beyond, a tree costs a
+second or more, and the pool comes from the hierarchy's via vertices alone."""
+SET_BYTES_PER_ARC = 400
+"""A weight set's memory per turn-graph arc, about: the weights (~184 bytes, docs/cost_model.md),
+three weightings and two customized hierarchies (docs/hierarchy.md)."""
+TRANSIENT_BYTES = 256 << 20
+"""Working memory of a weight set's computation beyond what it keeps (its chunks)."""
+MIB = 1 << 20
+WEIGHT_CACHE_BYTES = 2 << 30
+"""Memory the cached weight sets of one region may take together (at least two sets are
+kept): 32 sets of a city, two or three of a 10^6-edge region."""
+CCH_ORDER_FILE = "cch_order.npy"
+"""The hierarchy's vertex order, kept beside the region's cache arrays once computed."""
 POOL_EXTRA = 2
 """Diverse candidates searched beyond the k requested, so that end-to-end re-synthesis
 can promote a route the additive weights ranked a little lower."""
@@ -217,10 +236,38 @@ class WeightBundle:
     energy: Weighting
     time: Weighting
     length: Weighting
+    energy_h: hier.CustomizedHierarchy
+    time_h: hier.CustomizedHierarchy
+    length_h: hier.CustomizedHierarchy
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes held by the arrays of this bundle (weights, weightings, hierarchies)."""
+        arrays = [v for v in vars(self.weights).values() if isinstance(v, np.ndarray)]
+        for w in (self.energy, self.time, self.length):
+            arrays += [v for v in vars(w).values() if isinstance(v, np.ndarray)]
+        own = sum(a.nbytes for a in arrays)
+        return own + self.energy_h.nbytes + self.time_h.nbytes
 
 
 class RouteNotFoundError(LookupError):
     """No path joins the snapped origin and destination."""
+
+
+class InsufficientMemoryError(MemoryError):
+    """A weight set does not fit in the memory this process may still take (a refusal
+    the service answers with a 503 naming the region and what it needed)."""
+
+    def __init__(self, region: str, needed_bytes: float, available_bytes: float) -> None:
+        self.region = region
+        self.needed_bytes = needed_bytes
+        self.available_bytes = available_bytes
+        have = "unknown" if not np.isfinite(available_bytes) else f"{available_bytes / MIB:.0f}"
+        super().__init__(
+            f"region {region!r}: a new weight set needs about {needed_bytes / MIB:.0f} MiB and "
+            f"this server has {have} MiB left; retry with a setting already computed (the "
+            "defaults) or give the server more memory"
+        )
 
 
 class OffsetError(ValueError):
@@ -260,9 +307,47 @@ class RegionRouter:
         # Edges ending at a conditional stop (signal, give-way): red and green differ there.
         self._conditional_end = np.isin(r.edge_end_stop, (STOP_SIGNAL, STOP_GIVE_WAY))
         self.bbox = region.bbox  # a reduction over all geometry: once, not per request
+        n_sets = int(WEIGHT_CACHE_BYTES // (SET_BYTES_PER_ARC * max(self.graph.n_arcs, 1)))
         self.weight_sets: SingleFlight[WeightBundle] = SingleFlight(
-            WEIGHT_CACHE_SIZE, name=f"weights-{region.name}"
+            max(2, min(WEIGHT_CACHE_SIZE, n_sets)), name=f"weights-{region.name}"
         )
+        self._hierarchy: hier.Hierarchy | None = None
+        self._length_h: hier.CustomizedHierarchy | None = None
+        self._hierarchy_lock = threading.Lock()
+
+    def set_bytes(self) -> float:
+        """Memory a new weight set takes, about (:data:`SET_BYTES_PER_ARC`), plus the
+        transient working arrays of its computation."""
+        return SET_BYTES_PER_ARC * self.graph.n_arcs + TRANSIENT_BYTES
+
+    # ---------------------------------------------------------------- hierarchy
+    @property
+    def hierarchy(self) -> hier.Hierarchy:
+        """The turn graph's contraction hierarchy (:mod:`app.routing.hierarchy`), built on
+        first use. Its vertex order is read from, or once computed written to, the
+        region's cache folder (:data:`CCH_ORDER_FILE`): the order is the slow part
+        (minutes at 10^6 edges), the contraction seconds."""
+        with self._hierarchy_lock:
+            if self._hierarchy is None:
+                r = self.region
+                lat = 0.5 * (r.node_lat[r.edge_u] + r.node_lat[r.edge_v])
+                lon = 0.5 * (r.node_lon[r.edge_u] + r.node_lon[r.edge_v])
+                path = self._order_path()
+                order = _read_order(path, r.n_edges)
+                self._hierarchy = hier.build_hierarchy(self.graph, lat, lon, order=order)
+                if order is None and path is not None:
+                    _write_order(path, self._hierarchy.order)
+            return self._hierarchy
+
+    def _order_path(self):
+        files = getattr(self.source, "cache_files", None)
+        return None if files is None else files.directory / CCH_ORDER_FILE
+
+    def length_hierarchy(self, length: Weighting) -> hier.CustomizedHierarchy:
+        """The hierarchy customized by road length: one per region (no setting changes it)."""
+        if self._length_h is None:
+            self._length_h = self.hierarchy.customize(length)
+        return self._length_h
 
     # ---------------------------------------------------------------- weights
     def weights(self, vehicle: Vehicle, options: RouteOptions) -> WeightBundle:
@@ -280,7 +365,17 @@ class RegionRouter:
                p_red if options.signals == "expected" else None,
                options.vehicle_limits)  # fmt: skip
 
-        def compute() -> WeightBundle:  # the options made only on a miss (replace: ~10 µs)
+        def compute() -> WeightBundle:
+            needed = self.set_bytes()
+            available = available_memory_bytes()
+            if needed > available:
+                raise InsufficientMemoryError(self.region.name, needed, available)
+            try:
+                return _compute_set()
+            except MemoryError as exc:  # the estimate was short: the same clear refusal
+                raise InsufficientMemoryError(self.region.name, needed, available) from exc
+
+        def _compute_set() -> WeightBundle:  # the options made only on a miss (replace: ~10 µs)
             return self._compute(vehicle, replace(options, max_accel_mps2=accel, p_red=p_red))
 
         return self.weight_sets.get(key, compute)
@@ -318,7 +413,9 @@ class RegionRouter:
             fill = threading.Timer(0.1, w.ends.prefill, args=(r.n_edges,))
             fill.daemon = True
             fill.start()
-        return WeightBundle(w, energy, time_s, length)
+        h = self.hierarchy
+        return WeightBundle(w, energy, time_s, length, h.customize(energy), h.customize(time_s),
+                            self.length_hierarchy(length))  # fmt: skip
 
     # ---------------------------------------------------------------- snapping
     def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:
@@ -694,10 +791,11 @@ class RegionRouter:
         plan = candidate_plan(options.k)
         trees: dict = {}  # the via method's shortest-path trees, for deviations
         slack = 0.0
+        trees_fit = self.region.n_edges <= TREE_SEARCH_MAX_EDGES
         try:
             near: list = []
             pool: list = []
-            if plan.n_diverse > 0 or plan.deviation_rounds > 0:  # both trees
+            if (plan.n_diverse > 0 or plan.deviation_rounds > 0) and trees_fit:  # both trees
                 pool = via_alternatives(bundle.energy, src, dst, source_costs=s_e,
                                         target_costs=t_e, n_routes=plan.n_diverse,
                                         max_overlap=POOL_OVERLAP, near_out=near,
@@ -707,20 +805,22 @@ class RegionRouter:
                 eco = path_in_tree(bundle.energy, trees["d_f"], trees["pred_f"], src, dst,
                                    source_costs=s_e, target_costs=t_e,
                                    allow_single_vertex=False)  # fmt: skip
-            else:  # the energy optimum alone: one tree, no backward one
-                eco = shortest_path(bundle.energy, src, dst, source_costs=s_e, target_costs=t_e,
-                                    allow_single_vertex=False)  # fmt: skip
-            # The routes found so far bound the time and length searches' radius (exact:
-            # Dijkstra stops at the radius the best of them would need).
-            fastest = shortest_path(bundle.time, src, dst, source_costs=s_t, target_costs=t_t,
-                                    allow_single_vertex=False,
-                                    bound_paths=[eco, *pool])  # fmt: skip
+            else:  # the exact energy optimum from the hierarchy, no tree
+                eco = hier.shortest_path(bundle.energy_h, src, dst, source_costs=s_e,
+                                         target_costs=t_e, allow_single_vertex=False)  # fmt: skip
+                if plan.n_diverse > 0:  # a large region: via vertices of the hierarchy
+                    pool = hier.via_alternatives(bundle.energy_h, src, dst, source_costs=s_e,
+                                                 target_costs=t_e, vertex_length_m=L,
+                                                 n_routes=plan.n_diverse,
+                                                 max_overlap=POOL_OVERLAP)  # fmt: skip
+            # The exact time and length optima, from the hierarchy.
+            fastest = hier.shortest_path(bundle.time_h, src, dst, source_costs=s_t,
+                                         target_costs=t_t, allow_single_vertex=False)  # fmt: skip
             slack = DEVIATION_SLACK * max(abs(eco.cost), SAVING_FLOOR_J / J_PER_KWH)
             found = [eco, *pool, *near, fastest]
             if plan.shortest:  # what the fitted weights may misjudge (module docstring)
-                shortest = shortest_path(bundle.length, src, dst, allow_single_vertex=False,
-                                         bound_paths=[eco, fastest, *pool])  # fmt: skip
-                found.append(shortest)
+                found.append(hier.shortest_path(bundle.length_h, src, dst,
+                                                allow_single_vertex=False))  # fmt: skip
         except NoRouteError:
             found = []
         paths = [[int(v) for v in c.vertices] for c in found] + [[e] for e in direct]
@@ -780,6 +880,50 @@ class RegionRouter:
                     ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
                 )  # fmt: skip
         return chosen, summary
+
+
+def available_memory_bytes() -> float:
+    """Memory this process may still allocate: the least of the kernel's estimate of what
+    is available (``MemAvailable``) and what an address-space limit (``RLIMIT_AS``) leaves
+    above the process's present size; ``inf`` where neither is known."""
+    left = [math.inf]
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        with open("/proc/meminfo") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    left.append(int(line.split()[1]) * 1024.0)
+    with contextlib.suppress(OSError, ValueError, IndexError):
+        soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
+        if soft != resource.RLIM_INFINITY:
+            with open("/proc/self/status") as fh:
+                size = next(int(ln.split()[1]) * 1024 for ln in fh if ln.startswith("VmSize:"))
+            left.append(float(soft - size))
+    return min(left)
+
+
+def _read_order(path, n_vertices: int) -> np.ndarray | None:
+    """A hierarchy order saved at ``path``, or None where there is none that fits."""
+    if path is None:
+        return None
+    try:
+        order = np.load(path, allow_pickle=False)
+    except (OSError, ValueError):
+        return None
+    if order.shape != (n_vertices,) or not np.array_equal(np.sort(order), np.arange(n_vertices)):
+        return None  # not a permutation of this region's vertices: recomputed
+    return order
+
+
+def _write_order(path, order: np.ndarray) -> None:
+    """Save a hierarchy order atomically beside the cache; a read-only cache keeps none."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        with open(tmp, "wb") as fh:
+            np.save(fh, np.asarray(order))
+        os.replace(tmp, path)
+    except OSError:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
 
 
 def _traction(vehicle: Vehicle, options: RouteOptions):
