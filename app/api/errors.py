@@ -18,6 +18,7 @@ from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.deadline import DeadlineExceeded
+from app.routing.planner import InsufficientMemoryError
 
 log = logging.getLogger("ecoroute.errors")
 
@@ -135,6 +136,18 @@ def install(app: FastAPI) -> None:
         elif exc.status_code == 405:
             loc = ["method"]
         return error_response(exc.status_code, loc, msg, kind, headers=exc.headers)
+
+    @app.exception_handler(InsufficientMemoryError)
+    async def _no_memory(_request: Request, exc: InsufficientMemoryError) -> JSONResponse:
+        log.warning(
+            "weight set refused for memory",
+            extra={
+                "region": exc.region,
+                "needed_bytes": exc.needed_bytes,
+                "available_bytes": exc.available_bytes,
+            },
+        )
+        return error_response(503, ["region"], str(exc), "insufficient_memory")
 
     @app.exception_handler(DeadlineExceeded)
     async def _deadline(_request: Request, exc: DeadlineExceeded) -> JSONResponse:
