@@ -91,7 +91,21 @@ def _cmd_build(args: argparse.Namespace) -> int:
     )
     print(f"{s['name']}: turn restrictions {s['turn_restrictions']}")
     _print_warnings("build", region)
+    _build_hierarchy(region)
     return 0
+
+
+def _build_hierarchy(region) -> None:
+    """Compute the search hierarchy's vertex order now, into the region's cache, so that a
+    server's start only contracts it (the order takes minutes at 10^6 edges)."""
+    import time
+
+    from app.routing.planner import RegionRouter
+
+    t0 = time.perf_counter()
+    h = RegionRouter(region).hierarchy
+    print(f"{region.name}: search hierarchy ordered in {time.perf_counter() - t0:.1f} s "
+          f"({h.nbytes / 2**20:.0f} MiB)")  # fmt: skip
 
 
 def _print_warnings(command: str, region) -> None:

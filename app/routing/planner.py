@@ -289,11 +289,15 @@ class RegionRouter:
 
     def __init__(self, region: RegionGraph) -> None:
         # Plain ndarray views of the memory-mapped arrays: np.memmap's __getitem__ costs
-        # ~1 µs per scalar access, which the per-edge work of plans and snaps adds up.
+        # ~1 µs per scalar access, which the per-edge work of plans and snaps adds up. A
+        # region small enough for its endpoint tables to be filled in the background
+        # (ENDPOINT_PREFILL_EDGES) is copied instead: that thread reads outside any request,
+        # so a cache file truncated under the server must not fault it (SIGBUS) before the
+        # next request's check refuses the region; its copy is a few MiB.
         self.source = region
-        region = RegionGraph(
-            region.name, {k: np.asarray(v) for k, v in region.arrays.items()}, region.meta
-        )
+        own = np.array if region.n_edges <= ENDPOINT_PREFILL_EDGES else np.asarray
+        region = RegionGraph(region.name, {k: own(v) for k, v in region.arrays.items()},
+                             region.meta)  # fmt: skip
         self.region = region
         r = region
         out_deg = np.diff(r.node_out_ptr)

@@ -98,18 +98,22 @@ def test_a_too_large_answer_is_refused_before_it_is_computed():
 
 
 def test_budget_spent_waiting_for_a_new_weight_set_is_a_504_and_the_set_still_lands(andorra):
-    """A new (vehicle, max_accel) set takes ~1 s on Andorra: a 0.3 s budget gives a 504;
-    the computation it joined goes on and is cached, so the retry is answered."""
-    app = create_app(Settings(warm=False, request_timeout_s=0.3))
+    """A new (vehicle, max_accel) set of both signal cases takes ~0.15 s of CPU on Andorra
+    (docs/cost_model.md), its hierarchy's customization more: a 0.02 s budget gives a 504
+    while waiting for it; the computation it joined goes on and is cached, so the retry
+    is answered."""
+    from app.api.deps import router_of
+
+    app = create_app(Settings(warm=False, request_timeout_s=0.02))
     app.state.regions = {"andorra": andorra}
     body = {"origin": {"lat": 42.5063, "lon": 1.5218}, "destination": {"lat": 42.5440,
-            "lon": 1.5960}, "max_accel": 1.3, "signals": "green"}  # fmt: skip
+            "lon": 1.5960}, "max_accel": 1.3, "signals": "expected"}  # fmt: skip
     with TestClient(app) as c:
+        rr = router_of(app, andorra)  # the routing state first: the budget is the set's
         t0 = time.perf_counter()
         msg = _one_error(c.post("/route", json=body), 504, [])
-        assert time.perf_counter() - t0 < 2.0  # the set takes ~1 s idle, 3-5 s loaded
-        assert "0.3 s" in msg
-        rr = app.state.routers["andorra"]
+        assert time.perf_counter() - t0 < 2.0  # answered at the budget, not after the set
+        assert "0.02 s" in msg
         for _ in range(200):
             if len(rr.weight_sets):
                 break
@@ -318,29 +322,44 @@ def test_a_failed_flight_reaches_every_waiter_and_is_not_cached():
 
 
 def test_saturated_server_answers_503_with_retry_after_and_probes_still_answer(built_cache):
-    """One request computing (a new weight set), none may wait: the next is refused at
-    once with the shape and Retry-After, on a connection that stays usable."""
+    """One request computing, none may wait: the others are refused at once with the shape
+    and Retry-After, on connections that stay usable. Six requests are sent at the same
+    instant, each with a new weight set (another max_accel: ~0.1-0.3 s of computing), so
+    they overlap however fast the machine is."""
     import httpx
 
     from .conftest import served
 
     env = {"ECOROUTE_CACHE_DIR": str(built_cache), "ECOROUTE_WARM": "false",
            "ECOROUTE_MAX_CONCURRENCY": "1", "ECOROUTE_MAX_QUEUE": "0"}  # fmt: skip
-    slow = {"origin": {"lat": 42.5063, "lon": 1.5218},
-            "destination": {"lat": 42.5440, "lon": 1.5960}, "max_accel": 0.8}  # fmt: skip
+    body = {"origin": {"lat": 42.5063, "lon": 1.5218},
+            "destination": {"lat": 42.5440, "lon": 1.5960}}  # fmt: skip
+    n = 6
     with served("--region", "andorra", env=env) as server:
-        first: dict = {}
-        t = threading.Thread(target=lambda: first.update(
-            r=httpx.post(server.url + "/route", json=slow, timeout=120)))  # fmt: skip
-        t.start()
-        time.sleep(0.5)
-        with httpx.Client(base_url=server.url, timeout=30) as client:
-            resp = client.post("/route", json={**slow, "max_accel": 2.5})
-            assert _one_error(resp, 503, []).startswith("the server is busy")
-            assert resp.headers["retry-after"] == "1"
-            assert client.get("/health").status_code == 200  # same connection, not limited
-        t.join(120)
-        assert first["r"].status_code == 200
+        start = threading.Barrier(n)
+        results: list = []
+
+        def ask(i: int) -> None:
+            with httpx.Client(base_url=server.url, timeout=120) as client:
+                client.get("/health")  # connected before the barrier: only the POSTs race
+                start.wait()
+                resp = client.post("/route", json={**body, "max_accel": 0.8 + 0.3 * i})
+                probe = client.get("/health").status_code  # same connection
+                results.append((resp, probe))
+
+        threads = [threading.Thread(target=ask, args=(i,)) for i in range(n)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(120)
+    assert len(results) == n
+    busy = [(r, p) for r, p in results if r.status_code == 503]
+    assert busy and any(r.status_code == 200 for r, _ in results)
+    assert all(r.status_code in (200, 503) for r, _ in results)
+    for resp, probe in busy:
+        assert _one_error(resp, 503, []).startswith("the server is busy")
+        assert resp.headers["retry-after"] == "1"
+        assert probe == 200
 
 
 # ---------------------------------------------------------------------- the driver option
