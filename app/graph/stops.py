@@ -187,9 +187,10 @@ def signal_clusters(
         return s
 
     inner: dict[int, set[int]] = {s: {s} for s in signals}
+    signal_set = set(signals)
     for s in signals:
-        for t in signals:
-            if t <= s or t not in dist[s]:
+        for t in sorted(signal_set.intersection(dist[s])):  # the signals within max_m only
+            if t <= s:
                 continue
             d = dist[s][t]
             on_path = {x for x, ds in dist[s].items() if ds + dist[t].get(x, math.inf) <= d + 1e-6}
