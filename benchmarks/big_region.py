@@ -7,8 +7,9 @@ every tag kept: its drivable roads (osmnx's drive filter, as the builder reads t
 the nodes they use (signals, stop and give-way signs), its built-up land use and
 settlement areas (for the legal speed limits) and its turn restrictions (members
 remapped; members outside the extract stay outside). Copies sit on a lattice of
-blocks grown from the flattest block of the tile, flattest neighbour first, so the city
-fabric lies on the gentlest ground; Andorra stays where it is, on its own terrain.
+blocks grown from the flattest block of the tile, each step onto the flattest free block
+within REACH_BLOCKS of the mosaic, so the city fabric lies on the gentlest ground the
+edge count allows; Andorra stays where it is, on its own terrain.
 Neighbouring copies (Delaunay neighbours of their centres) are joined by two-way
 connector roads between nodes of each copy's own strongly connected road network, so
 the whole is one strongly connected network. Nothing is random: the same shared files
