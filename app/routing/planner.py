@@ -286,6 +286,7 @@ class RegionRouter:
 
     max_accel_step_mps2: float = MAX_ACCEL_STEP_MPS2
     p_red_step: float = P_RED_STEP
+    tree_search_max_edges: int = TREE_SEARCH_MAX_EDGES
 
     def __init__(self, region: RegionGraph) -> None:
         # Plain ndarray views of the memory-mapped arrays: np.memmap's __getitem__ costs
@@ -795,7 +796,7 @@ class RegionRouter:
         plan = candidate_plan(options.k)
         trees: dict = {}  # the via method's shortest-path trees, for deviations
         slack = 0.0
-        trees_fit = self.region.n_edges <= TREE_SEARCH_MAX_EDGES
+        trees_fit = self.region.n_edges <= self.tree_search_max_edges
         try:
             near: list = []
             pool: list = []
