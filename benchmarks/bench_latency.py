@@ -42,14 +42,13 @@ import asyncio
 import os
 import subprocess
 import sys
-import tempfile
 import time
 from pathlib import Path
 
 import httpx
 import numpy as np
 
-from benchmarks.bench_load import _closed_loop, _free_port, _memory
+from benchmarks.bench_load import Server, _closed_loop, _memory
 from benchmarks.bench_route import pairs_in_band
 
 SEED = 2024
@@ -58,57 +57,6 @@ TARGET_RATIO_COMPASS = 1.0
 TARGET_K1_OVER_K3 = 0.5
 TARGET_P50_MS, TARGET_P95_MS = 100.0, 250.0
 TARGET_WORKER_SCALING = 1.6
-
-
-class Server:
-    """``ecoroute serve`` in a subprocess on a free loopback port, waited for by ``/ready``."""
-
-    def __init__(self, region: str, cache_dir: Path, *, workers: int = 1,
-                 timeout_s: float = 900) -> None:  # fmt: skip
-        self.port = _free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        self.cache_dir = cache_dir
-        self.log = tempfile.NamedTemporaryFile(prefix="bench-latency-", suffix=".log",
-                                               delete=False)  # fmt: skip
-        env = {**os.environ, "ECOROUTE_ACCESS_LOG": "false"}
-        cmd = [sys.executable, "-m", "app.cli", "serve", "--port", str(self.port),
-               "--region", region, "--workers", str(workers), "--cache-dir", str(cache_dir),
-               "--log-level", "warning"]  # fmt: skip
-        t0 = time.perf_counter()
-        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env)
-        try:
-            while time.perf_counter() - t0 < timeout_s:
-                try:
-                    if httpx.get(self.url + "/ready", timeout=2).status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                if self.proc.poll() is not None:
-                    raise RuntimeError(Path(self.log.name).read_text()[-3000:])
-                time.sleep(0.3)
-            else:
-                raise RuntimeError(f"server not ready in {timeout_s:.0f} s")
-        except BaseException:
-            self.stop()
-            raise
-        self.ready_s = time.perf_counter() - t0
-
-    def pids(self) -> list[int]:
-        """The worker processes (or the only process)."""
-        out = subprocess.run(["pgrep", "-P", str(self.proc.pid)], capture_output=True,
-                             text=True).stdout.split()  # fmt: skip
-        kids = [int(p) for p in out
-                if "resource_tracker" not in Path(f"/proc/{p}/cmdline").read_text()]  # fmt: skip
-        return kids or [self.proc.pid]
-
-    def stop(self) -> None:
-        self.proc.terminate()
-        try:
-            self.proc.wait(timeout=30)
-        except subprocess.TimeoutExpired:
-            self.proc.kill()
-            self.proc.wait()
-        Path(self.log.name).unlink(missing_ok=True)
 
 
 def _cpu_s(pids: list[int]) -> float:
@@ -175,7 +123,7 @@ def versus_compass(n_pairs: int, rounds: int, vehicle: str) -> dict:
     with _Quiet():
         app = compass_app("andorra", parallelism=1)
     compass_load_s = time.perf_counter() - t
-    server = Server("andorra", default_cache_dir())
+    server = Server(default_cache_dir(), region="andorra", timeout_s=900)
     out: dict = {"pairs": len(pairs), "rounds": rounds, "vehicle": vehicle,
                  "compass_load_s": compass_load_s, "ready_s": server.ready_s}  # fmt: skip
     try:
@@ -300,7 +248,7 @@ def big_region(arg: str, *, n_pairs: int, dem: str | None, country: str, vehicle
                  "crow_km": float(np.median([c for *_, c in pairs])) / 1e3}  # fmt: skip
     del region
     bodies = [_body(o, d, 3, vehicle) for o, d, _ in pairs]
-    server = Server(name, cache)
+    server = Server(cache, region=name, timeout_s=900)
     out["ready_s"] = server.ready_s
     try:
         with httpx.Client(base_url=server.url, timeout=120.0) as client:
@@ -322,7 +270,7 @@ def big_region(arg: str, *, n_pairs: int, dem: str | None, country: str, vehicle
         server.stop()
     out["workers"] = {}
     for n in worker_counts:
-        server = Server(name, cache, workers=n)
+        server = Server(cache, region=name, workers=n, timeout_s=900)
         try:
             # Every worker warms its default weight set in the background after it starts
             # accepting (app/main.py), so /ready can come from the first one alone: wait

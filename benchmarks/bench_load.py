@@ -42,28 +42,36 @@ def _free_port() -> int:
 
 
 class Server:
-    """``ecoroute serve`` in a subprocess, with its log in a file."""
+    """``ecoroute serve`` in a subprocess on a free loopback port, with its log in a file,
+    waited for by ``/ready`` (``ready_s``: how long that took)."""
 
-    def __init__(self, cache: str, *, workers: int = 1, env: dict | None = None) -> None:
+    def __init__(self, cache: str, *, workers: int = 1, env: dict | None = None,
+                 region: str = REGION, timeout_s: float = 300) -> None:  # fmt: skip
         self.port = _free_port()
         self.url = f"http://127.0.0.1:{self.port}"
         self.log = tempfile.NamedTemporaryFile(prefix="bench-serve-", suffix=".log", delete=False)
-        full = {**os.environ, "ECOROUTE_CACHE_DIR": cache, "ECOROUTE_ACCESS_LOG": "false",
+        full = {**os.environ, "ECOROUTE_CACHE_DIR": str(cache), "ECOROUTE_ACCESS_LOG": "false",
                 **(env or {})}  # fmt: skip
         cmd = [sys.executable, "-m", "app.cli", "serve", "--port", str(self.port),
-               "--region", REGION, "--workers", str(workers), "--log-level", "warning"]  # fmt: skip
+               "--region", region, "--workers", str(workers), "--log-level", "warning"]  # fmt: skip
+        t0 = time.perf_counter()
         self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=full)
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline:
-            try:
-                if httpx.get(self.url + "/ready", timeout=2).status_code == 200:
-                    return
-            except httpx.TransportError:
-                pass
-            if self.proc.poll() is not None:
-                raise RuntimeError(Path(self.log.name).read_text()[-2000:])
-            time.sleep(0.3)
-        raise RuntimeError("server not ready in 300 s")
+        try:
+            while time.perf_counter() - t0 < timeout_s:
+                try:
+                    if httpx.get(self.url + "/ready", timeout=2).status_code == 200:
+                        break
+                except httpx.TransportError:
+                    pass
+                if self.proc.poll() is not None:
+                    raise RuntimeError(Path(self.log.name).read_text()[-3000:])
+                time.sleep(0.3)
+            else:
+                raise RuntimeError(f"server not ready in {timeout_s:.0f} s")
+        except BaseException:
+            self.stop()
+            raise
+        self.ready_s = time.perf_counter() - t0
 
     def pids(self) -> list[int]:
         """The processes serving: the workers (or the only process)."""
@@ -76,10 +84,11 @@ class Server:
     def stop(self) -> None:
         self.proc.terminate()
         try:
-            self.proc.wait(timeout=20)
+            self.proc.wait(timeout=30)
         except subprocess.TimeoutExpired:
             self.proc.kill()
-        os.unlink(self.log.name)
+            self.proc.wait()
+        Path(self.log.name).unlink(missing_ok=True)
 
 
 def _memory(pid: int, cache: str) -> dict[str, float]:
