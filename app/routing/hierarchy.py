@@ -40,11 +40,13 @@ import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba r
 # isort: split
 import numba
 
+from app.routing.alternatives import _check_lengths
 from app.routing.search import (
     NoRouteError,
     Path,
     TurnGraph,
     Weighting,
+    _endpoint_costs,
 )
 
 __all__ = [
@@ -262,36 +264,6 @@ class _Scratch:
         self.counts = np.zeros(2, dtype=np.int64)  # sizes of the last two search spaces
 
 
-def _endpoint_array(values, costs, *, name: str, n_vertices: int):
-    """Endpoint vertices (int64) and costs (float64), checked; duplicates are allowed
-    (the searches keep a vertex's cheapest cost)."""
-    v = np.asarray(values)
-    if v.ndim == 0:
-        v = v.reshape(1)
-    if v.ndim != 1 or v.size == 0:
-        msg = f"{name} must be a non-empty one-dimensional array of vertex ids, got {v.shape}"
-        raise ValueError(msg)
-    if v.dtype.kind not in "iu":
-        msg = f"{name} must hold integer vertex ids, got dtype {v.dtype}"
-        raise ValueError(msg)
-    v = v.astype(np.int64, copy=False)
-    if costs is None:
-        c = np.zeros(v.size)
-    else:
-        c = np.asarray(costs, dtype=np.float64).reshape(-1)
-        if c.shape != v.shape:
-            msg = f"{name} has {v.size} vertices but its costs have {c.size} values"
-            raise ValueError(msg)
-    i = _first_bad(v, c, n_vertices)  # one compiled pass: cheaper than numpy's reductions
-    if i >= 0:
-        if not 0 <= v[i] < n_vertices:
-            msg = f"{name} has vertex id {int(v[i])} outside 0..{n_vertices - 1}"
-        else:
-            msg = f"cost {c[i]} of {name}[{i}] (vertex {int(v[i])}) is not finite"
-        raise ValueError(msg)
-    return v, c
-
-
 def shortest_path(
     hierarchy: CustomizedHierarchy,
     sources,
@@ -323,8 +295,8 @@ def shortest_path(
     """
     m = hierarchy
     g = m.hierarchy.graph
-    srcs, s_cost = _endpoint_array(sources, source_costs, name="sources", n_vertices=g.n_vertices)
-    tgts, t_cost = _endpoint_array(targets, target_costs, name="targets", n_vertices=g.n_vertices)
+    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=g.n_vertices)
+    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=g.n_vertices)
     found, verts, pos, cost = _route(*m._args(), srcs, s_cost, tgts, t_cost,
                                      bool(allow_single_vertex))  # fmt: skip
     if not found:
@@ -390,12 +362,9 @@ def via_alternatives(
     m = hierarchy
     g = m.hierarchy.graph
     n = g.n_vertices
-    length = np.asarray(vertex_length_m, dtype=np.float64)
-    if length.shape != (n,):
-        msg = f"vertex_length_m must have shape ({n},), got {length.shape}"
-        raise ValueError(msg)
-    srcs, s_cost = _endpoint_array(sources, source_costs, name="sources", n_vertices=n)
-    tgts, t_cost = _endpoint_array(targets, target_costs, name="targets", n_vertices=n)
+    length = _check_lengths(vertex_length_m, n)
+    srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
+    tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
     opts = (float(max_overlap), int(max_vias), int(n_routes))
     found, verts, pos, ptr, costs = _via(*m._args(), srcs, s_cost, tgts, t_cost, length, *opts)
     if not found:
@@ -522,14 +491,6 @@ def _customize(ptr, head, arc_cch, arc_up, w):
                     down[q] = c
                     mid_down[q] = v
     return up, down, mid_up, mid_down, orig_up, orig_down
-
-
-@numba.njit(cache=True)
-def _first_bad(v, c, n):
-    for i in range(v.size):
-        if v[i] < 0 or v[i] >= n or not np.isfinite(c[i]):
-            return i
-    return -1
 
 
 @numba.njit(cache=True)
