@@ -510,14 +510,7 @@ def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv
             continue
         x = min(max(x, 0.0), lengths[e] * (1 - 1e-12))
         # The last piece starting at or before x (its first starts at 0).
-        a, b = lo + 1, hi
-        while a < b:
-            m = (a + b) // 2
-            if offset[m] <= x:
-                a = m + 1
-            else:
-                b = m
-        out[i] = piece_grade[a - 1]
+        out[i] = piece_grade[lo + np.searchsorted(offset[lo + 1 : hi], x, side="right")]
     return out
 
 
