@@ -83,7 +83,8 @@ and deviations (their candidates are better, docs/hierarchy.md); beyond, a tree 
 second or more, and the pool comes from the hierarchy's via vertices alone."""
 SET_BYTES_PER_ARC = 400
 """A weight set's memory per turn-graph arc, about: the weights (~184 bytes, docs/cost_model.md),
-three weightings and two customized hierarchies (docs/hierarchy.md)."""
+three weightings and two customized hierarchies (docs/hierarchy.md); a bundle's arrays on
+Andorra measured 409 bytes per arc."""
 TRANSIENT_BYTES = 256 << 20
 """Working memory of a weight set's computation beyond what it keeps (its chunks)."""
 MIB = 1 << 20
@@ -239,15 +240,6 @@ class WeightBundle:
     energy_h: hier.CustomizedHierarchy
     time_h: hier.CustomizedHierarchy
     length_h: hier.CustomizedHierarchy
-
-    @property
-    def nbytes(self) -> int:
-        """Bytes held by the arrays of this bundle (weights, weightings, hierarchies)."""
-        arrays = [v for v in vars(self.weights).values() if isinstance(v, np.ndarray)]
-        for w in (self.energy, self.time, self.length):
-            arrays += [v for v in vars(w).values() if isinstance(v, np.ndarray)]
-        own = sum(a.nbytes for a in arrays)
-        return own + self.energy_h.nbytes + self.time_h.nbytes
 
 
 class RouteNotFoundError(LookupError):
