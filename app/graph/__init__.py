@@ -14,7 +14,6 @@ from app.graph.build import (
     STOP_GIVE_WAY,
     STOP_KIND,
     STOP_NAMES,
-    STOP_NONE,
     STOP_ROUNDABOUT,
     STOP_SIGNAL,
     STOP_STOP,
@@ -32,6 +31,7 @@ from app.graph.regions import (
     get_region,
     region_from_files,
 )
+from app.graph.stops import STOP_NONE
 
 __all__ = [
     "MAX_ABS_GRADE",

@@ -1,8 +1,8 @@
 """Build a region's eco graph: OSM + DEM -> numpy arrays (see docs/graph.md).
 
-Pipeline: read drivable ways (osmnx drive filter) -> osmnx graph, unsimplified ->
-per-segment stop, crossing, speed and structure attributes -> osmnx
-simplification keeping stop nodes -> largest strongly connected component (its
+Pipeline: read drivable ways (osmnx drive filter) -> segments, unsimplified, by osmnx's
+rules as arrays (app/graph/network.py) -> per-segment stop, crossing, speed and structure
+attributes -> osmnx's simplification keeping stop nodes -> largest strongly connected component (its
 share of the drivable length kept) -> roundabout entries -> speed limits (tags,
 else the country's legal default in or out of town) -> arrays: geometry, DEM grade
 profile (smoothed along the road, no height made up), turns.
@@ -11,9 +11,7 @@ profile (smoothed along the road, no height made up), turns.
 from __future__ import annotations
 
 import itertools
-import tempfile
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,7 +23,8 @@ from app.graph.dem import (
     HEIGHT_VOID_FILLED,
     load_dem,
 )
-from app.graph.osm import WAY_TAG_KEYS, OsmData, read_drivable
+from app.graph.network import Adjacency, Segments, codes, segments_from_ways, simplify
+from app.graph.osm import OsmData, read_drivable
 from app.graph.regions import InputFileError, RegionSpec
 from app.graph.restrictions import apply_restrictions, parse_restrictions, restricted_sequences
 from app.graph.speed import (
@@ -42,14 +41,12 @@ from app.graph.speed import (
 )
 from app.graph.stops import (
     STOP_GIVE_WAY,
-    STOP_NONE,
     STOP_ROUNDABOUT,
     STOP_SIGNAL,
     STOP_STOP,
     junction_ahead,
     parse_direction,
     rank,
-    road_adjacency,
     signal_clusters,
     stop_applies,
 )
@@ -89,7 +86,7 @@ PIECE_MAX_M = 50.0
 Progress = Callable[[str], None]
 
 BUILD_STEPS = (
-    "reading OSM", "building graph (osmnx)", "simplifying", "speed limits", "arrays",
+    "reading OSM", "building graph", "simplifying", "speed limits", "arrays",
     "elevation", "turns", "writing cache",
 )  # fmt: skip
 """Labels passed to the progress callback, in order (for a progress bar's total)."""
@@ -119,81 +116,103 @@ def _way_speed_kph(tags: dict[str, str], forward: bool, country: str) -> float |
     return None
 
 
-def _tag_segments(G: Any, data: OsmData, country: str) -> dict[int, frozenset[int]]:
-    """Per unsimplified segment (p -> v): end stop, crossing, speed, structure.
+def _tag_segments(seg: Segments, data: OsmData, country: str) -> dict[str, Any]:
+    """Per segment (p -> v): end stop, crossing, speed limit, structure; and the signal
+    clusters (app.graph.stops.signal_clusters) and the stop code of each stop node.
 
     The end stop is what binds a driver arriving along the segment (app/graph/stops.py:
-    directions, the side of the junction, signal clusters). Returns the signal clusters
-    (app.graph.stops.signal_clusters).
+    directions, the side of the junction, signal clusters).
     """
-    import networkx as nx
     from osmnx.bearing import calculate_bearing
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
-    forward_pairs: set[tuple[int, int, int]] = set()
-    for wid, (refs, _tags) in data.ways.items():
-        forward_pairs.update((wid, a, b) for a, b in itertools.pairwise(refs))
+    N, S = seg.n_nodes, len(seg.u)
+    ways = list(data.ways.values())
+    way_tags = [t for _, t in ways]
+    # Speed limit per way and direction, structure and highway rank per way.
+    kph = np.full((len(ways), 2), np.nan)
+    for i, tags in enumerate(way_tags):
+        for j, fwd in enumerate((True, False)):
+            x = _way_speed_kph(tags, fwd, country)
+            if x is not None:
+                kph[i, j] = x
+    seg_kph = kph[seg.way, np.where(seg.forward, 0, 1)]
+    way_struct = np.fromiter((_structure(t) for t in way_tags), np.uint8, len(ways))
+    way_rank = np.fromiter((rank(str(t.get("highway", ""))) for t in way_tags), float, len(ways))
 
-    stop_nodes = {
-        nid: _NODE_HIGHWAY_STOP[t["highway"]]
-        for nid, t in data.node_tags.items()
-        if t.get("highway") in _NODE_HIGHWAY_STOP and nid in G
-    }
-    for nid, code in stop_nodes.items():
-        G.nodes[nid]["eco_stop"] = code
-    crossing_nodes = {nid for nid, t in data.node_tags.items() if t.get("highway") == "crossing"}
+    osmid = seg.node_osmid
+    node_code: dict[int, int] = {}
+    for nid, t in data.node_tags.items():
+        if t.get("highway") in _NODE_HIGHWAY_STOP:
+            node_code[nid] = _NODE_HIGHWAY_STOP[t["highway"]]
+    ids = np.fromiter(node_code.keys(), np.int64, len(node_code))
+    at = np.minimum(np.searchsorted(osmid, ids), max(N - 1, 0))
+    inside = (osmid[at] == ids) if N else np.zeros(len(ids), bool)
+    stop_nodes = {int(n): node_code[int(n)] for n in ids[inside]}
+    seg_crossings = np.isin(osmid[seg.v], data.crossing_ids).astype(np.int32)
 
-    adj = road_adjacency((a, b, float(d["length"])) for a, b, d in G.edges(data=True))
+    adj = Adjacency(seg)
     # Signal clusters within the roads the graph keeps (its largest strongly connected
     # component, as build_graph's after simplification): a signal beyond them is never
     # met first. Signals tagged with the approach they face are mapped per approach on
     # purpose: they bind that approach alone and join no cluster.
-    kept = max(nx.strongly_connected_components(G), key=len, default=set())
+    m = coo_matrix((np.ones(S, np.int8), (seg.u, seg.v)), shape=(N, N)).tocsr()
+    _n, label = connected_components(m, directed=True, connection="strong")
+    del m
+    kept = label == np.argmax(np.bincount(label)) if N else np.zeros(0, bool)
     signals = [n for n, c in stop_nodes.items() if c == STOP_SIGNAL]
-    untagged = [n for n in signals if n in kept
+    sig_i = seg.node_index(signals)
+    untagged = [n for n, i in zip(signals, sig_i, strict=True) if kept[i]
                 and parse_direction(data.node_tags[n], STOP_SIGNAL) in (None, "both")]  # fmt: skip
-    kept_adj = road_adjacency(
-        (a, b, float(d["length"])) for a, b, d in G.edges(data=True) if a in kept and b in kept
-    )
+    kept_adj = Adjacency(seg, kept[seg.u] & kept[seg.v])
     clusters = signal_clusters(kept_adj, untagged)
     clusters.update({n: frozenset((n,)) for n in signals if n not in clusters})
+    # In- and out-segments of every node (CSR), for the stop nodes' approaches.
+    in_order = np.argsort(seg.v, kind="stable")
+    in_ptr = np.searchsorted(seg.v[in_order], np.arange(N + 1))
+    out_order = np.argsort(seg.u, kind="stable")
+    out_ptr = np.searchsorted(seg.u[out_order], np.arange(N + 1))
     # Signs on a way near one junction bind traffic towards it; unless no approach drives
     # towards it (a one-way road leaving the junction: then the sign is for its traffic).
     signs = (STOP_STOP, STOP_GIVE_WAY)
     ahead = {nid: junction_ahead(adj, nid) for nid, c in stop_nodes.items() if c in signs}
     for nid, j in ahead.items():
-        if j is not None and all(p == j for p in G.predecessors(nid)):
+        i = int(seg.node_index([nid])[0])
+        preds = osmid[seg.u[in_order[in_ptr[i] : in_ptr[i + 1]]]]
+        if j is not None and all(p == j for p in preds.tolist()):
             ahead[nid] = None
-    rank_range: dict[int, tuple[float, float]] = {}
-    for nid in stop_nodes:
-        ranks = [rank(str(d.get("highway", ""))) for _, _, d in G.in_edges(nid, data=True)]
-        ranks += [rank(str(d.get("highway", ""))) for _, _, d in G.out_edges(nid, data=True)]
-        rank_range[nid] = (min(ranks, default=0.0), max(ranks, default=0.0))
 
-    for p, v, d in G.edges(data=True):
-        wid = d["osmid"]
-        tags = data.ways[wid][1]
-        forward = (wid, p, v) in forward_pairs
-        kph = _way_speed_kph(tags, forward, country)
-        d["maxspeed_raw"] = d.pop("maxspeed", None)
-        if kph is not None:
-            d["maxspeed"] = f"{kph:.2f}"
-        d["structure"] = _structure(tags)
-        d["crossings"] = 1 if v in crossing_nodes else 0
-        d["end_stop"] = STOP_NONE
-        code = stop_nodes.get(v)
-        if code is None or (code == STOP_SIGNAL and p in clusters[v]):
-            continue  # no stop, or inside a signal cluster already entered
-        pu, pv = G.nodes[p], G.nodes[v]
-        applies = stop_applies(
-            data.node_tags[v], code, forward=forward,
-            heading_deg=float(calculate_bearing(pu["y"], pu["x"], pv["y"], pv["x"])),
-            approach_rank=rank(str(d.get("highway", ""))), rank_range=rank_range[v],
-            junction=len(adj[v]) > 2,
-            toward_junction=None if ahead.get(v) is None else p != ahead[v],
-        )  # fmt: skip
-        if applies:
-            d["end_stop"] = code
-    return clusters
+    end_stop = np.zeros(S, dtype=np.uint8)
+    for nid, code in stop_nodes.items():
+        i = int(seg.node_index([nid])[0])
+        ins = in_order[in_ptr[i] : in_ptr[i + 1]]
+        outs = out_order[out_ptr[i] : out_ptr[i + 1]]
+        ranks = way_rank[np.concatenate([seg.way[ins], seg.way[outs]])]
+        rank_range = (float(ranks.min(initial=np.inf)), float(ranks.max(initial=-np.inf)))
+        if not len(ranks):
+            rank_range = (0.0, 0.0)
+        tags = data.node_tags[nid]
+        junction = len(adj[nid]) > 2 if nid in adj else False
+        for s in ins.tolist():
+            p = int(osmid[seg.u[s]])
+            if code == STOP_SIGNAL and p in clusters[nid]:
+                continue  # inside a signal cluster already entered
+            heading = calculate_bearing(
+                seg.node_lat[seg.u[s]], seg.node_lon[seg.u[s]], seg.node_lat[i], seg.node_lon[i]
+            )
+            applies = stop_applies(
+                tags, code, forward=bool(seg.forward[s]), heading_deg=float(heading),
+                approach_rank=float(way_rank[seg.way[s]]), rank_range=rank_range,
+                junction=junction,
+                toward_junction=None if ahead.get(nid) is None else p != ahead[nid],
+            )  # fmt: skip
+            if applies:
+                end_stop[s] = code
+    return {
+        "kph": seg_kph, "structure": way_struct[seg.way], "crossings": seg_crossings,
+        "end_stop": end_stop, "stop_nodes": stop_nodes, "clusters": clusters,
+    }  # fmt: skip
 
 
 SCC_WARN_DROP = 0.20
@@ -249,48 +268,98 @@ def _read_osm(spec: RegionSpec) -> OsmData:
 
 
 def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
-    """The simplified, strongly connected osmnx MultiDiGraph of ``spec`` (no elevation)."""
-    import osmnx as ox
-
+    """The simplified, strongly connected MultiDiGraph of ``spec`` (no elevation), as
+    osmnx would build and simplify it (app/graph/network.py applies its rules to arrays)."""
     say = progress or (lambda _s: None)
     say("reading OSM")
     data = _read_osm(spec)
     if not data.ways:
         msg = f"region {spec.name!r}: no drivable ways in {[str(p) for p in spec.osm_files]}"
         raise ValueError(msg)
-    say("building graph (osmnx)")
-    old_tags = ox.settings.useful_tags_way
-    ox.settings.useful_tags_way = list(WAY_TAG_KEYS)
-    try:
-        with tempfile.TemporaryDirectory(prefix="ecoroute-osm-") as tmp:
-            xml = Path(tmp) / f"{spec.name}.osm"
-            data.write_xml(xml)
-            G = ox.graph_from_xml(xml, simplify=False, retain_all=True)
-    finally:
-        ox.settings.useful_tags_way = old_tags
-    clusters = _tag_segments(G, data, spec.country)
+    say("building graph")
+    seg = segments_from_ways(data)
+    tagged = _tag_segments(seg, data, spec.country)
     say("simplifying")
-    G = ox.simplify_graph(
-        G,
-        node_attrs_include=["eco_stop"],
-        edge_attrs_differ=["highway", "maxspeed", "structure", "junction"],
-        edge_attr_aggs={"length": sum, "end_stop": max, "crossings": sum},
-        track_merged=True,  # the OSM nodes of every edge, for the turn restrictions
-    )
+    G = _simplified_graph(seg, tagged, data)
+    del seg
     G = _largest_scc(G, spec)
     _mark_roundabout_entries(G)
     say("speed limits")
     country = spec.country.upper()
     built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
     _add_speeds(G, data, country, built)
-    G.graph["crossing_nodes_raw"] = sum(
-        1 for t in data.node_tags.values() if t.get("highway") == "crossing"
-    )
+    G.graph["crossing_nodes_raw"] = len(data.crossing_ids)
     G.graph["restrictions"], G.graph["restrictions_skipped"] = parse_restrictions(data)
     G.graph["restrictions_parsed"] = len(data.restrictions)
     # Junctions whose signals are mapped on two or more of the graph's nodes.
+    clusters = tagged["clusters"]
     signals = {n for n, c in clusters.items() if n in G}
     G.graph["signal_clusters"] = len({c for c in clusters.values() if len(c & signals) > 1})
+    return G
+
+
+# Edge attributes whose change along a road ends a simplified edge (osmnx edge_attrs_differ).
+_DIFFER = ("highway", "maxspeed", "structure", "junction")
+
+
+def _simplified_graph(seg: Segments, tagged: dict[str, Any], data: OsmData) -> Any:
+    """The simplified MultiDiGraph (osmnx's attributes: osmid, highway, oneway, junction,
+    maxspeed, length; ours: structure, crossings, end_stop; merged edges add ``xy``, their
+    geometry, and ``path_nodes``, their OSM nodes)."""
+    import networkx as nx
+
+    way_tags = [t for _, t in data.ways.values()]
+    hw = np.array([t.get("highway") for t in way_tags], dtype=object)
+    junction = np.array([t.get("junction") for t in way_tags], dtype=object)
+    kph = tagged["kph"]
+    stop_nodes = tagged["stop_nodes"]
+    keep = np.zeros(seg.n_nodes, dtype=bool)
+    keep[seg.node_index(list(stop_nodes))] = True
+    kph_code = np.where(np.isnan(kph), -1, np.round(np.nan_to_num(kph) * 100)).astype(np.int64)
+    differ = [
+        codes(hw[seg.way].tolist()), kph_code, tagged["structure"].astype(np.int64),
+        codes(junction[seg.way].tolist()),
+    ]  # fmt: skip
+    in_file = data.node_id
+    at = np.minimum(np.searchsorted(seg.node_osmid, in_file), seg.n_nodes - 1)
+    simple = simplify(seg, keep, differ, at[seg.node_osmid[at] == in_file])
+    es, ptr = simple.edge_segs, simple.edge_ptr
+    starts = ptr[:-1]
+    length = np.add.reduceat(seg.length_m[es], starts) if len(es) else np.empty(0)
+    end_stop = np.maximum.reduceat(tagged["end_stop"][es], starts) if len(es) else length
+    crossings = np.add.reduceat(tagged["crossings"][es], starts) if len(es) else length
+    G = nx.MultiDiGraph(crs="epsg:4326")
+    used = np.zeros(seg.n_nodes, dtype=bool)
+    used[seg.u[es[ptr[:-1]]]] = used[seg.v[es[ptr[1:] - 1]]] = True
+    osmid = seg.node_osmid
+    for i in np.flatnonzero(used).tolist():
+        n = int(osmid[i])
+        attrs = {"y": float(seg.node_lat[i]), "x": float(seg.node_lon[i])}
+        if n in stop_nodes:
+            attrs["eco_stop"] = stop_nodes[n]
+        G.add_node(n, **attrs)
+    way_osmid, oneway = seg.way_osmid, seg.way_oneway
+    for e in range(len(simple)):
+        run = es[ptr[e] : ptr[e + 1]]
+        s0 = int(run[0])
+        w0 = int(seg.way[s0])
+        d: dict[str, Any] = {
+            "osmid": int(way_osmid[w0]), "oneway": bool(oneway[w0]), "highway": hw[w0],
+            "length": float(length[e]), "structure": int(tagged["structure"][s0]),
+            "crossings": int(crossings[e]), "end_stop": int(end_stop[e]),
+        }  # fmt: skip
+        if junction[w0] is not None:
+            d["junction"] = junction[w0]
+        if not np.isnan(kph[s0]):
+            d["maxspeed"] = f"{kph[s0]:.2f}"
+        if simple.merged[e]:
+            ws = seg.way[run]
+            if (ws != w0).any():  # osmnx keeps a list of the distinct values, as a set has them
+                d["osmid"] = list({int(x) for x in way_osmid[ws].tolist()})
+            nodes = np.concatenate([seg.u[run[:1]], seg.v[run]])
+            d["xy"] = np.column_stack([seg.node_lon[nodes], seg.node_lat[nodes]])
+            d["path_nodes"] = osmid[nodes]
+        G.add_edge(int(osmid[seg.u[s0]]), int(osmid[seg.v[run[-1]]]), **d)
     return G
 
 
@@ -343,10 +412,10 @@ def _add_speeds(G: Any, data: OsmData, country: str, built: BuiltUp | None) -> N
 
 
 def _edge_lonlat(G: Any, u: int, v: int, d: dict) -> np.ndarray:
-    geom = d.get("geometry")
-    if geom is None:
+    xy = d.get("xy")
+    if xy is None:
         return np.array([[G.nodes[u]["x"], G.nodes[u]["y"]], [G.nodes[v]["x"], G.nodes[v]["y"]]])
-    return np.asarray(geom.coords)[:, :2]
+    return xy
 
 
 def _first(value: Any) -> Any:
@@ -400,14 +469,12 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
         [[0], np.cumsum(np.bincount(edge_u, minlength=len(osmids)))]
     ).astype(np.int64)
 
-    # Geometry CSR: osmnx stores a LineString only on merged edges; others are straight.
+    # Geometry CSR: merged edges carry their points (``xy``); others are straight.
     lon_parts, lat_parts, counts = [], [], np.empty(E, dtype=np.int64)
     for i, (u, v, _k, d) in enumerate(rows):
-        geom = d.get("geometry")
-        if geom is None:
+        xy = d.get("xy")
+        if xy is None:
             xy = np.array([[node_lon[u], node_lat[u]], [node_lon[v], node_lat[v]]])
-        else:
-            xy = np.asarray(geom.coords)[:, :2]
         lon_parts.append(xy[:, 0])
         lat_parts.append(xy[:, 1])
         counts[i] = len(xy)
@@ -757,9 +824,8 @@ def _add_restrictions(arrays: dict[str, np.ndarray], G: Any, rows: list, osmids)
     edge_nodes = []
     seg_edges: dict[tuple[int, int], list[int]] = {}
     for i, (u, v, _k, d) in enumerate(rows):
-        merged = d.get("merged_edges")
-        nodes = [int(merged[0][0]), *(int(b) for _a, b in merged)] if merged else [
-            int(osmids[u]), int(osmids[v])]  # fmt: skip
+        merged = d.get("path_nodes")
+        nodes = merged.tolist() if merged is not None else [int(osmids[u]), int(osmids[v])]
         edge_nodes.append(nodes)
         for seg in itertools.pairwise(nodes):
             seg_edges.setdefault(seg, []).append(i)

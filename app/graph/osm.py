@@ -12,10 +12,13 @@ oneway, length and simplification rules apply unchanged.
 from __future__ import annotations
 
 import re
+from array import array
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
+
+import numpy as np
 
 # Node tags kept from the raw file (traffic control and where it applies).
 NODE_TAG_KEYS = (
@@ -87,29 +90,70 @@ def _compile_filter(
     return ok
 
 
+# Way tags the builder reads besides WAY_TAG_KEYS (the speed context of untagged roads,
+# app.graph.speed.speed_context and app.graph.urban.CONTEXT_KEYS). Only these are kept: a
+# way's full tags cost ~2 KB, the most of a large region's reading memory.
+WAY_TAGS_READ = (
+    *WAY_TAG_KEYS, "motorroad", "expressway", "dual_carriageway", "zone:traffic",
+)  # fmt: skip
+# Node highway values whose tags are kept (the stops of app.graph.build); crossings are
+# kept as ids alone.
+STOP_HIGHWAY_VALUES = ("traffic_signals", "stop", "give_way", "mini_roundabout")
+
+
+class SortedIds:
+    """A set of OSM ids as one sorted int64 array (a Python set of millions of ids is
+    ~60 bytes each)."""
+
+    def __init__(self, ids) -> None:
+        self.ids = np.unique(np.asarray(ids, dtype=np.int64))
+
+    def __contains__(self, x: object) -> bool:
+        i = int(np.searchsorted(self.ids, x))  # type: ignore[call-overload]
+        return i < len(self.ids) and int(self.ids[i]) == x
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+
 @dataclass
 class OsmData:
     """Drivable ways and the nodes they reference, from one or more files."""
 
     ways: dict[int, tuple[list[int], dict[str, str]]] = field(default_factory=dict)
-    node_lonlat: dict[int, tuple[float, float]] = field(default_factory=dict)
+    """way id -> (node refs, tags: the WAY_TAGS_READ keys only), in file order."""
+    node_id: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    """Every node a drivable way references, once, in file order (the first file's first)."""
+    node_lon: np.ndarray = field(default_factory=lambda: np.empty(0))
+    node_lat: np.ndarray = field(default_factory=lambda: np.empty(0))
     node_tags: dict[int, dict[str, str]] = field(default_factory=dict)
-    crossing_nodes: int = 0
+    """NODE_TAG_KEYS tags of the nodes whose ``highway`` is a stop (STOP_HIGHWAY_VALUES)."""
+    crossing_ids: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
+    """Nodes tagged ``highway=crossing``."""
     restrictions: list[tuple[int, dict[str, str], list[tuple[str, int, str]]]] = field(
         default_factory=list
     )
     """``type=restriction`` relations: (id, tags, members as (type "n"/"w", ref, role))."""
-    way_ids: set[int] = field(default_factory=set)
+    way_ids: SortedIds = field(default_factory=lambda: SortedIds([]))
     """Every way id in the files, drivable or not (to say why a restriction is skipped)."""
 
+    def lonlat(self, ids) -> np.ndarray:
+        """(n, 2) lon/lat of node ids (all must be in :attr:`node_id`)."""
+        order = np.argsort(self.node_id, kind="stable")
+        at = order[np.searchsorted(self.node_id, np.asarray(ids, np.int64), sorter=order)]
+        return np.column_stack([self.node_lon[at], self.node_lat[at]])
+
     def write_xml(self, path: Path) -> None:
-        """Write the ways and their nodes as OSM XML for ``osmnx.graph_from_xml``.
+        """Write the ways and their nodes as OSM XML for ``osmnx.graph_from_xml`` (the
+        reference the array builder is tested against, tests/graph/test_network.py).
 
         Hand-written (a few lines) because osmnx needs only ids, coordinates, refs and tags.
         """
         with path.open("w", encoding="utf-8") as fh:
             fh.write('<?xml version="1.0" encoding="UTF-8"?>\n<osm version="0.6">\n')
-            for nid, (lon, lat) in self.node_lonlat.items():
+            for nid, lon, lat in zip(
+                self.node_id.tolist(), self.node_lon.tolist(), self.node_lat.tolist(), strict=True
+            ):
                 fh.write(f'<node id="{nid}" lat="{lat:.7f}" lon="{lon:.7f}"/>\n')
             for wid, (refs, tags) in self.ways.items():
                 fh.write(f'<way id="{wid}">')
@@ -124,11 +168,17 @@ class OsmData:
 
 
 def read_drivable(paths: tuple[Path, ...]) -> OsmData:
-    """Read the drivable ways (osmnx drive filter) and their nodes from ``paths``."""
+    """Read the drivable ways (osmnx drive filter) and their nodes from ``paths``.
+
+    Nodes are held as arrays and read through libosmium's id filter (only the ways'
+    nodes reach Python); way tags are cut to WAY_TAGS_READ and shared between ways
+    with the same ones."""
     import osmium
 
     keep = _compile_filter(drive_filter())
     data = OsmData()
+    shared: dict[tuple, dict[str, str]] = {}
+    all_ways: array = array("q")
     for path in paths:
         for obj in osmium.FileProcessor(str(path), osmium.osm.WAY | osmium.osm.RELATION):
             if obj.is_relation():
@@ -137,29 +187,57 @@ def read_drivable(paths: tuple[Path, ...]) -> OsmData:
                     data.restrictions.append((obj.id, {t.k: t.v for t in obj.tags}, members))
                 continue
             w = obj
-            data.way_ids.add(w.id)
+            all_ways.append(w.id)
+            if "highway" not in w.tags:
+                continue  # every drive filter rule needs it
             tags = {t.k: t.v for t in w.tags}
             if keep(tags):
                 refs = [n.ref for n in w.nodes]
                 if len(refs) >= 2:
-                    data.ways[w.id] = (refs, tags)
-    wanted = {r for refs, _ in data.ways.values() for r in refs}
+                    kept = tuple((k, tags[k]) for k in WAY_TAGS_READ if k in tags)
+                    data.ways[w.id] = (refs, shared.setdefault(kept, dict(kept)))
+    data.way_ids = SortedIds(all_ways)
+    del all_ways, shared
+    wanted = np.unique(
+        np.fromiter((r for refs, _ in data.ways.values() for r in refs), dtype=np.int64)
+    )
+    ids, lons, lats, crossings = array("q"), array("d"), array("d"), array("q")
     for path in paths:
-        for n in osmium.FileProcessor(str(path), osmium.osm.NODE):
-            if n.id not in wanted or n.id in data.node_lonlat:
-                continue
+        fp = osmium.FileProcessor(str(path), osmium.osm.NODE).with_filter(
+            osmium.filter.IdFilter(wanted)
+        )
+        for n in fp:
             if not n.location.valid():
                 continue
-            data.node_lonlat[n.id] = (n.location.lon, n.location.lat)
-            if n.tags:
-                tags = {t.k: t.v for t in n.tags if t.k in NODE_TAG_KEYS}
-                if tags:
-                    data.node_tags[n.id] = tags
+            ids.append(n.id)
+            lons.append(n.location.lon)
+            lats.append(n.location.lat)
+            hw = n.tags.get("highway")
+            if hw == "crossing":
+                crossings.append(n.id)
+            elif hw in STOP_HIGHWAY_VALUES and n.id not in data.node_tags:
+                data.node_tags[n.id] = {t.k: t.v for t in n.tags if t.k in NODE_TAG_KEYS}
+    del wanted
+    node_id = np.frombuffer(ids, dtype=np.int64)
+    _u, first = np.unique(node_id, return_index=True)  # a node in two files: the first
+    first.sort()
+    data.node_id = node_id[first].copy()
+    data.node_lon = np.frombuffer(lons, dtype=np.float64)[first].copy()
+    data.node_lat = np.frombuffer(lats, dtype=np.float64)[first].copy()
+    data.crossing_ids = np.unique(np.frombuffer(crossings, dtype=np.int64))
+    del ids, lons, lats, node_id
     # Ways may reference nodes missing from a clipped extract: drop those refs.
-    for wid, (refs, tags) in list(data.ways.items()):
-        kept = [r for r in refs if r in data.node_lonlat]
-        if len(kept) < 2:
-            del data.ways[wid]
-        elif len(kept) != len(refs):
-            data.ways[wid] = (kept, tags)
+    located = SortedIds(data.node_id)
+    refs_all = np.fromiter((r for refs, _ in data.ways.values() for r in refs), np.int64)
+    at = np.minimum(np.searchsorted(located.ids, refs_all), max(len(located) - 1, 0))
+    missing = located.ids[at] != refs_all if len(located) else np.ones(len(refs_all), bool)
+    if missing.any():
+        bad = set(refs_all[missing].tolist())
+        for wid, (refs, tags) in list(data.ways.items()):
+            if not bad.isdisjoint(refs):
+                kept_refs = [r for r in refs if r not in bad]
+                if len(kept_refs) < 2:
+                    del data.ways[wid]
+                else:
+                    data.ways[wid] = (kept_refs, tags)
     return data

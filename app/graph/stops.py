@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import heapq
 import math
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 
 SIGNAL_CLUSTER_M = 30.0
 """Signal nodes this close along the roads are one junction: per-approach signals of one
@@ -125,18 +125,7 @@ def stop_applies(
     return True
 
 
-Adjacency = dict[int, dict[int, float]]
-
-
-def road_adjacency(segments: Iterable[tuple[int, int, float]]) -> Adjacency:
-    """Undirected neighbours of every node with the segment length, m (the shorter one of
-    parallel segments)."""
-    adj: Adjacency = {}
-    for a, b, length in segments:
-        for x, y in ((a, b), (b, a)):
-            nb = adj.setdefault(x, {})
-            nb[y] = min(length, nb.get(y, math.inf))
-    return adj
+Adjacency = Mapping[int, dict[int, float]]
 
 
 def junction_ahead(adj: Adjacency, node: int, max_m: float = NEAR_JUNCTION_M) -> int | None:
