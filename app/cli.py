@@ -77,7 +77,7 @@ def _cmd_build(args: argparse.Namespace) -> int:
                 progress.close()
         else:
             region = _load(args.region, settings, rebuild=args.force)
-    except (KeyError, ValueError, FileNotFoundError) as exc:
+    except (KeyError, ValueError, FileNotFoundError, MemoryError) as exc:
         print(f"ecoroute build: {exc.args[0] if exc.args else exc}", file=sys.stderr)
         return 2
     s = region.summary()
@@ -170,7 +170,7 @@ def _cmd_serve(args: argparse.Namespace) -> int:
     for name in settings.regions:
         try:
             loaded[name] = _load(name, settings)
-        except (KeyError, ValueError, OSError, CacheError) as exc:
+        except (KeyError, ValueError, OSError, CacheError, MemoryError) as exc:
             refused[name] = str(exc.args[0] if exc.args else exc)
             print(f"ecoroute serve: region {name} refused: {refused[name]}", file=sys.stderr)
     if settings.regions and not loaded:

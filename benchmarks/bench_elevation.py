@@ -35,11 +35,11 @@ WINDOWS_M = (0.0, 75.0, 150.0, 300.0, 500.0)
 ENVALIRA = ((1.5218, 42.5063), (1.7197, 42.5404))
 
 
-def _region(G, spec, window_m: float) -> RegionGraph:
+def _region(edges, spec, window_m: float) -> RegionGraph:
     old = B.SMOOTH_WINDOW_M
     B.SMOOTH_WINDOW_M = window_m
     try:
-        built = B.graph_to_arrays(G, spec)
+        built = B.edges_to_arrays(edges, spec)
     finally:
         B.SMOOTH_WINDOW_M = old
     return RegionGraph(name=spec.name, arrays=built["arrays"], meta=built["meta"])
@@ -120,7 +120,7 @@ def main() -> None:
     specs = builtin_regions()
     for name in ("andorra", "monaco"):
         spec = specs[name]
-        G = B.build_graph(spec)
+        edges = B.build_edges(spec)
         base = None
         pairs = None
         head = f"\n{name}: {'window m':>8} {'clipped':>7} {'len>12%':>8} {'len>18%':>8} {'osc':>5}"
@@ -128,7 +128,7 @@ def main() -> None:
             head += "   envalira km ascent descent max% len>10% up_kWh down_kWh"
         print(head + "  eco changed  |dE| eco")
         for w in WINDOWS_M:
-            r = _region(G, spec, w)
+            r = _region(edges, spec, w)
             rr = P.RegionRouter(r)
             if base is None:
                 base = rr

@@ -23,7 +23,13 @@ import numpy as np
 import app.graph.build as B
 from app.graph import region_from_files
 from app.graph.regions import builtin_regions, default_data_dir
-from app.graph.speed import SPEED_SOURCE_NAMES, legal_default_kph, parse_maxspeed_kph, speed_context
+from app.graph.speed import (
+    SPEED_SOURCE_NAMES,
+    SPEED_TAG,
+    legal_default_kph,
+    parse_maxspeed_kph,
+    speed_context,
+)
 from app.graph.urban import CONTEXT_KEYS, built_up_share, read_built_up, tagged_context
 
 CITY_EXTRACTS = ("monaco", "helsinki", "moscow")
@@ -39,18 +45,16 @@ def _specs() -> dict:
 
 
 def study(spec) -> dict:
-    G = B.build_graph(spec)
-    sources = np.bincount([d["speed_source"] for *_, d in G.edges(data=True)],
-                          minlength=len(SPEED_SOURCE_NAMES))  # fmt: skip
+    edges = B.build_edges(spec)
+    sources = np.bincount(edges.speed_source, minlength=len(SPEED_SOURCE_NAMES))
     data = B.read_drivable(spec.osm_files)
     built = read_built_up(spec.osm_files)
-    edges = list(G.edges(data=True))
-    lat0 = float(np.mean([G.nodes[n]["y"] for n in G.nodes]))
-    share = built_up_share(built, [B._edge_lonlat(G, u, v, d) for u, v, d in edges], lat0)
+    lat0 = float(np.mean(edges.node_lat[np.unique(np.concatenate([edges.u, edges.v]))]))
+    share = built_up_share(built, [edges.lonlat(e) for e in range(len(edges))], lat0)
     rows = []
-    for (_u, _v, d), sh in zip(edges, share, strict=True):
-        tags = data.ways[int(B._first(d["osmid"]))][1]
-        hw = str(B._first(d["highway"]))
+    for e, sh in enumerate(share):
+        tags = data.ways[int(edges.osmid[e])][1]
+        hw = str(edges.highway[e])
         bare = {k: v for k, v in tags.items() if k not in CONTEXT_KEYS}
         context, _ = speed_context(bare, hw, float(sh), spec.country)
         signed = parse_maxspeed_kph(tags.get("maxspeed"), spec.country)
@@ -58,12 +62,12 @@ def study(spec) -> dict:
         rows.append(
             {
                 "hw": hw,
-                "len": float(d["length"]),
+                "len": float(edges.length_m[e]),
                 "truth": tagged_context(tags),
                 "call": "urban" if context.startswith(("urban", "living")) else "rural",
                 "rule": legal_default_kph(spec.country, context),
                 "signed": signed if numeric else None,
-                "old": float(d["speed_kph"]) if d["speed_tagged"] else None,
+                "old": float(edges.speed_kph[e]) if edges.speed_source[e] == SPEED_TAG else None,
             }
         )
     return {"sources": sources, "rows": rows}

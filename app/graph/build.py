@@ -1,17 +1,19 @@
 """Build a region's eco graph: OSM + DEM -> numpy arrays (see docs/graph.md).
 
-Pipeline: read drivable ways (osmnx drive filter) -> segments, unsimplified, by osmnx's
-rules as arrays (app/graph/network.py) -> per-segment stop, crossing, speed and structure
-attributes -> osmnx's simplification keeping stop nodes -> largest strongly connected component (its
-share of the drivable length kept) -> roundabout entries -> speed limits (tags,
-else the country's legal default in or out of town) -> arrays: geometry, DEM grade
-profile (smoothed along the road, no height made up), turns.
+Pipeline: read drivable ways (osmnx drive filter) -> segments, unsimplified, by
+osmnx's rules as arrays (app/graph/network.py) -> per-segment stop, crossing, speed and
+structure attributes -> osmnx's simplification keeping stop nodes -> largest strongly
+connected component (its share of the drivable length kept) -> roundabout entries ->
+speed limits (tags, else the country's legal default in or out of town) -> arrays:
+geometry, DEM grade profile (smoothed along the road, no height made up), turns. No
+networkx object is made on the way (docs/graph.md says why).
 """
 
 from __future__ import annotations
 
 import itertools
 from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -51,6 +53,7 @@ from app.graph.stops import (
     stop_applies,
 )
 from app.graph.urban import BuiltUp, built_up_share, read_built_up
+from app.memory import available_memory_bytes
 
 BUILDER_VERSION = "5"
 
@@ -215,34 +218,143 @@ def _tag_segments(seg: Segments, data: OsmData, country: str) -> dict[str, Any]:
     }  # fmt: skip
 
 
+BUILD_BYTES_PER_REF = 2000.0
+"""Peak build memory per drivable way node reference read: the builder's memory is linear
+in them (docs/scale.md measures it over three sizes); rounded up from the measured."""
+
+
+class BuildMemoryError(MemoryError):
+    """A build needs more memory than this machine has left: found once the ways are read,
+    before the graph is made (or met under an address-space limit). Nothing is written."""
+
+    def __init__(self, region: str, available_bytes: float, needed_bytes=None, refs: int = 0):
+        gib = 2.0**30
+        what = (
+            f"needs about {needed_bytes / gib:.1f} GiB ({refs:,} drivable way nodes read, "
+            f"~{BUILD_BYTES_PER_REF:.0f} bytes each)"
+            if needed_bytes is not None
+            else "ran out of memory"
+        )
+        super().__init__(
+            f"region {region!r}: building it {what} and {available_bytes / gib:.1f} GiB are "
+            "available; nothing was written: free memory, clip the extract, or build on a "
+            "larger machine and copy the cache folder"
+        )
+
+
+def check_build_memory(region: str, data: OsmData) -> None:
+    """Raise :class:`BuildMemoryError` if building ``data`` will not fit in memory."""
+    refs = sum(len(r) for r, _ in data.ways.values())
+    needed, available = BUILD_BYTES_PER_REF * refs, available_memory_bytes()
+    if needed > available:
+        raise BuildMemoryError(region, available, needed, refs)
+
+
 SCC_WARN_DROP = 0.20
 """Warn when the largest strongly connected component keeps less than 80 % of the
 drivable length (one-way ends at a clip border, islands, access-restricted pockets)."""
 
+_RING = ("roundabout", "circular")
 
-def _largest_scc(G: Any, spec: RegionSpec) -> Any:
-    """osmnx's largest strongly connected component, with the share of drivable length it
-    keeps in ``G.graph["scc"]`` and a warning in ``G.graph["warnings"]`` past SCC_WARN_DROP."""
-    import osmnx as ox
 
-    total_m = float(sum(d["length"] for *_, d in G.edges(data=True)))
-    H = ox.truncate.largest_component(G, strongly=True)
-    kept_m = float(sum(d["length"] for *_, d in H.edges(data=True)))
+def _csr_take(ptr: np.ndarray, sel: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(new ptr, flat indices) of the rows ``sel`` (indices, in order) of a CSR."""
+    counts = np.diff(ptr)[sel]
+    new_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    flat = np.repeat(ptr[:-1][sel] - new_ptr[:-1], counts) + np.arange(int(new_ptr[-1]))
+    return new_ptr, flat
+
+
+@dataclass
+class RoadEdges:
+    """The simplified road edges as arrays: what osmnx's simplified graph held, one entry
+    per edge (node fields index the network's nodes, :class:`Segments`' order)."""
+
+    node_osmid: np.ndarray
+    node_lon: np.ndarray
+    node_lat: np.ndarray
+    node_stop: np.ndarray
+    """uint8 stop code of every node (0: none)."""
+    u: np.ndarray
+    v: np.ndarray
+    key: np.ndarray
+    """osmnx's key: the count of parallel edges added before."""
+    osmid: np.ndarray
+    """The way id osmnx lists first (an edge merged from several ways lists them all)."""
+    highway: np.ndarray
+    """object: the way's ``highway`` tag."""
+    junction: np.ndarray
+    """object: the way's ``junction`` tag or None."""
+    oneway: np.ndarray
+    length_m: np.ndarray
+    structure: np.ndarray
+    crossings: np.ndarray
+    end_stop: np.ndarray
+    maxspeed_kph: np.ndarray
+    """The tagged limit for the edge's direction, NaN where untagged."""
+    path_ptr: np.ndarray
+    path_nodes: np.ndarray
+    """Node indices along each edge, both ends included (CSR by :attr:`path_ptr`)."""
+    meta: dict[str, Any] = field(default_factory=dict)
+    speed_kph: np.ndarray = field(default_factory=lambda: np.empty(0))
+    speed_source: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
+
+    def __len__(self) -> int:
+        return len(self.u)
+
+    def lonlat(self, e: int) -> np.ndarray:
+        """(n, 2) lon/lat of edge ``e``'s points."""
+        nodes = self.path_nodes[self.path_ptr[e] : self.path_ptr[e + 1]]
+        return np.column_stack([self.node_lon[nodes], self.node_lat[nodes]])
+
+    def take(self, sel: np.ndarray) -> RoadEdges:
+        """The edges ``sel`` (indices, in that order)."""
+        ptr, flat = _csr_take(self.path_ptr, sel)
+        per_edge = {
+            f: getattr(self, f)[sel]
+            for f in ("u", "v", "key", "osmid", "highway", "junction", "oneway", "length_m",
+                      "structure", "crossings", "end_stop", "maxspeed_kph")
+        }  # fmt: skip
+        speeds = {f: getattr(self, f)[sel] for f in ("speed_kph", "speed_source") if
+                  len(getattr(self, f))}  # fmt: skip
+        return RoadEdges(
+            node_osmid=self.node_osmid, node_lon=self.node_lon, node_lat=self.node_lat,
+            node_stop=self.node_stop, path_ptr=ptr, path_nodes=self.path_nodes[flat],
+            meta=self.meta, **per_edge, **speeds,
+        )  # fmt: skip
+
+
+def _largest_scc(edges: RoadEdges, spec: RegionSpec) -> RoadEdges:
+    """The edges of the largest strongly connected component (osmnx's
+    ``largest_component(strongly=True)`` on the simplified graph), with the share of
+    drivable length it keeps in ``meta["scc"]`` and a warning past SCC_WARN_DROP."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    N = len(edges.node_osmid)
+    used = np.zeros(N, dtype=bool)
+    used[edges.u] = used[edges.v] = True
+    m = coo_matrix((np.ones(len(edges), np.int8), (edges.u, edges.v)), shape=(N, N)).tocsr()
+    _n, label = connected_components(m, directed=True, connection="strong")
+    big = np.argmax(np.bincount(label[used])) if used.any() else -1
+    kept = np.flatnonzero((label[edges.u] == big) & (label[edges.v] == big))
+    total_m = float(edges.length_m.sum())
+    out = edges.take(kept)
+    kept_m = float(out.length_m.sum())
     share = kept_m / total_m if total_m > 0 else 1.0
-    H.graph["scc"] = {
+    out.meta["scc"] = {
         "kept_length_share": share, "kept_length_km": kept_m / 1000,
-        "drivable_length_km": total_m / 1000, "kept_nodes": len(H), "drivable_nodes": len(G),
+        "drivable_length_km": total_m / 1000, "kept_nodes": int((used & (label == big)).sum()),
+        "drivable_nodes": int(used.sum()),
     }  # fmt: skip
-    warnings = list(G.graph.get("warnings", []))
     if 1.0 - share > SCC_WARN_DROP:
-        warnings.append(
+        out.meta.setdefault("warnings", []).append(
             f"region {spec.name!r}: the largest strongly connected road network keeps only "
             f"{100 * share:.0f} % of the drivable length ({kept_m / 1000:.1f} of "
             f"{total_m / 1000:.1f} km); the rest cannot be both reached and left by car "
             "(one-way roads cut at the extract's border, islands): clip the extract wider"
         )
-    H.graph["warnings"] = warnings
-    return H
+    return out
 
 
 def _read_osm(spec: RegionSpec) -> OsmData:
@@ -251,6 +363,8 @@ def _read_osm(spec: RegionSpec) -> OsmData:
     try:
         return read_drivable(spec.osm_files)
     except (RuntimeError, OSError, ValueError) as exc:
+        if "bad_alloc" in str(exc):  # libosmium out of memory: not a bad file
+            raise BuildMemoryError(spec.name, available_memory_bytes()) from exc
         bad = spec.osm_files[0]
         for path in spec.osm_files if len(spec.osm_files) > 1 else ():
             try:  # which file: read each alone (on the error path only)
@@ -267,54 +381,55 @@ def _read_osm(spec: RegionSpec) -> OsmData:
         ) from exc
 
 
-def build_graph(spec: RegionSpec, progress: Progress | None = None) -> Any:
-    """The simplified, strongly connected MultiDiGraph of ``spec`` (no elevation), as
-    osmnx would build and simplify it (app/graph/network.py applies its rules to arrays)."""
+def build_edges(spec: RegionSpec, progress: Progress | None = None) -> RoadEdges:
+    """The simplified, strongly connected road edges of ``spec`` (no elevation), as osmnx
+    would build and simplify them (app/graph/network.py applies its rules to arrays)."""
     say = progress or (lambda _s: None)
     say("reading OSM")
     data = _read_osm(spec)
     if not data.ways:
         msg = f"region {spec.name!r}: no drivable ways in {[str(p) for p in spec.osm_files]}"
         raise ValueError(msg)
+    check_build_memory(spec.name, data)
     say("building graph")
     seg = segments_from_ways(data)
     tagged = _tag_segments(seg, data, spec.country)
     say("simplifying")
-    G = _simplified_graph(seg, tagged, data)
+    edges = _largest_scc(_simplified_edges(seg, tagged, data), spec)
     del seg
-    G = _largest_scc(G, spec)
-    _mark_roundabout_entries(G)
+    _mark_roundabout_entries(edges)
     say("speed limits")
     country = spec.country.upper()
     built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
-    _add_speeds(G, data, country, built)
-    G.graph["crossing_nodes_raw"] = len(data.crossing_ids)
-    G.graph["restrictions"], G.graph["restrictions_skipped"] = parse_restrictions(data)
-    G.graph["restrictions_parsed"] = len(data.restrictions)
+    _add_speeds(edges, data, country, built)
+    restrictions, skipped = parse_restrictions(data)
     # Junctions whose signals are mapped on two or more of the graph's nodes.
     clusters = tagged["clusters"]
-    signals = {n for n, c in clusters.items() if n in G}
-    G.graph["signal_clusters"] = len({c for c in clusters.values() if len(c & signals) > 1})
-    return G
+    on = set(edges.node_osmid[np.unique(np.concatenate([edges.u, edges.v]))].tolist())
+    signals = {n for n in clusters if n in on}
+    edges.meta.update(
+        crossing_nodes_raw=len(data.crossing_ids), restrictions=restrictions,
+        restrictions_skipped=skipped, restrictions_parsed=len(data.restrictions),
+        signal_clusters=len({c for c in clusters.values() if len(c & signals) > 1}),
+    )  # fmt: skip
+    return edges
 
 
 # Edge attributes whose change along a road ends a simplified edge (osmnx edge_attrs_differ).
 _DIFFER = ("highway", "maxspeed", "structure", "junction")
 
 
-def _simplified_graph(seg: Segments, tagged: dict[str, Any], data: OsmData) -> Any:
-    """The simplified MultiDiGraph (osmnx's attributes: osmid, highway, oneway, junction,
-    maxspeed, length; ours: structure, crossings, end_stop; merged edges add ``xy``, their
-    geometry, and ``path_nodes``, their OSM nodes)."""
-    import networkx as nx
-
+def _simplified_edges(seg: Segments, tagged: dict[str, Any], data: OsmData) -> RoadEdges:
+    """The simplified edges with osmnx's attributes (osmid, highway, oneway, junction,
+    maxspeed, summed length) and ours (structure, summed crossings, the strongest end
+    stop), keyed as osmnx keys parallel edges."""
     way_tags = [t for _, t in data.ways.values()]
     hw = np.array([t.get("highway") for t in way_tags], dtype=object)
     junction = np.array([t.get("junction") for t in way_tags], dtype=object)
     kph = tagged["kph"]
     stop_nodes = tagged["stop_nodes"]
-    keep = np.zeros(seg.n_nodes, dtype=bool)
-    keep[seg.node_index(list(stop_nodes))] = True
+    node_stop = np.zeros(seg.n_nodes, dtype=np.uint8)
+    node_stop[seg.node_index(list(stop_nodes))] = list(stop_nodes.values())
     kph_code = np.where(np.isnan(kph), -1, np.round(np.nan_to_num(kph) * 100)).astype(np.int64)
     differ = [
         codes(hw[seg.way].tolist()), kph_code, tagged["structure"].astype(np.int64),
@@ -322,165 +437,128 @@ def _simplified_graph(seg: Segments, tagged: dict[str, Any], data: OsmData) -> A
     ]  # fmt: skip
     in_file = data.node_id
     at = np.minimum(np.searchsorted(seg.node_osmid, in_file), seg.n_nodes - 1)
-    simple = simplify(seg, keep, differ, at[seg.node_osmid[at] == in_file])
+    simple = simplify(seg, node_stop > 0, differ, at[seg.node_osmid[at] == in_file])
     es, ptr = simple.edge_segs, simple.edge_ptr
-    starts = ptr[:-1]
-    length = np.add.reduceat(seg.length_m[es], starts) if len(es) else np.empty(0)
-    end_stop = np.maximum.reduceat(tagged["end_stop"][es], starts) if len(es) else length
-    crossings = np.add.reduceat(tagged["crossings"][es], starts) if len(es) else length
-    G = nx.MultiDiGraph(crs="epsg:4326")
-    used = np.zeros(seg.n_nodes, dtype=bool)
-    used[seg.u[es[ptr[:-1]]]] = used[seg.v[es[ptr[1:] - 1]]] = True
-    osmid = seg.node_osmid
-    for i in np.flatnonzero(used).tolist():
-        n = int(osmid[i])
-        attrs = {"y": float(seg.node_lat[i]), "x": float(seg.node_lon[i])}
-        if n in stop_nodes:
-            attrs["eco_stop"] = stop_nodes[n]
-        G.add_node(n, **attrs)
-    way_osmid, oneway = seg.way_osmid, seg.way_oneway
-    for e in range(len(simple)):
-        run = es[ptr[e] : ptr[e + 1]]
-        s0 = int(run[0])
-        w0 = int(seg.way[s0])
-        d: dict[str, Any] = {
-            "osmid": int(way_osmid[w0]), "oneway": bool(oneway[w0]), "highway": hw[w0],
-            "length": float(length[e]), "structure": int(tagged["structure"][s0]),
-            "crossings": int(crossings[e]), "end_stop": int(end_stop[e]),
-        }  # fmt: skip
-        if junction[w0] is not None:
-            d["junction"] = junction[w0]
-        if not np.isnan(kph[s0]):
-            d["maxspeed"] = f"{kph[s0]:.2f}"
-        if simple.merged[e]:
-            ws = seg.way[run]
-            if (ws != w0).any():  # osmnx keeps a list of the distinct values, as a set has them
-                d["osmid"] = list({int(x) for x in way_osmid[ws].tolist()})
-            nodes = np.concatenate([seg.u[run[:1]], seg.v[run]])
-            d["xy"] = np.column_stack([seg.node_lon[nodes], seg.node_lat[nodes]])
-            d["path_nodes"] = osmid[nodes]
-        G.add_edge(int(osmid[seg.u[s0]]), int(osmid[seg.v[run[-1]]]), **d)
-    return G
+    E, starts = len(simple), ptr[:-1]
+    s0 = es[starts]
+    w0 = seg.way[s0]
+    u, v = seg.u[s0].astype(np.int64), seg.v[es[ptr[1:] - 1]].astype(np.int64)
+    # osmnx keys parallel edges by the order it adds them: direct ones, then paths.
+    order = np.lexsort((np.arange(E), v, u))
+    group_start = np.ones(E, dtype=bool)
+    group_start[1:] = (u[order][1:] != u[order][:-1]) | (v[order][1:] != v[order][:-1])
+    first_of_group = np.maximum.accumulate(np.where(group_start, np.arange(E), 0))
+    key = np.empty(E, dtype=np.int64)
+    key[order] = np.arange(E) - first_of_group
+    osmid = seg.way_osmid[w0].copy()
+    ways = seg.way[es]
+    several = np.flatnonzero(np.minimum.reduceat(ways, starts) != np.maximum.reduceat(ways, starts))
+    for e in several.tolist():  # osmnx lists distinct values as a Python set orders them
+        osmid[e] = next(iter({int(x) for x in seg.way_osmid[ways[ptr[e] : ptr[e + 1]]].tolist()}))
+    # Nodes along each edge: the first segment's tail, then every segment's head.
+    path_ptr = ptr + np.arange(E + 1)
+    path_nodes = np.empty(int(path_ptr[-1]), dtype=np.int64)
+    path_nodes[path_ptr[:-1]] = seg.u[s0]
+    path_nodes[np.arange(len(es)) + np.repeat(np.arange(1, E + 1), np.diff(ptr))] = seg.v[es]
+    return RoadEdges(
+        node_osmid=seg.node_osmid, node_lon=seg.node_lon, node_lat=seg.node_lat,
+        node_stop=node_stop, u=u, v=v, key=key, osmid=osmid, highway=hw[w0],
+        junction=junction[w0], oneway=seg.way_oneway[w0],
+        length_m=np.add.reduceat(seg.length_m[es], starts),
+        structure=tagged["structure"][s0],
+        crossings=np.add.reduceat(tagged["crossings"][es], starts),
+        end_stop=np.maximum.reduceat(tagged["end_stop"][es], starts), maxspeed_kph=kph[s0],
+        path_ptr=path_ptr, path_nodes=path_nodes,
+    )  # fmt: skip
 
 
-def _mark_roundabout_entries(G: Any) -> None:
-    ring = {"roundabout", "circular"}
-    ring_nodes = {n for u, v, d in G.edges(data=True) if d.get("junction") in ring for n in (u, v)}
-    for _u, v, d in G.edges(data=True):
-        if v in ring_nodes and d.get("junction") not in ring:
-            d["end_stop"] = max(int(d["end_stop"]), STOP_ROUNDABOUT)
-            if "eco_stop" not in G.nodes[v]:
-                G.nodes[v]["eco_stop"] = STOP_ROUNDABOUT
+def _mark_roundabout_entries(edges: RoadEdges) -> None:
+    """An edge entering a roundabout from outside it ends at a roundabout stop."""
+    ring = np.isin(edges.junction.astype(str), _RING)
+    ring_nodes = np.zeros(len(edges.node_osmid), dtype=bool)
+    ring_nodes[edges.u[ring]] = ring_nodes[edges.v[ring]] = True
+    entry = ring_nodes[edges.v] & ~ring
+    edges.end_stop[entry] = np.maximum(edges.end_stop[entry], STOP_ROUNDABOUT)
+    at = edges.v[entry]
+    edges.node_stop[at] = np.where(edges.node_stop[at] == 0, STOP_ROUNDABOUT, edges.node_stop[at])
 
 
-def _add_speeds(G: Any, data: OsmData, country: str, built: BuiltUp | None) -> None:
-    """``speed_kph``, ``speed_tagged`` and ``speed_source`` of every edge.
+def _add_speeds(edges: RoadEdges, data: OsmData, country: str, built: BuiltUp | None) -> None:
+    """``speed_kph`` and ``speed_source`` of every edge.
 
     Tagged limits stand. Untagged edges take the country's legal default for their
     context (:func:`_speed_context`, :mod:`app.graph.urban`); only for a country
-    without a legal table does osmnx impute the region's mean per highway type.
+    without a legal table is the region's mean per highway type imputed, as osmnx's
+    ``add_edge_speeds`` does (its means, of the limits as osmnx parses them).
     """
-    import osmnx as ox
+    import pandas as pd
 
-    edges = list(G.edges(keys=True, data=True))
-    for *_, d in edges:
-        d["speed_tagged"] = d.get("maxspeed") is not None
-    tagged_types = {d["highway"] for *_, d in edges if d["speed_tagged"]}
-    all_types = {d["highway"] for *_, d in edges}
+    tagged = ~np.isnan(edges.maxspeed_kph)
+    speed = np.full(len(edges), np.nan)
+    speed[tagged] = [float(f"{x:.2f}") for x in edges.maxspeed_kph[tagged].tolist()]
+    hw = edges.highway.astype(str)
+    tagged_types = set(hw[tagged].tolist())
     # osmnx imputes a type's missing limits by the mean of its tagged edges; types with
     # no tagged edge in the region get the default table instead of the global mean.
-    hwy_speeds = {t: DEFAULT_HWY_KPH.get(t, DEFAULT_FALLBACK_KPH) for t in all_types - tagged_types}
-    ox.add_edge_speeds(G, hwy_speeds=hwy_speeds, fallback=DEFAULT_FALLBACK_KPH)
-    untagged = [(u, v, d) for u, v, _k, d in edges if not d["speed_tagged"]]
-    for *_, d in edges:
-        d["speed_source"] = (
-            SPEED_TAG if d["speed_tagged"]
-            else SPEED_REGION_MEAN if d["highway"] in tagged_types else SPEED_TABLE
-        )  # fmt: skip
-    if country.upper() not in LEGAL_DEFAULT_KPH or not untagged:
+    means = pd.Series(speed[tagged]).groupby(hw[tagged]).mean().to_dict()
+    fill = {t: means.get(t, DEFAULT_HWY_KPH.get(t, DEFAULT_FALLBACK_KPH)) for t in set(hw.tolist())}
+    untagged = np.flatnonzero(~tagged)
+    speed[untagged] = [fill[t] for t in hw[untagged].tolist()]
+    source = np.where(tagged, SPEED_TAG, np.where(np.isin(hw, list(tagged_types)),
+                                                  SPEED_REGION_MEAN, SPEED_TABLE))  # fmt: skip
+    edges.speed_kph, edges.speed_source = speed, source.astype(np.uint8)
+    if country.upper() not in LEGAL_DEFAULT_KPH or not len(untagged):
         return
-    lines = [_edge_lonlat(G, u, v, d) for u, v, d in untagged]
-    lat0 = float(np.mean([G.nodes[n]["y"] for n in G.nodes]))
+    lines = [edges.lonlat(e) for e in untagged.tolist()]
+    on = np.unique(np.concatenate([edges.u, edges.v]))
+    lat0 = float(np.mean(edges.node_lat[on]))
     share = built_up_share(built, lines, lat0) if built is not None else np.zeros(len(lines))
-    for (_u, _v, d), sh in zip(untagged, share, strict=True):
-        wid = _first(d["osmid"])
-        tags = data.ways[int(wid)][1]
-        context, source = speed_context(tags, str(_first(d["highway"])), float(sh), country)
-        d["speed_kph"] = legal_default_kph(country, context)
-        d["speed_source"] = source
-        d["speed_context"] = context
+    for e, sh in zip(untagged.tolist(), share, strict=True):
+        tags = data.ways[int(edges.osmid[e])][1]
+        context, src = speed_context(tags, str(edges.highway[e]), float(sh), country)
+        speed[e] = legal_default_kph(country, context)
+        edges.speed_source[e] = src
 
 
-def _edge_lonlat(G: Any, u: int, v: int, d: dict) -> np.ndarray:
-    xy = d.get("xy")
-    if xy is None:
-        return np.array([[G.nodes[u]["x"], G.nodes[u]["y"]], [G.nodes[v]["x"], G.nodes[v]["y"]]])
-    return xy
-
-
-def _first(value: Any) -> Any:
-    return value[0] if isinstance(value, list) else value
-
-
-def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) -> dict:
-    """Arrays and summary of a built graph (edges sorted by tail node: CSR by ``node_out_ptr``)."""
+def edges_to_arrays(edges: RoadEdges, spec: RegionSpec, progress: Progress | None = None) -> dict:
+    """Arrays and summary of built edges (sorted by tail node: CSR by ``node_out_ptr``)."""
     say = progress or (lambda _s: None)
     say("arrays")
-    osmids = np.array(sorted(G.nodes), dtype=np.int64)
-    index = {int(n): i for i, n in enumerate(osmids)}
-    node_lon = np.array([G.nodes[n]["x"] for n in osmids], dtype=np.float64)
-    node_lat = np.array([G.nodes[n]["y"] for n in osmids], dtype=np.float64)
-    node_stop = np.array([G.nodes[n].get("eco_stop", 0) for n in osmids], dtype=np.uint8)
-
-    rows = sorted(
-        ((index[u], index[v], k, d) for u, v, k, d in G.edges(keys=True, data=True)),
-        key=lambda r: (r[0], r[1], r[2]),
-    )
-    E = len(rows)
-    edge_u = np.array([r[0] for r in rows], dtype=np.int32)
-    edge_v = np.array([r[1] for r in rows], dtype=np.int32)
-    edge_key = np.array([r[2] for r in rows], dtype=np.int32)
-    ds = [r[3] for r in rows]
-    highway_names = sorted({str(_first(d["highway"])) for d in ds})
-    hw_index = {h: i for i, h in enumerate(highway_names)}
+    on = np.unique(np.concatenate([edges.u, edges.v]))
+    index = np.full(len(edges.node_osmid), -1, dtype=np.int64)
+    index[on] = np.arange(len(on))
+    order = np.lexsort((edges.key, index[edges.v], index[edges.u]))
+    edges = edges.take(order)
+    E = len(edges)
+    highway = edges.highway.astype(str)
+    highway_names = sorted(set(highway.tolist()))
+    edge_u = index[edges.u].astype(np.int32)
     arrays: dict[str, np.ndarray] = {
-        "node_osmid": osmids,
-        "node_lon": node_lon,
-        "node_lat": node_lat,
-        "node_stop": node_stop,
+        "node_osmid": edges.node_osmid[on],
+        "node_lon": edges.node_lon[on],
+        "node_lat": edges.node_lat[on],
+        "node_stop": edges.node_stop[on],
         "edge_u": edge_u,
-        "edge_v": edge_v,
-        "edge_key": edge_key,
-        "edge_osmid": np.array([int(_first(d["osmid"])) for d in ds], dtype=np.int64),
-        "edge_length_m": np.array([d["length"] for d in ds], dtype=np.float64),
-        "edge_speed_kph": np.array([d["speed_kph"] for d in ds], dtype=np.float64),
-        "edge_speed_tagged": np.array([bool(d["speed_tagged"]) for d in ds], dtype=bool),
-        "edge_speed_source": np.array([int(d.get("speed_source", 0)) for d in ds], np.uint8),
-        "edge_structure": np.array([int(_first(d["structure"])) for d in ds], dtype=np.uint8),
-        "edge_highway": np.array([hw_index[str(_first(d["highway"]))] for d in ds], np.int16),
-        "edge_end_stop": np.array([int(d["end_stop"]) for d in ds], dtype=np.uint8),
-        "edge_crossings": np.array([int(d["crossings"]) for d in ds], dtype=np.int32),
-        "edge_oneway": np.array([bool(_first(d.get("oneway", False))) for d in ds], bool),
-        "edge_roundabout": np.array(
-            [_first(d.get("junction")) in ("roundabout", "circular") for d in ds], dtype=bool
-        ),
+        "edge_v": index[edges.v].astype(np.int32),
+        "edge_key": edges.key.astype(np.int32),
+        "edge_osmid": edges.osmid.astype(np.int64),
+        "edge_length_m": edges.length_m.astype(np.float64),
+        "edge_speed_kph": edges.speed_kph.astype(np.float64),
+        "edge_speed_tagged": ~np.isnan(edges.maxspeed_kph),
+        "edge_speed_source": edges.speed_source.astype(np.uint8),
+        "edge_structure": edges.structure.astype(np.uint8),
+        "edge_highway": np.searchsorted(highway_names, highway).astype(np.int16),
+        "edge_end_stop": edges.end_stop.astype(np.uint8),
+        "edge_crossings": edges.crossings.astype(np.int32),
+        "edge_oneway": edges.oneway.astype(bool),
+        "edge_roundabout": np.isin(edges.junction.astype(str), _RING),
     }
     arrays["node_out_ptr"] = np.concatenate(
-        [[0], np.cumsum(np.bincount(edge_u, minlength=len(osmids)))]
+        [[0], np.cumsum(np.bincount(edge_u, minlength=len(on)))]
     ).astype(np.int64)
-
-    # Geometry CSR: merged edges carry their points (``xy``); others are straight.
-    lon_parts, lat_parts, counts = [], [], np.empty(E, dtype=np.int64)
-    for i, (u, v, _k, d) in enumerate(rows):
-        xy = d.get("xy")
-        if xy is None:
-            xy = np.array([[node_lon[u], node_lat[u]], [node_lon[v], node_lat[v]]])
-        lon_parts.append(xy[:, 0])
-        lat_parts.append(xy[:, 1])
-        counts[i] = len(xy)
-    arrays["geom_ptr"] = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    arrays["geom_lon"] = np.concatenate(lon_parts) if E else np.empty(0)
-    arrays["geom_lat"] = np.concatenate(lat_parts) if E else np.empty(0)
+    arrays["geom_ptr"] = edges.path_ptr
+    arrays["geom_lon"] = edges.node_lon[edges.path_nodes]
+    arrays["geom_lat"] = edges.node_lat[edges.path_nodes]
     starts = arrays["geom_ptr"][:-1]
     arrays["edge_min_lon"] = np.minimum.reduceat(arrays["geom_lon"], starts)
     arrays["edge_max_lon"] = np.maximum.reduceat(arrays["geom_lon"], starts)
@@ -491,20 +569,21 @@ def graph_to_arrays(G: Any, spec: RegionSpec, progress: Progress | None = None) 
     elev_meta = _add_elevation(arrays, spec)
     say("turns")
     _add_turns(arrays)
-    restriction_meta = _add_restrictions(arrays, G, rows, osmids)
+    restriction_meta = _add_restrictions(arrays, edges)
+    m = edges.meta
     meta = {
         "highway_names": highway_names,
         "stop_names": list(STOP_NAMES),
         "structure_names": list(STRUCTURE_NAMES),
-        "crossing_nodes_raw": int(G.graph.get("crossing_nodes_raw", 0)),
-        "signal_clusters": int(G.graph.get("signal_clusters", 0)),
+        "crossing_nodes_raw": int(m.get("crossing_nodes_raw", 0)),
+        "signal_clusters": int(m.get("signal_clusters", 0)),
         "road_edges": E,
         "turn_restrictions": restriction_meta,
         **elev_meta,
         "speed_source_names": list(SPEED_SOURCE_NAMES),
         "country": spec.country.upper(),
-        "scc": G.graph.get("scc", {}),
-        "warnings": [*G.graph.get("warnings", []), *elev_meta.get("warnings", [])],
+        "scc": m.get("scc", {}),
+        "warnings": [*m.get("warnings", []), *elev_meta.get("warnings", [])],
     }
     return {"arrays": arrays, "meta": meta}
 
@@ -819,25 +898,25 @@ def _add_turns(arrays: dict[str, np.ndarray]) -> None:
     arrays["turn_uturn"] = v[t_to] == u[t_from]
 
 
-def _add_restrictions(arrays: dict[str, np.ndarray], G: Any, rows: list, osmids) -> dict:
+def _add_restrictions(arrays: dict[str, np.ndarray], edges: RoadEdges) -> dict:
     """Apply the OSM turn restrictions to the turns (app/graph/restrictions.py): counts."""
-    edge_nodes = []
+    nodes_all = edges.node_osmid[edges.path_nodes].tolist()
+    ptr = edges.path_ptr.tolist()
+    edge_nodes = [nodes_all[ptr[i] : ptr[i + 1]] for i in range(len(edges))]
     seg_edges: dict[tuple[int, int], list[int]] = {}
-    for i, (u, v, _k, d) in enumerate(rows):
-        merged = d.get("path_nodes")
-        nodes = merged.tolist() if merged is not None else [int(osmids[u]), int(osmids[v])]
-        edge_nodes.append(nodes)
+    for i, nodes in enumerate(edge_nodes):
         for seg in itertools.pairwise(nodes):
             seg_edges.setdefault(seg, []).append(i)
+    m = edges.meta
     forbidden, only, counts, applied = restricted_sequences(
-        G.graph.get("restrictions", []), seg_edges, edge_nodes
+        m.get("restrictions", []), seg_edges, edge_nodes
     )
     changes = apply_restrictions(arrays, forbidden, only)
-    skipped = dict(G.graph.get("restrictions_skipped", {}))
+    skipped = dict(m.get("restrictions_skipped", {}))
     for reason, n in counts["skipped"].items():
         skipped[reason] = skipped.get(reason, 0) + n
     return {
-        "parsed": int(G.graph.get("restrictions_parsed", 0)),
+        "parsed": int(m.get("restrictions_parsed", 0)),
         "applied": counts["applied"],
         "skipped": dict(sorted(skipped.items())),
         "applied_ids": sorted(applied),
@@ -848,5 +927,9 @@ def _add_restrictions(arrays: dict[str, np.ndarray], G: Any, rows: list, osmids)
 def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
     """Build ``spec`` from its files: ``{"arrays": {...}, "meta": {...}}``."""
     spec.check_files()
-    G = build_graph(spec, progress)
-    return graph_to_arrays(G, spec, progress)
+    try:
+        return edges_to_arrays(build_edges(spec, progress), spec, progress)
+    except BuildMemoryError:
+        raise
+    except MemoryError as exc:  # an address-space limit met before the estimate said
+        raise BuildMemoryError(spec.name, available_memory_bytes()) from exc

@@ -16,9 +16,7 @@ sections, and each distinct one is synthesized once.
 from __future__ import annotations
 
 import contextlib
-import math
 import os
-import resource
 import threading
 import time
 from dataclasses import dataclass, field, replace
@@ -30,6 +28,7 @@ from app.energy import Vehicle, predictive_power_w
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
+from app.memory import available_memory_bytes
 from app.profile import SpeedProfile
 from app.routing import hierarchy as hier
 from app.routing.alternatives import deviations, pareto_mask, via_alternatives
@@ -877,25 +876,6 @@ class RegionRouter:
                     ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
                 )  # fmt: skip
         return chosen, summary
-
-
-def available_memory_bytes() -> float:
-    """Memory this process may still allocate: the least of the kernel's estimate of what
-    is available (``MemAvailable``) and what an address-space limit (``RLIMIT_AS``) leaves
-    above the process's present size; ``inf`` where neither is known."""
-    left = [math.inf]
-    with contextlib.suppress(OSError, ValueError, IndexError):
-        with open("/proc/meminfo") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    left.append(int(line.split()[1]) * 1024.0)
-    with contextlib.suppress(OSError, ValueError, IndexError):
-        soft, _hard = resource.getrlimit(resource.RLIMIT_AS)
-        if soft != resource.RLIM_INFINITY:
-            with open("/proc/self/status") as fh:
-                size = next(int(ln.split()[1]) * 1024 for ln in fh if ln.startswith("VmSize:"))
-            left.append(float(soft - size))
-    return min(left)
 
 
 def _read_order(path, n_vertices: int) -> np.ndarray | None:

@@ -91,19 +91,18 @@ def test_krems_urban_rural_call_against_context_tags(krems_spec):
     import app.graph.build as B
     from app.graph.urban import CONTEXT_KEYS, built_up_share, read_built_up, tagged_context
 
-    G = B.build_graph(krems_spec)
+    edges = B.build_edges(krems_spec)
     data = B.read_drivable(krems_spec.osm_files)
     built = read_built_up(krems_spec.osm_files)
-    edges = list(G.edges(data=True))
-    share = built_up_share(built, [B._edge_lonlat(G, u, v, d) for u, v, d in edges], 48.4)
+    share = built_up_share(built, [edges.lonlat(e) for e in range(len(edges))], 48.4)
     right = []
-    for (_u, _v, d), sh in zip(edges, share, strict=True):
-        tags = data.ways[int(B._first(d["osmid"]))][1]
+    for e, sh in enumerate(share):
+        tags = data.ways[int(edges.osmid[e])][1]
         truth = tagged_context(tags)
         if truth is None:
             continue
         bare = {k: v for k, v in tags.items() if k not in CONTEXT_KEYS}
-        context, _ = speed_context(bare, str(B._first(d["highway"])), float(sh), "AT")
+        context, _ = speed_context(bare, str(edges.highway[e]), float(sh), "AT")
         right.append(("urban" if context.startswith("urban") else "rural") == truth)
     print(f"krems: {len(right)} labelled edges, {np.mean(right):.2f} called right")
     assert len(right) > 150 and np.mean(right) >= 0.90
