@@ -129,7 +129,10 @@ def build_dataset(region_name: str = "andorra", *, force: bool = False) -> Path:
 
     out = _cache_dir() / f"compass-{region_name}"
     config = out / CONFIG_FILE
-    if config.is_file() and not force:
+    region = load_region(region_name)
+    # The dataset follows the region's build (its cache key): one made from an older
+    # build of the name (the 2013 `andorra`) is rebuilt, never compared against.
+    if config.is_file() and not force and _built_key(out) == region.meta.get("key"):
         return config
     import_compass()  # fail early, before the work, if Compass cannot load
     from nrel.routee.compass.io.generate_dataset import (
@@ -141,7 +144,6 @@ def build_dataset(region_name: str = "andorra", *, force: bool = False) -> Path:
     if not spec.dem_files:
         msg = f"region {region_name!r} has no DEM file: Compass's energy model needs grades"
         raise ValueError(msg)
-    region = load_region(region_name)
     G = _osmnx_graph(region)
     rasters = [_gdal_path(p) for p in spec.dem_files]
     G = ox.add_node_elevations_raster(G, rasters[0] if len(rasters) == 1 else rasters, cpus=1)
@@ -178,8 +180,17 @@ def build_dataset(region_name: str = "andorra", *, force: bool = False) -> Path:
         if m.get("type") == "energy":
             m["vehicle_input_files"] = [f"vehicles/{VEHICLE_MODEL}.json"]
     config.write_text(tomlkit.dumps(doc))
-    (out / "built.json").write_text(json.dumps({"region": region_name, **written}))
+    built = {"region": region_name, "key": region.meta.get("key"), **written}
+    (out / "built.json").write_text(json.dumps(built))
     return config
+
+
+def _built_key(out: Path) -> str | None:
+    """The region cache key a dataset was written from (None: unknown, an older writer)."""
+    try:
+        return json.loads((out / "built.json").read_text()).get("key")
+    except (OSError, ValueError):
+        return None
 
 
 def compass_app(region_name: str = "andorra", *, parallelism: int = 1) -> Any:

@@ -14,7 +14,14 @@ def graph_cache(tmp_path_factory: pytest.TempPathFactory):
 
 @pytest.fixture(scope="session")
 def andorra(graph_cache):
+    """The default Andorra: the June 2021 Geofabrik extract (2 113 nodes, 4 078 edges)."""
     return load_region("andorra", cache_dir=graph_cache)
+
+
+@pytest.fixture(scope="session")
+def andorra_2013(graph_cache):
+    """The 2013 Andorra extract (GraphHopper's test file): for figures measured on it."""
+    return load_region("andorra-2013", cache_dir=graph_cache)
 
 
 @pytest.fixture(scope="session")

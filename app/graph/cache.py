@@ -253,6 +253,15 @@ def _serve_without_inputs(
     directory = cached_regions(cache_dir).get(spec.name)
     if directory is None:
         raise missing
+    built_from = _input_names(json.loads((directory / META).read_text()).get("spec") or {})
+    if built_from != _input_names(spec.to_dict()):
+        # Same name, other data (the 2013 `andorra` when the default became 2021): an
+        # old cache must not answer for the files the spec names now.
+        msg = (
+            f"{missing.problem}; the cache {directory.name} was built from other files "
+            f"({', '.join(built_from) or 'unknown'}), so it is not served in their place"
+        )
+        raise InputFileError(missing.path, msg, missing.todo)
     try:
         region = read_region(directory, verify=verify)
     except CacheError as exc:
@@ -264,6 +273,11 @@ def _serve_without_inputs(
     )
     region.meta["warnings"] = [*region.meta.get("warnings", []), note]
     return region
+
+
+def _input_names(raw_spec: dict[str, Any]) -> list[str]:
+    """The OSM and DEM file names of a spec's ``to_dict`` (folders may move: names may not)."""
+    return [Path(p).name for key in ("osm", "dem") for p in raw_spec.get(key, [])]
 
 
 def load_or_build(

@@ -21,6 +21,9 @@ def fetch_region(spec: RegionSpec, data_dir: Path, *, timeout_s: float = FETCH_T
                  force: bool = False) -> list[Path]:  # fmt: skip
     """Download the files of ``spec`` into ``data_dir`` (skipping those present).
 
+    A region whose input files are all there downloads nothing unless ``force``: the
+    default ``andorra`` reads the 2021 copy until Geofabrik's current file is fetched.
+
     Each URL gets ``timeout_s`` to connect and for each read, so a machine without
     internet fails within seconds with a message naming the file and the cause.
     Files are written to a temporary name, checked against their SHA-256 when
@@ -32,7 +35,9 @@ def fetch_region(spec: RegionSpec, data_dir: Path, *, timeout_s: float = FETCH_T
             f"its files are {', '.join(map(str, spec.osm_files + spec.dem_files))}"
         )
         raise FetchError(msg)
-    written = []
+    written: list[Path] = []
+    if not force and not spec.missing_files():
+        return written
     for rf in spec.remote:
         target = data_dir / rf.relpath
         if target.is_file() and not force:

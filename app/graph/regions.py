@@ -28,6 +28,7 @@ class InputFileError(ValueError):
         self.path = Path(path)
         self.problem = problem
         todo = todo or "download it again (a built-in region: `ecoroute data fetch NAME`)"
+        self.todo = todo
         super().__init__(f"{path}: {problem}; {todo}")
 
 
@@ -153,15 +154,41 @@ def _helsinki_pbf() -> Path:
 
 
 _GH = "https://raw.githubusercontent.com/graphhopper/graphhopper/master/core/files/"
+_GEOFABRIK = "https://download.geofabrik.de/"
 _SRTM = "https://srtm.kurviger.de/SRTM3/Eurasia/"
+
+# The default Andorra: Geofabrik's current extract once `ecoroute data fetch andorra` has
+# downloaded it, else the June 2021 copy of that file in the shared data folder.
+ANDORRA_OSM = ("osm/andorra-latest.osm.pbf", "osm/andorra-2021.osm.pbf")
+
+
+def _first_present(d: Path, relpaths: tuple[str, ...]) -> Path:
+    """The first of ``relpaths`` (under ``d``) that is a file, else the first one."""
+    return next((d / r for r in relpaths if (d / r).is_file()), d / relpaths[0])
 
 
 def builtin_regions(data_dir: Path | None = None) -> dict[str, RegionSpec]:
-    """The built-in regions, with paths resolved against ``data_dir``."""
+    """The built-in regions, with paths resolved against ``data_dir``.
+
+    ``andorra`` is current data (see :data:`ANDORRA_OSM`); ``andorra-2013`` is the
+    2013 extract of GraphHopper's test files, the data of the thesis-era figures.
+    """
     d = Path(data_dir) if data_dir is not None else default_data_dir()
+    andorra_dem = RemoteFile("dem/N42E001.hgt.zip", (_SRTM + "N42E001.hgt.zip",))
     return {
         "andorra": RegionSpec(
             name="andorra",
+            osm_files=(_first_present(d, ANDORRA_OSM),),
+            dem_files=(d / "dem" / "N42E001.hgt.zip",),
+            country="AD",
+            remote=(
+                # Geofabrik rebuilds the file daily: no checksum to hold it to.
+                RemoteFile(ANDORRA_OSM[0], (_GEOFABRIK + "europe/andorra-latest.osm.pbf",)),
+                andorra_dem,
+            ),
+        ),
+        "andorra-2013": RegionSpec(
+            name="andorra-2013",
             osm_files=(d / "osm" / "andorra.osm.pbf",),
             dem_files=(d / "dem" / "N42E001.hgt.zip",),
             country="AD",
@@ -171,7 +198,7 @@ def builtin_regions(data_dir: Path | None = None) -> dict[str, RegionSpec]:
                     (_GH + "andorra.osm.pbf",),
                     "70998b72b5eed4b6a8565837b3d72c3b592c4dc4f1a7d5e964367d20508f188b",
                 ),
-                RemoteFile("dem/N42E001.hgt.zip", (_SRTM + "N42E001.hgt.zip",)),
+                andorra_dem,
             ),
         ),
         "monaco": RegionSpec(
