@@ -6,8 +6,9 @@ profile charts and hover them (the place shows on the map), inspect a road, and
 meet an API error in words. Any API error, console error, page exception or request
 leaving the machine (a CDN, a tile server) during the normal flow fails the test.
 
-Points (the README's example): Andorra la Vella (42.5063 N, 1.5218 E) to Encamp's
-hillside (42.5440 N, 1.5960 E), 335 m from the nearest drivable road, so snapping shows.
+Points (the README's example, on the default 2021 Andorra): Sant Julià de Lòria
+(42.4636 N, 1.4913 E) to Encamp's hillside (42.5440 N, 1.5960 E), 337 m from the nearest
+drivable road, so snapping shows; three routes.
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ from pathlib import Path
 import httpx
 import pytest
 
-ORIGIN = (42.5063, 1.5218)
+ORIGIN = (42.4636, 1.4913)
 DESTINATION = (42.5440, 1.5960)
 ROUTE_TIMEOUT_MS = 90_000  # the first route of a fresh server computes the edge weights
 DOCS_SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "map_page.png"
@@ -136,7 +137,7 @@ def test_route_compare_profile_and_hover(page, server, artifacts):
     eco = next(i for i, r in enumerate(routes) if r["eco"])
     assert "eco" in rows.nth(eco).inner_text()
 
-    # Snapping: the destination is 335 m from the road and the page says so.
+    # Snapping: the destination is 337 m from the road and the page says so.
     snapped = result["snap"]["destination"]["distance_m"]
     assert snapped > 300
     assert f"snapped {snapped:.0f} m" in page.locator("#snaps").inner_text()

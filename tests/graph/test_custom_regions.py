@@ -96,7 +96,34 @@ def test_prebuilt_cache_serves_without_inputs(tmp_path, capsys):
     # Without a cache either, the message names the file and what to do.
     err = _one_line_error(capsys, ["serve", "--region", "andorra", "--cache-dir", str(cache),
                                    "--data-dir", str(tmp_path / "nowhere")])  # fmt: skip
-    assert "nowhere/osm/andorra.osm.pbf" in err and "ecoroute data fetch andorra" in err
+    assert "nowhere/osm/andorra-latest.osm.pbf" in err and "ecoroute data fetch andorra" in err
+
+
+def test_a_2013_andorra_cache_is_not_served_as_the_default(andorra, graph_cache, tmp_path):
+    """The default `andorra` moved from the 2013 extract to the 2021 one (issue 19). A cache
+    built from 2013 under that name is neither loaded for the 2021 files (the key hashes the
+    files' contents) nor served when the files the spec names now are missing."""
+    from app.graph import get_region
+    from app.graph.regions import InputFileError, RegionSpec
+
+    cache = tmp_path / "cache"
+    dem = (DEM / "N42E001.hgt.zip",)
+    old = load_or_build(RegionSpec("andorra", (OSM / "andorra.osm.pbf",), dem, "AD"), cache)
+    assert old.n_nodes != andorra.n_nodes  # 1 387 against 2 113: the two builds differ
+    # Files missing (a data folder holding only the 2013 extract): a clear error, not 2013.
+    data = tmp_path / "data"
+    (data / "osm").mkdir(parents=True)
+    (data / "osm" / "andorra.osm.pbf").symlink_to(OSM / "andorra.osm.pbf")
+    with pytest.raises(InputFileError, match=r"built from other files \(andorra\.osm\.pbf"):
+        load_or_build(get_region("andorra", data_dir=data), cache)
+    # Files present: the 2021 build (copied from the session's cache, not rebuilt here) is
+    # the one loaded, beside the 2013 one left under the same name.
+    (built,) = [d for d in graph_cache.glob("andorra.*") if d.is_dir()]
+    shutil.copytree(built, cache / built.name)
+    r = load_or_build(get_region("andorra"), cache)
+    assert r.n_nodes == andorra.n_nodes and r.meta["key"] != old.meta["key"]
+    assert Path(r.meta["spec"]["osm"][0]).name == "andorra-2021.osm.pbf"
+    assert len([d for d in cache.glob("andorra.*") if d.is_dir()]) == 2
 
 
 def test_unknown_region_says_how_to_build_it(tmp_path, capsys):
