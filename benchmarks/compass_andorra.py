@@ -19,7 +19,8 @@ headings). The steps that would download are done with local files instead:
   (``osm_default_energy.toml``) with the vehicle list cut to that one model.
 
 Compass drops parallel edges (it keeps an osmnx edge key of 0 only), as its writer does on
-any osmnx graph: 14 of Andorra's 2 785 road edges.
+any osmnx graph: 31 of the default (2021) Andorra's 4 078 road edges (14 of 2 785 on
+the 2013 extract).
 
 The 0.19.5 wheel on PyPI references three C23 ``strtol`` symbols of glibc >= 2.38
 (``__isoc23_strtol`` and kin). On an older glibc (Debian 12 has 2.36) its import fails; then

@@ -3,6 +3,8 @@
 Expected facts (counted in ``osm/andorra.osm.pbf``, 2013, with pyosmium): 7 towns and
 32 villages mapped as place nodes (Andorra la Vella and Encamp among the towns), 81
 ``natural=water`` and 46 ``landuse=forest`` ways, 294 buildings, about 1,600 highway ways.
+So the layers are checked on that extract (region ``andorra-2013``); ``GET /basemap``
+serves the default (2021) one.
 """
 
 from __future__ import annotations
@@ -23,14 +25,14 @@ from app.settings import Settings
 
 @pytest.fixture(scope="module")
 def basemap():
-    return build_basemap(get_region("andorra"))
+    return build_basemap(get_region("andorra-2013"))
 
 
 def _coords(geom):
     return np.asarray(geom["coordinates"], dtype=object)
 
 
-def test_layers_of_the_andorra_extract(basemap, andorra):
+def test_layers_of_the_andorra_extract(basemap, andorra_2013):
     feats = basemap["features"]
     layers = Counter(f["properties"]["layer"] for f in feats)
     assert layers["road"] > 1500  # every highway way drawn, footpaths included
@@ -45,7 +47,7 @@ def test_layers_of_the_andorra_extract(basemap, andorra):
     names = {f["properties"]["name"] for f in feats if f["properties"]["layer"] == "label"}
     assert not {n for n in names if n.upper() == "FIXME"}
     # Everything lies around the routing graph (the extract is clipped to the country).
-    w, s, e, n = andorra.bbox
+    w, s, e, n = andorra_2013.bbox
     for f in feats:
         xy = np.asarray(_flatten(f["geometry"]["coordinates"]))
         assert (xy[:, 0] > w - 0.1).all() and (xy[:, 0] < e + 0.1).all()
@@ -75,13 +77,13 @@ def test_draw_order_and_label_lines(basemap):
 
 
 def test_cache_is_reused_and_replaced(tmp_path, basemap):
-    spec = get_region("andorra")
+    spec = get_region("andorra-2013")
     data = load_basemap(spec, tmp_path)
-    files = list((tmp_path / "basemap").glob("andorra.*.json.gz"))
+    files = list((tmp_path / "basemap").glob("andorra-2013.*.json.gz"))
     assert len(files) == 1
     assert orjson.loads(gzip.decompress(data)) == orjson.loads(orjson.dumps(basemap))
     # A stale file (another key) is removed when the current one is written.
-    stale = tmp_path / "basemap" / "andorra.0000000000000000.json.gz"
+    stale = tmp_path / "basemap" / "andorra-2013.0000000000000000.json.gz"
     stale.write_bytes(b"old")
     files[0].unlink()
     assert load_basemap(spec, tmp_path) == data

@@ -144,8 +144,10 @@ def test_get_regions(client, andorra):
                       "speed_limit_source", "speed_source", "elevation", "warnings",
                       "turn_restrictions"}  # fmt: skip
     assert a["nodes"] == andorra.n_nodes and a["edges"] == andorra.n_road_edges
-    # Helsinki: 45 type=restriction relations (pyosmium count), Andorra none.
-    assert a["turn_restrictions"] == {"parsed": 0, "applied": 0, "skipped": {}, "copies": 0}
+    # type=restriction relations (pyosmium count): Helsinki 45, Andorra 2021 65 (data
+    # README; the 2013 extract had none), of which this builder applies 55 (issue 19).
+    t = a["turn_restrictions"]
+    assert t["parsed"] == 65 and t["applied"] == 55 and sum(t["skipped"].values()) == 10
     h = body[1]["turn_restrictions"]
     assert h["parsed"] == 45 and h["applied"] + sum(h["skipped"].values()) == 45
     assert sum(a["speed_source"].values()) == a["edges"]

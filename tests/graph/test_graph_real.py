@@ -3,7 +3,9 @@
 Expected ranges come from ../shared/data/README.md (osmnx drive filter + largest
 strongly connected component: Andorra ≈ 1.2–1.4k nodes / 2.4–2.8k edges, Monaco ≈
 350 nodes / 700 edges, mean |grade| in Andorra ≈ 7 %). Our graph keeps stop nodes
-as endpoints, so the ranges are widened by a few percent.
+as endpoints, so the ranges are widened by a few percent. The README's Andorra is the
+2013 extract (``andorra_2013``); the default 2021 one (``andorra``) is checked against
+what this builder measured on it in issue 19 (2 113 nodes, 4 078 edges), within 5 %.
 """
 
 from __future__ import annotations
@@ -22,7 +24,11 @@ from app.graph.stops import SIGNAL_CLUSTER_M
 
 @pytest.mark.parametrize(
     ("name", "nodes", "edges"),
-    [("andorra", (1200, 1450), (2400, 2900)), ("monaco", (300, 420), (600, 800))],
+    [
+        ("andorra_2013", (1200, 1450), (2400, 2900)),
+        ("andorra", (2010, 2220), (3870, 4280)),
+        ("monaco", (300, 420), (600, 800)),
+    ],
 )
 def test_counts_lengths_speeds(name, nodes, edges, request):
     r = request.getfixturevalue(name)
@@ -66,8 +72,10 @@ def test_grades_clipped_and_consistent(name, request):
     print(name, "clipped pieces", r.meta["clipped_pieces"], "edges", r.meta["clipped_edges"])
 
 
-@pytest.mark.parametrize("name", ["andorra", "monaco"])
-def test_heights_are_a_potential(name, request):
+@pytest.mark.parametrize(
+    ("name", "max_change_m"), [("andorra_2013", 25.0), ("andorra", 55.0), ("monaco", 25.0)]
+)
+def test_heights_are_a_potential(name, max_change_m, request):
     """Every edge's clipped profile climbs exactly its nodes' height difference, so every
     loop climbs what it descends (its grade energy m·g·Δh is 0: MODEL.md §5's
     no-negative-cycle argument needs it); the node heights differ from the DEM only where
@@ -78,10 +86,11 @@ def test_heights_are_a_potential(name, request):
     net = np.add.reduceat(dz, r.gp_ptr[:-1])
     np.testing.assert_allclose(net, r.node_elev_m[r.edge_v] - r.node_elev_m[r.edge_u], atol=1e-6)
     moved = r.meta["nodes_lowered_or_raised"]
-    # Measured on the SRTM grid (issue 12): Andorra 104 of 1387 nodes, at most 16.5 m;
-    # Monaco 44 of 365, at most 22.4 m (off the grid: 152 / 8.4 m and 35 / 16.5 m).
+    # Measured on the SRTM grid (issue 12): Andorra 2013 104 of 1387 nodes, at most 16.5 m;
+    # Monaco 44 of 365, at most 22.4 m (off the grid: 152 / 8.4 m and 35 / 16.5 m); the
+    # 2021 Andorra (issue 19) 192 of 2 113, at most 48.7 m. The bounds sit above those.
     assert 0 < moved < 0.15 * r.n_nodes
-    assert r.meta["max_node_height_change_m"] < 25.0
+    assert r.meta["max_node_height_change_m"] < max_change_m
 
 
 def test_andorra_grade_stats(andorra):

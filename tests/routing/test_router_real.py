@@ -105,8 +105,8 @@ def test_weights_have_negative_arcs_but_no_negative_cycle(request, name, signals
     assert np.all(bundle.energy.reduced >= 0)
     assert negative_cycles(rr.graph, bundle.energy.weights) == []
     # A check, not a proof: most edges whose worst-case sustainable speed is below
-    # their limit cruise faster (red: Monaco 152 of 176, Andorra 812 of 969, Helsinki
-    # 242 of 290); only those on a negative cycle fell back (Monaco 14, Andorra 63).
+    # their limit cruise faster (red: Monaco 152 of 176, Andorra 2013 812 of 969, Helsinki
+    # 242 of 290); only those on a negative cycle fell back (Monaco 14, Andorra 2013 63).
     r = rr.region
     stops = dwell_table(signals != "green")[0][r.edge_end_stop].copy()
     stops[r.turn_from_edge[rr.turn_ids][r.turn_uturn[rr.turn_ids]]] = True
@@ -122,8 +122,9 @@ def test_weights_have_negative_arcs_but_no_negative_cycle(request, name, signals
 
 
 def test_route_contract_and_flags(client, andorra):
+    # The README's example: three routes on the 2021 Andorra (one from Andorra la Vella).
     body = {
-        "origin": {"lat": 42.5063, "lon": 1.5218},
+        "origin": {"lat": 42.4636, "lon": 1.4913},
         "destination": {"lat": 42.5440, "lon": 1.5960},
         "vehicle": "leaf-2013",
         "max_accel": 2.5,
