@@ -129,6 +129,23 @@ def test_data_fetch_fails_fast_without_internet(tmp_path):
     assert not list(tmp_path.rglob("*.part-*"))
 
 
+def test_data_fetch_andorra_names_geofabriks_current_file(tmp_path):
+    """The default Andorra is fetched from Geofabrik's current extract, saved under the
+    name the region reads first; a data folder that already holds the region (the 2021
+    copy in ../shared/data) downloads nothing."""
+    fetch = [sys.executable, "-m", "app.cli", "data", "fetch", "andorra", "--timeout", "3"]
+    have = subprocess.run([*fetch, "--data-dir", str(default_data_dir())], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert have.returncode == 0 and "0 file(s) downloaded" in have.stdout, have.stderr
+    empty = subprocess.run([*fetch, "--data-dir", str(tmp_path)], cwd=ROOT,
+                           capture_output=True, text=True, timeout=60)  # fmt: skip
+    if empty.returncode == 0:  # a machine with internet: the current extract arrived
+        assert (tmp_path / "osm" / "andorra-latest.osm.pbf").is_file()
+        return
+    assert "could not download osm/andorra-latest.osm.pbf" in empty.stderr
+    assert "https://download.geofabrik.de/europe/andorra-latest.osm.pbf" in empty.stderr
+
+
 @pytest.fixture(scope="module")
 def client(andorra, monaco, helsinki, graph_cache):
     settings = Settings(regions=("andorra", "monaco", "helsinki"), cache_dir=graph_cache)
