@@ -76,8 +76,8 @@ def test_endpoint_tables_on_demand_equal_the_whole_table(monaco_router):
 def test_a_position_past_an_edge_end_reads_that_edge(andorra):
     """With no continuation, a position past an edge's end is clamped to it and reads the
     edge's own last grade piece. (The lookup in a region-wide coordinate did not: at
-    ~5.5e5 m the float spacing exceeds the 1e-12·L clamp, and the 2013 Andorra's edge 1507 read the
-    next edge's -0.4 % instead of its own 15.1 % at its end.)"""
+    ~5.5e5 m the float spacing exceeds the 1e-12·L clamp, and edge 1507 of the 2013
+    Andorra read the next edge's -0.4 % instead of its own 15.1 % at its end.)"""
     r = andorra
     g = W._GradeLookup(r)
     e = np.arange(r.n_edges)
