@@ -39,7 +39,7 @@ def test_forced_turns_are_the_only_way_on(setup):
     frm = r.turn_from_edge[rr.turn_ids]
     to = r.turn_to_edge[rr.turn_ids]
     f, t = frm[ch.forced_turn], to[ch.forced_turn]
-    assert f.size > 100  # Andorra: 683 forced turns, 477 chains of 2-10 edges
+    assert f.size > 100  # Andorra 2013: 683 forced turns, 477 chains of 2-10 edges
     assert np.all(np.bincount(frm, minlength=r.n_edges)[f] == 1)
     assert np.all(np.bincount(to, minlength=r.n_edges)[t] == 1)
     assert np.all(r.edge_speed_kph[f] == r.edge_speed_kph[t])

@@ -42,8 +42,9 @@ def _cases(rr, w, n=12):
 
 def test_launch_from_an_offset_is_on_the_grade_there(setup):
     """One-edge routes from halfway along to the edge's end, on Andorra (12 edges): the
-    additive energy is within 1 % of the synthesis in the median (measured 0.48 %), and
-    charging the launch at the edge's start, as before, misses by far more (measured 26 %)."""
+    additive energy is within 1 % of the synthesis in the median (measured 0.48 % on the
+    2013 extract), and charging the launch at the edge's start, as before, misses by far
+    more (measured 26 %)."""
     rr, veh, opt, bundle = setup
     w = bundle.weights
     cases = _cases(rr, w)

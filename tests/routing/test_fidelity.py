@@ -7,7 +7,8 @@ node-to-node pairs below: Monaco
 1.89 % (3.26 % with the earlier sustainable speeds and transitions clamped to their
 edge or forced chain), Andorra 0.91 % (1.80 %); the limits sit between the two. On
 the benchmark's 100 snapped pairs (300 routes): Monaco 1.56 % (3.36 %), Andorra
-0.98 % (1.55 %). The travel time is within ~0.3–0.7 % (4–7 % before).
+0.98 % (1.55 %). The travel time is within ~0.3–0.7 % (4–7 % before). Andorra's figures
+are the 2013 extract's; the test runs on the 2021 default, within the same limit.
 """
 
 from __future__ import annotations

@@ -6,11 +6,11 @@ Facts checked:
   past one (app/synthesis/route.py, thesis §1.8), so synthesizing a path's
   stop-to-stop sections apart gives the profile of synthesizing it whole with the
   sample grid restarted at each stop: the same time to rounding (1e-9) and the same
-  energy to 1e-6 (rounding: measured up to 4e-8 on Andorra since issue 11's synthesis
+  energy to 1e-6 (rounding: measured up to 4e-8 on the 2013 Andorra since issue 11's synthesis
   and predictive model, 1e-10 before; test_distinct_routes.py sees up to 2.5e-7);
 * against the whole path on one uninterrupted 0.1 s grid, only where the samples
   fall differs: the energies agree to 0.3 % or 1 kJ per section (measured: up to 0.19 %,
-  with or without the vehicle's limits, on an Andorra route whose last braking runs down
+  with or without the vehicle's limits, on a 2013 Andorra route whose last braking runs down
   a −25 % grade: the steps at the end of a braking fall in or out of the predictive
   model's acceleration dead band depending on the grid; up to 0.5 kJ per section on a
   Monaco route through four roundabouts, each restart moving the grid by up to a step at
