@@ -68,8 +68,8 @@ def test_fastsim_pitfalls_are_handled_on_the_routes(quick):
     5 cm: the resampling maps distance exactly); no run gets near FASTSim's charge ramp
     below its maximum SOC (0.98), and a run it refuses is refused only for the pitfall
     checked above: braking harder than its 100 kW motor can regenerate (3 of the quick
-    run's Andorra runs since issue 12 gave untagged roads their legal limits, 60 and
-    90 km/h outside towns, where the regional mean was lower)."""
+    run's Andorra runs on the 2013 extract since issue 12 gave untagged roads their legal
+    limits, 60 and 90 km/h outside towns, where the regional mean was lower)."""
     f = quick[0]["fastsim"]["all"]
     assert f["climb_err_max_m"] < 0.05
     assert f["soc_max"] < F.max_soc() - 0.2

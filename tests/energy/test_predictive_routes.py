@@ -9,7 +9,7 @@ per-route error (predictive − full) / max(|full|, 0.25 kWh) small. Targets (is
 ≥ 95 % of pairs within 0.5 %, mean regret ≤ 0.3 %, median error within ±5 %, p90 ≤ 10 %;
 on the benchmark's 25 fresh pairs per region the loss form meets them for every vehicle.
 The thesis's form (the baseline) fails them on these hills: its η_cruise(v), fitted on
-level road, over-charges climbs (benchmark, seed 2: Leaf Andorra median error ≈ +60 %).
+level road, over-charges climbs (benchmark, seed 2: Leaf Andorra 2013 median error ≈ +60 %).
 """
 
 from __future__ import annotations
