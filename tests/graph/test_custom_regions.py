@@ -182,7 +182,8 @@ def test_bad_input_gives_one_line_naming_the_file(tmp_path, capsys, case):
 
 def test_scc_warning_only_past_20_percent(krems, andorra):
     """Krems' clip keeps 76 % of its drivable length in the largest strongly connected
-    component (one-way ramps of the S5 cut at the border): warned. Andorra keeps 99.5 %."""
+    component (one-way ramps of the S5 cut at the border): warned. Andorra keeps 99.8 % (2021;
+    the 2013 extract 99.5 %)."""
     k, a = krems.meta["scc"], andorra.meta["scc"]
     print("krems", k, "andorra", a)
     assert k["kept_length_share"] < 0.80 and a["kept_length_share"] > 0.99
