@@ -253,8 +253,11 @@ def _serve_without_inputs(
     directory = cached_regions(cache_dir).get(spec.name)
     if directory is None:
         raise missing
-    built_from = _input_names(json.loads((directory / META).read_text()).get("spec") or {})
-    if built_from != _input_names(spec.to_dict()):
+    try:
+        built_from = _input_names(json.loads((directory / META).read_text()).get("spec") or {})
+    except (OSError, ValueError):
+        built_from = None  # unreadable: read_region below says so
+    if built_from is not None and built_from != _input_names(spec.to_dict()):
         # Same name, other data (the 2013 `andorra` when the default became 2021): an
         # old cache must not answer for the files the spec names now.
         msg = (

@@ -171,7 +171,8 @@ def builtin_regions(data_dir: Path | None = None) -> dict[str, RegionSpec]:
     """The built-in regions, with paths resolved against ``data_dir``.
 
     ``andorra`` is current data (see :data:`ANDORRA_OSM`); ``andorra-2013`` is the
-    2013 extract of GraphHopper's test files, the data of the thesis-era figures.
+    2013 extract of GraphHopper's test files, on which the figures measured before
+    issue 19 were taken.
     """
     d = Path(data_dir) if data_dir is not None else default_data_dir()
     andorra_dem = RemoteFile("dem/N42E001.hgt.zip", (_SRTM + "N42E001.hgt.zip",))
