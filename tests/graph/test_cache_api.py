@@ -129,6 +129,23 @@ def test_data_fetch_fails_fast_without_internet(tmp_path):
     assert not list(tmp_path.rglob("*.part-*"))
 
 
+def test_data_fetch_andorra_names_geofabriks_current_file(tmp_path):
+    """The default Andorra is fetched from Geofabrik's current extract, saved under the
+    name the region reads first; a data folder that already holds the region (the 2021
+    copy in ../shared/data) downloads nothing."""
+    fetch = [sys.executable, "-m", "app.cli", "data", "fetch", "andorra", "--timeout", "3"]
+    have = subprocess.run([*fetch, "--data-dir", str(default_data_dir())], cwd=ROOT,
+                          capture_output=True, text=True, timeout=60)  # fmt: skip
+    assert have.returncode == 0 and "0 file(s) downloaded" in have.stdout, have.stderr
+    empty = subprocess.run([*fetch, "--data-dir", str(tmp_path)], cwd=ROOT,
+                           capture_output=True, text=True, timeout=60)  # fmt: skip
+    if empty.returncode == 0:  # a machine with internet: the current extract arrived
+        assert (tmp_path / "osm" / "andorra-latest.osm.pbf").is_file()
+        return
+    assert "could not download osm/andorra-latest.osm.pbf" in empty.stderr
+    assert "https://download.geofabrik.de/europe/andorra-latest.osm.pbf" in empty.stderr
+
+
 @pytest.fixture(scope="module")
 def client(andorra, monaco, helsinki, graph_cache):
     settings = Settings(regions=("andorra", "monaco", "helsinki"), cache_dir=graph_cache)
@@ -144,8 +161,10 @@ def test_get_regions(client, andorra):
                       "speed_limit_source", "speed_source", "elevation", "warnings",
                       "turn_restrictions"}  # fmt: skip
     assert a["nodes"] == andorra.n_nodes and a["edges"] == andorra.n_road_edges
-    # Helsinki: 45 type=restriction relations (pyosmium count), Andorra none.
-    assert a["turn_restrictions"] == {"parsed": 0, "applied": 0, "skipped": {}, "copies": 0}
+    # type=restriction relations (pyosmium count): Helsinki 45, Andorra 2021 65 (data
+    # README; the 2013 extract had none), of which this builder applies 55 (issue 19).
+    t = a["turn_restrictions"]
+    assert t["parsed"] == 65 and t["applied"] == 55 and sum(t["skipped"].values()) == 10
     h = body[1]["turn_restrictions"]
     assert h["parsed"] == 45 and h["applied"] + sum(h["skipped"].values()) == 45
     assert sum(a["speed_source"].values()) == a["edges"]
