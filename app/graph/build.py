@@ -655,6 +655,45 @@ def _smooth_along_edges(
     return np.where(known & ends_known, smooth + tilt, h)
 
 
+_CHUNK_SAMPLES = 1 << 21  # height samples taken at once (~40 B each, transient)
+
+
+def _boundary_heights(
+    gx, gy, n_vertices, n_s, per_piece, length, h_start, h_end, dem, fwd
+) -> tuple[np.ndarray, np.ndarray]:
+    """Heights at the piece boundaries of a run of edges (their projected vertices, sample
+    and piece counts, end-node heights) and whether each has a sample the DEM has no
+    height for (:func:`_add_elevation`)."""
+    import shapely
+
+    E = len(n_s)
+    s_ptr = np.concatenate([[0], np.cumsum(n_s)])
+    s_edge = np.repeat(np.arange(E), n_s)
+    s_frac = (np.arange(int(s_ptr[-1])) - s_ptr[s_edge]) / (n_s[s_edge] - 1)
+    vertex_edge = np.repeat(np.arange(E), n_vertices)
+    lines = shapely.linestrings(np.column_stack([gx, gy]), indices=vertex_edge)
+    pts = shapely.line_interpolate_point(lines[s_edge], s_frac, normalized=True)
+    sx, sy = shapely.get_coordinates(pts).T
+    del pts, lines
+    slon, slat = fwd.transform(sx, sy, direction="INVERSE")
+    h, src = dem.sample(slon, slat)
+    # Every edge starts and ends at its nodes' heights; one with a sample the DEM has no
+    # height for is a straight line between them (no height is made up along it).
+    first, last = s_ptr[:-1], s_ptr[1:] - 1
+    h[first], h[last] = h_start, h_end
+    known = src != HEIGHT_NONE
+    known[first] = known[last] = True
+    gap = np.bincount(s_edge, weights=~known, minlength=E) > 0
+    if SMOOTH_WINDOW_M > 0:
+        spacing = length / (n_s - 1)
+        h = _smooth_along_edges(h, known, s_edge, s_ptr, spacing, SMOOTH_WINDOW_M)
+    line = h[first][s_edge] + s_frac * (h[last] - h[first])[s_edge]
+    h = np.where(gap[s_edge], line, h)
+    # The piece boundaries among the samples.
+    b_sel = ((np.arange(len(h)) - s_ptr[s_edge]) % per_piece[s_edge]) == 0
+    return h[b_sel], gap
+
+
 def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str, Any]:
     """Node heights, per-edge grade profile (CSR), net grade, rise and fall.
 
@@ -670,7 +709,6 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
     (:func:`_clip_keeping_net`), so heights stay a potential: every loop climbs as much
     as it descends. Rise, fall and net grade are sums over the clipped pieces.
     """
-    import shapely
     from pyproj import Transformer
 
     length = arrays["edge_length_m"]
@@ -709,44 +747,35 @@ def _add_elevation(arrays: dict[str, np.ndarray], spec: RegionSpec) -> dict[str,
 
     # Samples: m_e per piece (spacing <= _DENSE_M when smoothing, else the boundaries
     # only), at equal metric spacing along the geometry (local azimuthal equidistant
-    # projection, so fractions of length are metres).
+    # projection, so fractions of length are metres). Taken edge chunk by edge chunk
+    # (an edge's samples meet only its own): at 10^6 edges they are ~10^7.
     per_piece = (
         np.maximum(1, np.ceil(piece_len[gp_ptr[:-1]] / _DENSE_M)).astype(np.int64)
         if SMOOTH_WINDOW_M > 0
         else np.ones(E, dtype=np.int64)
     )
     n_s = n_pieces * per_piece + 1
-    s_ptr = np.concatenate([[0], np.cumsum(n_s)])
-    s_edge = np.repeat(np.arange(E), n_s)
-    s_frac = (np.arange(int(s_ptr[-1])) - s_ptr[s_edge]) / (n_s[s_edge] - 1)
     lon0, lat0 = (bounds[0] + bounds[2]) / 2, (bounds[1] + bounds[3]) / 2
     fwd = Transformer.from_crs(
         "EPSG:4326", f"+proj=aeqd +lat_0={lat0} +lon_0={lon0} +datum=WGS84", always_xy=True
     )
     gx, gy = fwd.transform(arrays["geom_lon"], arrays["geom_lat"])
-    vertex_edge = np.repeat(np.arange(E), np.diff(arrays["geom_ptr"]))
-    lines = shapely.linestrings(np.column_stack([gx, gy]), indices=vertex_edge)
-    pts = shapely.line_interpolate_point(lines[s_edge], s_frac, normalized=True)
-    sx, sy = shapely.get_coordinates(pts).T
-    slon, slat = fwd.transform(sx, sy, direction="INVERSE")
-    h, src = dem.sample(slon, slat)
-    # Every edge starts and ends at its nodes' heights; one with a sample the DEM has no
-    # height for is a straight line between them (no height is made up along it).
-    first, last = s_ptr[:-1], s_ptr[1:] - 1
-    h[first], h[last] = node_g[arrays["edge_u"]], node_g[arrays["edge_v"]]
-    known = src != HEIGHT_NONE
-    known[first] = known[last] = True
-    gap = np.bincount(s_edge, weights=~known, minlength=E) > 0
-    if SMOOTH_WINDOW_M > 0:
-        spacing = length / (n_s - 1)
-        h = _smooth_along_edges(h, known, s_edge, s_ptr, spacing, SMOOTH_WINDOW_M)
-    line = h[first][s_edge] + s_frac * (h[last] - h[first])[s_edge]
-    h = np.where(gap[s_edge], line, h)
-    # The piece boundaries among the samples.
-    b_sel = ((np.arange(len(h)) - s_ptr[s_edge]) % per_piece[s_edge]) == 0
-    h, b_edge = h[b_sel], s_edge[b_sel]
-    b_frac = s_frac[b_sel]
     b_ptr = np.concatenate([[0], np.cumsum(n_pieces + 1)])
+    h = np.empty(int(b_ptr[-1]))
+    gap = np.zeros(E, dtype=bool)
+    csum = np.cumsum(n_s)
+    cuts = np.searchsorted(csum, np.arange(_CHUNK_SAMPLES, csum[-1], _CHUNK_SAMPLES))
+    cuts = np.unique(cuts[(cuts > 0) & (cuts < E)]).tolist()
+    for e0, e1 in itertools.pairwise([0, *cuts, E]):
+        sl = slice(e0, e1)
+        g0, g1 = arrays["geom_ptr"][e0], arrays["geom_ptr"][e1]
+        h[b_ptr[e0] : b_ptr[e1]], gap[sl] = _boundary_heights(
+            gx[g0:g1], gy[g0:g1], np.diff(arrays["geom_ptr"][e0 : e1 + 1]), n_s[sl],
+            per_piece[sl], length[sl], node_g[arrays["edge_u"][sl]],
+            node_g[arrays["edge_v"][sl]], dem, fwd,
+        )  # fmt: skip
+    b_edge = np.repeat(np.arange(E), n_pieces + 1)
+    b_frac = (np.arange(len(h)) - b_ptr[b_edge]) / n_pieces[b_edge]
 
     # Bridges and tunnels: straight between the end heights (the DEM shows the valley
     # under a bridge and the mountain over a tunnel).
