@@ -3,6 +3,10 @@
 ``python -m benchmarks hierarchy [--quick] [--no-grid] [--no-regions] [--pbf=PATH]``
 ``[--mosaic=K] [--turn-grid=SIDE]`` (the last three: 40 queries, full trees are slow there)
 
+``python -m benchmarks hierarchy --exact-region=NAME [--pairs=500]``: exactness alone on
+a built region (the big region: ``big_region``), the planner's default weight set, eco and
+fastest through the hierarchy against plain Dijkstra (:func:`bench_exact`).
+
 Per region: preprocessing (order, contraction) time and RSS growth,
 customization time and size, then per seeded query (snapped random node
 pairs, the planner's start/end edges and energy costs, at least one turn) the
@@ -225,6 +229,57 @@ def _bench(row, g, weighting, lat, lon, queries, length_m) -> dict:
     return row
 
 
+def bench_exact(name: str, n_pairs: int) -> dict:
+    """Exactness on a built region (issue 18: >= 500 pairs on the big region): the
+    planner's own default weight set (``RegionRouter.weights``, hierarchy from the order
+    in the region's cache), its eco and fastest searches through the hierarchy against
+    plain Dijkstra on the same endpoint costs, seeded snapped node pairs."""
+    rr = RegionRouter(load_region(name))
+    r = rr.region
+    t0 = time.process_time()
+    bundle = rr.weights(load_vehicle("leaf-2013"), RouteOptions())
+    row = {"region": name, "arcs": rr.graph.n_arcs, "set_cpu_s": time.process_time() - t0}
+    row["negative"] = sum(
+        int(np.count_nonzero(w.reduced < 0)) for w in (bundle.energy, bundle.time)
+    )
+    rng = np.random.default_rng(500)
+    stats = {"energy": [], "time": []}
+    worst = {"energy": 0.0, "time": 0.0}
+    while len(stats["energy"]) < n_pairs:
+        a, b = rng.integers(r.n_nodes, size=2)
+        o = rr.snap(float(r.node_lon[a]), float(r.node_lat[a]))
+        d = rr.snap(float(r.node_lon[b]), float(r.node_lat[b]))
+        if a == b or not (o.start_edges and d.end_edges):
+            continue
+        src, dst = np.array(o.start_edges), np.array(d.end_edges)
+        s_e, s_t = rr.endpoint_costs(bundle.weights, src, o.start_offsets_m, start=True)
+        t_e, t_t = rr.endpoint_costs(bundle.weights, dst, d.end_offsets_m, start=False)
+        for kind, w, h, sc, tc in (
+            ("energy", bundle.energy, bundle.energy_h, s_e / J_PER_KWH, t_e / J_PER_KWH),
+            ("time", bundle.time, bundle.time_h, s_t, t_t),
+        ):
+            kw = dict(source_costs=sc, target_costs=tc, allow_single_vertex=False)
+            try:
+                ref, t_dij = _timed(search.shortest_path, w, src, dst, **kw)
+            except search.NoRouteError:
+                continue
+            got, t_cch = _timed(hier.shortest_path, h, src, dst, **kw)
+            rel = abs(got.cost - ref.cost) / max(abs(ref.cost), 1e-9)
+            worst[kind] = max(worst[kind], rel)
+            stats[kind].append((t_dij, t_cch, not np.isclose(got.cost, ref.cost, rtol=1e-9,
+                                                             atol=1e-9)))  # fmt: skip
+        if len(stats["energy"]) % 50 == 0:
+            print(f"  {len(stats['energy'])} pairs", flush=True)
+    for kind, rows in stats.items():
+        t = np.array(rows, dtype=float)
+        row[f"{kind}_pairs"] = len(rows)
+        row[f"{kind}_mismatch"] = int(t[:, 2].sum())
+        row[f"{kind}_worst_rel"] = worst[kind]
+        row[f"{kind}_dij_p50_ms"] = float(np.median(t[:, 0]) * 1e3)
+        row[f"{kind}_cch_p50_ms"] = float(np.median(t[:, 1]) * 1e3)
+    return row
+
+
 def bench_turn_grid(side: int, n_q: int) -> dict:
     """``bench_search``'s synthetic turn graph (regenerative energy, a physical phi)."""
     from benchmarks.bench_search import grid_turn_graph
@@ -340,6 +395,11 @@ def _option(argv: list[str], name: str) -> str | None:
 
 def main(argv: list[str] | None = None) -> None:
     argv = sys.argv[1:] if argv is None else argv
+    if _option(argv, "exact-region"):
+        row = bench_exact(_option(argv, "exact-region"), int(_option(argv, "pairs") or 500))
+        for k, v in row.items():
+            print(f"{k:24} {v}")
+        return
     n_q = 50 if "--quick" in argv else 300
     hier.warm_up()
     warm_alternatives()
