@@ -262,6 +262,9 @@ def build_parser() -> argparse.ArgumentParser:
     fetch.add_argument("--force", action="store_true", help="download even files already present")
     _dirs(fetch)
     fetch.set_defaults(func=_cmd_fetch)
+    from app.batch.command import add_parser as add_batch_parser
+
+    add_batch_parser(sub, _dirs)
     return parser
 
 

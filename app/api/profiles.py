@@ -19,14 +19,13 @@ from fastapi import APIRouter, Request
 from fastapi.responses import JSONResponse, Response
 from pydantic import BaseModel, ConfigDict, Field
 
-from app.api.deps import Regions
-from app.api.energy import vehicle_or_422
-from app.api.errors import BODY_ERRORS, InputError, responses
-from app.api.routes import RouteRequest, _options, _snap_both
+from app.api.deps import Regions, region_router
+from app.api.errors import BODY_ERRORS, responses
+from app.api.routes import RouteRequest, plan_route
 from app.energy.evaluate import RunningTotals
 from app.energy.vehicle import Vehicle
 from app.profile import SpeedProfile
-from app.routing.planner import J_PER_KWH, EvaluatedRoute, RegionRouter, RouteNotFoundError
+from app.routing.planner import J_PER_KWH, EvaluatedRoute, RegionRouter
 from app.routing.sections import cumulative_energy_j
 
 router = APIRouter(tags=["routing"])
@@ -87,12 +86,8 @@ def post_route_profiles(req: ProfilesRequest, request: Request, regions: Regions
     sample. With ``signals: expected`` on a route with signals, the series are those of
     the more likely signal case (``signal_case``, ``case_weight``); the route's energies
     are the weighted mean of both cases."""
-    vehicle = vehicle_or_422(req.vehicle)
-    rr, so, sd = _snap_both(request, regions, req)
-    try:
-        routes, _ = rr.route(so, sd, vehicle, _options(req, req.k))
-    except RouteNotFoundError as exc:
-        raise InputError("destination", str(exc), status_code=404) from exc
+    plan = plan_route(req, regions, lambda region: region_router(request, region))
+    rr, vehicle, routes = plan.router, plan.vehicle, plan.routes
     body = {
         "region": rr.region.name,
         "vehicle": vehicle.name,

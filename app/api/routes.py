@@ -6,6 +6,8 @@ Schemas and translation only: the search, synthesis and energy are in
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Annotated, Any, Literal
 
 import numpy as np
@@ -30,6 +32,7 @@ from app.api.deps import (
 from app.api.energy import Strict, vehicle_or_422
 from app.api.errors import BODY_ERRORS, COMMON_ERRORS, InputError, responses
 from app.api.synthesize import Samples, check_samples
+from app.energy import Vehicle
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
 from app.routing.planner import (
@@ -227,7 +230,8 @@ class EdgeEnergy(BaseModel):
     turns: list[TurnOut]
 
 
-def _options(req: Options, k: int = 1) -> RouteOptions:
+def route_options(req: Options, k: int = 1) -> RouteOptions:
+    """The planner's options of a request (``k``: most routes; 1 for one path)."""
     return RouteOptions(max_accel_mps2=req.max_accel, signals=req.signals, p_red=req.p_red, k=k,
                         vehicle_limits=req.vehicle_limits)  # fmt: skip
 
@@ -252,11 +256,10 @@ PCT_DECIMALS = 2
 """Percentages to 0.01 %."""
 
 
-def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: bool) -> dict:
-    """One route of an answer, its numbers rounded to what they mean (the constants above)."""
-    coords = rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m)
-    out: dict[str, Any] = {
-        "rank": rank,
+def route_numbers(ev: EvaluatedRoute) -> dict[str, Any]:
+    """A route's energies, times, distance, stops and flags as an answer gives them,
+    rounded to what they mean (the constants above)."""
+    return {
         "energy_kwh": round(ev.energy_j / J_PER_KWH, KWH_DECIMALS),
         "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS),
         "tractive_kwh": round(ev.tractive_j / J_PER_KWH, KWH_DECIMALS),
@@ -271,6 +274,15 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
         "feasible": ev.feasible,
         "message": ev.message,
         "limited_s": round(ev.limited_s, S_DECIMALS),
+    }
+
+
+def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: bool) -> dict:
+    """One route of an answer (:func:`route_numbers`, its path and geometry)."""
+    coords = rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m)
+    out: dict[str, Any] = {
+        "rank": rank,
+        **route_numbers(ev),
         "nodes": rr.node_ids(ev.edges),
         "edges": rr.edge_keys(ev.edges),
         "start_offset_m": ev.start_offset_m,
@@ -286,8 +298,12 @@ def _finite_or_none(value: float | None, scale: float, decimals: int) -> float |
     return None if value is None or not np.isfinite(value) else round(value / scale, decimals)
 
 
+RouterOf = Callable[[RegionGraph], RegionRouter]
+"""The routing state of a region (a request's app's, or a batch worker's)."""
+
+
 def _snap_both(
-    request: Request, regions: dict[str, RegionGraph], req: RouteRequest
+    router_for: RouterOf, regions: dict[str, RegionGraph], req: RouteRequest
 ) -> tuple[RegionRouter, Snap, Snap]:
     """Pick the region and snap both points, or a 404 that says what is wrong."""
     names = [req.region] if req.region else sorted(regions)
@@ -298,7 +314,7 @@ def _snap_both(
     best: tuple[float, RegionRouter, Snap, Snap] | None = None
     failures = []
     for name in names:
-        rr = region_router(request, regions[name])
+        rr = router_for(regions[name])
         if not req.region and not (
             rr.contains(req.origin.lon, req.origin.lat)
             and rr.contains(req.destination.lon, req.destination.lat)
@@ -327,6 +343,35 @@ def _snap_both(
         )
         raise InputError("origin", msg, status_code=404)
     return best[1], best[2], best[3]
+
+
+@dataclass
+class PlannedRoute:
+    """What ``POST /route`` computes for a request, before it is written as an answer."""
+
+    vehicle: Vehicle
+    router: RegionRouter
+    origin: Snap
+    destination: Snap
+    routes: list[EvaluatedRoute]
+    summary: dict[str, float]
+
+
+def plan_route(
+    req: RouteRequest, regions: dict[str, RegionGraph], router_for: RouterOf
+) -> PlannedRoute:
+    """The vehicle, region, snaps and ranked routes of a request, or an
+    :class:`~app.api.errors.InputError` naming the field (the HTTP path and ``ecoroute
+    batch`` both route through here)."""
+    vehicle = vehicle_or_422(req.vehicle)
+    with timing.span("snap"):
+        rr, so, sd = _snap_both(router_for, regions, req)
+    try:
+        with timing.span("route"):
+            routes, summary = rr.route(so, sd, vehicle, route_options(req, req.k))
+    except RouteNotFoundError as exc:
+        raise InputError("destination", str(exc), status_code=404) from exc
+    return PlannedRoute(vehicle, rr, so, sd, routes, summary)
 
 
 def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
@@ -374,20 +419,15 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
     predictive terminal energy (accessory included) beside total travel time."""
     timing.lap("parse")  # reading, parsing and validating the body, up to here
     with timing.span("handler"):  # what follows; its parts are spans of their own
-        vehicle = vehicle_or_422(req.vehicle)
-        with timing.span("snap"):
-            rr, so, sd = _snap_both(request, regions, req)
-        try:
-            with timing.span("route"):
-                routes, summary = rr.route(so, sd, vehicle, _options(req, req.k))
-        except RouteNotFoundError as exc:
-            raise InputError("destination", str(exc), status_code=404) from exc
+        plan = plan_route(req, regions, lambda region: region_router(request, region))
+        rr, so, sd, routes, summary = (plan.router, plan.origin, plan.destination,
+                                       plan.routes, plan.summary)  # fmt: skip
         _check_profiles(request, routes, req)
         deadline.check("writing the answer")
         with timing.span("answer"):
             content = {
                 "region": rr.region.name,
-                "vehicle": vehicle.name,
+                "vehicle": plan.vehicle.name,
                 "signals": req.signals,
                 "routes": [_route_json(rr, ev, i + 1, req.profile) for i, ev in enumerate(routes)],
                 **{k: round(v, PCT_DECIMALS) for k, v in summary.items()},
@@ -430,7 +470,7 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
             rr.check_offsets(edges, req.start_offset_m, end_m)
         except OffsetError as exc:
             raise InputError(exc.field, str(exc)) from exc
-        options = _options(req)
+        options = route_options(req)
         ev = rr.evaluate_path(edges, vehicle, options, start_offset_m=req.start_offset_m,
                               end_offset_m=end_m)  # fmt: skip
         ev.additive_energy_j, ev.additive_time_s = rr.additive_cost(

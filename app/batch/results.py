@@ -1,0 +1,219 @@
+"""Result rows on disk: a journal of part files while a run goes on, one file at its end.
+
+While a run goes on, finished rows are written to ``RESULTS.parts/part-NNNNNN.parquet``,
+each to a temporary name first and then renamed (``os.replace``): a part is there whole
+or not at all, so a killed run leaves only whole parts, and the next run with the same
+``--out`` skips their ids. At the end, the previous ``RESULTS`` (if any), and every part
+are written, in the pairs file's order, to a temporary file renamed to ``RESULTS``, and
+the parts are removed. ``RESULTS`` is Parquet, or CSV when its name ends in ``.csv``
+(per-route lists as JSON arrays there).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import orjson
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from app.batch.route import ROUTE_FIELDS
+
+PART_PREFIX = "part-"
+TMP_SUFFIX = ".tmp"
+_FLOAT_LISTS = ("energy_kwh", "energy_full_kwh", "tractive_kwh", "ttt_s", "distance_m",
+                "limited_s", "additive_energy_kwh", "additive_ttt_s")  # fmt: skip
+_BOOL_LISTS = ("eco", "fastest", "pareto", "feasible")
+
+
+class ResultsError(ValueError):
+    """An output that cannot be resumed or written (the message is the one line to print)."""
+
+
+def schema(id_type: pa.DataType, *, geometry: bool) -> pa.Schema:
+    """The result table's columns (docs/batch.md describes each)."""
+    fields = [
+        ("id", id_type),
+        ("status", pa.int16()),
+        ("error", pa.string()),
+        ("error_field", pa.string()),
+        ("region", pa.string()),
+        ("vehicle", pa.string()),
+        ("signals", pa.string()),
+        ("k", pa.int8()),
+        ("n_routes", pa.int8()),
+        ("eco_saving_pct", pa.float64()),
+        ("time_penalty_pct", pa.float64()),
+        ("eco_fastest_shared_pct", pa.float64()),
+        ("origin_snap_m", pa.float64()),
+        ("destination_snap_m", pa.float64()),
+    ]
+    for name in ROUTE_FIELDS:
+        kind = pa.float64() if name in _FLOAT_LISTS else pa.bool_() if name in _BOOL_LISTS else (
+            pa.string())  # fmt: skip
+        fields.append((name, pa.list_(kind)))
+    if geometry:
+        fields.append(("geometry", pa.list_(pa.string())))
+    return pa.schema(fields)
+
+
+def is_csv(path: Path) -> bool:
+    return path.name.lower().endswith(".csv")
+
+
+def parts_dir(out: Path) -> Path:
+    return out.with_name(out.name + ".parts")
+
+
+class Results:
+    """The output of one run: its finished ids, its journal of parts, the final file."""
+
+    def __init__(self, out: str | Path, id_type: pa.DataType, *, geometry: bool) -> None:
+        self.out = Path(out)
+        self.parts = parts_dir(self.out)
+        self.schema = schema(id_type, geometry=geometry)
+        self._id_type = id_type
+        self._pending: list[dict[str, Any]] = []
+
+    # ------------------------------------------------------------------ resume
+    def done_ids(self) -> pa.Array:
+        """The ids already written: in the final file of an earlier run and in the parts
+        of an unfinished one."""
+        ids = [self._read_final().column("id")] if self.out.exists() else []
+        ids += [t.column("id") for t in self._read_parts()]
+        if not ids:
+            return pa.array([], type=self._id_type)
+        return pa.chunked_array(ids, type=self._id_type).combine_chunks()
+
+    def _read_parts(self) -> list[pa.Table]:
+        if not self.parts.is_dir():
+            return []
+        out = []
+        for p in sorted(self.parts.glob(f"{PART_PREFIX}*.parquet")):
+            try:
+                out.append(self._conform(pq.read_table(p), p))
+            except pa.ArrowException as exc:  # never written by us: renamed only when whole
+                msg = f"{p}: unreadable part ({exc}); remove it to route its rows again"
+                raise ResultsError(msg) from exc
+        return out
+
+    def _read_final(self) -> pa.Table:
+        try:
+            table = _read_csv(self.out, self.schema) if is_csv(self.out) else pq.read_table(
+                self.out)  # fmt: skip
+        except (pa.ArrowException, ValueError, OSError) as exc:
+            msg = (f"{self.out}: exists but is not a readable results file ({exc}); "
+                   "move it away or give another --out")  # fmt: skip
+            raise ResultsError(msg) from exc
+        return self._conform(table, self.out)
+
+    def _conform(self, table: pa.Table, path: Path) -> pa.Table:
+        if set(table.column_names) != set(self.schema.names):
+            extra = set(table.column_names) ^ set(self.schema.names)
+            hint = " (--geometry differs)" if extra == {"geometry"} else ""
+            msg = (f"{path}: its columns differ from this run's{hint}: "
+                   f"{', '.join(sorted(extra))}; give another --out")  # fmt: skip
+            raise ResultsError(msg)
+        try:
+            return table.select(self.schema.names).cast(self.schema)
+        except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as exc:
+            msg = f"{path}: its ids or columns do not match this pairs file ({exc})"
+            raise ResultsError(msg) from exc
+
+    # ------------------------------------------------------------------ writing
+    def add(self, rows: list[dict[str, Any]]) -> None:
+        self._pending.extend(rows)
+
+    @property
+    def pending(self) -> int:
+        return len(self._pending)
+
+    def flush(self) -> int:
+        """Write the rows added since the last flush as one part (atomically); their count."""
+        if not self._pending:
+            return 0
+        self.parts.mkdir(parents=True, exist_ok=True)
+        table = pa.Table.from_pylist(self._pending, schema=self.schema)
+        seq = 1 + max((int(p.stem.removeprefix(PART_PREFIX)) for p in self.parts.glob(
+            f"{PART_PREFIX}*.parquet")), default=0)  # fmt: skip
+        path = self.parts / f"{PART_PREFIX}{seq:06d}.parquet"
+        _atomic(path, lambda tmp: pq.write_table(table, tmp))
+        n = len(self._pending)
+        self._pending = []
+        return n
+
+    def finish(self, order: pa.Array) -> int:
+        """Write ``RESULTS`` from the previous one and every part, in the order of the ids
+        ``order`` (the pairs file's; others after), then remove the parts; its row count."""
+        self.flush()
+        tables = [self._read_final()] if self.out.exists() else []
+        parts = self._read_parts()
+        if not parts and tables:
+            return tables[0].num_rows  # nothing new: the file stays as it is
+        table = pa.concat_tables([*tables, *parts]) if tables or parts else (
+            self.schema.empty_table())  # fmt: skip
+        table = _in_order(table, order)
+        self.out.parent.mkdir(parents=True, exist_ok=True)
+        if is_csv(self.out):
+            _atomic(self.out, lambda tmp: _write_csv(table, tmp))
+        else:
+            _atomic(self.out, lambda tmp: pq.write_table(table, tmp))
+        shutil.rmtree(self.parts, ignore_errors=True)
+        return table.num_rows
+
+
+def _in_order(table: pa.Table, order: pa.Array) -> pa.Table:
+    """Rows in the order of ``order``'s ids (rows of other ids last), each id once (a
+    part that a kill left beside the finished file it was already merged into)."""
+    import pyarrow.compute as pc
+
+    pos = pc.index_in(table.column("id"), value_set=order).to_numpy(zero_copy_only=False)
+    pos = np.where(np.isnan(pos.astype(float)), len(order), pos)
+    _, first = np.unique(table.column("id").to_numpy(zero_copy_only=False), return_index=True)
+    keep = np.sort(first)
+    return table.take(keep[np.argsort(pos[keep], kind="stable")])
+
+
+def _atomic(path: Path, write) -> None:
+    """``write(tmp)`` then rename ``tmp`` to ``path``: the path is whole or absent."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}{TMP_SUFFIX}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    finally:
+        with contextlib.suppress(FileNotFoundError):
+            tmp.unlink()
+
+
+def _write_csv(table: pa.Table, path: Path) -> None:
+    import pyarrow.csv as pcsv
+
+    cols = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if pa.types.is_list(col.type):
+            col = pa.array([None if v is None else orjson.dumps(v).decode() for v in
+                            col.to_pylist()], type=pa.string())  # fmt: skip
+        cols[name] = col
+    pcsv.write_csv(pa.table(cols), path)
+
+
+def _read_csv(path: Path, schema: pa.Schema) -> pa.Table:
+    import pyarrow.csv as pcsv
+
+    text_types = {f.name: pa.string() if pa.types.is_list(f.type) else f.type for f in schema}
+    table = pcsv.read_csv(path, convert_options=pcsv.ConvertOptions(
+        column_types=text_types, strings_can_be_null=True))  # fmt: skip
+    cols = {}
+    for name in table.column_names:
+        col = table.column(name)
+        if name in schema.names and pa.types.is_list(schema.field(name).type):
+            col = pa.array([None if v is None else orjson.loads(v) for v in col.to_pylist()],
+                           type=schema.field(name).type)  # fmt: skip
+        cols[name] = col
+    return pa.table(cols)
