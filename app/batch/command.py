@@ -24,6 +24,8 @@ def add_parser(sub, add_dirs) -> None:
     p.add_argument("--workers", type=int, default=2,
                    help="worker processes of the local cluster (default 2)")  # fmt: skip
     p.add_argument("--chunk-rows", type=int, default=None, help="rows per task (default 16)")
+    p.add_argument("--flush-rows", type=int, default=None,
+                   help="rows per part written: what a kill may lose (default 2000)")  # fmt: skip
     p.add_argument("--connect-timeout", type=float, default=10.0,
                    help="seconds to reach the scheduler and a worker (default 10)")  # fmt: skip
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -53,7 +55,7 @@ def run_command(args: argparse.Namespace) -> int:
     if args.workers < 1:
         return fail(f"--workers must be at least 1, got {args.workers}")
     try:
-        read_pairs(args.pairs)  # the file's own errors before a cluster is started
+        table = read_pairs(args.pairs)  # the file's own errors before a cluster starts
         unused = unused_columns(args.pairs)
     except PairsError as exc:
         return fail(str(exc))
@@ -77,11 +79,12 @@ def run_command(args: argparse.Namespace) -> int:
         defaults=defaults,
         geometry=args.geometry,
     )
-    options = {"chunk_rows": args.chunk_rows} if args.chunk_rows else {}
+    options = {name: getattr(args, name) for name in ("chunk_rows", "flush_rows")
+               if getattr(args, name)}  # fmt: skip
     try:
         with dask_client(args.scheduler, workers=args.workers,
                          timeout_s=args.connect_timeout) as client:  # fmt: skip
-            stats = run_batch(args.pairs, args.out, job, client,
+            stats = run_batch(table, args.out, job, client,
                               progress=False if args.no_progress else None, **options)  # fmt: skip
     except BatchInterrupted as exc:
         return fail(str(exc), 130)

@@ -207,8 +207,11 @@ def _read_csv(path: Path, schema: pa.Schema) -> pa.Table:
     import pyarrow.csv as pcsv
 
     text_types = {f.name: pa.string() if pa.types.is_list(f.type) else f.type for f in schema}
-    table = pcsv.read_csv(path, convert_options=pcsv.ConvertOptions(
-        column_types=text_types, strings_can_be_null=True))  # fmt: skip
+    # An empty cell is a null, a quoted "" an empty text (an error-free row's `error`), as
+    # pyarrow's writer wrote them.
+    convert = pcsv.ConvertOptions(column_types=text_types, strings_can_be_null=True,
+                                  quoted_strings_can_be_null=False)  # fmt: skip
+    table = pcsv.read_csv(path, convert_options=convert)
     cols = {}
     for name in table.column_names:
         col = table.column(name)

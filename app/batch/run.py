@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import pyarrow as pa
 import pyarrow.compute as pc
 
 from app.batch.pairs import chunks, read_pairs
@@ -92,7 +93,7 @@ def dask_client(scheduler: str | None = None, *, workers: int = 2,
 
 
 def run_batch(
-    pairs: str | Path,
+    pairs: str | Path | pa.Table,
     out: str | Path,
     job: Job,
     client: Any,
@@ -108,7 +109,8 @@ def run_batch(
     Parameters
     ----------
     pairs
-        CSV or Parquet file of pairs (:mod:`app.batch.pairs`).
+        CSV or Parquet file of pairs, or the table :func:`~app.batch.pairs.read_pairs`
+        made of one.
     out
         Results file: Parquet, or CSV when its name ends in ``.csv``.
     job
@@ -131,7 +133,7 @@ def run_batch(
     from tqdm import tqdm
 
     t0 = time.perf_counter()
-    table = read_pairs(pairs)
+    table = pairs if isinstance(pairs, pa.Table) else read_pairs(pairs)
     results = Results(out, table.schema.field("id").type, geometry=job.geometry)
     order = table.column("id")
     done = results.done_ids()
