@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from pathlib import Path
 
 
 def add_parser(sub, add_dirs) -> None:
@@ -52,6 +53,8 @@ def run_command(args: argparse.Namespace) -> int:
         return code
 
     settings = _settings(args)
+    if Path(args.out).resolve() == Path(args.pairs).resolve():
+        return fail(f"--out {args.out} is the pairs file itself")
     if args.workers < 1:
         return fail(f"--workers must be at least 1, got {args.workers}")
     try:
@@ -90,5 +93,7 @@ def run_command(args: argparse.Namespace) -> int:
         return fail(str(exc), 130)
     except (PairsError, ResultsError, BatchError) as exc:
         return fail(str(exc))
+    except OSError as exc:  # the results' folder not writable, the disk full
+        return fail(f"cannot write {args.out}: {exc}")
     print(f"{args.region}: {summary_line(stats, args.out)}")
     return 0

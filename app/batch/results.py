@@ -83,23 +83,44 @@ class Results:
     # ------------------------------------------------------------------ resume
     def done_ids(self) -> pa.Array:
         """The ids already written: in the final file of an earlier run and in the parts
-        of an unfinished one."""
-        ids = [self._read_final().column("id")] if self.out.exists() else []
-        ids += [t.column("id") for t in self._read_parts()]
+        of an unfinished one (each checked to have this run's columns first)."""
+        ids = []
+        if self.out.exists():
+            if is_csv(self.out):
+                ids.append(self._read_final().column("id"))
+            else:
+                ids.append(self._read_ids(self.out, final=True))
+        ids += [self._read_ids(p) for p in self._part_paths()]
         if not ids:
             return pa.array([], type=self._id_type)
         return pa.chunked_array(ids, type=self._id_type).combine_chunks()
 
+    def _part_paths(self) -> list[Path]:
+        return sorted(self.parts.glob(f"{PART_PREFIX}*.parquet")) if self.parts.is_dir() else []
+
+    def _read_ids(self, path: Path, *, final: bool = False) -> pa.ChunkedArray:
+        try:
+            names = pq.read_schema(path).names
+            self._check_columns(names, path)
+            ids = pq.read_table(path, columns=["id"]).column("id")
+            return ids.cast(self._id_type)
+        except (pa.ArrowException, OSError) as exc:
+            raise self._unreadable(path, exc, final=final) from exc
+
+    def _unreadable(self, path: Path, exc: Exception, *, final: bool) -> ResultsError:
+        if final:
+            return ResultsError(f"{path}: exists but is not a readable results file ({exc}); "
+                                "move it away or give another --out")  # fmt: skip
+        # never written by us: a part is renamed into place only when whole
+        return ResultsError(f"{path}: unreadable part ({exc}); remove it to route its rows again")
+
     def _read_parts(self) -> list[pa.Table]:
-        if not self.parts.is_dir():
-            return []
         out = []
-        for p in sorted(self.parts.glob(f"{PART_PREFIX}*.parquet")):
+        for p in self._part_paths():
             try:
                 out.append(self._conform(pq.read_table(p), p))
-            except pa.ArrowException as exc:  # never written by us: renamed only when whole
-                msg = f"{p}: unreadable part ({exc}); remove it to route its rows again"
-                raise ResultsError(msg) from exc
+            except pa.ArrowException as exc:
+                raise self._unreadable(p, exc, final=False) from exc
         return out
 
     def _read_final(self) -> pa.Table:
@@ -107,18 +128,19 @@ class Results:
             table = _read_csv(self.out, self.schema) if is_csv(self.out) else pq.read_table(
                 self.out)  # fmt: skip
         except (pa.ArrowException, ValueError, OSError) as exc:
-            msg = (f"{self.out}: exists but is not a readable results file ({exc}); "
-                   "move it away or give another --out")  # fmt: skip
-            raise ResultsError(msg) from exc
+            raise self._unreadable(self.out, exc, final=True) from exc
         return self._conform(table, self.out)
 
-    def _conform(self, table: pa.Table, path: Path) -> pa.Table:
-        if set(table.column_names) != set(self.schema.names):
-            extra = set(table.column_names) ^ set(self.schema.names)
+    def _check_columns(self, names: list[str], path: Path) -> None:
+        if set(names) != set(self.schema.names):
+            extra = set(names) ^ set(self.schema.names)
             hint = " (--geometry differs)" if extra == {"geometry"} else ""
             msg = (f"{path}: its columns differ from this run's{hint}: "
                    f"{', '.join(sorted(extra))}; give another --out")  # fmt: skip
             raise ResultsError(msg)
+
+    def _conform(self, table: pa.Table, path: Path) -> pa.Table:
+        self._check_columns(table.column_names, path)
         try:
             return table.select(self.schema.names).cast(self.schema)
         except (pa.ArrowInvalid, pa.ArrowNotImplementedError) as exc:
@@ -139,8 +161,8 @@ class Results:
             return 0
         self.parts.mkdir(parents=True, exist_ok=True)
         table = pa.Table.from_pylist(self._pending, schema=self.schema)
-        seq = 1 + max((int(p.stem.removeprefix(PART_PREFIX)) for p in self.parts.glob(
-            f"{PART_PREFIX}*.parquet")), default=0)  # fmt: skip
+        seq = 1 + max((int(p.stem.removeprefix(PART_PREFIX)) for p in self._part_paths()),
+                      default=0)  # fmt: skip
         path = self.parts / f"{PART_PREFIX}{seq:06d}.parquet"
         _atomic(path, lambda tmp: pq.write_table(table, tmp))
         n = len(self._pending)

@@ -57,14 +57,14 @@ def _good_rows(region, n: int = GOOD_PAIRS, seed: int = SEED) -> list[tuple]:
     from benchmarks.bench_route import pairs_in_band
 
     rng = np.random.default_rng(seed)
-    vehicles = ["", "bolt-2017", "zoe-2022", "leaf-2013"]
-    signals = ["", "red", "green", "expected"]
+    vehicles = ["", "bolt-2017"]  # few settings: each is a weight set per process
+    signals = ["", "red"]
     rows = []
     for i, (o, d, _) in enumerate(pairs_in_band(region, rng, n)):
         rows.append((i, f"{o[1]:.7f}", f"{o[0]:.7f}", f"{d[1]:.7f}", f"{d[0]:.7f}",
-                     vehicles[i % 4], "" if i % 3 == 0 else str(1 + i % 3),
-                     signals[(i // 2) % 4], "0.3" if i % 5 == 0 else "",
-                     "1.8" if i % 7 == 0 else ""))  # fmt: skip
+                     vehicles[i % 2], "" if i % 3 == 0 else str(1 + i % 3),
+                     signals[(i // 2) % 2], "0.3" if i == 5 else "",
+                     "1.8" if i == 7 else ""))  # fmt: skip
     return rows
 
 

@@ -98,3 +98,17 @@ def test_unknown_region(capsys, pairs_csv, out):
     code, err = _batch(capsys, "atlantis", str(pairs_csv), "--out", str(out))
     assert code == 2
     assert "atlantis" in _one_line(err)
+
+
+def test_resume_with_other_columns_is_refused(tmp_path):
+    """Results written with --geometry are not resumed without it (nor the reverse)."""
+    from app.batch.results import Results, ResultsError
+
+    out = tmp_path / "results.parquet"
+    with_geometry = Results(out, pa.int64(), geometry=True)
+    with_geometry.add([{"id": 1, "status": 422, "error": "Field required",
+                        "error_field": "origin.lat", "n_routes": 0}])  # fmt: skip
+    assert with_geometry.finish(pa.array([1])) == 1
+    assert Results(out, pa.int64(), geometry=True).done_ids().to_pylist() == [1]
+    with pytest.raises(ResultsError, match=r"--geometry differs"):
+        Results(out, pa.int64(), geometry=False).done_ids()

@@ -58,13 +58,17 @@ def test_killed_run_resumes_to_the_same_results(client, cluster, job, pairs_csv,
 
 
 def test_rerun_adds_only_new_ids(client, job, pairs_csv, tmp_path):
-    """A finished output grown by a longer pairs file: old rows kept, new ones routed."""
+    """A finished output grown by a longer pairs file: old rows kept, new ones routed
+    (pairs in Parquet, results in CSV)."""
     table = read_pairs(pairs_csv)
+    short, long = tmp_path / "short.parquet", tmp_path / "long.parquet"
+    pq.write_table(table.slice(0, 5), short)
+    pq.write_table(table.slice(0, 8), long)
     out = tmp_path / "results.csv"
-    first = run_batch(table.slice(0, 5), out, job, client, progress=False)
+    first = run_batch(short, out, job, client, progress=False)
     assert (first.skipped, first.written) == (0, 5)
     before = out.read_text().splitlines()
-    again = run_batch(table.slice(0, 8), out, job, client, progress=False)
+    again = run_batch(long, out, job, client, progress=False)
     assert (again.skipped, again.routed + again.errors, again.written) == (5, 3, 8)
     after = out.read_text().splitlines()
     assert after[: len(before)] == before  # the old rows, unchanged, in input order
