@@ -44,7 +44,14 @@ def run_command(args: argparse.Namespace) -> int:
     from app.batch.pairs import OPTION_COLUMNS, PairsError, read_pairs, unused_columns
     from app.batch.results import ResultsError
     from app.batch.route import Job
-    from app.batch.run import BatchError, BatchInterrupted, dask_client, run_batch, summary_line
+    from app.batch.run import (
+        BatchError,
+        BatchInterrupted,
+        dask_client,
+        remaining,
+        run_batch,
+        summary_line,
+    )
     from app.cli import _load, _print_warnings, _settings
     from app.graph.cache import CacheError
 
@@ -84,11 +91,14 @@ def run_command(args: argparse.Namespace) -> int:
     )
     options = {name: getattr(args, name) for name in ("chunk_rows", "flush_rows")
                if getattr(args, name)}  # fmt: skip
+    progress = False if args.no_progress else None
     try:
-        with dask_client(args.scheduler, workers=args.workers,
-                         timeout_s=args.connect_timeout) as client:  # fmt: skip
-            stats = run_batch(table, args.out, job, client,
-                              progress=False if args.no_progress else None, **options)  # fmt: skip
+        if not remaining(table, args.out, geometry=args.geometry):  # no cluster to start
+            stats = run_batch(table, args.out, job, None, progress=progress)
+        else:
+            with dask_client(args.scheduler, workers=args.workers,
+                             timeout_s=args.connect_timeout) as client:  # fmt: skip
+                stats = run_batch(table, args.out, job, client, progress=progress, **options)
     except BatchInterrupted as exc:
         return fail(str(exc), 130)
     except (PairsError, ResultsError, BatchError) as exc:

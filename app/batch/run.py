@@ -116,7 +116,7 @@ def run_batch(
     job
         Region, option defaults and geometry flag shared by every task.
     client
-        A ``distributed.Client``.
+        A ``distributed.Client`` (unused, and may be None, when every id is done).
     chunk_rows
         Rows per task.
     flush_rows, flush_s
@@ -143,7 +143,7 @@ def run_batch(
     stats.skipped = stats.total - table.num_rows
     if table.num_rows:
         _warm(client, job)
-    n_threads = max(1, sum(client.nthreads().values()))
+    n_threads = max(1, sum(client.nthreads().values())) if table.num_rows else 1
     todo = chunks(table, max(1, chunk_rows))
     bar = tqdm(total=stats.total, initial=stats.skipped, unit="pair", desc=job.region,
                smoothing=0.1, disable=(not progress) if progress is not None else None,
@@ -201,6 +201,12 @@ def run_batch(
     stats.written = results.finish(order)
     stats.seconds = time.perf_counter() - t0
     return stats
+
+
+def remaining(table: pa.Table, out: str | Path, *, geometry: bool) -> int:
+    """How many of the table's ids are not yet in ``out`` (its parts included)."""
+    done = Results(out, table.schema.field("id").type, geometry=geometry).done_ids()
+    return table.num_rows - pc.sum(pc.is_in(table.column("id"), value_set=done)).as_py()
 
 
 def _warm(client: Any, job: Job) -> None:

@@ -18,6 +18,7 @@ import pyarrow.parquet as pq
 
 from app.batch import read_pairs, run_batch
 from app.batch.results import parts_dir
+from app.cli import main
 
 
 def _rows(path) -> list[dict]:
@@ -57,7 +58,7 @@ def test_killed_run_resumes_to_the_same_results(client, cluster, job, pairs_csv,
     assert _rows(out) == _rows(ref)
 
 
-def test_rerun_adds_only_new_ids(client, job, pairs_csv, tmp_path):
+def test_rerun_adds_only_new_ids(client, job, pairs_csv, graph_cache, tmp_path, capsys):
     """A finished output grown by a longer pairs file: old rows kept, new ones routed
     (pairs in Parquet, results in CSV)."""
     table = read_pairs(pairs_csv)
@@ -72,3 +73,10 @@ def test_rerun_adds_only_new_ids(client, job, pairs_csv, tmp_path):
     assert (again.skipped, again.routed + again.errors, again.written) == (5, 3, 8)
     after = out.read_text().splitlines()
     assert after[: len(before)] == before  # the old rows, unchanged, in input order
+    # Nothing left to route: the command does not even reach for a scheduler (none is
+    # listening at port 9) and leaves the file as it is.
+    code = main(["batch", "andorra", str(long), "--out", str(out), "--cache-dir",
+                 str(graph_cache), "--scheduler", "tcp://127.0.0.1:9"])  # fmt: skip
+    assert code == 0
+    assert "8 rows: 8 already done, 0 routed" in capsys.readouterr().out
+    assert out.read_text().splitlines() == after
