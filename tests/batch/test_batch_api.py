@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import math
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -60,16 +61,20 @@ def _body(row: dict) -> dict:
 def test_rows_equal_post_route(client, job, api, pairs_csv, pair_rows, tmp_path):
     out = tmp_path / "results.parquet"
     job = Job(job.region, cache_dir=job.cache_dir, data_dir=job.data_dir, geometry=True)
-    stats = run_batch(pairs_csv, out, job, client, chunk_rows=4, progress=False)
+    with ThreadPoolExecutor(1) as pool:  # the workers route while this process asks the API
+        batch = pool.submit(run_batch, pairs_csv, out, job, client, chunk_rows=4,
+                            progress=False)  # fmt: skip
+        # json.dumps writes NaN as the bare token a JSON client may send (httpx refuses)
+        answers = [api.post("/route", content=json.dumps(_body(row)),
+                            headers={"content-type": "application/json"})
+                   for row in pair_rows]  # fmt: skip
+        stats = batch.result()
     assert stats.total == stats.written == len(pair_rows)
     got = {str(r["id"]): r for r in pq.read_table(out).to_pylist()}
     assert list(got) == [str(r["id"]) for r in pair_rows]  # one row per id, in input order
     routed = 0
-    for row in pair_rows:
+    for row, resp in zip(pair_rows, answers, strict=True):
         b = got[str(row["id"])]
-        # json.dumps writes NaN as the bare token a JSON client may send (httpx refuses)
-        resp = api.post("/route", content=json.dumps(_body(row)),
-                        headers={"content-type": "application/json"})  # fmt: skip
         assert b["status"] == resp.status_code, (row, resp.json())
         if resp.status_code != 200:
             detail = resp.json()["detail"]
