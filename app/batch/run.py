@@ -165,7 +165,7 @@ def run_batch(
         for _ in range(IN_FLIGHT_PER_THREAD * n_threads):
             if not submit():
                 break
-        ac = as_completed(list(ids_of))
+        ac = as_completed(list(ids_of)) if ids_of else []  # none: no client may be given
         for fut in ac:
             ids = ids_of.pop(fut)
             try:
@@ -206,7 +206,7 @@ def run_batch(
 def remaining(table: pa.Table, out: str | Path, *, geometry: bool) -> int:
     """How many of the table's ids are not yet in ``out`` (its parts included)."""
     done = Results(out, table.schema.field("id").type, geometry=geometry).done_ids()
-    return table.num_rows - pc.sum(pc.is_in(table.column("id"), value_set=done)).as_py()
+    return table.num_rows - (pc.sum(pc.is_in(table.column("id"), value_set=done)).as_py() or 0)
 
 
 def _warm(client: Any, job: Job) -> None:
