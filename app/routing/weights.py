@@ -798,10 +798,74 @@ def _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver, access
         e_u, vl = edge[first], node_v[first]
         en, ti = _transition_costs(vl, v[e_u], e_u, grades, power, driver, braking=braking,
                                    v_cruise=v[e_u], cont=cont, traction=traction)  # fmt: skip
+        if not braking:  # a launch into a run too short for it and the run's braking
+            _short_entry_runs(r, e_u, vl, v, stops, en, ti, grades, cont, power, driver,
+                              traction)  # fmt: skip
         out.append((en[inverse], ti[inverse]))
     (e_brake, t_brake), (e_launch, t_launch) = out
     turn_dwell = np.where(stop_turn, dwell[frm], 0.0)
     return e_brake + e_launch + turn_dwell * accessory_w, t_brake + t_launch + turn_dwell
+
+
+def _short_entry_runs(r, edge, v_lo, v, stops, energy, time, grades, cont, power, driver,
+                      traction):  # fmt: skip
+    """Correct, in place, the launches ``v_lo → v[edge]`` (``energy`` J, ``time`` s, one per
+    launch) whose run ahead is too short for them and its braking.
+
+    An edge's cruise speed is the plateau of its likely run (:func:`likely_run_speeds`).
+    Entered otherwise (from a slower limit, or from a stop, not along its likely previous
+    edge), the run the synthesis drives starts at the edge and may be too short for the
+    launch to ``v`` and the braking to the run's exit speed: it then holds the lower
+    plateau ``p`` that fits (the planner's rule), and never reaches ``v``. Charging the
+    launch to ``v`` and the braking from ``v`` (the exit turn's weight) overlaps the two
+    on the same road; where that happens the launch is charged instead as what the run
+    costs over cruising it at ``v``, less the braking from ``v`` charged at its exit:
+    launch ``v_lo → p`` plus braking ``p → v_out`` minus braking ``v → v_out``, the
+    run's end and exit read along the likely continuations. Elsewhere nothing changes.
+    """
+    lim = np.asarray(r.edge_speed_kph, dtype=np.float64)
+    L = np.asarray(r.edge_length_m, dtype=np.float64)
+    ve = v[edge]
+    # Only a launch and a braking to rest longer than the edge itself can miss.
+    need = transition_pieces(v_lo, ve, driver)[4] + transition_pieces(0.0 * ve, ve, driver)[4]
+    idx = np.flatnonzero((v_lo < ve) & (need > L[edge]))
+    if not idx.size:
+        return
+    # The run ahead along the likely continuations (same limit, no stop, same cruise),
+    # followed until it is long enough or ends.
+    run_m = L[edge[idx]].copy()
+    tail = edge[idx].copy()
+    uniform = np.ones(idx.size, dtype=bool)
+    nxt = cont.next_edge
+    for _ in range(MAX_SPILL_HOPS):
+        n_e = nxt[tail]
+        go = (n_e >= 0) & ~stops[tail] & (run_m < need[idx])
+        go &= lim[np.maximum(n_e, 0)] == lim[tail]
+        if not go.any():
+            break
+        uniform[go] &= v[n_e[go]] == ve[idx[go]]
+        tail[go] = n_e[go]
+        run_m[go] += L[n_e[go]]
+    after = nxt[tail]
+    v_out = np.where(stops[tail] | (after < 0), 0.0, np.minimum(v[np.maximum(after, 0)], v[tail]))
+    p = max_plateaus_mps(v_lo[idx], v_out, run_m, ve[idx], driver)
+    # Left slower than v_out, the run hands its deficit to the next one, which the weights
+    # do not see: those launches are left as they are.
+    miss = uniform & (p < ve[idx] - 1e-9) & (p >= v_out)
+    if not miss.any():
+        return
+    i, p, v_out, run_m = idx[miss], p[miss], v_out[miss], run_m[miss]
+    p = np.maximum(p, v_lo[i])  # entered faster than it fits: no launch (a longer braking)
+    e_u, vc = edge[i], ve[i]
+    kw = {"cont": cont, "traction": traction, "v_cruise": vc}
+    e_l, t_l = _transition_costs(v_lo[i], p, e_u, grades, power, driver, braking=False, **kw)
+    at = run_m[:, None]
+    e_p, t_p = _transition_costs(v_out, p, e_u, grades, power, driver, braking=True, at_m=at,
+                                 **kw)  # fmt: skip
+    e_v, t_v = _transition_costs(v_out, vc, e_u, grades, power, driver, braking=True, at_m=at,
+                                 **kw)  # fmt: skip
+    energy[i] = e_l + e_p[:, 0] - e_v[:, 0]
+    time[i] = t_l + t_p[:, 0] - t_v[:, 0]
 
 
 def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -28,19 +28,8 @@ def _pairs(rr: RegionRouter, seed: int, n: int):
     return out
 
 
-# Issue 19: on the 2021 extract (55 turn restrictions; the 2013 one has none)
-# k = 1's eco route misses k = 3's by more than 0.5 % on 2 of 12 pairs
-# (largest gap 6.5 % of the 0.1 kWh floor), measured; on the 2013 extract on none.
-# All the misses seen are at one place: OSM nodes 3268159386 -> 3268159365, where
-# the additive weights charge the 50 km/h variant (ways 320312565, 320312561) ~47 kJ
-# more than its synthesis. Kept failing visibly (strict xfail) until fixed.
-ANDORRA_2021_MISSES = pytest.mark.xfail(
-    strict=True, reason="issue 19: k = 1 misses k = 3's eco route on 2 of 12 2021 pairs"
-)
-
-
 @pytest.mark.parametrize(
-    "name", ["monaco", "andorra_2013", pytest.param("andorra", marks=ANDORRA_2021_MISSES)]
+    "name", ["monaco", "andorra_2013", "andorra"]
 )
 def test_k1_finds_k3s_eco_route_with_far_fewer_candidates(request, name):
     rr = RegionRouter(request.getfixturevalue(name))

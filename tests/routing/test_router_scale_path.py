@@ -35,19 +35,8 @@ N_PAIRS = 25
 FLOOR_J = 0.1 * J_PER_KWH
 
 
-# Issue 19: on the 2021 extract (55 turn restrictions; the 2013 one has none)
-# the flat path's eco route misses the tree path's by more than 0.5 % on 3 of 25 pairs
-# (largest gap 6.5 % of the 0.1 kWh floor), measured; on the 2013 extract on none.
-# All the misses seen are at one place: OSM nodes 3268159386 -> 3268159365, where
-# the additive weights charge the 50 km/h variant (ways 320312565, 320312561) ~47 kJ
-# more than its synthesis. Kept failing visibly (strict xfail) until fixed.
-ANDORRA_2021_MISSES = pytest.mark.xfail(
-    strict=True, reason="issue 19: the flat path misses the eco route on 3 of 25 2021 pairs"
-)
-
-
 @pytest.fixture(
-    scope="module", params=["andorra_2013", pytest.param("andorra", marks=ANDORRA_2021_MISSES)]
+    scope="module", params=["andorra_2013", "andorra"]
 )
 def routers(request):
     region = request.getfixturevalue(request.param)
