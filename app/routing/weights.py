@@ -27,7 +27,9 @@ likely previous ones (a braking), on their grades, as the synthesis places it
 past a junction. (On fixed Monaco routes: 3.40 % median error with the
 worst-case speeds and transitions clamped to their edge or forced chain, 3.33 %
 at the limits so clamped, 1.94 % at the limits with likely spills, 1.64 % with
-likely runs too; 0.56 % if the continuations were the route's own.)
+likely runs too; 0.56 % if the continuations were the route's own.) A launch into
+an edge off its likely run, where the run ahead is too short for the launch and its
+braking, is charged at the plateau that fits (:func:`_short_entry_runs`).
 
 Such weights are no longer a proof against negative cycles: on a small
 roundabout, launches and brakings too long for 10 m edges of ±20 % grade,

@@ -3,8 +3,9 @@
 ``RegionRouter.route`` with k = 1 searches the exact energy and time optima and the
 shortest path (``ONE_ROUTE_PLAN``), with no via pool and no deviation rounds; on 200
 seeded Andorra pairs its eco route was never more than 0.29 % above k = 3's
-(docs/latency_breakdown.md, on the 2013 extract). Here: seeded Monaco and Andorra pairs
-(2013, where that was measured; the 2021 default misses: below).
+(docs/latency_breakdown.md, on the 2013 extract). Here: seeded Monaco and Andorra pairs,
+2013 and 2021 (on the 2021 pairs here: 0 of 12 more than 0.5 % above, largest 0.057 %;
+2 of 12 and 6.46 % before the fix of docs/cost_model.md, issue 19).
 """
 
 from __future__ import annotations
@@ -28,9 +29,7 @@ def _pairs(rr: RegionRouter, seed: int, n: int):
     return out
 
 
-@pytest.mark.parametrize(
-    "name", ["monaco", "andorra_2013", "andorra"]
-)
+@pytest.mark.parametrize("name", ["monaco", "andorra_2013", "andorra"])
 def test_k1_finds_k3s_eco_route_with_far_fewer_candidates(request, name):
     rr = RegionRouter(request.getfixturevalue(name))
     vehicle = load_vehicle("leaf-2013")

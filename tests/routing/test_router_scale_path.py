@@ -12,7 +12,8 @@ threshold on one router to 0. Facts checked on seeded node pairs (issue 18, poin
 * its eco route is beaten by the tree path's (which also re-synthesizes deviations) by
   more than 0.5 % (of the larger of its energy and 0.1 kWh, the saving floor) on under
   2 % of pairs, issue 5's bound; measured on the 2013 extract 0 of 25 here and 0 of 60 on
-  seed 5, largest gap 0.13 %.
+  seed 5, largest gap 0.13 %; on the 2021 extract 0 of 25 here (3 of 25, largest 6.46 %,
+  before the fix of docs/cost_model.md, issue 19).
 """
 
 from __future__ import annotations
@@ -35,9 +36,7 @@ N_PAIRS = 25
 FLOOR_J = 0.1 * J_PER_KWH
 
 
-@pytest.fixture(
-    scope="module", params=["andorra_2013", "andorra"]
-)
+@pytest.fixture(scope="module", params=["andorra_2013", "andorra"])
 def routers(request):
     region = request.getfixturevalue(request.param)
     trees = RegionRouter(region)
