@@ -935,8 +935,11 @@ def _case_weights(
         turn_e, turn_t = turn_weights(np.arange(frm.size))
     else:
         ow = other.weights
+        # A launch into a short run also depends on where the run stops (_short_entry_runs):
+        # here, on one-edge runs, the common case (an edge ending at a signal).
         same = ((v[frm] == ow.cruise_speed_mps[frm]) & (v[to] == ow.cruise_speed_mps[to])
-                & (stops[frm] == other.stops[frm]) & (dwell[frm] == other.dwell[frm]))  # fmt: skip
+                & (stops[frm] == other.stops[frm]) & (dwell[frm] == other.dwell[frm])
+                & (stops[to] == other.stops[to]))  # fmt: skip
         turn_e, turn_t = ow.turn_energy_j.copy(), ow.turn_time_s.copy()
         redo = np.flatnonzero(~same)
         turn_e[redo], turn_t[redo] = turn_weights(redo)
