@@ -14,6 +14,7 @@ from app.energy.cycles import CYCLES, load_cycle
 from app.energy.evaluate import EnergyResult, evaluate
 from app.energy.powertrain import PowertrainTrace, run_powertrain
 from app.energy.predictive import (
+    PredictivePower,
     eta_cruise,
     powertrain_coefficient,
     predictive_power_w,
@@ -37,6 +38,7 @@ __all__ = [
     "Glider",
     "PowertrainTrace",
     "Predictive",
+    "PredictivePower",
     "Steps",
     "TractiveEnergy",
     "UnknownVehicleError",

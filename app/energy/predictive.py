@@ -28,11 +28,15 @@ is *not* included: it is reported separately and added to route totals.
 
 from __future__ import annotations
 
+import functools
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from app.energy.tractive import tractive_power_w
+from app.energy.tractive import glider_params, tractive_force_one_n, tractive_power_w
 from app.energy.vehicle import Predictive, Vehicle
+from app.synthesis._jit import numba
 
 FloatArray = NDArray[np.float64]
 
@@ -126,3 +130,54 @@ def predictive_power_w(
     )
     p = tractive_power_w(v, a, g, vehicle.glider)
     return predictive_traction_w(p, v, a, c)
+
+
+@dataclass(frozen=True)
+class PredictivePower:
+    """A vehicle's battery power, W: the predictive traction power plus its accessory load,
+    as a numpy function of speed (m/s), acceleration (m/s²) and grade (broadcasting) and,
+    for compiled loops over samples, as :func:`power_one_w` on :attr:`params`."""
+
+    vehicle: Vehicle
+
+    def __call__(self, v_mps, a_mps2, grade) -> FloatArray:
+        return predictive_power_w(v_mps, a_mps2, grade, self.vehicle) + self.vehicle.accessory_w
+
+    @functools.cached_property
+    def params(self) -> tuple[float, ...]:
+        """The scalars :func:`power_one_w` reads: the glider's (:func:`glider_params`), the
+        accessory load, the form (0 loss, 1 thesis) and that form's coefficients (one
+        length for both). A tuple: numba passes it without reference counting."""
+        c = self.vehicle.predictive
+        if c.form == "loss":
+            form = (0.0, c.eta_propel, c.eta_regen, c.loss_const_w, c.loss_speed_w_s_per_m,
+                    c.loss_force_w_per_n2, c.regen_max_power_w, 0.0)  # fmt: skip
+        else:
+            form = (1.0, c.eta_accel, c.eta_decel, c.cruise_intercept, c.cruise_slope_per_mps,
+                    c.cruise_min, c.cruise_max, c.accel_deadband_mps2)  # fmt: skip
+        return glider_params(self.vehicle.glider) + tuple(
+            float(q) for q in (self.vehicle.accessory_w, *form)
+        )
+
+
+@numba.njit(cache=True)
+def power_one_w(v, a, g, par):
+    """:class:`PredictivePower` for one speed, acceleration and grade, by the numpy
+    functions' order of operations (the same float): the compiled twin of
+    :func:`predictive_power_w` plus the accessory load (``par``: its ``params``)."""
+    p = tractive_force_one_n(v, a, g, par) * v
+    if par[6] == 0.0:  # loss form
+        p_c = max(p, -par[12])
+        f = p_c / v if v > 0 else 0.0
+        traction = p_c / par[7] if p_c > 0 else p_c * par[8]
+        if v > 0:
+            traction = traction + (par[9] + par[10] * v + par[11] * f * f)
+        return traction + par[5]
+    db = par[13]
+    if a > db:
+        eta = par[7]
+    elif a < -db:
+        eta = par[8]
+    else:
+        eta = min(max(par[9] + par[10] * v, par[11]), par[12])
+    return p * (1.0 / eta if p > 0 else eta) + par[5]

@@ -11,6 +11,7 @@ simulators).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,6 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.energy.vehicle import G_MPS2, Glider
 from app.profile import SpeedProfile
+from app.synthesis._jit import numba
 
 FloatArray = NDArray[np.float64]
 
@@ -103,6 +105,27 @@ def road_load_n(v_mps: ArrayLike, grade: ArrayLike, glider: Glider) -> FloatArra
     :class:`~app.synthesis.limits.TractionLimits` carries them too)."""
     f = tractive_forces(v_mps, 0.0, grade, glider)
     return f.rolling_const_n + f.rolling_linear_n + f.drag_n + f.grade_n
+
+
+def glider_params(glider) -> tuple[float, ...]:
+    """The road-load and mass fields :func:`tractive_force_one_n` reads, in its order
+    (``glider``: a :class:`~app.energy.vehicle.Glider` or anything with its fields). A
+    tuple, not an array: numba passes it to a compiled function without reference counting."""
+    return tuple(float(q) for q in (glider.c0_n, glider.c1_n_per_mps, glider.c2_n_per_mps2,
+                                    glider.mass_kg, glider.inertial_mass_kg))  # fmt: skip
+
+
+@numba.njit(cache=True)
+def tractive_force_one_n(v, a, g, par):
+    """:func:`tractive_forces`' total (N) for one speed, acceleration and grade, in its
+    order of operations (the same float): the compiled twin for loops over samples
+    (``par``: :func:`glider_params`). With ``a = 0`` it is :func:`road_load_n`."""
+    inv_hyp = 1.0 / math.sqrt(1.0 + g * g)
+    rolling_const = par[0] * inv_hyp if v > 0 else 0.0
+    total = rolling_const + par[1] * v * inv_hyp
+    total = total + par[2] * v * v
+    total = total + par[4] * a
+    return total + par[3] * G_MPS2 * g * inv_hyp
 
 
 def tractive_power_w(

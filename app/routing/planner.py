@@ -26,7 +26,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from app import deadline, timing
-from app.energy import Vehicle, predictive_power_w
+from app.energy import PredictivePower, Vehicle
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
@@ -380,9 +380,7 @@ class RegionRouter:
     def _compute(self, vehicle: Vehicle, options: RouteOptions) -> WeightBundle:
         r = self.region
 
-        def power(v, a, g):
-            return predictive_power_w(v, a, g, vehicle) + vehicle.accessory_w
-
+        power = PredictivePower(vehicle)
         glider = vehicle.glider
         height_j = glider.mass_kg * G_MPS2 * r.node_elev_m[r.edge_v]
         w = compute_weights(

@@ -51,7 +51,10 @@ Transitions are evaluated on the profile itself: each is sampled at
 the synthesis's own kinematics), with the grade read from the edge's grade profile
 at the position of each sample; each distinct (edge, speed) braking or launch once,
 :data:`CHUNK_SAMPLES` samples at a time, so a weight set costs a few arrays per arc
-whatever the region's size. The launch from rest and the braking to rest inside an
+whatever the region's size. Each row of samples is integrated in one compiled pass
+(grades, traction check, battery power, the cruise it replaces) on the energy and
+synthesis layers' compiled twins of their numpy models
+(:func:`app.energy.predictive.power_one_w`, :func:`app.synthesis.limits.max_forces_n`). The launch from rest and the braking to rest inside an
 edge, where a route starts and ends, are tabulated on demand for the edges a query
 snaps to (:class:`EndpointTables`). Measurements: ``docs/cost_model.md``
 (``python -m benchmarks weights``).
@@ -73,16 +76,19 @@ import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba r
 # isort: split
 import numba
 
+from app.energy.predictive import PredictivePower, power_one_w
+from app.energy.tractive import glider_params, tractive_force_one_n
 from app.graph.region import RegionGraph
 from app.routing.plan import dwell_table
 from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
 from app.synthesis.hill import launch_samples, max_plateaus_mps, transition_pieces
-from app.synthesis.limits import TractionLimits, cap_launches
-
-# Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
-# predictive traction power at the terminals plus the accessory load.
-PowerFn = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+from app.synthesis.limits import (
+    TractionLimits,
+    cap_launches,
+    max_forces_n,
+    top_speeds_mps,
+)
 
 SIGNAL_MODES = ("red", "green", "expected")
 TRANSITION_SAMPLES = 48
@@ -488,10 +494,25 @@ class _GradeLookup:
                         self.edge_grade, nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
         return out.reshape(edge.shape)
 
+    def kernel_args(self, cont: Continuations | None):
+        """The arrays :func:`_grades` reads, in its order (``cont`` as in :meth:`at`)."""
+        nxt = self._none if cont is None else np.asarray(cont.next_edge, dtype=np.int64)
+        prv = self._none if cont is None else np.asarray(cont.prev_edge, dtype=np.int64)
+        return (self.lengths, self.gp_ptr, self.gp_offset, self.piece_grade, self.edge_grade,
+                nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
+
 
 @numba.njit(cache=True)
 def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
     out = np.empty(edge.size)
+    _grades(edge, x_m, out, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops)
+    return out
+
+
+@numba.njit(cache=True)
+def _grades(edge, x_m, out, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
+    """:meth:`_GradeLookup.at` of the positions ``x_m`` on ``edge``, into ``out`` (the loop
+    body written out: a compiled call per position, passing these arrays, costs ~10x it)."""
     for i in range(edge.size):
         e, x = edge[i], x_m[i]
         if spill:
@@ -509,9 +530,16 @@ def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv
             out[i] = edge_grade[e]
             continue
         x = min(max(x, 0.0), lengths[e] * (1 - 1e-12))
-        # The last piece starting at or before x (its first starts at 0).
-        out[i] = piece_grade[lo + np.searchsorted(offset[lo + 1 : hi], x, side="right")]
-    return out
+        # The last piece starting at or before x (its first starts at 0), by bisection of
+        # the edge's own piece starts.
+        a, b = lo + 1, hi
+        while a < b:
+            mid = (a + b) >> 1
+            if offset[mid] <= x:
+                a = mid + 1
+            else:
+                b = mid
+        out[i] = piece_grade[a - 1]
 
 
 # ---------------------------------------------------------------------- pieces of the model
@@ -571,7 +599,7 @@ def sustainable_speeds(
 
 
 def _transition_costs(
-    v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
+    v_lo, v_hi, edge, grades: _GradeLookup, power: PredictivePower, driver: DriverModel, *,
     braking: bool, v_cruise, at_m=None, cont: Continuations | None = None,
     traction: TractionLimits | None = None,
 ):  # fmt: skip
@@ -616,58 +644,161 @@ def _transition_costs(
 
 
 def _transition_chunk(lo, hi, ed, ends, vc, grades, power, driver, *, braking, cont, traction):
-    """:func:`_transition_costs` of active transitions (``hi > lo``): (N, K) J and s."""
-    dt, x, v, a, total, dist = launch_samples(lo, hi, driver, TRANSITION_SAMPLES)
-    if braking:
-        # Time mirror of the launch, ending at the edge's end (or at at_m).
-        v, a = v[:, ::-1], -a[:, ::-1]
-        x = dist[:, None] - x[:, ::-1]
-        x = x - dist[:, None]
-    # Samples (N, S) against offsets (N, K): positions (N, K, S).
-    k = ends.shape[1]
-    shape = (lo.size, k, TRANSITION_SAMPLES)
-    pos = ends[:, :, None] + x[:, None, :]
-    g = grades.at(np.broadcast_to(ed[:, None, None], shape), pos, cont)
-    v3, a3, dt3 = (np.broadcast_to(q[:, None, :], shape) for q in (v, a, dt))
-    total3 = np.broadcast_to(total[:, None], shape[:2])
-    dist3 = np.broadcast_to(dist[:, None], shape[:2])
-    if traction is not None and not braking:
-        short = (traction.max_accel_mps2(v3, g) < a3).any(axis=2)
-        if short.any():
-            v3, a3, dt3, total3, dist3 = (np.array(q) for q in (v3, a3, dt3, total3, dist3))
-            n_i, k_i = np.nonzero(short)
-            cap = _capped_launches(lo[n_i], hi[n_i], ed[n_i], ends[n_i, k_i], dist[n_i],
-                                   grades, cont, traction, driver)  # fmt: skip
-            dt3[n_i, k_i], xc, v3[n_i, k_i], a3[n_i, k_i] = cap[:4]
-            total3[n_i, k_i], dist3[n_i, k_i] = cap[4:]
-            g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + xc, cont)
-    e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
-    # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
-    # sustainable one, where less), same grade. The grade is piecewise constant, so the
-    # samples are summed per run of one grade and the cruise is evaluated once per run.
-    rows = shape[0] * shape[1]
-    g2 = g.reshape(rows, TRANSITION_SAMPLES)
-    first = np.ones(g2.shape, dtype=bool)
-    first[:, 1:] = g2[:, 1:] != g2[:, :-1]
-    starts = np.flatnonzero(first)
-    run_row = starts // TRANSITION_SAMPLES
-    run_g = g2.ravel()[starts]
-    run_d = np.add.reduceat((v3 * dt3).ravel(), starts)
-    run_vc = np.broadcast_to(vc[:, None], shape[:2]).ravel()[run_row]
-    run_vs = run_vc if traction is None else traction.sustainable_speed_mps(run_g, run_vc)
-    run_e = power(run_vs, np.zeros_like(run_g), run_g) * run_d / run_vs
-    e_cruise = np.bincount(run_row, weights=run_e, minlength=rows).reshape(shape[:2])
+    """:func:`_transition_costs` of active transitions (``hi > lo``): (N, K) J and s.
+
+    One compiled pass per row (transition × offset): the samples' grades, the traction
+    check, the power integral and the cruise of the same stretch; the launches the
+    vehicle cannot follow are capped (:func:`_capped_launches`) and integrated after."""
+    _, x, v, a, total, dist = launch_samples(lo, hi, driver, TRANSITION_SAMPLES)
+    lookup = grades.kernel_args(cont)
+    tabs = _traction_args(traction)
+    e, t, short = _transition_rows(x, v, a, total, dist, np.ascontiguousarray(ends), ed, vc,
+                                   braking, lookup, power.params, tabs)  # fmt: skip
+    if traction is not None and not braking and short.any():
+        n_i, k_i = np.nonzero(short)
+        dt_c, x_c, v_c, a_c, total_c, dist_c = _capped_launches(
+            lo[n_i], hi[n_i], ed[n_i], ends[n_i, k_i], dist[n_i], grades, cont, traction, driver
+        )
+        g_c = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + x_c, cont)
+        e[n_i, k_i], t[n_i, k_i] = _integrate_rows(dt_c, v_c, a_c, g_c, vc[n_i], total_c,
+                                                   dist_c, power.params, tabs)  # fmt: skip
+    return e, t
+
+
+def _traction_args(traction: TractionLimits | None):
+    """What the compiled integrals read of ``traction``: (on?, its tables, its glider)."""
     if traction is None:
-        t = np.broadcast_to((total - dist / vc)[:, None], shape[:2])
-    else:
-        # The cruise time of the same distance, run by run (the sustainable speed may vary
-        # along it); dist / vc where nothing is limited.
-        slow = np.bincount(run_row, weights=run_vs < run_vc, minlength=rows) > 0
-        t_run = np.bincount(run_row, weights=run_d / run_vs, minlength=rows)
-        t_cruise = np.where(slow.reshape(shape[:2]), t_run.reshape(shape[:2]),
-                            dist3 / vc[:, None])  # fmt: skip
-        t = total3 - t_cruise
-    return e_trans - e_cruise, t
+        none = np.zeros(1)
+        return (False, none, none, none, none, (0.0,) * 5)
+    return (True, *traction.tables(), glider_params(traction))
+
+
+@numba.njit(cache=True)
+def _pairwise_sum(a, lo, n):
+    """``np.sum`` of ``a[lo : lo + n]`` (n <= 128) by numpy's pairwise order (the same
+    float as the numpy integrals this replaced)."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True)
+def _integral(dt, v, a, g, vc, total, dist, pw, tabs, w):
+    """Extra energy (J) and time (s) of one sampled transition over cruising its stretch:
+    the power integral minus the cruise at ``vc`` (or the sustainable speed, where less)
+    of each run of one grade, summed in the order the numpy integrals summed. ``w``: a
+    (4, n) work array."""
+    on, top_g, top_v = tabs[0], tabs[3], tabs[4]
+    n = v.size
+    buf, vdt, run_g, top = w[0], w[1], w[2], w[3]
+    for s in range(n):
+        buf[s] = power_one_w(v[s], a[s], g[s], pw) * dt[s]
+        vdt[s] = v[s] * dt[s]
+    e_trans = _pairwise_sum(buf, 0, n)
+    # Runs of one grade: their distances (into buf) and grades.
+    n_run = 0
+    s0 = 0
+    while s0 < n:
+        s1 = s0 + 1
+        while s1 < n and g[s1] == g[s0]:
+            s1 += 1
+        buf[n_run] = vdt[s0] + _pairwise_sum(vdt, s0 + 1, s1 - s0 - 1) if s1 - s0 > 1 else vdt[s0]
+        run_g[n_run] = g[s0]
+        n_run += 1
+        s0 = s1
+    if on:
+        top_speeds_mps(run_g[:n_run], top_g, top_v, top)
+    e_cruise = 0.0
+    t_run = 0.0
+    slow = False
+    for j in range(n_run):
+        vs = min(vc, top[j]) if on else vc
+        e_cruise += power_one_w(vs, 0.0, run_g[j], pw) * buf[j] / vs
+        t_run += buf[j] / vs
+        slow = slow or vs < vc
+    if not on:
+        return e_trans - e_cruise, total - dist / vc
+    return e_trans - e_cruise, total - (t_run if slow else dist / vc)
+
+
+@numba.njit(cache=True)
+def _transition_rows(x, v, a, total, dist, ends, ed, vc, braking, lookup, pw, tabs):
+    """Every (transition, offset) row of a chunk (:func:`_transition_chunk`): energies and
+    times (N, K), and which launches ask for more than the vehicle has (left at 0, for
+    the caller to cap)."""
+    lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops = lookup
+    on, speeds, forces, gpar = tabs[0], tabs[1], tabs[2], tabs[5]
+    rows, n_s = v.shape
+    k_n = ends.shape[1]
+    e_out = np.zeros((rows, k_n))
+    t_out = np.zeros((rows, k_n))
+    short = np.zeros((rows, k_n), dtype=np.bool_)
+    dt = np.empty(n_s)
+    vv, aa, xx, g = np.empty(n_s), np.empty(n_s), np.empty(n_s), np.empty(n_s)
+    pos, f_max = np.empty(n_s), np.empty(n_s)
+    e_row = np.empty(n_s, dtype=np.int64)
+    work = np.empty((4, n_s))
+    check = on and not braking
+    for r in range(rows):
+        h = total[r] / n_s
+        for s in range(n_s):
+            dt[s] = h
+            e_row[s] = ed[r]
+            if braking:  # the time mirror of the launch, ending at the offset
+                vv[s], aa[s] = v[r, n_s - 1 - s], -a[r, n_s - 1 - s]
+                xx[s] = (dist[r] - x[r, n_s - 1 - s]) - dist[r]
+            else:
+                vv[s], aa[s], xx[s] = v[r, s], a[r, s], x[r, s]
+        if check:
+            max_forces_n(vv, speeds, forces, f_max)
+        for k in range(k_n):
+            for s in range(n_s):
+                pos[s] = ends[r, k] + xx[s]
+            _grades(e_row, pos, g, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv,
+                    spill, hops)  # fmt: skip
+            if check:
+                for s in range(n_s):
+                    room = f_max[s] - tractive_force_one_n(vv[s], 0.0, g[s], gpar)
+                    if room / gpar[4] < aa[s]:
+                        short[r, k] = True
+                        break
+                if short[r, k]:
+                    continue
+            e_out[r, k], t_out[r, k] = _integral(dt, vv, aa, g, vc[r], total[r], dist[r],
+                                                 pw, tabs, work)  # fmt: skip
+    return e_out, t_out, short
+
+
+@numba.njit(cache=True)
+def _integrate_rows(dt, v, a, g, vc, total, dist, pw, tabs):
+    """:func:`_integral` of sampled rows (the capped launches)."""
+    rows, n_s = v.shape
+    e_out, t_out = np.empty(rows), np.empty(rows)
+    work = np.empty((4, n_s))
+    for r in range(rows):
+        e_out[r], t_out[r] = _integral(dt[r], v[r], a[r], g[r], vc[r], total[r], dist[r], pw,
+                                       tabs, work)  # fmt: skip
+    return e_out, t_out
 
 
 def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver):
@@ -685,7 +816,7 @@ def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver
 
 
 def cruise_energy_j(
-    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn,
+    region: RegionGraph, speed_mps: np.ndarray, power: PredictivePower,
     traction: TractionLimits | None = None,
 ) -> np.ndarray:  # fmt: skip
     """Energy (J) of cruising every edge at ``speed_mps`` over its grade profile."""
@@ -693,8 +824,8 @@ def cruise_energy_j(
 
 
 def _cruise_pieces(
-    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn, traction: TractionLimits | None,
-    *, update=None,
+    region: RegionGraph, speed_mps: np.ndarray, power: PredictivePower,
+    traction: TractionLimits | None, *, update=None,
 ):  # fmt: skip
     """Cruise energy (J) and time (s) of every edge and of every grade piece at ``speed_mps``
     (with ``traction``, at the speed the vehicle sustains on a piece where that is less,
@@ -830,7 +961,7 @@ def _case_weights(
     region: RegionGraph,
     turn_ids: np.ndarray,
     driver: DriverModel,
-    power: PowerFn,
+    power: PredictivePower,
     accessory_w: float,
     *,
     red: bool,
@@ -920,7 +1051,7 @@ def _case_weights(
 def compute_weights(
     region: RegionGraph,
     driver: DriverModel,
-    power: PowerFn,
+    power: PredictivePower,
     accessory_w: float,
     *,
     turn_ids: np.ndarray | None = None,
@@ -934,7 +1065,9 @@ def compute_weights(
     Parameters
     ----------
     power
-        Battery power including accessory load, W (see :data:`PowerFn`).
+        The vehicle's battery power including the accessory load, W
+        (:class:`~app.energy.predictive.PredictivePower`: a numpy function of speed,
+        acceleration and grade, and its compiled twin for the transitions' samples).
     accessory_w
         The accessory load alone, W: what standing at a stop costs per second.
     turn_ids

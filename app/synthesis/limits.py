@@ -130,6 +130,14 @@ class TractionLimits:
         ``grade`` (broadcasting): below its top speed there, the surplus is positive."""
         return np.minimum(np.asarray(cap_mps, dtype=np.float64), self.top_speed_mps(grade))
 
+    def tables(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What the compiled twins of :meth:`force_n` and :meth:`top_speed_mps` read: the
+        force table's speeds and forces, the top-speed table's grades and speeds."""
+        f = np.ascontiguousarray(self.max_force_n, dtype=np.float64)
+        table = self._top_speed_table()
+        return (np.arange(f.size) * self.speed_step_mps, f,
+                np.ascontiguousarray(table[0]), np.ascontiguousarray(table[1]))  # fmt: skip
+
     def _top_speed_table(self) -> np.ndarray:
         cached = self.__dict__.get("_table")
         if cached is not None:
@@ -227,6 +235,60 @@ def _kernel_params(limits: TractionLimits, max_accel_mps2: float, step_s: float)
     and whether the force table never rises with speed (for :func:`_never_short`)."""
     monotone = float(limits.force_never_rises)
     return np.append(limits.params(), (max_accel_mps2, step_s, CHECK_S, monotone))
+
+
+# ---------------------------------------------------------------------- compiled twins
+# Of TractionLimits' numpy methods, by their arithmetic (the same floats), for loops over
+# samples (the router's transition weights); ``tables()`` gives their arrays. Each takes a
+# row of points: a compiled call that passes arrays costs more than one interpolation.
+@numba.njit(cache=True)
+def interp_into(x, xp, fp, out):
+    """``out[:] = np.interp(x, xp, fp)``, by numpy's arithmetic."""
+    n = xp.size
+    for i in range(x.size):
+        xi = x[i]
+        if xi < xp[0]:
+            out[i] = fp[0]
+            continue
+        # The last j with xp[j] <= xi (np.interp's binary search).
+        lo, hi = 0, n
+        while lo < hi:
+            mid = (lo + hi) >> 1
+            if xp[mid] <= xi:
+                lo = mid + 1
+            else:
+                hi = mid
+        j = lo - 1
+        if j >= n - 1:
+            out[i] = fp[n - 1]
+            continue
+        if xp[j] == xi:
+            out[i] = fp[j]
+            continue
+        slope = (fp[j + 1] - fp[j]) / (xp[j + 1] - xp[j])
+        res = slope * (xi - xp[j]) + fp[j]
+        if math.isnan(res):
+            res = slope * (xi - xp[j + 1]) + fp[j + 1]
+            if math.isnan(res) and fp[j] == fp[j + 1]:
+                res = fp[j]
+        out[i] = res
+
+
+@numba.njit(cache=True)
+def max_forces_n(v, speeds, forces, out):
+    """:meth:`TractionLimits.force_n` of the speeds ``v``, into ``out``."""
+    interp_into(v, speeds, forces, out)
+    v_top = speeds[speeds.size - 1]
+    for i in range(v.size):
+        if v[i] > v_top:
+            out[i] = forces[forces.size - 1] * v_top / max(v[i], 1e-300)
+
+
+@numba.njit(cache=True)
+def top_speeds_mps(grade, top_grades, top_speeds, out):
+    """:meth:`TractionLimits.top_speed_mps` of the grades ``grade``, into ``out`` (the
+    sustainable speed is the least of it and the wished one)."""
+    interp_into(grade, top_grades, top_speeds, out)
 
 
 # ---------------------------------------------------------------------- compiled kernels

@@ -521,3 +521,33 @@ def test_zoe_terminal_energy_close_to_fastsim():
     zoe = load_vehicle("zoe-2022")
     assert evaluate(load_cycle("hwfet"), zoe).terminal_j / 1e3 == pytest.approx(8097.7, rel=0.02)
     assert evaluate(load_cycle("udds"), zoe).terminal_j / 1e3 == pytest.approx(4885.6, rel=0.04)
+
+
+@pytest.mark.parametrize("name", ["leaf-2013", "zoe-2022", "bolt-2017"])
+def test_compiled_power_is_the_numpy_model(name):
+    """The compiled twin the router's transition loop calls (predictive.power_one_w, and
+    tractive.tractive_force_one_n under it) gives the numpy model's power plus the
+    accessory load bit for bit, in both forms, over random speeds 0–40 m/s (and rest),
+    accelerations ±4 m/s² (and 0, the cruise; the thesis form's dead band edges) and
+    grades ±20 %: it is the same arithmetic in the same order, not a refit."""
+    from app.energy import PredictivePower
+    from app.energy.predictive import power_one_w
+    from app.synthesis._jit import numba
+
+    @numba.njit
+    def compiled(v, a, g, par):
+        out = np.empty(v.size)
+        for i in range(v.size):
+            out[i] = power_one_w(v[i], a[i], g[i], par)
+        return out
+
+    rng = np.random.default_rng(11)
+    v = np.concatenate(([0.0, 0.0, 10.0, 10.0], rng.uniform(0, 40, 20000)))
+    a = np.concatenate(([0.0, -1.0, 0.05, -0.05], rng.uniform(-4, 4, 20000)))
+    a[100:2000] = 0.0
+    g = np.concatenate(([0.0, 0.1, 0.0, -0.05], rng.uniform(-0.2, 0.2, 20000)))
+    for form in ("loss", "thesis"):
+        power = PredictivePower(with_predictive_form(load_vehicle(name), form))
+        expected = predictive_power_w(v, a, g, power.vehicle) + power.vehicle.accessory_w
+        assert np.array_equal(power(v, a, g), expected)
+        assert np.array_equal(compiled(v, a, g, power.params), expected), form

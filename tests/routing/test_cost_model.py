@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.energy import load_vehicle, predictive_power_w
+from app.energy import PredictivePower, load_vehicle
 from app.energy.limits import traction_limits
 from app.energy.tractive import road_load_n
 from app.routing import planner as P
@@ -19,12 +19,9 @@ from app.synthesis.hill import launch_samples, transition_distances_m
 
 
 def _weights(region, turn_ids, vehicle, signals="red"):
-    def power(v, a, g):
-        return predictive_power_w(v, a, g, vehicle) + vehicle.accessory_w
-
-    return W.compute_weights(region, DriverModel(2.5), power, vehicle.accessory_w,
-                             turn_ids=turn_ids, signals=signals, p_red=0.4,
-                             traction=traction_limits(vehicle))  # fmt: skip
+    return W.compute_weights(region, DriverModel(2.5), PredictivePower(vehicle),
+                             vehicle.accessory_w, turn_ids=turn_ids, signals=signals,
+                             p_red=0.4, traction=traction_limits(vehicle))  # fmt: skip
 
 
 @pytest.fixture(scope="module")

@@ -147,3 +147,24 @@ def test_capped_profiles_are_feasible_and_never_ahead_of_the_wish(segments, acce
     res = evaluate(p, veh)
     if not p.meta["stalls"]:
         assert res.feasible, res.message
+
+
+def test_compiled_limits_are_the_numpy_methods():
+    """The compiled twins the router's transition loop reads (limits.max_forces_n,
+    top_speeds_mps on TractionLimits.tables()) give TractionLimits.force_n and
+    top_speed_mps bit for bit, on the Leaf and the Zoe, at the table's own speeds and
+    grades, between them and beyond them (np.interp's arithmetic, not a re-derivation)."""
+    from app.synthesis.limits import max_forces_n, top_speeds_mps
+
+    rng = np.random.default_rng(3)
+    for name in ("leaf-2013", "zoe-2022"):
+        lim = traction_limits(load_vehicle(name))
+        speeds, forces, top_g, top_v = lim.tables()
+        v = np.concatenate((speeds[::7], rng.uniform(0, 1.5 * speeds[-1], 5000), [0.0]))
+        out = np.empty(v.size)
+        max_forces_n(v, speeds, forces, out)
+        assert np.array_equal(out, lim.force_n(v)), name
+        g = np.concatenate((top_g[::50], rng.uniform(-1.2, 1.2, 5000)))
+        out = np.empty(g.size)
+        top_speeds_mps(g, top_g, top_v, out)
+        assert np.array_equal(out, lim.top_speed_mps(g)), name
