@@ -39,6 +39,11 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
+import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+
+# isort: split
+import numba
+
 __all__ = [
     "NegativeCycleError",
     "NoRouteError",
@@ -451,17 +456,67 @@ def negative_cycles(graph: TurnGraph, weights, *, check_every: int = 8) -> list[
     pred = np.full(n, -1, dtype=np.int64)
     frontier_arcs = np.flatnonzero(w < -tol)
     rounds = 0
+    best = np.full(n, np.inf)
+    best_arc = np.full(n, -1, dtype=np.int64)
+    indptr = np.asarray(graph._indptr, dtype=np.int64)
     while frontier_arcs.size:
-        rounds += 1
-        changed = _relax(graph, w, d, pred, frontier_arcs, tol)
-        if changed is None:
+        # The rounds up to the next check, compiled: each is _relax then _arcs_out_of.
+        stop = min((rounds // check_every + 1) * check_every, n + 1)
+        frontier_arcs, rounds, converged = _relax_rounds(
+            indptr, graph._src, graph._dst, w, d, pred, frontier_arcs, tol, rounds, stop,
+            best, best_arc,
+        )  # fmt: skip
+        if converged:
             return []
-        if rounds % check_every == 0 or rounds > n:
-            cycles = _predecessor_cycles(graph, pred, w, tol)
-            if cycles or rounds > n:
-                return cycles
-        frontier_arcs = _arcs_out_of(graph, changed)
+        cycles = _predecessor_cycles(graph, pred, w, tol)
+        if cycles or rounds > n:
+            return cycles
     return []
+
+
+@numba.njit(cache=True)
+def _relax_rounds(indptr, src, dst, w, d, pred, frontier, tol, rounds, stop, best, best_arc):
+    """Frontier Bellman–Ford rounds as :func:`_relax` and :func:`_arcs_out_of` make them (the
+    same distances and predecessors: every candidate from the distances before the round,
+    the least per head, the first frontier arc among equals; heads in ascending order),
+    until round ``stop``. Returns (next frontier, rounds done, done without a check).
+    ``best`` (inf)
+    and ``best_arc`` are scratch arrays over the vertices, returned as given."""
+    n = d.size
+    heads = np.empty(n, dtype=np.int64)
+    while frontier.size and rounds < stop:
+        rounds += 1
+        k = 0
+        for i in range(frontier.size):
+            f = frontier[i]
+            c = d[src[f]] + w[f]
+            h = dst[f]
+            if c < d[h] - tol and c < best[h]:
+                if best_arc[h] < 0:
+                    heads[k] = h
+                    k += 1
+                best[h] = c
+                best_arc[h] = f
+        if k == 0:
+            return frontier[:0], rounds, True
+        changed = np.sort(heads[:k])
+        total = 0
+        for i in range(k):
+            h = changed[i]
+            d[h] = best[h]
+            pred[h] = best_arc[h]
+            best[h] = np.inf
+            best_arc[h] = -1
+            total += indptr[h + 1] - indptr[h]
+        frontier = np.empty(total, dtype=np.int64)
+        m = 0
+        for i in range(k):
+            h = changed[i]
+            for a in range(indptr[h], indptr[h + 1]):
+                frontier[m] = a
+                m += 1
+    # An empty frontier ends the search unchecked unless this was a check round.
+    return frontier, rounds, frontier.size == 0 and rounds < stop
 
 
 def _predecessor_cycles(
@@ -470,14 +525,9 @@ def _predecessor_cycles(
     """The cycles of the predecessor graph (vertex -> tail of the arc that set it)."""
     n = graph.n_vertices
     p = np.where(pred >= 0, graph._src[np.maximum(pred, 0)], -1)
-    jump = p.copy()
-    span = 1
-    while span < n:  # jump = p^(2^k): a vertex n or more steps up lies on a cycle
-        jump = np.where(jump >= 0, jump[np.maximum(jump, 0)], -1)
-        span *= 2
     cycles = []
     seen = np.zeros(n, dtype=bool)
-    for x in np.unique(jump[jump >= 0]).tolist():
+    for x in _landing_points(p).tolist():
         if seen[x]:
             continue
         walk = [x]
@@ -492,6 +542,26 @@ def _predecessor_cycles(
         if weight < -tol:
             cycles.append(cyc)
     return cycles
+
+
+@numba.njit(cache=True)
+def _landing_points(p):
+    """The distinct vertices ``p^(2^k)(v)`` (ascending) for the first ``2^k >= n``: a vertex
+    ``n`` or more steps up the predecessor graph lies on a cycle, so every cycle of it has
+    one of them."""
+    n = p.size
+    jump, nxt = p.copy(), np.empty(n, dtype=p.dtype)
+    span = 1
+    while span < n:
+        for i in range(n):
+            nxt[i] = jump[jump[i]] if jump[i] >= 0 else -1
+        jump, nxt = nxt, jump
+        span *= 2
+    hit = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        if jump[i] >= 0:
+            hit[jump[i]] = True
+    return np.flatnonzero(hit)
 
 
 def _concat_ranges(starts: np.ndarray, lens: np.ndarray) -> np.ndarray:

@@ -54,10 +54,10 @@ at the position of each sample; each distinct (edge, speed) braking or launch on
 whatever the region's size. Each row of samples is integrated in one compiled pass
 (grades, traction check, battery power, the cruise it replaces) on the energy and
 synthesis layers' compiled twins of their numpy models
-(:func:`app.energy.predictive.power_one_w`, :func:`app.synthesis.limits.max_forces_n`). The launch from rest and the braking to rest inside an
-edge, where a route starts and ends, are tabulated on demand for the edges a query
-snaps to (:class:`EndpointTables`). Measurements: ``docs/cost_model.md``
-(``python -m benchmarks weights``).
+(:func:`app.energy.predictive.power_one_w`, :func:`app.synthesis.limits.max_forces_n`).
+The launch from rest and the braking to rest inside an edge, where a route starts and
+ends, are tabulated on demand for the edges a query snaps to (:class:`EndpointTables`).
+Measurements: ``docs/cost_model.md`` (``python -m benchmarks weights``).
 
 The planner still re-synthesizes every candidate end to end with the true
 limits and ranks by that.
@@ -386,10 +386,19 @@ def continuations(region: RegionGraph, turn_ids: np.ndarray) -> Continuations:
     nxt = np.full(n, -1)
     prv = np.full(n, -1)
     for own, other, out in ((frm, to, nxt), (to, frm, prv)):
-        o = np.lexsort((score, own))
-        first = np.r_[True, own[o][1:] != own[o][:-1]]
-        out[own[o][first]] = other[o][first]
+        _least_score(own, score, other, out, np.empty(n))
     return Continuations(nxt, prv)
+
+
+@numba.njit(cache=True)
+def _least_score(own, score, other, out, best):
+    """``out[e]``: ``other`` of the turn of least ``score`` among those with ``own == e``,
+    the first of equals (a stable sort's first; NaN scores last), in one pass."""
+    for i in range(own.size):
+        e, sc = own[i], score[i]
+        if out[e] < 0 or sc < best[e] or (best[e] != best[e] and sc == sc):
+            out[e] = other[i]
+            best[e] = sc
 
 
 def likely_run_speeds(
@@ -936,16 +945,46 @@ def _turn_weights(r, v, turns, stops, dwell, grades, cont, power, driver, access
 
 
 def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the distinct (edge, speed) pairs and, per pair, the index of its own."""
+    """Indices of the distinct (edge, speed) pairs (the first of each, in the order of
+    their edges) and, per pair, the index of its own: a counting sort on the edge ids,
+    then the few speeds of each edge compared in turn."""
+    edge = np.ascontiguousarray(edge, dtype=np.int64)
     if edge.size == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    order = np.lexsort((speed, edge))
-    e, sp = edge[order], speed[order]
-    new = np.r_[True, (e[1:] != e[:-1]) | (sp[1:] != sp[:-1])]
-    group = np.cumsum(new) - 1
-    inverse = np.empty(edge.size, dtype=np.int64)
-    inverse[order] = group
-    return order[new], inverse
+    return _distinct(edge, np.ascontiguousarray(speed, dtype=np.float64), int(edge.max()) + 1)
+
+
+@numba.njit(cache=True)
+def _distinct(edge, speed, n_edges):
+    m = edge.size
+    start = np.zeros(n_edges + 1, dtype=np.int64)
+    for i in range(m):
+        start[edge[i] + 1] += 1
+    for e in range(n_edges):
+        start[e + 1] += start[e]
+    fill = start[:-1].copy()
+    order = np.empty(m, dtype=np.int64)
+    for i in range(m):  # stable: each edge's turns in index order
+        order[fill[edge[i]]] = i
+        fill[edge[i]] += 1
+    first = np.empty(m, dtype=np.int64)
+    inverse = np.empty(m, dtype=np.int64)
+    k = 0
+    for e in range(n_edges):
+        g0 = k
+        for j in range(start[e], start[e + 1]):
+            i = order[j]
+            found = -1
+            for q in range(g0, k):
+                if speed[first[q]] == speed[i]:
+                    found = q
+                    break
+            if found < 0:
+                first[k] = i
+                found = k
+                k += 1
+            inverse[i] = found
+    return first[:k].copy(), inverse
 
 
 @dataclass(frozen=True)
