@@ -840,67 +840,60 @@ def _cruise_pieces(
     (with ``traction``, at the speed the vehicle sustains on a piece where that is less,
     at least :data:`CRAWL_MPS`): (edge J, piece J, edge s, piece s). ``update``
     ``(previous result, edges)``: only those edges' speeds changed since it."""
+    ptr = np.ascontiguousarray(region.gp_ptr, dtype=np.int64)
+    grade = np.ascontiguousarray(region.gp_grade, dtype=np.float64)
     if update is not None:
         (energy, e_piece, time, t_piece), edges = update
         energy, e_piece, time, t_piece = energy.copy(), e_piece.copy(), time.copy(), t_piece.copy()
-        n_p = np.diff(region.gp_ptr)[edges]
-        pieces = np.repeat(region.gp_ptr[edges], n_p) + (
-            np.arange(n_p.sum()) - np.repeat(np.cumsum(n_p) - n_p, n_p)
-        )
-        own = np.repeat(np.arange(edges.size), n_p)
-        sub = _cruise_of(region, speed_mps, power, traction, edges, pieces, own)
-        energy[edges], e_piece[pieces], time[edges], t_piece[pieces] = sub
-        return energy, e_piece, time, t_piece
-    # In blocks of edges of about CHUNK_SAMPLES pieces (the power's temporaries bounded).
-    ptr = np.asarray(region.gp_ptr)
-    n = region.n_edges
-    parts = []
-    e0 = 0
-    while e0 < n:
-        e1 = min(max(int(np.searchsorted(ptr, ptr[e0] + CHUNK_SAMPLES, side="right")) - 1,
-                     e0 + 1), n)  # fmt: skip
-        edges = np.arange(e0, e1)
-        own = np.repeat(np.arange(e1 - e0), np.diff(ptr[e0 : e1 + 1]))
-        pieces = np.arange(ptr[e0], ptr[e1])
-        parts.append(_cruise_of(region, speed_mps, power, traction, edges, pieces, own))
-        e0 = e1
-    if not parts:
-        return _cruise_of(region, speed_mps, power, traction, np.arange(0), np.arange(0),
-                          np.arange(0))  # fmt: skip
-    return tuple(np.concatenate(q) for q in zip(*parts, strict=True))
-
-
-def _cruise_of(region, speed_mps, power, traction, edges, pieces, own):
-    """:func:`_cruise_pieces` of ``edges`` and their ``pieces`` (``own``: each piece's
-    position in ``edges``)."""
-    n_pieces = np.diff(region.gp_ptr)[edges]
-    edge_of = edges[own]
-    off = region.gp_offset_m
-    last = pieces == region.gp_ptr[edge_of + 1] - 1
-    end = np.where(last, region.edge_length_m[edge_of], off[np.minimum(pieces + 1, off.size - 1)])
-    piece_len = np.maximum(end - off[pieces], 0.0)
-    grade = np.asarray(region.gp_grade[pieces], dtype=np.float64)
-    v = _cruise_speeds(speed_mps[edges][own], grade, traction)
-    t_piece = piece_len / v
-    e_piece = t_piece * power(v, np.zeros_like(v), grade)
-    energy = np.bincount(own, weights=e_piece, minlength=edges.size)
-    time = np.bincount(own, weights=t_piece, minlength=edges.size)
-    bare = n_pieces == 0  # no grade profile (none in built regions): the net grade
-    if np.any(bare):
-        eb = edges[bare]
-        gb = np.asarray(region.edge_grade[eb], dtype=np.float64)
-        vb = _cruise_speeds(speed_mps[eb], gb, traction)
-        time[bare] = region.edge_length_m[eb] / vb
-        energy[bare] = time[bare] * power(vb, np.zeros_like(vb), gb)
+        edges = np.ascontiguousarray(edges, dtype=np.int64)
+    else:
+        n_p = ptr[-1]
+        energy, time = np.empty(region.n_edges), np.empty(region.n_edges)
+        e_piece, t_piece = np.empty(n_p), np.empty(n_p)
+        edges = np.arange(region.n_edges)
+    top = np.zeros(0)
+    if traction is not None:  # the top speed on every grade piece (one compiled pass)
+        _, _, top_g, top_v = traction.tables()
+        top = np.empty(grade.size)
+        top_speeds_mps(grade, top_g, top_v, top)
+        edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
+        top_bare = traction.top_speed_mps(edge_grade)
+    else:
+        top_bare = np.zeros(0)
+    _cruise_of(edges, ptr, np.ascontiguousarray(region.gp_offset_m, dtype=np.float64),
+               np.ascontiguousarray(region.edge_length_m, dtype=np.float64), grade,
+               np.ascontiguousarray(region.edge_grade, dtype=np.float64),
+               np.ascontiguousarray(speed_mps, dtype=np.float64), top, top_bare,
+               traction is not None, CRAWL_MPS, power.params, energy, e_piece, time,
+               t_piece)  # fmt: skip
     return energy, e_piece, time, t_piece
 
 
-def _cruise_speeds(v_mps, grade, traction: TractionLimits | None):
-    """``v_mps``, or the sustainable speed on ``grade`` where less (at least CRAWL_MPS: a grade
-    the vehicle cannot hold is charged as a crawl; the synthesis reports it as a stall)."""
-    if traction is None:
-        return v_mps
-    return np.maximum(traction.sustainable_speed_mps(grade, v_mps), np.minimum(CRAWL_MPS, v_mps))
+@numba.njit(cache=True)
+def _cruise_of(edges, ptr, offset, length, grade, edge_grade, speed, top, top_bare, on,
+               crawl, pw, energy, e_piece, time, t_piece):  # fmt: skip
+    """:func:`_cruise_pieces` of ``edges`` (each piece to the next piece's start, the last to
+    the edge's end; the edge's sums in piece order), into the output arrays."""
+    for i in range(edges.size):
+        e = edges[i]
+        v0 = speed[e]
+        lo, hi = ptr[e], ptr[e + 1]
+        if hi == lo:  # no grade profile (none in built regions): the net grade
+            vb = max(min(v0, top_bare[e]), min(crawl, v0)) if on else v0
+            time[e] = length[e] / vb
+            energy[e] = time[e] * power_one_w(vb, 0.0, edge_grade[e], pw)
+            continue
+        en, ti = 0.0, 0.0
+        for p in range(lo, hi):
+            end = length[e] if p == hi - 1 else offset[p + 1]
+            piece_len = max(end - offset[p], 0.0)
+            v = max(min(v0, top[p]), min(crawl, v0)) if on else v0
+            t = piece_len / v
+            t_piece[p] = t
+            e_piece[p] = t * power_one_w(v, 0.0, grade[p], pw)
+            en += e_piece[p]
+            ti += t
+        energy[e], time[e] = en, ti
 
 
 def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x: np.ndarray):
@@ -1044,7 +1037,13 @@ def _case_weights(
         turn_e, turn_t = ow.turn_energy_j.copy(), ow.turn_time_s.copy()
         redo = np.flatnonzero(~same)
         turn_e[redo], turn_t[redo] = turn_weights(redo)
-    cruise = _cruise_pieces(r, v, power, traction)
+    if other is None:
+        cruise = _cruise_pieces(r, v, power, traction)
+    else:  # the other case's cruise, but on the edges whose speed differs
+        ow = other.weights
+        prev = (ow.edge_energy_j, ow.piece_cruise_j, ow.edge_time_s, ow.piece_cruise_s)
+        changed = np.flatnonzero(v != ow.cruise_speed_mps)
+        cruise = _cruise_pieces(r, v, power, traction, update=(prev, changed))
     arc_frm, arc_to = r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids]
     for _ in range(REPAIR_ROUNDS):
         edge_energy = cruise[0]
