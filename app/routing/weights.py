@@ -435,8 +435,86 @@ def likely_run_speeds(
     return v
 
 
-@numba.njit(cache=True)
 def _runs(L, ns, ps, jf, jb, hops, cap_m):
+    """Length of every edge's run ahead (``fwd``) and behind (``back``), itself included,
+    capped at ``cap_m``, and the edges the run ends on, as :func:`_runs_by_rounds` gives
+    them, walked once per chain (:func:`_chain_runs`) instead of ``hops`` rounds over
+    every edge. The two agree when all those rounds run, which they do when some run is
+    longer than ``hops`` edges or than ``cap_m`` (every real region: Andorra, Monaco);
+    otherwise the rounds are run."""
+    fwd, tail, deep_f = _chain_runs(L, ns, jf, hops, cap_m)
+    back, head, deep_b = _chain_runs(L, ps, jb, hops, cap_m)
+    capped = np.any(jf & (fwd[ns] == cap_m)) or np.any(jb & (back[ps] == cap_m))
+    if L.size and L.min() > 0.0 and (deep_f or deep_b or capped):
+        return fwd, back, tail, head
+    return _runs_by_rounds(L, ns, ps, jf, jb, hops, cap_m)
+
+
+@numba.njit(cache=True)
+def _chain_runs(L, nxt, joins, hops, cap_m):
+    """One direction of :func:`_runs`: ``min(L[i] + (L[n1] + (… + L[n_h])), cap_m)`` along
+    the chain ``i, n1 = nxt[i], …`` while ``joins``, to its end or ``h = hops`` edges on
+    (the rounds' nested sum: a cap applied at every round caps the whole), the edge it
+    ends on, and whether any chain is longer than ``hops`` (or a cycle)."""
+    n = L.size
+    # The chain's predecessors of every edge (a counting sort), then breadth-first from the
+    # chain ends backwards: each edge after the one it continues on.
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        if joins[i]:
+            start[nxt[i] + 1] += 1
+    for i in range(n):
+        start[i + 1] += start[i]
+    fill = start[:-1].copy()
+    pred = np.empty(max(start[n], 1), dtype=np.int64)
+    for i in range(n):
+        if joins[i]:
+            pred[fill[nxt[i]]] = i
+            fill[nxt[i]] += 1
+    total = np.empty(n)
+    end = np.empty(n, dtype=np.int64)
+    depth = np.full(n, -1, dtype=np.int64)
+    queue = np.empty(n, dtype=np.int64)
+    q_n = 0
+    for i in range(n):
+        if not joins[i]:
+            depth[i] = 0
+            total[i] = L[i] + 0.0
+            end[i] = i
+            queue[q_n] = i
+            q_n += 1
+    q = 0
+    while q < q_n:
+        u = queue[q]
+        q += 1
+        for j in range(start[u], start[u + 1]):
+            p = pred[j]
+            if depth[u] + 1 <= hops:
+                depth[p] = depth[u] + 1
+                total[p] = L[p] + total[u]
+                end[p] = end[u]
+                queue[q_n] = p
+                q_n += 1
+    deep = False
+    path = np.empty(hops + 1, dtype=np.int64)
+    for i in range(n):
+        if depth[i] < 0:  # more than hops edges on, or a cycle: the first hops + 1 edges
+            deep = True
+            path[0] = i
+            for k in range(hops):
+                path[k + 1] = nxt[path[k]]
+            acc = L[path[hops]]
+            for k in range(hops - 1, -1, -1):
+                acc = L[path[k]] + acc
+            total[i] = acc
+            end[i] = path[hops]
+    for i in range(n):
+        total[i] = min(total[i], cap_m)
+    return total, end, deep
+
+
+@numba.njit(cache=True)
+def _runs_by_rounds(L, ns, ps, jf, jb, hops, cap_m):
     """Length of every edge's run ahead (``fwd``) and behind (``back``), itself included,
     capped at ``cap_m``, and the edges the run ends on: rounds in which each edge takes
     its continuation's figures (at most ``hops``, until the lengths stop changing)."""

@@ -108,3 +108,27 @@ def test_traction_limits_road_load_is_the_glider_model():
     hand += gl.mass_kg * 9.80665 * 0.05 * cos_b
     assert np.isclose(lim.road_force_n(20.0, 0.05), hand, rtol=1e-12)
     assert np.isclose(road_load_n(20.0, 0.05, gl), hand, rtol=1e-12)
+
+
+@pytest.mark.parametrize("red", [True, False])
+def test_run_lengths_walked_per_chain_equal_the_rounds(andorra, red):
+    """likely_run_speeds' run lengths, walked once per chain, are the 64 rounds over every
+    edge float for float (the nested sums in the rounds' order, the same end edges), on
+    Andorra's real continuations with its signals red and green; Andorra has runs longer
+    than 64 edges (cycles), for which all 64 rounds run and the walk applies."""
+    from app.routing.plan import dwell_table
+
+    r = andorra
+    out_deg = np.diff(r.node_out_ptr)
+    turn_ids = np.flatnonzero(~r.turn_uturn | (out_deg[r.edge_v[r.turn_from_edge]] == 1))
+    cont = W.continuations(r, turn_ids)
+    stops = dwell_table(red)[0][r.edge_end_stop]
+    lim = np.asarray(r.edge_speed_kph, dtype=np.float64)
+    ns, ps = np.maximum(cont.next_edge, 0), np.maximum(cont.prev_edge, 0)
+    jf = (cont.next_edge >= 0) & ~stops & (lim[ns] == lim)
+    jb = (cont.prev_edge >= 0) & ~stops[ps] & (lim[ps] == lim)
+    L = np.asarray(r.edge_length_m, dtype=np.float64)
+    args = (L, ns, ps, jf, jb, W.MAX_SPILL_HOPS, W.RUN_CAP_M)
+    assert W._chain_runs(L, ns, jf, W.MAX_SPILL_HOPS, W.RUN_CAP_M)[2]  # the walk applies
+    for walked, rounds in zip(W._runs(*args), W._runs_by_rounds(*args), strict=True):
+        assert np.array_equal(walked, rounds)
