@@ -930,10 +930,19 @@ def _cruise_pieces(
         e_piece, t_piece = np.empty(n_p), np.empty(n_p)
         edges = np.arange(region.n_edges)
     top = np.zeros(0)
-    if traction is not None:  # the top speed on every grade piece (one compiled pass)
+    if traction is not None:  # the top speed on the edges' grade pieces (one compiled pass)
         _, _, top_g, top_v = traction.tables()
         top = np.empty(grade.size)
-        top_speeds_mps(grade, top_g, top_v, top)
+        if update is None:
+            top_speeds_mps(grade, top_g, top_v, top)
+        else:
+            n_p = ptr[edges + 1] - ptr[edges]
+            pieces = np.repeat(ptr[edges], n_p) + (
+                np.arange(n_p.sum()) - np.repeat(np.cumsum(n_p) - n_p, n_p)
+            )
+            sub = np.empty(pieces.size)
+            top_speeds_mps(grade[pieces], top_g, top_v, sub)
+            top[pieces] = sub
         edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
         top_bare = traction.top_speed_mps(edge_grade)
     else:

@@ -245,20 +245,20 @@ def _kernel_params(limits: TractionLimits, max_accel_mps2: float, step_s: float)
 def interp_into(x, xp, fp, out):
     """``out[:] = np.interp(x, xp, fp)``, by numpy's arithmetic."""
     n = xp.size
+    span = xp[n - 1] - xp[0]
     for i in range(x.size):
         xi = x[i]
         if xi < xp[0]:
             out[i] = fp[0]
             continue
-        # The last j with xp[j] <= xi (np.interp's binary search).
-        lo, hi = 0, n
-        while lo < hi:
-            mid = (lo + hi) >> 1
-            if xp[mid] <= xi:
-                lo = mid + 1
-            else:
-                hi = mid
-        j = lo - 1
+        # The last j with xp[j] <= xi (np.interp's binary search finds the same): guessed
+        # as on an even grid (the tables are), then stepped to it.
+        j = int((xi - xp[0]) / span * (n - 1)) if span > 0 and xi < xp[n - 1] else n - 1
+        j = min(max(j, 0), n - 1)
+        while j + 1 < n and xp[j + 1] <= xi:
+            j += 1
+        while j > 0 and xp[j] > xi:
+            j -= 1
         if j >= n - 1:
             out[i] = fp[n - 1]
             continue
