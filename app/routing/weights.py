@@ -929,38 +929,42 @@ def _cruise_pieces(
         energy, time = np.empty(region.n_edges), np.empty(region.n_edges)
         e_piece, t_piece = np.empty(n_p), np.empty(n_p)
         edges = np.arange(region.n_edges)
-    top = np.zeros(0)
-    if traction is not None:  # the top speed on the edges' grade pieces (one compiled pass)
-        _, _, top_g, top_v = traction.tables()
-        top = np.empty(grade.size)
-        if update is None:
-            top_speeds_mps(grade, top_g, top_v, top)
-        else:
-            n_p = ptr[edges + 1] - ptr[edges]
-            pieces = np.repeat(ptr[edges], n_p) + (
-                np.arange(n_p.sum()) - np.repeat(np.cumsum(n_p) - n_p, n_p)
-            )
-            sub = np.empty(pieces.size)
-            top_speeds_mps(grade[pieces], top_g, top_v, sub)
-            top[pieces] = sub
-        edge_grade = np.asarray(region.edge_grade, dtype=np.float64)
-        top_bare = traction.top_speed_mps(edge_grade)
-    else:
-        top_bare = np.zeros(0)
-    _cruise_of(edges, ptr, np.ascontiguousarray(region.gp_offset_m, dtype=np.float64),
-               np.ascontiguousarray(region.edge_length_m, dtype=np.float64), grade,
-               np.ascontiguousarray(region.edge_grade, dtype=np.float64),
-               np.ascontiguousarray(speed_mps, dtype=np.float64), top, top_bare,
-               traction is not None, CRAWL_MPS, power.params, energy, e_piece, time,
-               t_piece)  # fmt: skip
+    top_bare = np.zeros(0)
+    if traction is not None:
+        top_bare = traction.top_speed_mps(np.asarray(region.edge_grade, dtype=np.float64))
+    # In blocks of about CHUNK_SAMPLES pieces: the top speeds of a block's pieces (one
+    # compiled pass), then its cruise.
+    n_p = ptr[edges + 1] - ptr[edges]
+    ends = np.cumsum(n_p)
+    b0 = 0
+    while b0 < edges.size:
+        b1 = max(int(np.searchsorted(ends, ends[b0] - n_p[b0] + CHUNK_SAMPLES, side="right")),
+                 b0 + 1)  # fmt: skip
+        block = edges[b0:b1]
+        counts = n_p[b0:b1]
+        pos = np.cumsum(counts) - counts  # each edge's first piece in the block's tops
+        top = np.zeros(0)
+        if traction is not None:
+            _, _, top_g, top_v = traction.tables()
+            pieces = np.repeat(ptr[block] - pos, counts) + np.arange(counts.sum())
+            top = np.empty(pieces.size)
+            top_speeds_mps(grade[pieces], top_g, top_v, top)
+        _cruise_of(block, ptr, np.ascontiguousarray(region.gp_offset_m, dtype=np.float64),
+                   np.ascontiguousarray(region.edge_length_m, dtype=np.float64), grade,
+                   np.ascontiguousarray(region.edge_grade, dtype=np.float64),
+                   np.ascontiguousarray(speed_mps, dtype=np.float64), top, pos, top_bare,
+                   traction is not None, CRAWL_MPS, power.params, energy, e_piece, time,
+                   t_piece)  # fmt: skip
+        b0 = b1
     return energy, e_piece, time, t_piece
 
 
 @numba.njit(cache=True)
-def _cruise_of(edges, ptr, offset, length, grade, edge_grade, speed, top, top_bare, on,
-               crawl, pw, energy, e_piece, time, t_piece):  # fmt: skip
+def _cruise_of(edges, ptr, offset, length, grade, edge_grade, speed, top, top_pos, top_bare,
+               on, crawl, pw, energy, e_piece, time, t_piece):  # fmt: skip
     """:func:`_cruise_pieces` of ``edges`` (each piece to the next piece's start, the last to
-    the edge's end; the edge's sums in piece order), into the output arrays."""
+    the edge's end; the edge's sums in piece order), into the output arrays. ``top``: the
+    top speed on each piece of ``edges[i]`` from ``top_pos[i]`` on."""
     for i in range(edges.size):
         e = edges[i]
         v0 = speed[e]
@@ -974,7 +978,7 @@ def _cruise_of(edges, ptr, offset, length, grade, edge_grade, speed, top, top_ba
         for p in range(lo, hi):
             end = length[e] if p == hi - 1 else offset[p + 1]
             piece_len = max(end - offset[p], 0.0)
-            v = max(min(v0, top[p]), min(crawl, v0)) if on else v0
+            v = max(min(v0, top[top_pos[i] + p - lo]), min(crawl, v0)) if on else v0
             t = piece_len / v
             t_piece[p] = t
             e_piece[p] = t * power_one_w(v, 0.0, grade[p], pw)
