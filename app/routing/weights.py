@@ -667,13 +667,7 @@ def sustainable_speeds(
     seen = None
     for _ in range(FIXPOINT_ROUNDS):
         # Slowest speed at each chain's start (over its predecessors) and end (successors).
-        node_speed = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
-        before = np.full(n, np.inf)
-        np.minimum.at(before, to, node_speed)
-        after = np.where(tail_stops, 0.0, np.inf)
-        np.minimum.at(after, frm, node_speed)
-        before = np.where(np.isfinite(before), before, 0.0)  # no predecessor: from rest
-        after = np.where(np.isfinite(after), after, 0.0)
+        before, after = _slowest_ends(v, frm, to, stop_turn, tail_stops)
         # Only the chains whose inputs changed since the last round can change now.
         c = _changed(seen, (before, after, v))
         seen = (before, after, v)
@@ -683,6 +677,32 @@ def sustainable_speeds(
         v = v.copy()
         v[c] = np.minimum(v[c], best)
     return v[cid]
+
+
+@numba.njit(cache=True)
+def _slowest_ends(v, frm, to, stop_turn, tail_stops):
+    """Per chain, the slowest junction speed over its predecessors (``before``) and its
+    successors (``after``; 0 where it stops), 0 where it has none (from or to rest): the
+    junction speed is 0 at a stop, else the slower chain's speed (one pass over the turns,
+    instead of two ``np.minimum.at``)."""
+    n = v.size
+    before = np.full(n, np.inf)
+    after = np.full(n, np.inf)
+    for c in range(n):
+        if tail_stops[c]:
+            after[c] = 0.0
+    for i in range(frm.size):
+        s = 0.0 if stop_turn[i] else min(v[frm[i]], v[to[i]])
+        if s < before[to[i]]:
+            before[to[i]] = s
+        if s < after[frm[i]]:
+            after[frm[i]] = s
+    for c in range(n):
+        if not np.isfinite(before[c]):
+            before[c] = 0.0
+        if not np.isfinite(after[c]):
+            after[c] = 0.0
+    return before, after
 
 
 def _transition_costs(
