@@ -11,6 +11,8 @@ green case blended). Each is timed, and its peak RSS increment is the kernel's h
 mark (``VmHWM``, reset through ``/proc/self/clear_refs`` just before) minus the RSS just
 before. Bytes per arc are the arrays of one weight bundle (``Weights`` and the reweighted
 energy, time and length of every arc) over the allowed turns (arcs of the turn graph).
+"vs main": the largest relative difference of the ``red`` and ``expected`` sets' sums
+from those of the numpy cost model (:data:`MAIN_SUMS`; Andorra and its tiling).
 
 Regions:
 
@@ -39,6 +41,15 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
+MAIN_SUMS = {
+    "andorra": {"red": (354300493.90599954, 18020194.65645484, 8111.83721468445),
+                "expected": (354646812.98966837, 25365471.56464404, 6179.046685868166)},
+    "andorrax360": {"red": (127548177806.15985, 6487270076.323744, 2920261.3972864016),
+                    "expected": (127672852676.28061, 9131569763.271854, 2224456.8069125395)},
+}  # fmt: skip
+"""Sums of the edge energies, turn energies and turn times (J, J, s) of the ``red`` and
+``expected`` sets, computed by the numpy cost model the compiled one replaced (main at
+bf5d3a2): each row reports the largest relative difference from them."""
 CACHE = Path(tempfile.gettempdir()) / "ecoroute-bench-weights"
 VEHICLE = "leaf-2013"
 
@@ -176,6 +187,13 @@ def child(spec: dict) -> dict:
         lambda: run("expected", max_accel_mps2=3.0, signals="expected", p_red=0.5)
     )
     out["bytes_per_arc"] = _bundle_bytes(bundle["red"]) / out["arcs"]
+    if region.name in MAIN_SUMS:
+        diff = 0.0
+        for key, ref in MAIN_SUMS[region.name].items():
+            w = bundle[key].weights
+            got = (w.edge_energy_j.sum(), w.turn_energy_j.sum(), w.turn_time_s.sum())
+            diff = max(diff, *(abs(g / r - 1.0) for g, r in zip(got, ref, strict=True)))
+        out["vs_main"] = diff
     settle()
     if region.n_edges <= W.ENDPOINT_PREFILL_EDGES:  # what the background fill costs
         c = time.process_time()
@@ -222,8 +240,8 @@ def main(argv: list[str] | None = None) -> None:
 def _header() -> str:
     return (
         "| region | edges | arcs | first s | red s (CPU s) | red +MiB | expected s (CPU s) "
-        "| expected +MiB | B/arc | ends prefill CPU s |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n"
+        "| expected +MiB | B/arc | ends prefill CPU s | vs main |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n"
     )
 
 
@@ -233,7 +251,8 @@ def _row(r: dict) -> str:
         f"| {r['region']} | {r['edges']:,} | {r['arcs']:,} | {r['first_s']:.2f} | "
         f"{r['red_s']:.3f} ({r['red_cpu_s']:.3f}) | {r['red_mib']:.0f} | "
         f"{r['expected_s']:.3f} ({r['expected_cpu_s']:.3f}) | "
-        f"{r['expected_mib']:.0f} | {r['bytes_per_arc']:.0f} | {prefill} |"
+        f"{r['expected_mib']:.0f} | {r['bytes_per_arc']:.0f} | {prefill} | "
+        + (f"{r['vs_main']:.1e} |" if "vs_main" in r else "— |")
     )
 
 

@@ -132,3 +132,50 @@ def test_run_lengths_walked_per_chain_equal_the_rounds(andorra, red):
     assert W._chain_runs(L, ns, jf, W.MAX_SPILL_HOPS, W.RUN_CAP_M)[2]  # the walk applies
     for walked, rounds in zip(W._runs(*args), W._runs_by_rounds(*args), strict=True):
         assert np.array_equal(walked, rounds)
+
+
+# Sums of the edge energies, turn energies and turn times (J, J, s) over every edge and
+# turn, computed by the numpy cost model these kernels replaced (main at bf5d3a2, the
+# planner's turn ids): (vehicle, max_accel, signals, p_red, traction limits) -> sums.
+MAIN_SUMS = {
+    "andorra": {
+        ("leaf-2013", 2.0, "red", 0.5, True): (354300493.90599954, 18020194.65645484,
+                                                8111.83721468445),
+        ("leaf-2013", 3.0, "expected", 0.5, True): (354646812.98966837, 25365471.56464404,
+                                                     6179.046685868166),
+        ("leaf-2013", 1.5, "expected", 0.3, False): (354104119.2546761, 13660763.111747008,
+                                                      9404.900316592342),
+        ("bolt-2017", 3.5, "expected", 0.7, True): (371679114.8788462, 52589794.33752419,
+                                                     5812.075319914304),
+        ("zoe-2022", 1.0, "red", 0.5, False): (346342467.0470955, 8331320.622518318,
+                                                13241.232584527515),
+    },
+    "monaco": {
+        ("leaf-2013", 2.0, "red", 0.5, True): (32661232.628292687, 3229505.4497077176,
+                                                1911.063344361713),
+        ("leaf-2013", 2.5, "green", 0.5, True): (32663299.322687764, 2466379.4996456173,
+                                                  743.295964967997),
+        ("bolt-2017", 3.5, "expected", 0.7, True): (35336972.40528114, 6193122.548057824,
+                                                     1309.9764173652704),
+        ("zoe-2022", 2.5, "expected", 0.5, True): (29197980.11410942, 2368818.7113310453,
+                                                    1254.825271106742),
+    },
+}  # fmt: skip
+
+
+@pytest.mark.parametrize("name", ["andorra", "monaco"])
+def test_weights_equal_the_numpy_cost_models(name, request):
+    """The compiled cost model gives the weights of the numpy one it replaced, to 1e-9
+    relative (measured: bit for bit on every edge and turn), on Andorra and Monaco, for
+    red, green and expected signals, three vehicles, with and without traction limits.
+    The reference sums were computed by running that code (MAIN_SUMS)."""
+    region = request.getfixturevalue(name)
+    turn_ids = P.RegionRouter(region).turn_ids
+    for (veh_name, accel, signals, p_red, limits), sums in MAIN_SUMS[name].items():
+        veh = load_vehicle(veh_name)
+        w = W.compute_weights(region, DriverModel(accel), PredictivePower(veh),
+                              veh.accessory_w, turn_ids=turn_ids, signals=signals,
+                              p_red=p_red,
+                              traction=traction_limits(veh) if limits else None)  # fmt: skip
+        got = (w.edge_energy_j.sum(), w.turn_energy_j.sum(), w.turn_time_s.sum())
+        assert got == pytest.approx(sums, rel=1e-9, abs=0.0), (veh_name, accel, signals)
