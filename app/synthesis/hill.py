@@ -230,6 +230,43 @@ def _needed(before, after, p, c):
 
 
 @numba.njit(cache=True)
+def _root_bracket(b, f, d, lo, hi, c):
+    """Speeds ``p1 < p2`` around the plateau whose transitions need ``d``: every plateau up to
+    ``p1`` needs at most ``d`` and every one from ``p2`` on more, each by a margin far above
+    the rounding of :func:`_needed` (checked there; the need never falls with the plateau).
+    ``(-inf, inf)`` when that cannot be shown (then the bisection evaluates every step)."""
+    a, z = lo, hi
+    fa, fz = _needed(b, f, a, c) - d, _needed(b, f, z, c) - d
+    if not (fa < 0.0 < fz):
+        return -np.inf, np.inf
+    side = 0
+    x = a
+    for _ in range(20):  # Illinois regula falsi
+        x = (a * fz - z * fa) / (fz - fa)
+        if not a < x < z:
+            x = 0.5 * (a + z)
+        fx = _needed(b, f, x, c) - d
+        if fx > 0.0:
+            z, fz = x, fx
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        else:
+            a, fa = x, fx
+            if side == -1:
+                fz *= 0.5
+            side = -1
+        if z - a < 1e-8:
+            break
+    delta = 1e-7
+    eps = 1e-9 * d + 1e-9
+    p1, p2 = x - delta, x + delta
+    if _needed(b, f, p1, c) <= d - eps and _needed(b, f, p2, c) > d + eps:
+        return p1, p2
+    return -np.inf, np.inf
+
+
+@numba.njit(cache=True)
 def _plateaus(before, after, length, cap, c, snap_mps):
     m = before.size
     out = np.empty(m)
@@ -240,9 +277,21 @@ def _plateaus(before, after, length, cap, c, snap_mps):
         if _needed(b, f, hi, c) <= d:
             lo = hi
         elif d > 0.0:
+            # Bisection to 1e-9 m/s. Its comparisons far from the root are known from an
+            # estimate of it (regula falsi), once the distance needed is checked to be below
+            # d a little under the estimate and above it a little over (it never falls with
+            # the plateau): the same comparisons, so the same plateau, with ~half the
+            # evaluations; without such a bracket every comparison is evaluated.
+            p1, p2 = _root_bracket(b, f, d, lo, hi, c)
             for _ in range(60):
                 mid = 0.5 * (lo + hi)
-                if _needed(b, f, mid, c) <= d:
+                if mid <= p1:
+                    fits = True
+                elif mid >= p2:
+                    fits = False
+                else:
+                    fits = _needed(b, f, mid, c) <= d
+                if fits:
                     lo = mid
                 else:
                     hi = mid

@@ -243,3 +243,41 @@ def test_max_plateau_is_the_highest_that_fits(driver):
                 va, higher, driver
             )
             assert more > length or math.isclose(more, length, rel_tol=1e-12)
+
+
+def test_plateau_bisection_is_the_plain_bisection():
+    """max_plateaus_mps decides the bisection's steps far from the root from an estimate
+    (hill._root_bracket); that must change no step: on 3000 random stretches (speeds
+    0–35 m/s, some from or to rest, lengths 0–800 m, four drivers) it gives, float for
+    float, the plain bisection to 1e-9 m/s written out here on hill's own distance."""
+    from app.synthesis import hill
+
+    rng = np.random.default_rng(4)
+    n = 3000
+    before = rng.uniform(0, 35, n) * (rng.random(n) > 0.2)
+    after = rng.uniform(0, 35, n) * (rng.random(n) > 0.2)
+    length = rng.uniform(0, 800, n)
+    cap = rng.uniform(3, 36, n)
+    for accel in (1.0, 2.0, 2.5, 3.5):
+        driver = DriverModel(accel)
+        k = hill._kinematics(driver)
+
+        def need(b, f, p, k=k):
+            return hill._distance(k, min(b, p), p) + hill._distance(k, min(f, p), p)
+
+        got = hill.max_plateaus_mps(before, after, length, cap, driver)
+        for i in range(n):
+            b, f, d, top = before[i], after[i], length[i], cap[i]
+            lo, hi = min(b, f, top), top
+            if need(b, f, hi) <= d:
+                lo = hi
+            elif d > 0.0:
+                for _ in range(60):
+                    mid = 0.5 * (lo + hi)
+                    lo, hi = (mid, hi) if need(b, f, mid) <= d else (lo, mid)
+                    if not hi - lo > 1e-9:
+                        break
+            for nb in (b, f):
+                if abs(nb - lo) < hill.SNAP_MPS and nb <= top and need(b, f, nb) <= d:
+                    lo = nb
+            assert got[i] == lo, (accel, i)
