@@ -940,28 +940,27 @@ def _cruise_pieces(
     ``(previous result, edges)``: only those edges' speeds changed since it."""
     ptr = np.ascontiguousarray(region.gp_ptr, dtype=np.int64)
     grade = np.ascontiguousarray(region.gp_grade, dtype=np.float64)
+    n = region.n_edges
     if update is not None:
         (energy, e_piece, time, t_piece), edges = update
         energy, e_piece, time, t_piece = energy.copy(), e_piece.copy(), time.copy(), t_piece.copy()
-        edges = np.ascontiguousarray(edges, dtype=np.int64)
+        blocks = [np.ascontiguousarray(edges, dtype=np.int64)]
     else:
-        n_p = ptr[-1]
-        energy, time = np.empty(region.n_edges), np.empty(region.n_edges)
-        e_piece, t_piece = np.empty(n_p), np.empty(n_p)
-        edges = np.arange(region.n_edges)
-    top_bare = np.zeros(0)
-    if traction is not None:
+        energy, time = np.empty(n), np.empty(n)
+        e_piece, t_piece = np.empty(ptr[-1]), np.empty(ptr[-1])
+        # Blocks of edges of about CHUNK_SAMPLES pieces (no array over every edge or piece
+        # beyond the results).
+        blocks, e0 = [], 0
+        while e0 < n:
+            e1 = min(max(int(np.searchsorted(ptr, ptr[e0] + CHUNK_SAMPLES, side="right")) - 1,
+                         e0 + 1), n)  # fmt: skip
+            blocks.append(np.arange(e0, e1))
+            e0 = e1
+    top_bare = np.zeros(1)
+    if traction is not None and np.any(ptr[1:] == ptr[:-1]):  # edges without grade pieces
         top_bare = traction.top_speed_mps(np.asarray(region.edge_grade, dtype=np.float64))
-    # In blocks of about CHUNK_SAMPLES pieces: the top speeds of a block's pieces (one
-    # compiled pass), then its cruise.
-    n_p = ptr[edges + 1] - ptr[edges]
-    ends = np.cumsum(n_p)
-    b0 = 0
-    while b0 < edges.size:
-        b1 = max(int(np.searchsorted(ends, ends[b0] - n_p[b0] + CHUNK_SAMPLES, side="right")),
-                 b0 + 1)  # fmt: skip
-        block = edges[b0:b1]
-        counts = n_p[b0:b1]
+    for block in blocks:  # the top speeds of a block's pieces (one compiled pass), its cruise
+        counts = ptr[block + 1] - ptr[block]
         pos = np.cumsum(counts) - counts  # each edge's first piece in the block's tops
         top = np.zeros(0)
         if traction is not None:
@@ -975,7 +974,6 @@ def _cruise_pieces(
                    np.ascontiguousarray(speed_mps, dtype=np.float64), top, pos, top_bare,
                    traction is not None, CRAWL_MPS, power.params, energy, e_piece, time,
                    t_piece)  # fmt: skip
-        b0 = b1
     return energy, e_piece, time, t_piece
 
 
