@@ -53,10 +53,13 @@ Transitions are evaluated on the profile itself: each is sampled at
 the synthesis's own kinematics), with the grade read from the edge's grade profile
 at the position of each sample; each distinct (edge, speed) braking or launch once,
 :data:`CHUNK_SAMPLES` samples at a time, so a weight set costs a few arrays per arc
-whatever the region's size. The launch from rest and the braking to rest inside an
-edge, where a route starts and ends, are tabulated on demand for the edges a query
-snaps to (:class:`EndpointTables`). Measurements: ``docs/cost_model.md``
-(``python -m benchmarks weights``).
+whatever the region's size. Each row of samples is integrated in one compiled pass
+(grades, traction check, battery power, the cruise it replaces) on the energy and
+synthesis layers' compiled twins of their numpy models
+(:func:`app.energy.predictive.power_one_w`, :func:`app.synthesis.limits.max_forces_n`).
+The launch from rest and the braking to rest inside an edge, where a route starts and
+ends, are tabulated on demand for the edges a query snaps to (:class:`EndpointTables`).
+Measurements: ``docs/cost_model.md`` (``python -m benchmarks weights``).
 
 The planner still re-synthesizes every candidate end to end with the true
 limits and ranks by that.
@@ -75,16 +78,19 @@ import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba r
 # isort: split
 import numba
 
+from app.energy.predictive import PredictivePower, power_one_w
+from app.energy.tractive import glider_params, tractive_force_one_n
 from app.graph.region import RegionGraph
 from app.routing.plan import dwell_table
 from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
 from app.synthesis.hill import launch_samples, max_plateaus_mps, transition_pieces
-from app.synthesis.limits import TractionLimits, cap_launches
-
-# Battery power (W) from speed (m/s), acceleration (m/s²) and grade, broadcasting: the
-# predictive traction power at the terminals plus the accessory load.
-PowerFn = Callable[[np.ndarray, np.ndarray, np.ndarray], np.ndarray]
+from app.synthesis.limits import (
+    TractionLimits,
+    cap_launches,
+    max_forces_n,
+    top_speeds_mps,
+)
 
 SIGNAL_MODES = ("red", "green", "expected")
 TRANSITION_SAMPLES = 48
@@ -382,10 +388,19 @@ def continuations(region: RegionGraph, turn_ids: np.ndarray) -> Continuations:
     nxt = np.full(n, -1)
     prv = np.full(n, -1)
     for own, other, out in ((frm, to, nxt), (to, frm, prv)):
-        o = np.lexsort((score, own))
-        first = np.r_[True, own[o][1:] != own[o][:-1]]
-        out[own[o][first]] = other[o][first]
+        _least_score(own, score, other, out, np.empty(n))
     return Continuations(nxt, prv)
+
+
+@numba.njit(cache=True)
+def _least_score(own, score, other, out, best):
+    """``out[e]``: ``other`` of the turn of least ``score`` among those with ``own == e``,
+    the first of equals (a stable sort's first; NaN scores last), in one pass."""
+    for i in range(own.size):
+        e, sc = own[i], score[i]
+        if out[e] < 0 or sc < best[e] or (best[e] != best[e] and sc == sc):
+            out[e] = other[i]
+            best[e] = sc
 
 
 def likely_run_speeds(
@@ -422,8 +437,86 @@ def likely_run_speeds(
     return v
 
 
-@numba.njit(cache=True)
 def _runs(L, ns, ps, jf, jb, hops, cap_m):
+    """Length of every edge's run ahead (``fwd``) and behind (``back``), itself included,
+    capped at ``cap_m``, and the edges the run ends on, as :func:`_runs_by_rounds` gives
+    them, walked once per chain (:func:`_chain_runs`) instead of ``hops`` rounds over
+    every edge. The two agree when all those rounds run, which they do when some run is
+    longer than ``hops`` edges or than ``cap_m`` (every real region: Andorra, Monaco);
+    otherwise the rounds are run."""
+    fwd, tail, deep_f = _chain_runs(L, ns, jf, hops, cap_m)
+    back, head, deep_b = _chain_runs(L, ps, jb, hops, cap_m)
+    capped = np.any(jf & (fwd[ns] == cap_m)) or np.any(jb & (back[ps] == cap_m))
+    if L.size and L.min() > 0.0 and (deep_f or deep_b or capped):
+        return fwd, back, tail, head
+    return _runs_by_rounds(L, ns, ps, jf, jb, hops, cap_m)
+
+
+@numba.njit(cache=True)
+def _chain_runs(L, nxt, joins, hops, cap_m):
+    """One direction of :func:`_runs`: ``min(L[i] + (L[n1] + (… + L[n_h])), cap_m)`` along
+    the chain ``i, n1 = nxt[i], …`` while ``joins``, to its end or ``h = hops`` edges on
+    (the rounds' nested sum: a cap applied at every round caps the whole), the edge it
+    ends on, and whether any chain is longer than ``hops`` (or a cycle)."""
+    n = L.size
+    # The chain's predecessors of every edge (a counting sort), then breadth-first from the
+    # chain ends backwards: each edge after the one it continues on.
+    start = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        if joins[i]:
+            start[nxt[i] + 1] += 1
+    for i in range(n):
+        start[i + 1] += start[i]
+    fill = start[:-1].copy()
+    pred = np.empty(max(start[n], 1), dtype=np.int64)
+    for i in range(n):
+        if joins[i]:
+            pred[fill[nxt[i]]] = i
+            fill[nxt[i]] += 1
+    total = np.empty(n)
+    end = np.empty(n, dtype=np.int64)
+    depth = np.full(n, -1, dtype=np.int64)
+    queue = np.empty(n, dtype=np.int64)
+    q_n = 0
+    for i in range(n):
+        if not joins[i]:
+            depth[i] = 0
+            total[i] = L[i] + 0.0
+            end[i] = i
+            queue[q_n] = i
+            q_n += 1
+    q = 0
+    while q < q_n:
+        u = queue[q]
+        q += 1
+        for j in range(start[u], start[u + 1]):
+            p = pred[j]
+            if depth[u] + 1 <= hops:
+                depth[p] = depth[u] + 1
+                total[p] = L[p] + total[u]
+                end[p] = end[u]
+                queue[q_n] = p
+                q_n += 1
+    deep = False
+    path = np.empty(hops + 1, dtype=np.int64)
+    for i in range(n):
+        if depth[i] < 0:  # more than hops edges on, or a cycle: the first hops + 1 edges
+            deep = True
+            path[0] = i
+            for k in range(hops):
+                path[k + 1] = nxt[path[k]]
+            acc = L[path[hops]]
+            for k in range(hops - 1, -1, -1):
+                acc = L[path[k]] + acc
+            total[i] = acc
+            end[i] = path[hops]
+    for i in range(n):
+        total[i] = min(total[i], cap_m)
+    return total, end, deep
+
+
+@numba.njit(cache=True)
+def _runs_by_rounds(L, ns, ps, jf, jb, hops, cap_m):
     """Length of every edge's run ahead (``fwd``) and behind (``back``), itself included,
     capped at ``cap_m``, and the edges the run ends on: rounds in which each edge takes
     its continuation's figures (at most ``hops``, until the lengths stop changing)."""
@@ -490,10 +583,25 @@ class _GradeLookup:
                         self.edge_grade, nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
         return out.reshape(edge.shape)
 
+    def kernel_args(self, cont: Continuations | None):
+        """The arrays :func:`_grades` reads, in its order (``cont`` as in :meth:`at`)."""
+        nxt = self._none if cont is None else np.asarray(cont.next_edge, dtype=np.int64)
+        prv = self._none if cont is None else np.asarray(cont.prev_edge, dtype=np.int64)
+        return (self.lengths, self.gp_ptr, self.gp_offset, self.piece_grade, self.edge_grade,
+                nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
+
 
 @numba.njit(cache=True)
 def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
     out = np.empty(edge.size)
+    _grades(edge, x_m, out, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops)
+    return out
+
+
+@numba.njit(cache=True)
+def _grades(edge, x_m, out, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
+    """:meth:`_GradeLookup.at` of the positions ``x_m`` on ``edge``, into ``out`` (the loop
+    body written out: a compiled call per position, passing these arrays, costs ~10x it)."""
     for i in range(edge.size):
         e, x = edge[i], x_m[i]
         if spill:
@@ -511,9 +619,16 @@ def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv
             out[i] = edge_grade[e]
             continue
         x = min(max(x, 0.0), lengths[e] * (1 - 1e-12))
-        # The last piece starting at or before x (its first starts at 0).
-        out[i] = piece_grade[lo + np.searchsorted(offset[lo + 1 : hi], x, side="right")]
-    return out
+        # The last piece starting at or before x (its first starts at 0), by bisection of
+        # the edge's own piece starts.
+        a, b = lo + 1, hi
+        while a < b:
+            mid = (a + b) >> 1
+            if offset[mid] <= x:
+                a = mid + 1
+            else:
+                b = mid
+        out[i] = piece_grade[a - 1]
 
 
 # ---------------------------------------------------------------------- pieces of the model
@@ -554,13 +669,7 @@ def sustainable_speeds(
     seen = None
     for _ in range(FIXPOINT_ROUNDS):
         # Slowest speed at each chain's start (over its predecessors) and end (successors).
-        node_speed = np.where(stop_turn, 0.0, np.minimum(v[frm], v[to]))
-        before = np.full(n, np.inf)
-        np.minimum.at(before, to, node_speed)
-        after = np.where(tail_stops, 0.0, np.inf)
-        np.minimum.at(after, frm, node_speed)
-        before = np.where(np.isfinite(before), before, 0.0)  # no predecessor: from rest
-        after = np.where(np.isfinite(after), after, 0.0)
+        before, after = _slowest_ends(v, frm, to, stop_turn, tail_stops)
         # Only the chains whose inputs changed since the last round can change now.
         c = _changed(seen, (before, after, v))
         seen = (before, after, v)
@@ -572,8 +681,34 @@ def sustainable_speeds(
     return v[cid]
 
 
+@numba.njit(cache=True)
+def _slowest_ends(v, frm, to, stop_turn, tail_stops):
+    """Per chain, the slowest junction speed over its predecessors (``before``) and its
+    successors (``after``; 0 where it stops), 0 where it has none (from or to rest): the
+    junction speed is 0 at a stop, else the slower chain's speed (one pass over the turns,
+    instead of two ``np.minimum.at``)."""
+    n = v.size
+    before = np.full(n, np.inf)
+    after = np.full(n, np.inf)
+    for c in range(n):
+        if tail_stops[c]:
+            after[c] = 0.0
+    for i in range(frm.size):
+        s = 0.0 if stop_turn[i] else min(v[frm[i]], v[to[i]])
+        if s < before[to[i]]:
+            before[to[i]] = s
+        if s < after[frm[i]]:
+            after[frm[i]] = s
+    for c in range(n):
+        if not np.isfinite(before[c]):
+            before[c] = 0.0
+        if not np.isfinite(after[c]):
+            after[c] = 0.0
+    return before, after
+
+
 def _transition_costs(
-    v_lo, v_hi, edge, grades: _GradeLookup, power: PowerFn, driver: DriverModel, *,
+    v_lo, v_hi, edge, grades: _GradeLookup, power: PredictivePower, driver: DriverModel, *,
     braking: bool, v_cruise, at_m=None, cont: Continuations | None = None,
     traction: TractionLimits | None = None,
 ):  # fmt: skip
@@ -618,58 +753,161 @@ def _transition_costs(
 
 
 def _transition_chunk(lo, hi, ed, ends, vc, grades, power, driver, *, braking, cont, traction):
-    """:func:`_transition_costs` of active transitions (``hi > lo``): (N, K) J and s."""
-    dt, x, v, a, total, dist = launch_samples(lo, hi, driver, TRANSITION_SAMPLES)
-    if braking:
-        # Time mirror of the launch, ending at the edge's end (or at at_m).
-        v, a = v[:, ::-1], -a[:, ::-1]
-        x = dist[:, None] - x[:, ::-1]
-        x = x - dist[:, None]
-    # Samples (N, S) against offsets (N, K): positions (N, K, S).
-    k = ends.shape[1]
-    shape = (lo.size, k, TRANSITION_SAMPLES)
-    pos = ends[:, :, None] + x[:, None, :]
-    g = grades.at(np.broadcast_to(ed[:, None, None], shape), pos, cont)
-    v3, a3, dt3 = (np.broadcast_to(q[:, None, :], shape) for q in (v, a, dt))
-    total3 = np.broadcast_to(total[:, None], shape[:2])
-    dist3 = np.broadcast_to(dist[:, None], shape[:2])
-    if traction is not None and not braking:
-        short = (traction.max_accel_mps2(v3, g) < a3).any(axis=2)
-        if short.any():
-            v3, a3, dt3, total3, dist3 = (np.array(q) for q in (v3, a3, dt3, total3, dist3))
-            n_i, k_i = np.nonzero(short)
-            cap = _capped_launches(lo[n_i], hi[n_i], ed[n_i], ends[n_i, k_i], dist[n_i],
-                                   grades, cont, traction, driver)  # fmt: skip
-            dt3[n_i, k_i], xc, v3[n_i, k_i], a3[n_i, k_i] = cap[:4]
-            total3[n_i, k_i], dist3[n_i, k_i] = cap[4:]
-            g[n_i, k_i] = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + xc, cont)
-    e_trans = np.sum(power(v3, a3, g) * dt3, axis=2)
-    # Cruising the same stretch: each sample's distance v·dt at the cruise speed (or the
-    # sustainable one, where less), same grade. The grade is piecewise constant, so the
-    # samples are summed per run of one grade and the cruise is evaluated once per run.
-    rows = shape[0] * shape[1]
-    g2 = g.reshape(rows, TRANSITION_SAMPLES)
-    first = np.ones(g2.shape, dtype=bool)
-    first[:, 1:] = g2[:, 1:] != g2[:, :-1]
-    starts = np.flatnonzero(first)
-    run_row = starts // TRANSITION_SAMPLES
-    run_g = g2.ravel()[starts]
-    run_d = np.add.reduceat((v3 * dt3).ravel(), starts)
-    run_vc = np.broadcast_to(vc[:, None], shape[:2]).ravel()[run_row]
-    run_vs = run_vc if traction is None else traction.sustainable_speed_mps(run_g, run_vc)
-    run_e = power(run_vs, np.zeros_like(run_g), run_g) * run_d / run_vs
-    e_cruise = np.bincount(run_row, weights=run_e, minlength=rows).reshape(shape[:2])
+    """:func:`_transition_costs` of active transitions (``hi > lo``): (N, K) J and s.
+
+    One compiled pass per row (transition × offset): the samples' grades, the traction
+    check, the power integral and the cruise of the same stretch; the launches the
+    vehicle cannot follow are capped (:func:`_capped_launches`) and integrated after."""
+    _, x, v, a, total, dist = launch_samples(lo, hi, driver, TRANSITION_SAMPLES)
+    lookup = grades.kernel_args(cont)
+    tabs = _traction_args(traction)
+    e, t, short = _transition_rows(x, v, a, total, dist, np.ascontiguousarray(ends), ed, vc,
+                                   braking, lookup, power.params, tabs)  # fmt: skip
+    if traction is not None and not braking and short.any():
+        n_i, k_i = np.nonzero(short)
+        dt_c, x_c, v_c, a_c, total_c, dist_c = _capped_launches(
+            lo[n_i], hi[n_i], ed[n_i], ends[n_i, k_i], dist[n_i], grades, cont, traction, driver
+        )
+        g_c = grades.at(ed[n_i][:, None], ends[n_i, k_i][:, None] + x_c, cont)
+        e[n_i, k_i], t[n_i, k_i] = _integrate_rows(dt_c, v_c, a_c, g_c, vc[n_i], total_c,
+                                                   dist_c, power.params, tabs)  # fmt: skip
+    return e, t
+
+
+def _traction_args(traction: TractionLimits | None):
+    """What the compiled integrals read of ``traction``: (on?, its tables, its glider)."""
     if traction is None:
-        t = np.broadcast_to((total - dist / vc)[:, None], shape[:2])
-    else:
-        # The cruise time of the same distance, run by run (the sustainable speed may vary
-        # along it); dist / vc where nothing is limited.
-        slow = np.bincount(run_row, weights=run_vs < run_vc, minlength=rows) > 0
-        t_run = np.bincount(run_row, weights=run_d / run_vs, minlength=rows)
-        t_cruise = np.where(slow.reshape(shape[:2]), t_run.reshape(shape[:2]),
-                            dist3 / vc[:, None])  # fmt: skip
-        t = total3 - t_cruise
-    return e_trans - e_cruise, t
+        none = np.zeros(1)
+        return (False, none, none, none, none, (0.0,) * 5)
+    return (True, *traction.tables(), glider_params(traction))
+
+
+@numba.njit(cache=True)
+def _pairwise_sum(a, lo, n):
+    """``np.sum`` of ``a[lo : lo + n]`` (n <= 128) by numpy's pairwise order (the same
+    float as the numpy integrals this replaced)."""
+    if n < 8:
+        res = -0.0
+        for i in range(lo, lo + n):
+            res += a[i]
+        return res
+    r0, r1, r2, r3 = a[lo], a[lo + 1], a[lo + 2], a[lo + 3]
+    r4, r5, r6, r7 = a[lo + 4], a[lo + 5], a[lo + 6], a[lo + 7]
+    i = 8
+    while i < n - (n % 8):
+        r0 += a[lo + i]
+        r1 += a[lo + i + 1]
+        r2 += a[lo + i + 2]
+        r3 += a[lo + i + 3]
+        r4 += a[lo + i + 4]
+        r5 += a[lo + i + 5]
+        r6 += a[lo + i + 6]
+        r7 += a[lo + i + 7]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += a[lo + i]
+        i += 1
+    return res
+
+
+@numba.njit(cache=True)
+def _integral(dt, v, a, g, vc, total, dist, pw, tabs, w):
+    """Extra energy (J) and time (s) of one sampled transition over cruising its stretch:
+    the power integral minus the cruise at ``vc`` (or the sustainable speed, where less)
+    of each run of one grade, summed in the order the numpy integrals summed. ``w``: a
+    (4, n) work array."""
+    on, top_g, top_v = tabs[0], tabs[3], tabs[4]
+    n = v.size
+    buf, vdt, run_g, top = w[0], w[1], w[2], w[3]
+    for s in range(n):
+        buf[s] = power_one_w(v[s], a[s], g[s], pw) * dt[s]
+        vdt[s] = v[s] * dt[s]
+    e_trans = _pairwise_sum(buf, 0, n)
+    # Runs of one grade: their distances (into buf) and grades.
+    n_run = 0
+    s0 = 0
+    while s0 < n:
+        s1 = s0 + 1
+        while s1 < n and g[s1] == g[s0]:
+            s1 += 1
+        buf[n_run] = vdt[s0] + _pairwise_sum(vdt, s0 + 1, s1 - s0 - 1) if s1 - s0 > 1 else vdt[s0]
+        run_g[n_run] = g[s0]
+        n_run += 1
+        s0 = s1
+    if on:
+        top_speeds_mps(run_g[:n_run], top_g, top_v, top)
+    e_cruise = 0.0
+    t_run = 0.0
+    slow = False
+    for j in range(n_run):
+        vs = min(vc, top[j]) if on else vc
+        e_cruise += power_one_w(vs, 0.0, run_g[j], pw) * buf[j] / vs
+        t_run += buf[j] / vs
+        slow = slow or vs < vc
+    if not on:
+        return e_trans - e_cruise, total - dist / vc
+    return e_trans - e_cruise, total - (t_run if slow else dist / vc)
+
+
+@numba.njit(cache=True)
+def _transition_rows(x, v, a, total, dist, ends, ed, vc, braking, lookup, pw, tabs):
+    """Every (transition, offset) row of a chunk (:func:`_transition_chunk`): energies and
+    times (N, K), and which launches ask for more than the vehicle has (left at 0, for
+    the caller to cap)."""
+    lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops = lookup
+    on, speeds, forces, gpar = tabs[0], tabs[1], tabs[2], tabs[5]
+    rows, n_s = v.shape
+    k_n = ends.shape[1]
+    e_out = np.zeros((rows, k_n))
+    t_out = np.zeros((rows, k_n))
+    short = np.zeros((rows, k_n), dtype=np.bool_)
+    dt = np.empty(n_s)
+    vv, aa, xx, g = np.empty(n_s), np.empty(n_s), np.empty(n_s), np.empty(n_s)
+    pos, f_max = np.empty(n_s), np.empty(n_s)
+    e_row = np.empty(n_s, dtype=np.int64)
+    work = np.empty((4, n_s))
+    check = on and not braking
+    for r in range(rows):
+        h = total[r] / n_s
+        for s in range(n_s):
+            dt[s] = h
+            e_row[s] = ed[r]
+            if braking:  # the time mirror of the launch, ending at the offset
+                vv[s], aa[s] = v[r, n_s - 1 - s], -a[r, n_s - 1 - s]
+                xx[s] = (dist[r] - x[r, n_s - 1 - s]) - dist[r]
+            else:
+                vv[s], aa[s], xx[s] = v[r, s], a[r, s], x[r, s]
+        if check:
+            max_forces_n(vv, speeds, forces, f_max)
+        for k in range(k_n):
+            for s in range(n_s):
+                pos[s] = ends[r, k] + xx[s]
+            _grades(e_row, pos, g, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv,
+                    spill, hops)  # fmt: skip
+            if check:
+                for s in range(n_s):
+                    room = f_max[s] - tractive_force_one_n(vv[s], 0.0, g[s], gpar)
+                    if room / gpar[4] < aa[s]:
+                        short[r, k] = True
+                        break
+                if short[r, k]:
+                    continue
+            e_out[r, k], t_out[r, k] = _integral(dt, vv, aa, g, vc[r], total[r], dist[r],
+                                                 pw, tabs, work)  # fmt: skip
+    return e_out, t_out, short
+
+
+@numba.njit(cache=True)
+def _integrate_rows(dt, v, a, g, vc, total, dist, pw, tabs):
+    """:func:`_integral` of sampled rows (the capped launches)."""
+    rows, n_s = v.shape
+    e_out, t_out = np.empty(rows), np.empty(rows)
+    work = np.empty((4, n_s))
+    for r in range(rows):
+        e_out[r], t_out[r] = _integral(dt[r], v[r], a[r], g[r], vc[r], total[r], dist[r], pw,
+                                       tabs, work)  # fmt: skip
+    return e_out, t_out
 
 
 def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver):
@@ -687,7 +925,7 @@ def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver
 
 
 def cruise_energy_j(
-    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn,
+    region: RegionGraph, speed_mps: np.ndarray, power: PredictivePower,
     traction: TractionLimits | None = None,
 ) -> np.ndarray:  # fmt: skip
     """Energy (J) of cruising every edge at ``speed_mps`` over its grade profile."""
@@ -695,74 +933,78 @@ def cruise_energy_j(
 
 
 def _cruise_pieces(
-    region: RegionGraph, speed_mps: np.ndarray, power: PowerFn, traction: TractionLimits | None,
-    *, update=None,
+    region: RegionGraph, speed_mps: np.ndarray, power: PredictivePower,
+    traction: TractionLimits | None, *, update=None,
 ):  # fmt: skip
     """Cruise energy (J) and time (s) of every edge and of every grade piece at ``speed_mps``
     (with ``traction``, at the speed the vehicle sustains on a piece where that is less,
     at least :data:`CRAWL_MPS`): (edge J, piece J, edge s, piece s). ``update``
     ``(previous result, edges)``: only those edges' speeds changed since it."""
+    ptr = np.ascontiguousarray(region.gp_ptr, dtype=np.int64)
+    grade = np.ascontiguousarray(region.gp_grade, dtype=np.float64)
+    n = region.n_edges
     if update is not None:
         (energy, e_piece, time, t_piece), edges = update
         energy, e_piece, time, t_piece = energy.copy(), e_piece.copy(), time.copy(), t_piece.copy()
-        n_p = np.diff(region.gp_ptr)[edges]
-        pieces = np.repeat(region.gp_ptr[edges], n_p) + (
-            np.arange(n_p.sum()) - np.repeat(np.cumsum(n_p) - n_p, n_p)
-        )
-        own = np.repeat(np.arange(edges.size), n_p)
-        sub = _cruise_of(region, speed_mps, power, traction, edges, pieces, own)
-        energy[edges], e_piece[pieces], time[edges], t_piece[pieces] = sub
-        return energy, e_piece, time, t_piece
-    # In blocks of edges of about CHUNK_SAMPLES pieces (the power's temporaries bounded).
-    ptr = np.asarray(region.gp_ptr)
-    n = region.n_edges
-    parts = []
-    e0 = 0
-    while e0 < n:
-        e1 = min(max(int(np.searchsorted(ptr, ptr[e0] + CHUNK_SAMPLES, side="right")) - 1,
-                     e0 + 1), n)  # fmt: skip
-        edges = np.arange(e0, e1)
-        own = np.repeat(np.arange(e1 - e0), np.diff(ptr[e0 : e1 + 1]))
-        pieces = np.arange(ptr[e0], ptr[e1])
-        parts.append(_cruise_of(region, speed_mps, power, traction, edges, pieces, own))
-        e0 = e1
-    if not parts:
-        return _cruise_of(region, speed_mps, power, traction, np.arange(0), np.arange(0),
-                          np.arange(0))  # fmt: skip
-    return tuple(np.concatenate(q) for q in zip(*parts, strict=True))
-
-
-def _cruise_of(region, speed_mps, power, traction, edges, pieces, own):
-    """:func:`_cruise_pieces` of ``edges`` and their ``pieces`` (``own``: each piece's
-    position in ``edges``)."""
-    n_pieces = np.diff(region.gp_ptr)[edges]
-    edge_of = edges[own]
-    off = region.gp_offset_m
-    last = pieces == region.gp_ptr[edge_of + 1] - 1
-    end = np.where(last, region.edge_length_m[edge_of], off[np.minimum(pieces + 1, off.size - 1)])
-    piece_len = np.maximum(end - off[pieces], 0.0)
-    grade = np.asarray(region.gp_grade[pieces], dtype=np.float64)
-    v = _cruise_speeds(speed_mps[edges][own], grade, traction)
-    t_piece = piece_len / v
-    e_piece = t_piece * power(v, np.zeros_like(v), grade)
-    energy = np.bincount(own, weights=e_piece, minlength=edges.size)
-    time = np.bincount(own, weights=t_piece, minlength=edges.size)
-    bare = n_pieces == 0  # no grade profile (none in built regions): the net grade
-    if np.any(bare):
-        eb = edges[bare]
-        gb = np.asarray(region.edge_grade[eb], dtype=np.float64)
-        vb = _cruise_speeds(speed_mps[eb], gb, traction)
-        time[bare] = region.edge_length_m[eb] / vb
-        energy[bare] = time[bare] * power(vb, np.zeros_like(vb), gb)
+        blocks = [np.ascontiguousarray(edges, dtype=np.int64)]
+    else:
+        energy, time = np.empty(n), np.empty(n)
+        e_piece, t_piece = np.empty(ptr[-1]), np.empty(ptr[-1])
+        # Blocks of edges of about CHUNK_SAMPLES pieces (no array over every edge or piece
+        # beyond the results).
+        blocks, e0 = [], 0
+        while e0 < n:
+            e1 = min(max(int(np.searchsorted(ptr, ptr[e0] + CHUNK_SAMPLES, side="right")) - 1,
+                         e0 + 1), n)  # fmt: skip
+            blocks.append(np.arange(e0, e1))
+            e0 = e1
+    top_bare = np.zeros(1)
+    if traction is not None and np.any(ptr[1:] == ptr[:-1]):  # edges without grade pieces
+        top_bare = traction.top_speed_mps(np.asarray(region.edge_grade, dtype=np.float64))
+    for block in blocks:  # the top speeds of a block's pieces (one compiled pass), its cruise
+        counts = ptr[block + 1] - ptr[block]
+        pos = np.cumsum(counts) - counts  # each edge's first piece in the block's tops
+        top = np.zeros(0)
+        if traction is not None:
+            _, _, top_g, top_v = traction.tables()
+            pieces = np.repeat(ptr[block] - pos, counts) + np.arange(counts.sum())
+            top = np.empty(pieces.size)
+            top_speeds_mps(grade[pieces], top_g, top_v, top)
+        _cruise_of(block, ptr, np.ascontiguousarray(region.gp_offset_m, dtype=np.float64),
+                   np.ascontiguousarray(region.edge_length_m, dtype=np.float64), grade,
+                   np.ascontiguousarray(region.edge_grade, dtype=np.float64),
+                   np.ascontiguousarray(speed_mps, dtype=np.float64), top, pos, top_bare,
+                   traction is not None, CRAWL_MPS, power.params, energy, e_piece, time,
+                   t_piece)  # fmt: skip
     return energy, e_piece, time, t_piece
 
 
-def _cruise_speeds(v_mps, grade, traction: TractionLimits | None):
-    """``v_mps``, or the sustainable speed on ``grade`` where less (at least CRAWL_MPS: a grade
-    the vehicle cannot hold is charged as a crawl; the synthesis reports it as a stall)."""
-    if traction is None:
-        return v_mps
-    return np.maximum(traction.sustainable_speed_mps(grade, v_mps), np.minimum(CRAWL_MPS, v_mps))
+@numba.njit(cache=True)
+def _cruise_of(edges, ptr, offset, length, grade, edge_grade, speed, top, top_pos, top_bare,
+               on, crawl, pw, energy, e_piece, time, t_piece):  # fmt: skip
+    """:func:`_cruise_pieces` of ``edges`` (each piece to the next piece's start, the last to
+    the edge's end; the edge's sums in piece order), into the output arrays. ``top``: the
+    top speed on each piece of ``edges[i]`` from ``top_pos[i]`` on."""
+    for i in range(edges.size):
+        e = edges[i]
+        v0 = speed[e]
+        lo, hi = ptr[e], ptr[e + 1]
+        if hi == lo:  # no grade profile (none in built regions): the net grade
+            vb = max(min(v0, top_bare[e]), min(crawl, v0)) if on else v0
+            time[e] = length[e] / vb
+            energy[e] = time[e] * power_one_w(vb, 0.0, edge_grade[e], pw)
+            continue
+        en, ti = 0.0, 0.0
+        for p in range(lo, hi):
+            end = length[e] if p == hi - 1 else offset[p + 1]
+            piece_len = max(end - offset[p], 0.0)
+            v = max(min(v0, top[top_pos[i] + p - lo]), min(crawl, v0)) if on else v0
+            t = piece_len / v
+            t_piece[p] = t
+            e_piece[p] = t * power_one_w(v, 0.0, grade[p], pw)
+            en += e_piece[p]
+            ti += t
+        energy[e], time[e] = en, ti
 
 
 def _cruise_beyond(region: RegionGraph, piece_vals, edge_vals, e: np.ndarray, x: np.ndarray):
@@ -871,16 +1113,46 @@ def _short_entry_runs(r, edge, v_lo, v, stops, energy, time, grades, cont, power
 
 
 def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Indices of the distinct (edge, speed) pairs and, per pair, the index of its own."""
+    """Indices of the distinct (edge, speed) pairs (the first of each, in the order of
+    their edges) and, per pair, the index of its own: a counting sort on the edge ids,
+    then the few speeds of each edge compared in turn."""
+    edge = np.ascontiguousarray(edge, dtype=np.int64)
     if edge.size == 0:
         return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    order = np.lexsort((speed, edge))
-    e, sp = edge[order], speed[order]
-    new = np.r_[True, (e[1:] != e[:-1]) | (sp[1:] != sp[:-1])]
-    group = np.cumsum(new) - 1
-    inverse = np.empty(edge.size, dtype=np.int64)
-    inverse[order] = group
-    return order[new], inverse
+    return _distinct(edge, np.ascontiguousarray(speed, dtype=np.float64), int(edge.max()) + 1)
+
+
+@numba.njit(cache=True)
+def _distinct(edge, speed, n_edges):
+    m = edge.size
+    start = np.zeros(n_edges + 1, dtype=np.int64)
+    for i in range(m):
+        start[edge[i] + 1] += 1
+    for e in range(n_edges):
+        start[e + 1] += start[e]
+    fill = start[:-1].copy()
+    order = np.empty(m, dtype=np.int64)
+    for i in range(m):  # stable: each edge's turns in index order
+        order[fill[edge[i]]] = i
+        fill[edge[i]] += 1
+    first = np.empty(m, dtype=np.int64)
+    inverse = np.empty(m, dtype=np.int64)
+    k = 0
+    for e in range(n_edges):
+        g0 = k
+        for j in range(start[e], start[e + 1]):
+            i = order[j]
+            found = -1
+            for q in range(g0, k):
+                if speed[first[q]] == speed[i]:
+                    found = q
+                    break
+            if found < 0:
+                first[k] = i
+                found = k
+                k += 1
+            inverse[i] = found
+    return first[:k].copy(), inverse
 
 
 @dataclass(frozen=True)
@@ -896,7 +1168,7 @@ def _case_weights(
     region: RegionGraph,
     turn_ids: np.ndarray,
     driver: DriverModel,
-    power: PowerFn,
+    power: PredictivePower,
     accessory_w: float,
     *,
     red: bool,
@@ -943,7 +1215,13 @@ def _case_weights(
         turn_e, turn_t = ow.turn_energy_j.copy(), ow.turn_time_s.copy()
         redo = np.flatnonzero(~same)
         turn_e[redo], turn_t[redo] = turn_weights(redo)
-    cruise = _cruise_pieces(r, v, power, traction)
+    if other is None:
+        cruise = _cruise_pieces(r, v, power, traction)
+    else:  # the other case's cruise, but on the edges whose speed differs
+        ow = other.weights
+        prev = (ow.edge_energy_j, ow.piece_cruise_j, ow.edge_time_s, ow.piece_cruise_s)
+        changed = np.flatnonzero(v != ow.cruise_speed_mps)
+        cruise = _cruise_pieces(r, v, power, traction, update=(prev, changed))
     arc_frm, arc_to = r.turn_from_edge[turn_ids], r.turn_to_edge[turn_ids]
     for _ in range(REPAIR_ROUNDS):
         edge_energy = cruise[0]
@@ -989,7 +1267,7 @@ def _case_weights(
 def compute_weights(
     region: RegionGraph,
     driver: DriverModel,
-    power: PowerFn,
+    power: PredictivePower,
     accessory_w: float,
     *,
     turn_ids: np.ndarray | None = None,
@@ -1003,7 +1281,9 @@ def compute_weights(
     Parameters
     ----------
     power
-        Battery power including accessory load, W (see :data:`PowerFn`).
+        The vehicle's battery power including the accessory load, W
+        (:class:`~app.energy.predictive.PredictivePower`: a numpy function of speed,
+        acceleration and grade, and its compiled twin for the transitions' samples).
     accessory_w
         The accessory load alone, W: what standing at a stop costs per second.
     turn_ids
