@@ -135,38 +135,39 @@ def test_run_lengths_walked_per_chain_equal_the_rounds(andorra, red):
 
 
 # Sums of the edge energies, turn energies and turn times (J, J, s) over every edge and
-# turn, computed by the numpy cost model these kernels replaced (main at bf5d3a2, the
-# planner's turn ids): (vehicle, max_accel, signals, p_red, traction limits) -> sums.
+# turn, computed by running the numpy cost model these kernels replaced (main at bf5d3a2
+# with the short-entry launches of c238de8, i.e. commit baf292f; the planner's turn ids,
+# the planner's power closure): (vehicle, max_accel, signals, p_red, traction limits) -> sums.
 MAIN_SUMS = {
-    "andorra": {
-        ("leaf-2013", 2.0, "red", 0.5, True): (354300493.90599954, 18020194.65645484,
-                                                8111.83721468445),
-        ("leaf-2013", 3.0, "expected", 0.5, True): (354646812.98966837, 25365471.56464404,
-                                                     6179.046685868166),
-        ("leaf-2013", 1.5, "expected", 0.3, False): (354104119.2546761, 13660763.111747008,
-                                                      9404.900316592342),
-        ("bolt-2017", 3.5, "expected", 0.7, True): (371679114.8788462, 52589794.33752419,
-                                                     5812.075319914304),
-        ("zoe-2022", 1.0, "red", 0.5, False): (346342467.0470955, 8331320.622518318,
-                                                13241.232584527515),
+    "andorra_2013": {
+        ("leaf-2013', 2.0, 'red', 0.5, True): (354300493.90599954, 17147655.88222076,
+                                               8135.7491276104665),
+        ("leaf-2013', 3.0, 'expected', 0.5, True): (354646812.9896683, 24259831.086775124,
+                                                    6208.903518075913),
+        ("leaf-2013', 1.5, 'expected', 0.3, False): (354104119.25467604, 13001382.47100215,
+                                                     9402.88078486733),
+        ("bolt-2017', 3.5, 'expected', 0.7, True): (371679114.8788462, 50819923.58233029,
+                                                    5838.287711807072),
+        ("zoe-2022', 1.0, 'red', 0.5, False): (346342467.0470954, 7063053.150517014,
+                                               13177.155564016071),
     },
     "monaco": {
-        ("leaf-2013", 2.0, "red", 0.5, True): (32661232.628292687, 3229505.4497077176,
-                                                1911.063344361713),
-        ("leaf-2013", 2.5, "green", 0.5, True): (32663299.322687764, 2466379.4996456173,
-                                                  743.295964967997),
-        ("bolt-2017", 3.5, "expected", 0.7, True): (35336972.40528114, 6193122.548057824,
-                                                     1309.9764173652704),
-        ("zoe-2022", 2.5, "expected", 0.5, True): (29197980.11410942, 2368818.7113310453,
-                                                    1254.825271106742),
+        ("leaf-2013', 2.0, 'red', 0.5, True): (32661232.628292687, 3205118.9931743224,
+                                               1914.5823897868017),
+        ("leaf-2013', 2.5, 'green', 0.5, True): (32663299.322687764, 2457814.7443446973,
+                                                 744.7222991009902),
+        ("bolt-2017', 3.5, 'expected', 0.7, True): (35336972.40528114, 6177454.985392235,
+                                                    1311.130379055929),
+        ("zoe-2022', 2.5, 'expected', 0.5, True): (29197980.11410942, 2344981.032660239,
+                                                   1256.4238563552428),
     },
 }  # fmt: skip
 
 
-@pytest.mark.parametrize("name", ["andorra", "monaco"])
+@pytest.mark.parametrize("name", ["andorra_2013", "monaco"])
 def test_weights_equal_the_numpy_cost_models(name, request):
     """The compiled cost model gives the weights of the numpy one it replaced, to 1e-9
-    relative (measured: bit for bit on every edge and turn), on Andorra and Monaco, for
+    relative (measured: bit for bit on every edge and turn), on Andorra 2013 and Monaco, for
     red, green and expected signals, three vehicles, with and without traction limits.
     The reference sums were computed by running that code (MAIN_SUMS)."""
     region = request.getfixturevalue(name)
