@@ -239,6 +239,8 @@ def bench_exact(name: str, n_pairs: int) -> dict:
     t0 = time.process_time()
     bundle = rr.weights(load_vehicle("leaf-2013"), RouteOptions())
     row = {"region": name, "arcs": rr.graph.n_arcs, "set_cpu_s": time.process_time() - t0}
+    print(f"  default weight set, hierarchy included: {row['set_cpu_s']:.1f} s CPU",
+          flush=True)  # fmt: skip
     row["negative"] = sum(
         int(np.count_nonzero(w.reduced < 0)) for w in (bundle.energy, bundle.time)
     )
@@ -269,7 +271,10 @@ def bench_exact(name: str, n_pairs: int) -> dict:
             stats[kind].append((t_dij, t_cch, not np.isclose(got.cost, ref.cost, rtol=1e-9,
                                                              atol=1e-9)))  # fmt: skip
         if len(stats["energy"]) % 50 == 0:
-            print(f"  {len(stats['energy'])} pairs", flush=True)
+            bad = {k: sum(x[2] for x in v) for k, v in stats.items()}
+            print(
+                f"  {len(stats['energy'])} pairs, mismatches {bad}, worst rel {worst}", flush=True
+            )
     for kind, rows in stats.items():
         t = np.array(rows, dtype=float)
         row[f"{kind}_pairs"] = len(rows)
