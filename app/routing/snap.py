@@ -61,6 +61,30 @@ class SegmentIndex:
     in_edge: np.ndarray
     node_lon: np.ndarray
     node_lat: np.ndarray
+    # The pieces by west edge (min_lon), for a window of the pre-filter: a region of 10^6
+    # edges has ~4 x 10^6 pieces, and testing every box took most of a snap there. Pieces
+    # wider than WIDE_PIECE_LON (long straight roads) are few and always tested.
+    lon_order: np.ndarray | None = None  # narrow pieces' indices sorted by min_lon
+    min_lon_sorted: np.ndarray | None = None
+    wide: np.ndarray | None = None  # the wide pieces' indices
+
+    def near_boxes(self, lon0: float, lon1: float, lat0: float, lat1: float) -> np.ndarray:
+        """Indices (ascending) of the pieces whose box meets [lon0, lon1] x [lat0, lat1]."""
+        if self.lon_order is None:
+            cand: np.ndarray | slice = slice(None)
+        else:  # a narrow piece that meets the window starts at most its width west of it
+            lo = np.searchsorted(self.min_lon_sorted, lon0 - WIDE_PIECE_LON, side="left")
+            hi = np.searchsorted(self.min_lon_sorted, lon1, side="right")
+            cand = np.concatenate([self.lon_order[lo:hi], self.wide])
+        hit = (
+            (self.max_lon[cand] >= lon0) & (self.min_lon[cand] <= lon1)
+            & (self.max_lat[cand] >= lat0) & (self.min_lat[cand] <= lat1)
+        )  # fmt: skip
+        return np.flatnonzero(hit) if self.lon_order is None else np.sort(cand[hit])
+
+
+WIDE_PIECE_LON = 0.01
+"""Pieces wider than this in longitude (~800 m) are tested on every snap."""
 
 
 def _haversine_m(lon0, lat0, lon1, lat1):
@@ -95,12 +119,17 @@ def build_segment_index(region: RegionGraph) -> SegmentIndex:
     road_v = np.asarray(region.edge_v[: region.n_road_edges])
     in_edge = np.argsort(road_v, kind="stable")
     in_ptr = np.searchsorted(road_v[in_edge], np.arange(region.n_nodes + 1))
+    min_lon, max_lon = np.minimum(lo0, lo1), np.maximum(lo0, lo1)
+    wide = max_lon - min_lon > WIDE_PIECE_LON
+    narrow = np.flatnonzero(~wide)
+    lon_order = narrow[np.argsort(min_lon[narrow], kind="stable")]
     return SegmentIndex(
         edge, lo0, la0, lo1, la1, offset, length,
-        np.minimum(lo0, lo1), np.maximum(lo0, lo1), np.minimum(la0, la1), np.maximum(la0, la1),
+        min_lon, max_lon, np.minimum(la0, la1), np.maximum(la0, la1),
         np.asarray(region.edge_u), np.asarray(region.edge_v), np.asarray(region.edge_length_m),
         np.asarray(region.node_out_ptr), in_ptr, in_edge,
         np.asarray(region.node_lon), np.asarray(region.node_lat),
+        lon_order, min_lon[lon_order], np.flatnonzero(wide),
     )  # fmt: skip
 
 
@@ -173,10 +202,7 @@ def snap(
     ky = np.radians(1.0) * EARTH_RADIUS_M
     # Only pieces whose bounding box comes within the limit can be within it.
     dlon, dlat = (max_distance_m + TWIN_TOL_M) / kx, (max_distance_m + TWIN_TOL_M) / ky
-    near_box = np.flatnonzero(
-        (index.max_lon >= lon - dlon) & (index.min_lon <= lon + dlon)
-        & (index.max_lat >= lat - dlat) & (index.min_lat <= lat + dlat)
-    )  # fmt: skip
+    near_box = index.near_boxes(lon - dlon, lon + dlon, lat - dlat, lat + dlat)
     sel = near_box if near_box.size else np.arange(index.edge.size)  # else: report the nearest
     x0, y0 = (index.lon0[sel] - lon) * kx, (index.lat0[sel] - lat) * ky
     x1, y1 = (index.lon1[sel] - lon) * kx, (index.lat1[sel] - lat) * ky

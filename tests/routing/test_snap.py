@@ -1,0 +1,24 @@
+"""The snap's pre-filter: a window of pieces sorted by west edge, against a full scan."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def test_the_lon_window_finds_exactly_the_boxes_a_full_scan_finds(andorra):
+    """The pre-filter's window over pieces sorted by west edge (``near_boxes``) returns the
+    same pieces, in the same order, as testing every piece's box (the snap's candidates
+    and so its answer do not depend on the window)."""
+    from dataclasses import replace
+
+    from app.routing.snap import build_segment_index
+
+    index = build_segment_index(andorra)
+    scan = replace(index, lon_order=None, min_lon_sorted=None, wide=None)
+    rng = np.random.default_rng(3)
+    lon0, lat0, lon1, lat1 = andorra.bbox
+    for _ in range(300):
+        lon, lat = rng.uniform(lon0 - 0.01, lon1 + 0.01), rng.uniform(lat0 - 0.01, lat1 + 0.01)
+        d = rng.choice([1e-4, 3e-3, 0.02, 0.3])  # a few metres to the whole region
+        box = (lon - d, lon + d, lat - d, lat + d)
+        assert np.array_equal(index.near_boxes(*box), scan.near_boxes(*box))
