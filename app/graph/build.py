@@ -431,9 +431,9 @@ def _simplified_edges(seg: Segments, tagged: dict[str, Any], data: OsmData) -> R
     node_stop = np.zeros(seg.n_nodes, dtype=np.uint8)
     node_stop[seg.node_index(list(stop_nodes))] = list(stop_nodes.values())
     kph_code = np.where(np.isnan(kph), -1, np.round(np.nan_to_num(kph) * 100)).astype(np.int64)
-    differ = [
-        codes(hw[seg.way].tolist()), kph_code, tagged["structure"].astype(np.int64),
-        codes(junction[seg.way].tolist()),
+    differ = [  # per way, then per segment (no Python list per segment)
+        codes(hw.tolist())[seg.way], kph_code, tagged["structure"].astype(np.int64),
+        codes(junction.tolist())[seg.way],
     ]  # fmt: skip
     in_file = data.node_id
     at = np.minimum(np.searchsorted(seg.node_osmid, in_file), seg.n_nodes - 1)
