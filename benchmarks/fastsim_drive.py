@@ -37,7 +37,7 @@ import copy
 import functools
 import os
 import pickle
-import select
+import selectors
 import subprocess
 import sys
 from dataclasses import dataclass
@@ -322,7 +322,11 @@ class Worker:
         try:
             pickle.dump((trace, kwargs), proc.stdin)
             proc.stdin.flush()
-            ready, _, _ = select.select([proc.stdout], [], [], self.timeout_s)
+            # selectors (epoll/poll), not select.select: a process holding more than 1024
+            # files (a test session with many regions mapped) gets higher fd numbers.
+            with selectors.DefaultSelector() as sel:
+                sel.register(proc.stdout, selectors.EVENT_READ)
+                ready = sel.select(self.timeout_s)
             if ready:
                 return pickle.load(proc.stdout)
         except (EOFError, BrokenPipeError, pickle.UnpicklingError):

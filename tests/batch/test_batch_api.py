@@ -29,7 +29,9 @@ from app.settings import Settings
 
 @pytest.fixture(scope="module")
 def api(andorra):
-    app = create_app(Settings())
+    # No time budget: a batch row has none, and the first request of a fresh install
+    # compiles the weight kernels (numba) while the Dask workers do the same.
+    app = create_app(Settings(request_timeout_s=3600))
     app.state.regions = {"andorra": andorra}
     with TestClient(app) as c:
         yield c
