@@ -198,9 +198,8 @@ def read_drivable(paths: tuple[Path, ...]) -> OsmData:
                     data.ways[w.id] = (refs, shared.setdefault(kept, dict(kept)))
     data.way_ids = SortedIds(all_ways)
     del all_ways, shared
-    wanted = np.unique(
-        np.fromiter((r for refs, _ in data.ways.values() for r in refs), dtype=np.int64)
-    )
+    refs_all = np.fromiter((r for refs, _ in data.ways.values() for r in refs), np.int64)
+    wanted = np.unique(refs_all)
     ids, lons, lats, crossings = array("q"), array("d"), array("d"), array("q")
     for path in paths:
         fp = osmium.FileProcessor(str(path), osmium.osm.NODE).with_filter(
@@ -228,7 +227,6 @@ def read_drivable(paths: tuple[Path, ...]) -> OsmData:
     del ids, lons, lats, node_id
     # Ways may reference nodes missing from a clipped extract: drop those refs.
     located = SortedIds(data.node_id)
-    refs_all = np.fromiter((r for refs, _ in data.ways.values() for r in refs), np.int64)
     at = np.minimum(np.searchsorted(located.ids, refs_all), max(len(located) - 1, 0))
     missing = located.ids[at] != refs_all if len(located) else np.ones(len(refs_all), bool)
     if missing.any():
