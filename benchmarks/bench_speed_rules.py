@@ -49,7 +49,7 @@ def study(spec) -> dict:
     sources = np.bincount(edges.speed_source, minlength=len(SPEED_SOURCE_NAMES))
     data = B.read_drivable(spec.osm_files)
     built = read_built_up(spec.osm_files)
-    lat0 = float(np.mean(edges.node_lat[np.unique(np.concatenate([edges.u, edges.v]))]))
+    lat0 = float(np.mean(edges.node_lat[edges.end_nodes()]))
     share = built_up_share(built, [edges.lonlat(e) for e in range(len(edges))], lat0)
     rows = []
     for e, sh in enumerate(share):

@@ -302,6 +302,10 @@ class RoadEdges:
     def __len__(self) -> int:
         return len(self.u)
 
+    def end_nodes(self) -> np.ndarray:
+        """Indices (ascending) of the nodes an edge starts or ends at: the graph's nodes."""
+        return np.unique(np.concatenate([self.u, self.v]))
+
     def lonlat(self, e: int) -> np.ndarray:
         """(n, 2) lon/lat of edge ``e``'s points."""
         nodes = self.path_nodes[self.path_ptr[e] : self.path_ptr[e + 1]]
@@ -405,7 +409,7 @@ def build_edges(spec: RegionSpec, progress: Progress | None = None) -> RoadEdges
     restrictions, skipped = parse_restrictions(data)
     # Junctions whose signals are mapped on two or more of the graph's nodes.
     clusters = tagged["clusters"]
-    on = set(edges.node_osmid[np.unique(np.concatenate([edges.u, edges.v]))].tolist())
+    on = set(edges.node_osmid[edges.end_nodes()].tolist())
     signals = {n for n in clusters if n in on}
     edges.meta.update(
         crossing_nodes_raw=len(data.crossing_ids), restrictions=restrictions,
@@ -510,7 +514,7 @@ def _add_speeds(edges: RoadEdges, data: OsmData, country: str, built: BuiltUp | 
     if country.upper() not in LEGAL_DEFAULT_KPH or not len(untagged):
         return
     lines = [edges.lonlat(e) for e in untagged.tolist()]
-    on = np.unique(np.concatenate([edges.u, edges.v]))
+    on = edges.end_nodes()
     lat0 = float(np.mean(edges.node_lat[on]))
     share = built_up_share(built, lines, lat0) if built is not None else np.zeros(len(lines))
     for e, sh in zip(untagged.tolist(), share, strict=True):
@@ -524,7 +528,7 @@ def edges_to_arrays(edges: RoadEdges, spec: RegionSpec, progress: Progress | Non
     """Arrays and summary of built edges (sorted by tail node: CSR by ``node_out_ptr``)."""
     say = progress or (lambda _s: None)
     say("arrays")
-    on = np.unique(np.concatenate([edges.u, edges.v]))
+    on = edges.end_nodes()
     index = np.full(len(edges.node_osmid), -1, dtype=np.int64)
     index[on] = np.arange(len(on))
     order = np.lexsort((edges.key, index[edges.v], index[edges.u]))
