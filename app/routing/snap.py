@@ -64,23 +64,21 @@ class SegmentIndex:
     # The pieces by west edge (min_lon), for a window of the pre-filter: a region of 10^6
     # edges has ~4 x 10^6 pieces, and testing every box took most of a snap there. Pieces
     # wider than WIDE_PIECE_LON (long straight roads) are few and always tested.
-    lon_order: np.ndarray | None = None  # narrow pieces' indices sorted by min_lon
-    min_lon_sorted: np.ndarray | None = None
-    wide: np.ndarray | None = None  # the wide pieces' indices
+    lon_order: np.ndarray  # narrow pieces' indices sorted by min_lon
+    min_lon_sorted: np.ndarray
+    wide: np.ndarray  # the wide pieces' indices
 
     def near_boxes(self, lon0: float, lon1: float, lat0: float, lat1: float) -> np.ndarray:
         """Indices (ascending) of the pieces whose box meets [lon0, lon1] x [lat0, lat1]."""
-        if self.lon_order is None:
-            cand: np.ndarray | slice = slice(None)
-        else:  # a narrow piece that meets the window starts at most its width west of it
-            lo = np.searchsorted(self.min_lon_sorted, lon0 - WIDE_PIECE_LON, side="left")
-            hi = np.searchsorted(self.min_lon_sorted, lon1, side="right")
-            cand = np.concatenate([self.lon_order[lo:hi], self.wide])
+        # A narrow piece that meets the window starts at most its width west of it.
+        lo = np.searchsorted(self.min_lon_sorted, lon0 - WIDE_PIECE_LON, side="left")
+        hi = np.searchsorted(self.min_lon_sorted, lon1, side="right")
+        cand = np.concatenate([self.lon_order[lo:hi], self.wide])
         hit = (
             (self.max_lon[cand] >= lon0) & (self.min_lon[cand] <= lon1)
             & (self.max_lat[cand] >= lat0) & (self.min_lat[cand] <= lat1)
         )  # fmt: skip
-        return np.flatnonzero(hit) if self.lon_order is None else np.sort(cand[hit])
+        return np.sort(cand[hit])
 
 
 WIDE_PIECE_LON = 0.01

@@ -9,16 +9,20 @@ def test_the_lon_window_finds_exactly_the_boxes_a_full_scan_finds(andorra):
     """The pre-filter's window over pieces sorted by west edge (``near_boxes``) returns the
     same pieces, in the same order, as testing every piece's box (the snap's candidates
     and so its answer do not depend on the window)."""
-    from dataclasses import replace
-
     from app.routing.snap import build_segment_index
 
     index = build_segment_index(andorra)
-    scan = replace(index, lon_order=None, min_lon_sorted=None, wide=None)
+
+    def scan(lon0, lon1, lat0, lat1):  # every piece's box
+        return np.flatnonzero(
+            (index.max_lon >= lon0) & (index.min_lon <= lon1)
+            & (index.max_lat >= lat0) & (index.min_lat <= lat1)
+        )  # fmt: skip
+
     rng = np.random.default_rng(3)
     lon0, lat0, lon1, lat1 = andorra.bbox
     for _ in range(300):
         lon, lat = rng.uniform(lon0 - 0.01, lon1 + 0.01), rng.uniform(lat0 - 0.01, lat1 + 0.01)
         d = rng.choice([1e-4, 3e-3, 0.02, 0.3])  # a few metres to the whole region
         box = (lon - d, lon + d, lat - d, lat + d)
-        assert np.array_equal(index.near_boxes(*box), scan.near_boxes(*box))
+        assert np.array_equal(index.near_boxes(*box), scan(*box))
