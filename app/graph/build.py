@@ -55,7 +55,7 @@ from app.graph.stops import (
 from app.graph.urban import BuiltUp, built_up_share, read_built_up
 from app.memory import available_memory_bytes
 
-BUILDER_VERSION = "5"
+BUILDER_VERSION = "6"
 
 # Stop codes (node_stop, edge_end_stop): app/graph/stops.py. Order = priority when two
 # apply at one edge end.
@@ -870,6 +870,9 @@ def _consistent_node_heights(
     within the limit of each other, every edge's clipped profile can keep its net height
     change (:func:`_clip_keeping_net`). Each round moves the two ends of every edge beyond
     the limit toward each other by half the excess, averaged over a node's such edges.
+    Where the rounds run out first (steep terrain under a dense network: 309 098 edges
+    left beyond at 10^6 edges after 2 000 rounds), :func:`_lipschitz_midpoint` finishes
+    exactly.
     """
     h = h_m.copy()
     limit = MAX_ABS_GRADE * length_m
@@ -884,7 +887,43 @@ def _consistent_node_heights(
         delta = np.bincount(u[bad], step, n) - np.bincount(v[bad], step, n)
         count = np.bincount(u[bad], minlength=n) + np.bincount(v[bad], minlength=n)
         h += np.divide(delta, count, out=np.zeros(n), where=count > 0)
+    else:
+        h = _lipschitz_midpoint(h, u, v, length_m, MAX_ABS_GRADE)
     return h, np.abs(h - h_m)
+
+
+def _lipschitz_midpoint(
+    h_m: np.ndarray, u: np.ndarray, v: np.ndarray, length_m: np.ndarray, slope: float
+) -> np.ndarray:
+    """Heights within ``slope`` × length of each other along every edge, near ``h_m``: the
+    mean of the largest such function below ``h_m``, ``min_y h(y) + slope·d(x, y)``, and the
+    least above it, ``max_y h(y) - slope·d(x, y)`` (``d`` the road distance; each is a
+    shortest-path search from a virtual node joined to every node at its height, and a
+    mean of two functions within the slope is within it). Nodes whose edges are all within
+    the slope already keep their height unless a steeper edge is within reach of it.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n = h_m.size
+    # Road distance both ways, the shortest of parallel edges (a sparse matrix would sum
+    # them); a zero-length edge gets a tiny weight (csgraph drops zeros).
+    w = np.maximum(slope * np.asarray(length_m, dtype=np.float64), 1e-12)
+    a, b, w = np.concatenate([u, v]), np.concatenate([v, u]), np.concatenate([w, w])
+    order = np.lexsort((w, b, a))
+    a, b, w = a[order], b[order], w[order]
+    first = np.ones(a.size, dtype=bool)
+    first[1:] = (a[1:] != a[:-1]) | (b[1:] != b[:-1])
+    src = np.concatenate([a[first], np.full(n, n)])
+    dst = np.concatenate([b[first], np.arange(n)])
+
+    def lower_envelope(h: np.ndarray) -> np.ndarray:
+        base = float(h.min()) - 1.0  # the virtual node's arcs must be positive
+        weights = np.concatenate([w[first], h - base])
+        graph = csr_matrix((weights, (src, dst)), shape=(n + 1, n + 1))
+        return dijkstra(graph, directed=True, indices=n)[:n] + base
+
+    return 0.5 * (lower_envelope(h_m) - lower_envelope(-h_m))
 
 
 def _clip_keeping_net(

@@ -1238,12 +1238,17 @@ def _case_weights(
             break
         on_cycle = np.zeros(r.n_edges, dtype=bool)
         on_cycle[np.concatenate(cycles)] = True
+        if np.array_equal(v[on_cycle], v_safe[on_cycle]):
+            v = None  # lowering these edges changes nothing: the fallback below, at once
+            break
         v = np.where(on_cycle, v_safe, v)
         # Only the turns into or out of a lowered edge change, and its cruise.
         redo = np.flatnonzero(on_cycle[frm] | on_cycle[to])
         turn_e[redo], turn_t[redo] = turn_weights(redo)
         cruise = _cruise_pieces(r, v, power, traction, update=(cruise, np.flatnonzero(on_cycle)))
-    else:  # not seen: the all-sustainable weights have no negative cycle (module docstring)
+    else:
+        v = None
+    if v is None:  # not seen: the all-sustainable weights have no negative cycle (module doc)
         v = v_safe
         cruise = _cruise_pieces(r, v, power, traction)
         turn_e, turn_t = turn_weights(np.arange(frm.size))

@@ -178,3 +178,15 @@ def test_same_files_same_pbf(cut, tmp_path: Path):
     mosaic, _ = cut
     again = write_big_region(tmp_path / "again.osm.pbf", cells=CUT_CELLS)
     assert again.path.read_bytes() == mosaic.path.read_bytes()
+
+
+def test_heights_are_a_potential(cut):
+    """Every edge's clipped profile climbs exactly its nodes' height difference, on terrain
+    far steeper than the real extracts (mean |grade| 19 %), so no loop gains energy."""
+    _, region = cut
+    a = region.arrays
+    n_pieces = np.diff(a["gp_ptr"])
+    dz = a["gp_grade"] * np.repeat(a["edge_length_m"] / n_pieces, n_pieces)
+    net = np.add.reduceat(dz, a["gp_ptr"][:-1])
+    h = a["node_elev_m"]
+    np.testing.assert_allclose(net, h[a["edge_v"]] - h[a["edge_u"]], atol=1e-6)

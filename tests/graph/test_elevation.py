@@ -250,3 +250,27 @@ def test_envalira_smoothed_climb_against_published_profile(andorra_2013):
     ascent, descent = r.edge_rise_m[es].sum(), r.edge_fall_m[es].sum()
     print(f"Envalira: ascent {ascent:.0f} m, descent {descent:.0f} m")
     assert ascent <= 1.08 * 1380 and descent < 80
+
+
+@pytest.mark.parametrize("rounds", [0, 3, 2000])
+def test_node_heights_within_the_clip_however_few_rounds(andorra_2013, rounds):
+    """The node heights the builder keeps are within ±25 % of each other along every edge
+    whether or not its averaging rounds converge (on the big region of issue 18, 309 098 of
+    1 069 459 edges were still beyond after 2 000 rounds; a loop through them gained energy
+    and the weights' negative-cycle repair could not end). Here Andorra's heights with 40
+    nodes raised by 150 m, a spike no 3 rounds can smooth; and heights already within the
+    limit come back unchanged."""
+    from app.graph.build import _consistent_node_heights
+
+    r = andorra_2013
+    u, v, length = r.edge_u, r.edge_v, r.edge_length_m
+    spiked = r.node_elev_m.copy()
+    spiked[np.random.default_rng(18).choice(r.n_nodes, 40, replace=False)] += 150.0
+    assert (np.abs(spiked[v] - spiked[u]) > MAX_ABS_GRADE * length + 1.0).sum() > 40
+    h, moved = _consistent_node_heights(spiked, u, v, length, rounds=rounds)
+    excess = np.abs(h[v] - h[u]) - MAX_ABS_GRADE * length
+    print(f"rounds {rounds}: max excess {excess.max():.2e} m, max move {moved.max():.1f} m")
+    assert excess.max() <= 1e-6
+    assert moved.max() <= 150.0
+    same, _ = _consistent_node_heights(r.node_elev_m, u, v, length, rounds=rounds)
+    np.testing.assert_allclose(same, r.node_elev_m, atol=1e-6)
