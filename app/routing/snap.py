@@ -39,19 +39,20 @@ close as the twins: an edge through the node is then within :data:`TWIN_TOL_M` t
 
 @dataclass(frozen=True)
 class SegmentIndex:
-    """Flat arrays of every straight piece of every edge's geometry, with offsets in m."""
+    """Every straight piece of every road edge's geometry, with offsets in m.
 
-    edge: np.ndarray  # edge index of each piece
-    lon0: np.ndarray
-    lat0: np.ndarray
-    lon1: np.ndarray
-    lat1: np.ndarray
+    A piece is two consecutive points of the region's (memory-mapped) geometry arrays; only
+    what the geometry does not hold is kept here, in a few arrays per piece (a region of
+    10^6 edges has ~4 x 10^6 pieces: its boxes and end points as arrays of their own were
+    ~0.3 GiB of every worker's private memory).
+    """
+
+    edge: np.ndarray  # edge index of each piece (int32)
+    start: np.ndarray  # index of each piece's first point in geom_lon / geom_lat
     offset_m: np.ndarray  # distance along the edge at the piece start (scaled to edge length)
     length_m: np.ndarray  # piece length (scaled to edge length)
-    min_lon: np.ndarray  # bounding box of each piece, for a cheap pre-filter
-    max_lon: np.ndarray
-    min_lat: np.ndarray
-    max_lat: np.ndarray
+    geom_lon: np.ndarray  # the region's geometry points
+    geom_lat: np.ndarray
     # The graph around the pieces, for points that snap onto a node.
     edge_u: np.ndarray
     edge_v: np.ndarray
@@ -61,12 +62,18 @@ class SegmentIndex:
     in_edge: np.ndarray
     node_lon: np.ndarray
     node_lat: np.ndarray
-    # The pieces by west edge (min_lon), for a window of the pre-filter: a region of 10^6
-    # edges has ~4 x 10^6 pieces, and testing every box took most of a snap there. Pieces
-    # wider than WIDE_PIECE_LON (long straight roads) are few and always tested.
-    lon_order: np.ndarray  # narrow pieces' indices sorted by min_lon
+    # The pieces by west edge, for a window of the pre-filter (testing every piece's box
+    # took most of a snap at 10^6 edges). Pieces wider than WIDE_PIECE_LON (long straight
+    # roads) are few and always tested.
+    lon_order: np.ndarray  # narrow pieces' indices sorted by their west edge
     min_lon_sorted: np.ndarray
     wide: np.ndarray  # the wide pieces' indices
+
+    def ends(self, pieces: np.ndarray) -> tuple[np.ndarray, ...]:
+        """(lon0, lat0, lon1, lat1) of ``pieces``: their first and last point."""
+        i0 = self.start[pieces]
+        lon, lat = self.geom_lon, self.geom_lat
+        return lon[i0], lat[i0], lon[i0 + 1], lat[i0 + 1]
 
     def near_boxes(self, lon0: float, lon1: float, lat0: float, lat1: float) -> np.ndarray:
         """Indices (ascending) of the pieces whose box meets [lon0, lon1] x [lat0, lat1]."""
@@ -74,9 +81,10 @@ class SegmentIndex:
         lo = np.searchsorted(self.min_lon_sorted, lon0 - WIDE_PIECE_LON, side="left")
         hi = np.searchsorted(self.min_lon_sorted, lon1, side="right")
         cand = np.concatenate([self.lon_order[lo:hi], self.wide])
+        a_lon, a_lat, b_lon, b_lat = self.ends(cand)
         hit = (
-            (self.max_lon[cand] >= lon0) & (self.min_lon[cand] <= lon1)
-            & (self.max_lat[cand] >= lat0) & (self.min_lat[cand] <= lat1)
+            (np.maximum(a_lon, b_lon) >= lon0) & (np.minimum(a_lon, b_lon) <= lon1)
+            & (np.maximum(a_lat, b_lat) >= lat0) & (np.minimum(a_lat, b_lat) <= lat1)
         )  # fmt: skip
         return np.sort(cand[hit])
 
@@ -112,22 +120,21 @@ def build_segment_index(region: RegionGraph) -> SegmentIndex:
     first_of_edge = np.r_[True, edge[1:] != edge[:-1]]
     base = np.maximum.accumulate(np.where(first_of_edge, cum - length, 0.0))
     offset = cum - length - base
-    lo0, la0, lo1, la1 = lon[i0], lat[i0], lon[i0 + 1], lat[i0 + 1]
     # Road edges into each node (node_out_ptr already holds road edges only, by tail).
     road_v = np.asarray(region.edge_v[: region.n_road_edges])
     in_edge = np.argsort(road_v, kind="stable")
     in_ptr = np.searchsorted(road_v[in_edge], np.arange(region.n_nodes + 1))
-    min_lon, max_lon = np.minimum(lo0, lo1), np.maximum(lo0, lo1)
-    wide = max_lon - min_lon > WIDE_PIECE_LON
+    min_lon = np.minimum(lon[i0], lon[i0 + 1])
+    wide = np.maximum(lon[i0], lon[i0 + 1]) - min_lon > WIDE_PIECE_LON
     narrow = np.flatnonzero(~wide)
     lon_order = narrow[np.argsort(min_lon[narrow], kind="stable")]
+    small = np.int32 if n_pts < np.iinfo(np.int32).max else np.int64
     return SegmentIndex(
-        edge, lo0, la0, lo1, la1, offset, length,
-        min_lon, max_lon, np.minimum(la0, la1), np.maximum(la0, la1),
+        edge.astype(np.int32), i0.astype(small), offset, length, lon, lat,
         np.asarray(region.edge_u), np.asarray(region.edge_v), np.asarray(region.edge_length_m),
         np.asarray(region.node_out_ptr), in_ptr, in_edge,
         np.asarray(region.node_lon), np.asarray(region.node_lat),
-        lon_order, min_lon[lon_order], np.flatnonzero(wide),
+        lon_order.astype(small), min_lon[lon_order], np.flatnonzero(wide).astype(small),
     )  # fmt: skip
 
 
@@ -202,8 +209,9 @@ def snap(
     dlon, dlat = (max_distance_m + TWIN_TOL_M) / kx, (max_distance_m + TWIN_TOL_M) / ky
     near_box = index.near_boxes(lon - dlon, lon + dlon, lat - dlat, lat + dlat)
     sel = near_box if near_box.size else np.arange(index.edge.size)  # else: report the nearest
-    x0, y0 = (index.lon0[sel] - lon) * kx, (index.lat0[sel] - lat) * ky
-    x1, y1 = (index.lon1[sel] - lon) * kx, (index.lat1[sel] - lat) * ky
+    lon0, lat0, lon1, lat1 = index.ends(sel)
+    x0, y0 = (lon0 - lon) * kx, (lat0 - lat) * ky
+    x1, y1 = (lon1 - lon) * kx, (lat1 - lat) * ky
     dx, dy = x1 - x0, y1 - y0
     seg2 = dx * dx + dy * dy
     t = np.clip(np.divide(-(x0 * dx + y0 * dy), seg2, out=np.zeros_like(seg2), where=seg2 > 0),
@@ -289,14 +297,12 @@ def edge_coords_between(
     def point(x: float) -> tuple[float, float]:
         i = int(np.clip(np.searchsorted(off, x, side="right") - 1, 0, hi - lo - 1))
         t = 0.0 if ln[i] <= 0 else min(max((x - off[i]) / ln[i], 0.0), 1.0)
-        j = lo + i
-        return (
-            float(index.lon0[j] + t * (index.lon1[j] - index.lon0[j])),
-            float(index.lat0[j] + t * (index.lat1[j] - index.lat0[j])),
-        )
+        a_lon, a_lat, b_lon, b_lat = (float(c[0]) for c in index.ends(np.array([lo + i])))
+        return (a_lon + t * (b_lon - a_lon), a_lat + t * (b_lat - a_lat))
 
     mid = np.flatnonzero((off > from_m) & (off < to_m)) + lo
-    inner = list(zip(index.lon0[mid].tolist(), index.lat0[mid].tolist(), strict=True))
+    mid_lon, mid_lat = index.ends(mid)[:2]
+    inner = list(zip(mid_lon.tolist(), mid_lat.tolist(), strict=True))
     return [point(from_m), *inner, point(to_m)]
 
 

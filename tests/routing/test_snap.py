@@ -13,10 +13,13 @@ def test_the_lon_window_finds_exactly_the_boxes_a_full_scan_finds(andorra):
 
     index = build_segment_index(andorra)
 
+    a_lon, a_lat, b_lon, b_lat = index.ends(np.arange(index.edge.size))
+    min_lon, max_lon = np.minimum(a_lon, b_lon), np.maximum(a_lon, b_lon)
+    min_lat, max_lat = np.minimum(a_lat, b_lat), np.maximum(a_lat, b_lat)
+
     def scan(lon0, lon1, lat0, lat1):  # every piece's box
         return np.flatnonzero(
-            (index.max_lon >= lon0) & (index.min_lon <= lon1)
-            & (index.max_lat >= lat0) & (index.min_lat <= lat1)
+            (max_lon >= lon0) & (min_lon <= lon1) & (max_lat >= lat0) & (min_lat <= lat1)
         )  # fmt: skip
 
     rng = np.random.default_rng(3)
