@@ -1112,6 +1112,53 @@ def _short_entry_runs(r, edge, v_lo, v, stops, energy, time, grades, cont, power
     time[i] = t_l + t_p[:, 0] - t_v[:, 0]
 
 
+def _launch_reads(cont: Continuations, stops: np.ndarray, changed: np.ndarray) -> np.ndarray:
+    """Per edge: does a launch onto it read a ``changed`` edge (the edge itself included)?
+
+    :func:`_short_entry_runs` follows a launch's run ahead along ``cont.next_edge``, through
+    edges that do not stop, for up to ``MAX_SPILL_HOPS`` edges, and reads the speed of the
+    one after: a launch must be integrated again when any of those changed. (A superset:
+    the run's limits and lengths, which end the walk sooner, are not looked at.)"""
+    return _reaching(np.asarray(cont.next_edge, dtype=np.int64), stops, changed,
+                     MAX_SPILL_HOPS + 1)  # fmt: skip
+
+
+@numba.njit(cache=True)
+def _reaching(nxt, stops, changed, hops):
+    """Edges from which at most ``hops`` steps along ``nxt``, each from an edge that does not
+    stop, reach a ``changed`` edge: a breadth-first search backwards from the changed ones
+    over the inverse of ``nxt`` (a counting sort)."""
+    n = nxt.size
+    start = np.zeros(n + 1, dtype=np.int64)
+    for e in range(n):
+        if nxt[e] >= 0:
+            start[nxt[e] + 1] += 1
+    for e in range(n):
+        start[e + 1] += start[e]
+    fill = start[:-1].copy()
+    back = np.empty(start[n], dtype=np.int64)
+    for e in range(n):
+        if nxt[e] >= 0:
+            back[fill[nxt[e]]] = e
+            fill[nxt[e]] += 1
+    mark = changed.copy()
+    queue = np.flatnonzero(changed)
+    for _ in range(hops):
+        if queue.size == 0:
+            break
+        grown = np.empty(n, dtype=np.int64)
+        k = 0
+        for x in queue:
+            for j in range(start[x], start[x + 1]):
+                p = back[j]
+                if not mark[p] and not stops[p]:
+                    mark[p] = True
+                    grown[k] = p
+                    k += 1
+        queue = grown[:k].copy()
+    return mark
+
+
 def _distinct_pairs(edge: np.ndarray, speed: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Indices of the distinct (edge, speed) pairs (the first of each, in the order of
     their edges) and, per pair, the index of its own: a counting sort on the edge ids,
@@ -1207,11 +1254,11 @@ def _case_weights(
         turn_e, turn_t = turn_weights(np.arange(frm.size))
     else:
         ow = other.weights
-        # A launch into a short run also depends on where the run stops (_short_entry_runs):
-        # here, on one-edge runs, the common case (an edge ending at a signal).
-        same = ((v[frm] == ow.cruise_speed_mps[frm]) & (v[to] == ow.cruise_speed_mps[to])
-                & (stops[frm] == other.stops[frm]) & (dwell[frm] == other.dwell[frm])
-                & (stops[to] == other.stops[to]))  # fmt: skip
+        # A turn is taken as is where its edges and every edge its launch reads ahead
+        # (_short_entry_runs) have the same speed and stop as there.
+        differs = (v != ow.cruise_speed_mps) | (stops != other.stops)
+        same = (~differs[frm] & (dwell[frm] == other.dwell[frm])
+                & ~_launch_reads(cont, stops, differs)[to])  # fmt: skip
         turn_e, turn_t = ow.turn_energy_j.copy(), ow.turn_time_s.copy()
         redo = np.flatnonzero(~same)
         turn_e[redo], turn_t[redo] = turn_weights(redo)
@@ -1242,8 +1289,9 @@ def _case_weights(
             v = None  # lowering these edges changes nothing: the fallback below, at once
             break
         v = np.where(on_cycle, v_safe, v)
-        # Only the turns into or out of a lowered edge change, and its cruise.
-        redo = np.flatnonzero(on_cycle[frm] | on_cycle[to])
+        # Only the brakings out of a lowered edge change, the launches that read one, and
+        # the lowered edges' cruise.
+        redo = np.flatnonzero(on_cycle[frm] | _launch_reads(cont, stops, on_cycle)[to])
         turn_e[redo], turn_t[redo] = turn_weights(redo)
         cruise = _cruise_pieces(r, v, power, traction, update=(cruise, np.flatnonzero(on_cycle)))
     else:

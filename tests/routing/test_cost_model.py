@@ -142,8 +142,11 @@ MAIN_SUMS = {
     "andorra_2013": {
         ("leaf-2013", 2.0, "red", 0.5, True): (354300493.90599954, 17147655.88222076,
                                                8135.7491276104665),
-        ("leaf-2013", 3.0, "expected", 0.5, True): (354646812.9896683, 24259831.086775124,
-                                                    6208.903518075913),
+        # The green case's reuse of red turns missed launches reading ahead (see
+        # test_reused_turns_equal_every_turn_integrated): this one entry is the fixed
+        # code's, +0.087 % turn energy (was 24259831.086775124 J, 6208.903518075913 s).
+        ("leaf-2013", 3.0, "expected", 0.5, True): (354646812.9896683, 24281030.674359165,
+                                                    6208.351034687156),
         ("leaf-2013", 1.5, "expected", 0.3, False): (354104119.25467604, 13001382.47100215,
                                                      9402.88078486733),
         ("bolt-2017", 3.5, "expected", 0.7, True): (371679114.8788462, 50819923.58233029,
@@ -180,3 +183,30 @@ def test_weights_equal_the_numpy_cost_models(name, request):
                               traction=traction_limits(veh) if limits else None)  # fmt: skip
         got = (w.edge_energy_j.sum(), w.turn_energy_j.sum(), w.turn_time_s.sum())
         assert got == pytest.approx(sums, rel=1e-9, abs=0.0), (veh_name, accel, signals)
+
+
+@pytest.mark.parametrize("name", ["andorra_2013", "monaco", "andorra"])
+def test_reused_turns_equal_every_turn_integrated(name, request):
+    """A weight set reuses work: the green case of ``expected`` takes the red case's turn
+    where nothing it reads differs, and the negative-cycle repair integrates again only
+    the turns a lowered edge touches. Both must give what integrating every turn at the
+    final speeds gives. A launch reads up to MAX_SPILL_HOPS + 1 edges ahead
+    (``_short_entry_runs``): before that was followed, the 2013 map's green case missed
+    by 0.09 % of its turn energy."""
+    region = request.getfixturevalue(name)
+    turn_ids = P.RegionRouter(region).turn_ids
+    veh = load_vehicle("leaf-2013")
+    driver, power = DriverModel(3.0), PredictivePower(veh)
+    traction = traction_limits(veh)
+    args = (region, turn_ids, driver, power, veh.accessory_w)
+    red = W._case_weights(*args, red=True, traction=traction)
+    green = W._case_weights(*args, red=False, traction=traction, other=red)
+    cont = W.continuations(region, turn_ids)
+    every = np.arange(len(region.turn_from_edge))
+    for case in (red, green):
+        w = case.weights
+        e, t = W._turn_weights(region, w.cruise_speed_mps, every, case.stops, case.dwell,
+                               W._GradeLookup(region), cont, power, driver, veh.accessory_w,
+                               traction)  # fmt: skip
+        np.testing.assert_allclose(w.turn_energy_j, e, rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(w.turn_time_s, t, rtol=1e-9, atol=1e-9)
