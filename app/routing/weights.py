@@ -1273,13 +1273,12 @@ def _case_weights(
     for _ in range(REPAIR_ROUNDS):
         edge_energy = cruise[0]
         arc_e = turn_e[turn_ids] + edge_energy[arc_to]
-        # First on the reduced costs of a potential (the same cycles, far fewer negative
-        # arcs: Bellman-Ford converges in a few rounds); where that finds a cycle, the
-        # plain weights give the cycles the repair lowers (the same as without it).
-        if potential_j is not None and not negative_cycles(
-            graph, arc_e + potential_j[arc_frm] - potential_j[arc_to]
-        ):
-            break
+        # On the reduced costs of a potential where there is one: a cycle weighs the same
+        # under both, and with far fewer negative arcs Bellman-Ford converges, or finds
+        # its cycles, in a few rounds (on the plain weights, seconds per round at 10^6
+        # edges: docs/cost_model.md).
+        if potential_j is not None:
+            arc_e = arc_e + potential_j[arc_frm] - potential_j[arc_to]
         cycles = negative_cycles(graph, arc_e)
         if not cycles:
             break
