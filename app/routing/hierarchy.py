@@ -32,6 +32,8 @@ Usage::
 from __future__ import annotations
 
 import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
 
 import numpy as np
 
@@ -110,16 +112,25 @@ class Hierarchy:
         self._arc_cch[keep] = _find_arcs(self.up_ptr, self.up_head, lo[keep], hi[keep])
         self._arc_up = ru < rv
         self.tail = np.repeat(np.arange(n, dtype=_INT), np.diff(self.up_ptr))
-        # Query labels per thread, shared by the weight sets (~57 bytes per vertex), reset
-        # after each query.
-        self._local = threading.local()
+        # Query labels (~57 bytes per vertex), shared by the weight sets and by the threads:
+        # a query takes a free set and gives it back, so there are as many as queries ever
+        # ran at once, not one per thread that ever ran one (a server's thread pool has 40:
+        # 2.3 GiB of labels at 10^6 edges).
+        self._free_labels: list[_Scratch] = []
+        self._labels_lock = threading.Lock()
+        self._local = threading.local()  # this thread's last search space
 
-    def _scratch(self) -> _Scratch:
-        s = getattr(self._local, "scratch", None)
+    @contextmanager
+    def labels(self) -> Iterator[_Scratch]:
+        """A set of query labels for one query, at inf / -1 / 0 (made if none is free)."""
+        with self._labels_lock:
+            s = self._free_labels.pop() if self._free_labels else None
         if s is None:
             s = _Scratch(self.graph.n_vertices)
-            self._local.scratch = s
-        return s
+        yield s  # a query that raises keeps its labels: they may not be reset
+        self._local.space = int(s.counts[0] + s.counts[1])
+        with self._labels_lock:
+            self._free_labels.append(s)
 
     def __repr__(self) -> str:
         return (
@@ -232,15 +243,11 @@ class CustomizedHierarchy:
 
     @property
     def last_search_space(self) -> int:
-        s = getattr(self.hierarchy._local, "scratch", None)
-        return 0 if s is None else int(s.counts[0] + s.counts[1])
+        return getattr(self.hierarchy._local, "space", 0)
 
-    def _scratch(self) -> _Scratch:
-        return self.hierarchy._scratch()
-
-    def _args(self):
-        """The kernels' arrays: hierarchy, weight set, graph, then this thread's labels."""
-        h, g, s = self.hierarchy, self.hierarchy.graph, self._scratch()
+    def _args(self, s: _Scratch):
+        """The kernels' arrays: hierarchy, weight set, graph, then the query's labels ``s``."""
+        h, g = self.hierarchy, self.hierarchy.graph
         return (h.up_ptr, h.up_head, h.tail, h.parent, h.rank, h.order, self.up, self.down,
                 self._mid_up, self._mid_down, self._orig_up, self._orig_down, g._src, g._dst,
                 g._in_indptr, g._in_pos, self.weighting._reduced_csr, self._w_csr,
@@ -297,8 +304,9 @@ def shortest_path(
     g = m.hierarchy.graph
     srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=g.n_vertices)
     tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=g.n_vertices)
-    found, verts, pos, cost = _route(*m._args(), srcs, s_cost, tgts, t_cost,
-                                     bool(allow_single_vertex))  # fmt: skip
+    with m.hierarchy.labels() as labels:
+        found, verts, pos, cost = _route(*m._args(labels), srcs, s_cost, tgts, t_cost,
+                                         bool(allow_single_vertex))  # fmt: skip
     if not found:
         msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
         raise NoRouteError(msg)
@@ -366,7 +374,9 @@ def via_alternatives(
     srcs, s_cost = _endpoint_costs(sources, source_costs, name="sources", n_vertices=n)
     tgts, t_cost = _endpoint_costs(targets, target_costs, name="targets", n_vertices=n)
     opts = (float(max_overlap), int(max_vias), int(n_routes))
-    found, verts, pos, ptr, costs = _via(*m._args(), srcs, s_cost, tgts, t_cost, length, *opts)
+    with m.hierarchy.labels() as labels:
+        found, verts, pos, ptr, costs = _via(*m._args(labels), srcs, s_cost, tgts, t_cost,
+                                             length, *opts)  # fmt: skip
     if not found:
         msg = f"no target among {tgts.size} reachable from {srcs.size} source vertices"
         raise NoRouteError(msg)

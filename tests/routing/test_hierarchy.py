@@ -174,3 +174,29 @@ def test_regeneration_without_phi_on_a_grid():
         for _ in range(300)
     ]  # fmt: skip
     assert _check_same_optimum(weighting, m, queries) > 250
+
+
+def test_threads_share_query_labels(case):
+    """A query's labels (57 bytes per vertex) are taken from a pool and given back: eight
+    threads querying one after another leave one set, not eight, and their answers are
+    the same as the first thread's."""
+    import threading
+
+    _name, rr, bundle, _h = case
+    h = hier.build_hierarchy(rr.graph, *_midpoints(rr.region))
+    m = h.customize(bundle.energy)
+    src, dst = _endpoint_sets(rr, 7, 2)[0][:2]
+    costs = []
+
+    def query():
+        try:
+            costs.append(hier.shortest_path(m, src, dst).cost)
+        except search.NoRouteError:
+            costs.append(None)
+
+    for _ in range(8):
+        t = threading.Thread(target=query)
+        t.start()
+        t.join()
+    assert len(h._free_labels) == 1
+    assert costs == [costs[0]] * 8
