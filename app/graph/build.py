@@ -434,14 +434,16 @@ def _simplified_edges(seg: Segments, tagged: dict[str, Any], data: OsmData) -> R
     stop_nodes = tagged["stop_nodes"]
     node_stop = np.zeros(seg.n_nodes, dtype=np.uint8)
     node_stop[seg.node_index(list(stop_nodes))] = list(stop_nodes.values())
-    kph_code = np.where(np.isnan(kph), -1, np.round(np.nan_to_num(kph) * 100)).astype(np.int64)
-    differ = [  # per way, then per segment (no Python list per segment)
-        codes(hw.tolist())[seg.way], kph_code, tagged["structure"].astype(np.int64),
-        codes(junction.tolist())[seg.way],
+    kph_code = np.where(np.isnan(kph), -1, np.round(np.nan_to_num(kph) * 100)).astype(np.int32)
+    differ = [  # per way, then per segment (no Python list per segment; few codes: int32)
+        codes(hw.tolist()).astype(np.int32)[seg.way], kph_code, tagged["structure"],
+        codes(junction.tolist()).astype(np.int32)[seg.way],
     ]  # fmt: skip
+    del kph_code
     in_file = data.node_id
     at = np.minimum(np.searchsorted(seg.node_osmid, in_file), seg.n_nodes - 1)
     simple = simplify(seg, node_stop > 0, differ, at[seg.node_osmid[at] == in_file])
+    del differ, at
     es, ptr = simple.edge_segs, simple.edge_ptr
     E, starts = len(simple), ptr[:-1]
     s0 = es[starts]

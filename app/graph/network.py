@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from app.graph.osm import OsmData
+from app.graph.osm import OsmData, all_refs
 
 # osmnx.graph._add_paths: oneway values meaning True, and those that reverse the node order.
 _ONEWAY_VALUES = frozenset({"yes", "true", "1", "-1", "reverse", "T", "F"})
@@ -82,10 +82,7 @@ def segments_from_ways(data: OsmData) -> Segments:
     """The segments osmnx's ``graph_from_xml`` would build from ``data``'s ways."""
     wids = np.fromiter(data.ways.keys(), dtype=np.int64, count=len(data.ways))
     counts = np.fromiter((len(r) for r, _ in data.ways.values()), dtype=np.int64, count=len(wids))
-    flat = np.fromiter(
-        itertools.chain.from_iterable(r for r, _ in data.ways.values()),
-        dtype=np.int64, count=int(counts.sum()),
-    )  # fmt: skip
+    flat = all_refs(data)
     way_of = np.repeat(np.arange(len(wids), dtype=np.int64), counts)
     oneway = np.fromiter((way_is_oneway(t) for _, t in data.ways.values()), bool, len(wids))
     rev = oneway & np.fromiter(
@@ -195,9 +192,13 @@ def simplify(
     N = seg.n_nodes
     end = _endpoints(seg, keep, differ)
     u, v = seg.u.astype(np.int64), seg.v.astype(np.int64)
+    # Edges between two endpoints stay as they are, every parallel copy.
+    direct = np.flatnonzero(end[u] & end[v])
     # Hops: distinct (tail, head) pairs, each driven on its first-added segment.
     keys, first = np.unique(u * N + v, return_index=True)
+    del u, v  # (each array here is one per segment: freed once used, for the peak)
     hu, hv = keys // N, keys % N
+    del keys
     out_ptr = np.searchsorted(hu, np.arange(N + 1))
     # The hop after a -> b through a non-endpoint b: b's other out-neighbour (it has two
     # neighbours, one of them a).
@@ -206,6 +207,7 @@ def simplify(
     o2 = np.minimum(o1 + 1, len(hu) - 1)
     nxt = np.where(hv[o1] != hu, o1, np.where(k == 2, o2, -1))
     nxt[(k == 0) | end[hv]] = -1
+    del k, o1, o2, out_ptr
     # Paths start on each hop from an endpoint to a non-endpoint, in osmnx's order: its
     # endpoints as a Python set iterates them, then each one's successors as added.
     cur = np.flatnonzero(end[hu] & ~end[hv])
@@ -226,13 +228,13 @@ def simplify(
         steps_c.append(chain)
         steps_h.append(cur)
         active = ~end[hv[cur]]
+    n_paths = len(steps_c[0])
     c_all, h_all = np.concatenate(steps_c), np.concatenate(steps_h)
+    del steps_c, steps_h, chain, cur, nxt
     order = np.argsort(c_all, kind="stable")  # steps were appended in order
     path_segs = first[h_all[order]]
-    n_paths = len(steps_c[0])
+    del order, h_all
     path_len = np.bincount(c_all, minlength=n_paths)
-    # Edges between two endpoints stay as they are, every parallel copy.
-    direct = np.flatnonzero(end[u] & end[v])
     edge_segs = np.concatenate([direct, path_segs]).astype(np.int64)
     lens = np.concatenate([np.ones(len(direct), np.int64), path_len])
     merged = np.concatenate([np.zeros(len(direct), bool), np.ones(n_paths, bool)])

@@ -120,8 +120,10 @@ class SortedIds:
 class OsmData:
     """Drivable ways and the nodes they reference, from one or more files."""
 
-    ways: dict[int, tuple[list[int], dict[str, str]]] = field(default_factory=dict)
-    """way id -> (node refs, tags: the WAY_TAGS_READ keys only), in file order."""
+    ways: dict[int, tuple[array, dict[str, str]]] = field(default_factory=dict)
+    """way id -> (node refs as an ``array("q")``, tags: the WAY_TAGS_READ keys only), in file
+    order. (Python lists of ints were ~40 bytes per reference, arrays are 8: at 10^6 road
+    edges, ~0.2 GiB of the build's peak.)"""
     node_id: np.ndarray = field(default_factory=lambda: np.empty(0, np.int64))
     """Every node a drivable way references, once, in file order (the first file's first)."""
     node_lon: np.ndarray = field(default_factory=lambda: np.empty(0))
@@ -167,6 +169,13 @@ class OsmData:
             fh.write("</osm>\n")
 
 
+def all_refs(data: OsmData) -> np.ndarray:
+    """Every way's node references, way after way, as one int64 array."""
+    if not data.ways:
+        return np.empty(0, np.int64)
+    return np.concatenate([np.frombuffer(r, dtype=np.int64) for r, _ in data.ways.values()])
+
+
 def read_drivable(paths: tuple[Path, ...]) -> OsmData:
     """Read the drivable ways (osmnx drive filter) and their nodes from ``paths``.
 
@@ -192,13 +201,13 @@ def read_drivable(paths: tuple[Path, ...]) -> OsmData:
                 continue  # every drive filter rule needs it
             tags = {t.k: t.v for t in w.tags}
             if keep(tags):
-                refs = [n.ref for n in w.nodes]
+                refs = array("q", [n.ref for n in w.nodes])
                 if len(refs) >= 2:
                     kept = tuple((k, tags[k]) for k in WAY_TAGS_READ if k in tags)
                     data.ways[w.id] = (refs, shared.setdefault(kept, dict(kept)))
     data.way_ids = SortedIds(all_ways)
     del all_ways, shared
-    refs_all = np.fromiter((r for refs, _ in data.ways.values() for r in refs), np.int64)
+    refs_all = all_refs(data)
     wanted = np.unique(refs_all)
     ids, lons, lats, crossings = array("q"), array("d"), array("d"), array("q")
     for path in paths:
@@ -233,7 +242,7 @@ def read_drivable(paths: tuple[Path, ...]) -> OsmData:
         bad = set(refs_all[missing].tolist())
         for wid, (refs, tags) in list(data.ways.items()):
             if not bad.isdisjoint(refs):
-                kept_refs = [r for r in refs if r not in bad]
+                kept_refs = array("q", [r for r in refs if r not in bad])
                 if len(kept_refs) < 2:
                     del data.ways[wid]
                 else:

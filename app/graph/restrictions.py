@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import collections
 import itertools
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -95,7 +96,7 @@ def restriction_value(tags: dict[str, str]) -> tuple[str | None, str | None]:
     return value, None
 
 
-def _next_to(refs: list[int], node: int) -> list[int]:
+def _next_to(refs: Sequence[int], node: int) -> list[int]:
     """The way's node next to ``node`` where the way starts or ends there."""
     out = []
     if refs[-1] == node:
@@ -114,7 +115,7 @@ def _via_chains(data: OsmData, start: int, via_ways: list[int]) -> list[list[int
             chains.append(path)
             return
         for w in left:
-            refs = data.ways[w][0]
+            refs = list(data.ways[w][0])
             rest = [x for x in left if x != w]
             if refs[0] == node:
                 extend(refs[-1], path + refs[1:], rest)
