@@ -12,7 +12,7 @@ networkx object is made on the way (docs/graph.md says why).
 from __future__ import annotations
 
 import itertools
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -972,19 +972,44 @@ def _add_turns(arrays: dict[str, np.ndarray]) -> None:
     arrays["turn_uturn"] = v[t_to] == u[t_from]
 
 
+class _EdgeNodes(Sequence):
+    """Each edge's OSM node ids as a list, made when asked (restrictions.edge_sequences
+    reads the few edges a restriction drives)."""
+
+    def __init__(self, node_ids: np.ndarray, ptr: np.ndarray) -> None:
+        self._ids, self._ptr = node_ids, ptr
+
+    def __len__(self) -> int:
+        return len(self._ptr) - 1
+
+    def __getitem__(self, e):
+        return self._ids[self._ptr[e] : self._ptr[e + 1]].tolist()
+
+
 def _add_restrictions(arrays: dict[str, np.ndarray], edges: RoadEdges) -> dict:
-    """Apply the OSM turn restrictions to the turns (app/graph/restrictions.py): counts."""
-    nodes_all = edges.node_osmid[edges.path_nodes].tolist()
-    ptr = edges.path_ptr.tolist()
-    edge_nodes = [nodes_all[ptr[i] : ptr[i + 1]] for i in range(len(edges))]
-    seg_edges: dict[tuple[int, int], list[int]] = {}
-    for i, nodes in enumerate(edge_nodes):
-        for seg in itertools.pairwise(nodes):
-            seg_edges.setdefault(seg, []).append(i)
+    """Apply the OSM turn restrictions to the turns (app/graph/restrictions.py): counts.
+
+    Only the segments that a restriction's node path drives are looked up, so only those
+    are put in the segment -> edges map (a dict and a node list per segment and edge of
+    the whole region was ~0.9 GiB of Python objects at 10^6 edges)."""
     m = edges.meta
-    forbidden, only, counts, applied = restricted_sequences(
-        m.get("restrictions", []), seg_edges, edge_nodes
-    )
+    restrictions = m.get("restrictions", [])
+    node_ids = edges.node_osmid[edges.path_nodes]  # each edge's OSM nodes, edge after edge
+    ptr = edges.path_ptr
+    edge_nodes = _EdgeNodes(node_ids, ptr)
+    wanted = {pair for r in restrictions for p in r.paths for pair in itertools.pairwise(p)}
+    a, b = node_ids[:-1], node_ids[1:]
+    inside = np.ones(a.size, dtype=bool)  # a pair of positions within one edge
+    inside[ptr[1:-1] - 1] = False
+    heads = np.fromiter((x for x, _ in wanted), np.int64, len(wanted))
+    tails = np.fromiter((y for _, y in wanted), np.int64, len(wanted))
+    at = np.flatnonzero(inside & np.isin(a, heads) & np.isin(b, tails))
+    edge_at = np.searchsorted(ptr, at, side="right") - 1
+    seg_edges: dict[tuple[int, int], list[int]] = {}
+    for x, y, e in zip(a[at].tolist(), b[at].tolist(), edge_at.tolist(), strict=True):
+        if (x, y) in wanted:
+            seg_edges.setdefault((x, y), []).append(e)
+    forbidden, only, counts, applied = restricted_sequences(restrictions, seg_edges, edge_nodes)
     changes = apply_restrictions(arrays, forbidden, only)
     skipped = dict(m.get("restrictions_skipped", {}))
     for reason, n in counts["skipped"].items():

@@ -180,7 +180,9 @@ def _member_paths(data: OsmData, value: str, members) -> tuple[list[tuple[int, .
 
 
 def edge_sequences(
-    path: tuple[int, ...], seg_edges: dict[tuple[int, int], list[int]], edge_nodes: list[list[int]]
+    path: tuple[int, ...],
+    seg_edges: dict[tuple[int, int], list[int]],
+    edge_nodes: Sequence[list[int]],
 ) -> list[tuple[int, ...]]:
     """The graph edges that drive the OSM node ``path``, in order (one tuple per way of
     driving it: parallel edges give several). ``seg_edges`` maps each segment (a, b) of
@@ -213,7 +215,7 @@ def edge_sequences(
 def restricted_sequences(
     restrictions: list[Restriction],
     seg_edges: dict[tuple[int, int], list[int]],
-    edge_nodes: list[list[int]],
+    edge_nodes: Sequence[list[int]],
 ) -> tuple[set[tuple[int, ...]], dict[tuple[int, ...], set[int]], dict, list[int]]:
     """Forbidden edge sequences, required continuations and counts.
 
