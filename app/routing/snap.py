@@ -62,12 +62,17 @@ class SegmentIndex:
     in_edge: np.ndarray
     node_lon: np.ndarray
     node_lat: np.ndarray
-    # The pieces by west edge, for a window of the pre-filter (testing every piece's box
-    # took most of a snap at 10^6 edges). Pieces wider than WIDE_PIECE_LON (long straight
-    # roads) are few and always tested.
-    lon_order: np.ndarray  # narrow pieces' indices sorted by their west edge
-    min_lon_sorted: np.ndarray
-    wide: np.ndarray  # the wide pieces' indices
+    # A grid of CELL_DEG cells over the pieces' south-west corners, for the pre-filter
+    # (testing every piece's box took most of a snap at 10^6 edges; a window of longitude
+    # still held ~10^5 pieces). Pieces larger than a cell either way (long straight roads)
+    # are few and always tested.
+    grid_lon0: float  # the grid's south-west corner
+    grid_lat0: float
+    grid_nx: int  # cells west to east
+    grid_ny: int  # cells south to north
+    cell_ptr: np.ndarray  # CSR over cells (cx * grid_ny + cy) into cell_pieces
+    cell_pieces: np.ndarray  # the small pieces' indices, cell by cell, ascending in each
+    wide: np.ndarray  # the large pieces' indices
 
     def ends(self, pieces: np.ndarray) -> tuple[np.ndarray, ...]:
         """(lon0, lat0, lon1, lat1) of ``pieces``: their first and last point."""
@@ -77,10 +82,16 @@ class SegmentIndex:
 
     def near_boxes(self, lon0: float, lon1: float, lat0: float, lat1: float) -> np.ndarray:
         """Indices (ascending) of the pieces whose box meets [lon0, lon1] x [lat0, lat1]."""
-        # A narrow piece that meets the window starts at most its width west of it.
-        lo = np.searchsorted(self.min_lon_sorted, lon0 - WIDE_PIECE_LON, side="left")
-        hi = np.searchsorted(self.min_lon_sorted, lon1, side="right")
-        cand = np.concatenate([self.lon_order[lo:hi], self.wide])
+        # A small piece that meets the window has its south-west corner at most a cell
+        # west and south of it: the cells from there to the window's north-east corner.
+        cx0, cy0 = self._cell(lon0 - CELL_DEG, lat0 - CELL_DEG)
+        cx1, cy1 = self._cell(lon1, lat1)
+        parts = [self.wide]
+        if cx0 <= cx1 and cy0 <= cy1:
+            rows = np.arange(cx0, cx1 + 1) * self.grid_ny
+            lo, hi = self.cell_ptr[rows + cy0], self.cell_ptr[rows + cy1 + 1]
+            parts += [self.cell_pieces[a:b] for a, b in zip(lo.tolist(), hi.tolist(), strict=True)]
+        cand = np.concatenate(parts)
         a_lon, a_lat, b_lon, b_lat = self.ends(cand)
         hit = (
             (np.maximum(a_lon, b_lon) >= lon0) & (np.minimum(a_lon, b_lon) <= lon1)
@@ -88,9 +99,16 @@ class SegmentIndex:
         )  # fmt: skip
         return np.sort(cand[hit])
 
+    def _cell(self, lon: float, lat: float) -> tuple[int, int]:
+        """The cell of a point, clipped to the grid (a point outside it: the edge cell)."""
+        cx = int(np.clip(np.floor((lon - self.grid_lon0) / CELL_DEG), 0, self.grid_nx - 1))
+        cy = int(np.clip(np.floor((lat - self.grid_lat0) / CELL_DEG), 0, self.grid_ny - 1))
+        return cx, cy
 
-WIDE_PIECE_LON = 0.01
-"""Pieces wider than this in longitude (~800 m) are tested on every snap."""
+
+CELL_DEG = 0.01
+"""Grid cell of the snap's pre-filter, degrees (~1.1 km north-south; a snap's window of
+2 x 501 m meets 4-9 cells). Pieces larger than a cell either way are tested on every snap."""
 
 
 def _haversine_m(lon0, lat0, lon1, lat1):
@@ -124,17 +142,27 @@ def build_segment_index(region: RegionGraph) -> SegmentIndex:
     road_v = np.asarray(region.edge_v[: region.n_road_edges])
     in_edge = np.argsort(road_v, kind="stable")
     in_ptr = np.searchsorted(road_v[in_edge], np.arange(region.n_nodes + 1))
-    min_lon = np.minimum(lon[i0], lon[i0 + 1])
-    wide = np.maximum(lon[i0], lon[i0 + 1]) - min_lon > WIDE_PIECE_LON
-    narrow = np.flatnonzero(~wide)
-    lon_order = narrow[np.argsort(min_lon[narrow], kind="stable")]
-    small = np.int32 if n_pts < np.iinfo(np.int32).max else np.int64
+    min_lon, min_lat = np.minimum(lon[i0], lon[i0 + 1]), np.minimum(lat[i0], lat[i0 + 1])
+    wide = ((np.maximum(lon[i0], lon[i0 + 1]) - min_lon > CELL_DEG)
+            | (np.maximum(lat[i0], lat[i0 + 1]) - min_lat > CELL_DEG))  # fmt: skip
+    small = np.flatnonzero(~wide)
+    g_lon0 = float(min_lon.min()) if min_lon.size else 0.0
+    g_lat0 = float(min_lat.min()) if min_lat.size else 0.0
+    cx = np.floor((min_lon[small] - g_lon0) / CELL_DEG).astype(np.int64)
+    cy = np.floor((min_lat[small] - g_lat0) / CELL_DEG).astype(np.int64)
+    nx, ny = int(cx.max(initial=0)) + 1, int(cy.max(initial=0)) + 1
+    cell = cx * ny + cy
+    by_cell = np.argsort(cell, kind="stable")  # ascending piece index within a cell
+    cell_ptr = np.searchsorted(cell[by_cell], np.arange(nx * ny + 1))
+    del cx, cy, min_lon, min_lat
+    small_int = np.int32 if n_pts < np.iinfo(np.int32).max else np.int64
     return SegmentIndex(
-        edge.astype(np.int32), i0.astype(small), offset, length, lon, lat,
+        edge.astype(np.int32), i0.astype(small_int), offset, length, lon, lat,
         np.asarray(region.edge_u), np.asarray(region.edge_v), np.asarray(region.edge_length_m),
         np.asarray(region.node_out_ptr), in_ptr, in_edge,
         np.asarray(region.node_lon), np.asarray(region.node_lat),
-        lon_order.astype(small), min_lon[lon_order], np.flatnonzero(wide).astype(small),
+        g_lon0, g_lat0, nx, ny, cell_ptr, small[by_cell].astype(small_int),
+        np.flatnonzero(wide).astype(small_int),
     )  # fmt: skip
 
 

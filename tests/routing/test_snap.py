@@ -1,12 +1,12 @@
-"""The snap's pre-filter: a window of pieces sorted by west edge, against a full scan."""
+"""The snap's pre-filter: a grid of the pieces' corners, against a full scan."""
 
 from __future__ import annotations
 
 import numpy as np
 
 
-def test_the_lon_window_finds_exactly_the_boxes_a_full_scan_finds(andorra):
-    """The pre-filter's window over pieces sorted by west edge (``near_boxes``) returns the
+def test_the_grid_finds_exactly_the_boxes_a_full_scan_finds(andorra):
+    """The pre-filter's grid of the pieces' south-west corners (``near_boxes``) returns the
     same pieces, in the same order, as testing every piece's box (the snap's candidates
     and so its answer do not depend on the window)."""
     from app.routing.snap import build_segment_index
