@@ -218,9 +218,11 @@ def _tag_segments(seg: Segments, data: OsmData, country: str) -> dict[str, Any]:
     }  # fmt: skip
 
 
-BUILD_BYTES_PER_REF = 2000.0
-"""Peak build memory per drivable way node reference read: the builder's memory is linear
-in them (docs/scale.md measures it over three sizes); rounded up from the measured."""
+BUILD_BYTES_PER_REF = 250.0
+BUILD_BASE_BYTES = 256 * 2**20
+"""What a build takes beyond what it holds once the ways are read: this base plus
+BUILD_BYTES_PER_REF per drivable way node reference, fitted over three sizes of the big
+region (docs/scale.md: 190 B per reference and 0.19 GiB) and rounded up by about 30 %."""
 
 
 class BuildMemoryError(MemoryError):
@@ -230,8 +232,8 @@ class BuildMemoryError(MemoryError):
     def __init__(self, region: str, available_bytes: float, needed_bytes=None, refs: int = 0):
         gib = 2.0**30
         what = (
-            f"needs about {needed_bytes / gib:.1f} GiB ({refs:,} drivable way nodes read, "
-            f"~{BUILD_BYTES_PER_REF:.0f} bytes each)"
+            f"needs about {needed_bytes / gib:.1f} GiB more ({refs:,} drivable way nodes "
+            f"read, ~{BUILD_BYTES_PER_REF:.0f} bytes each)"
             if needed_bytes is not None
             else "ran out of memory"
         )
@@ -245,7 +247,7 @@ class BuildMemoryError(MemoryError):
 def check_build_memory(region: str, data: OsmData) -> None:
     """Raise :class:`BuildMemoryError` if building ``data`` will not fit in memory."""
     refs = sum(len(r) for r, _ in data.ways.values())
-    needed, available = BUILD_BYTES_PER_REF * refs, available_memory_bytes()
+    needed, available = BUILD_BASE_BYTES + BUILD_BYTES_PER_REF * refs, available_memory_bytes()
     if needed > available:
         raise BuildMemoryError(region, available, needed, refs)
 
@@ -1030,5 +1032,6 @@ def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
         return edges_to_arrays(build_edges(spec, progress), spec, progress)
     except BuildMemoryError:
         raise
-    except MemoryError as exc:  # an address-space limit met before the estimate said
-        raise BuildMemoryError(spec.name, available_memory_bytes()) from exc
+    except MemoryError:  # an address-space limit met before the estimate said
+        pass  # raised below, once the handler's traceback (and the build's arrays) is gone
+    raise BuildMemoryError(spec.name, available_memory_bytes())
