@@ -90,6 +90,11 @@ MIB = 1 << 20
 WEIGHT_CACHE_BYTES = 2 << 30
 """Memory the cached weight sets of one region may take together (at least two sets are
 kept): 32 sets of a city, two or three of a 10^6-edge region."""
+ROUTES_AT_ONCE = max(2, os.cpu_count() or 2)
+"""Routes a router searches and synthesizes at once; further requests wait their turn.
+Under the GIL more threads than cores add no answers per second, while each route holds
+its own working arrays (at 10^6 edges one worker at 8 clients held 2.66 GiB, against
+2.0 GiB answering one at a time: docs/scale.md)."""
 CCH_ORDER_FILE = "cch_order.npy"
 """The hierarchy's vertex order, kept beside the region's cache arrays once computed."""
 POOL_EXTRA = 2
@@ -310,6 +315,7 @@ class RegionRouter:
         self._hierarchy: hier.Hierarchy | None = None
         self._length_h: hier.CustomizedHierarchy | None = None
         self._hierarchy_lock = threading.Lock()
+        self._route_slots = threading.BoundedSemaphore(ROUTES_AT_ONCE)
 
     def set_bytes(self) -> float:
         """Memory a new weight set takes, about (:data:`SET_BYTES_PER_ARC`), plus the
@@ -757,8 +763,23 @@ class RegionRouter:
         if not (origin.start_edges and destination.end_edges):  # a node no edge leaves/enters
             msg = "no drivable path joins the origin and the destination"
             raise RouteNotFoundError(msg)
-        with timing.span("weights"):
+        with timing.span("weights"):  # before a slot: a new setting takes seconds
             bundle = self.weights(vehicle, options)
+        while not self._route_slots.acquire(timeout=0.05):  # the request's budget runs on
+            deadline.check("waiting for the router")
+        try:
+            return self._route(origin, destination, bundle, vehicle, options)
+        finally:
+            self._route_slots.release()
+
+    def _route(
+        self,
+        origin: Snap,
+        destination: Snap,
+        bundle: WeightBundle,
+        vehicle: Vehicle,
+        options: RouteOptions,
+    ) -> tuple[list[EvaluatedRoute], dict[str, float]]:
         deadline.check("searching routes")
         t_search = time.perf_counter()
         destination = self._with_copies(destination)
