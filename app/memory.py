@@ -5,8 +5,11 @@ instead of the kernel killing the process."""
 from __future__ import annotations
 
 import contextlib
+import ctypes
 import math
 import resource
+import threading
+import time
 
 
 def available_memory_bytes() -> float:
@@ -26,3 +29,42 @@ def available_memory_bytes() -> float:
                 size = next(int(ln.split()[1]) * 1024 for ln in fh if ln.startswith("VmSize:"))
             left.append(float(soft - size))
     return min(left)
+
+
+TRIM_EVERY_S = 2.0
+"""Least time between two heap trims (one takes ~7 ms at 10^6 edges, and holds the
+allocator meanwhile)."""
+_trim_lock = threading.Lock()
+_last_trim = [0.0]
+
+
+def _malloc_trim():
+    with contextlib.suppress(OSError, AttributeError):
+        return ctypes.CDLL("libc.so.6").malloc_trim
+    return None
+
+
+_MALLOC_TRIM = _malloc_trim()
+
+
+def trim_heap(*, force: bool = False) -> None:
+    """Give the heap's free pages back to the system (glibc's ``malloc_trim``; elsewhere
+    nothing), at most every TRIM_EVERY_S unless ``force``.
+
+    A route's and a weight set's working arrays are freed into glibc's heap, which keeps
+    their pages: a worker on the 10^6-edge region held ~0.2 GiB more after 30 routes than
+    it needed, which a trim returned (docs/scale.md). Written by hand because no library
+    wraps it; ``MALLOC_MMAP_THRESHOLD_`` would return the pages too, but faults them in
+    again on every allocation (k = 3 p50 88 -> 236 ms there)."""
+    if _MALLOC_TRIM is None:
+        return
+    now = time.monotonic()
+    if not force and now - _last_trim[0] < TRIM_EVERY_S:
+        return
+    if not _trim_lock.acquire(blocking=False):
+        return  # another thread is trimming
+    try:
+        _last_trim[0] = now
+        _MALLOC_TRIM(0)
+    finally:
+        _trim_lock.release()

@@ -28,7 +28,7 @@ from app.energy import PredictivePower, Vehicle
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
-from app.memory import available_memory_bytes
+from app.memory import available_memory_bytes, trim_heap
 from app.profile import SpeedProfile
 from app.routing import hierarchy as hier
 from app.routing.alternatives import deviations, pareto_mask, via_alternatives
@@ -376,6 +376,8 @@ class RegionRouter:
                 return _compute_set()
             except MemoryError as exc:  # the estimate was short: the same clear refusal
                 raise InsufficientMemoryError(self.region.name, needed, available) from exc
+            finally:
+                trim_heap(force=True)  # its working arrays (~1 GiB at 10^6 edges) are free
 
         def _compute_set() -> WeightBundle:  # the options made only on a miss (replace: ~10 µs)
             return self._compute(vehicle, replace(options, max_accel_mps2=accel, p_red=p_red))
@@ -771,6 +773,7 @@ class RegionRouter:
             return self._route(origin, destination, bundle, vehicle, options)
         finally:
             self._route_slots.release()
+            trim_heap()
 
     def _route(
         self,
