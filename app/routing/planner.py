@@ -19,6 +19,7 @@ import contextlib
 import os
 import threading
 import time
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -416,8 +417,11 @@ class RegionRouter:
             fill.daemon = True
             fill.start()
         h = self.hierarchy
-        return WeightBundle(w, energy, time_s, length, h.customize(energy), h.customize(time_s),
-                            self.length_hierarchy(length))  # fmt: skip
+        with ThreadPoolExecutor(1, thread_name_prefix="customize") as other:  # nogil: 2 cores
+            time_h = other.submit(h.customize, time_s)
+            energy_h = h.customize(energy)
+            return WeightBundle(w, energy, time_s, length, energy_h, time_h.result(),
+                                self.length_hierarchy(length))  # fmt: skip
 
     # ---------------------------------------------------------------- snapping
     def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:

@@ -67,8 +67,10 @@ limits and ranks by that.
 
 from __future__ import annotations
 
+import os
 import threading
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -109,6 +111,10 @@ CAP_EXTENT_M = 100.0
 """A capped launch is followed over at most this factor of the wish's distance plus this."""
 CHUNK_SAMPLES = 1 << 16
 """Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
+WEIGHT_THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
+"""Threads that integrate a weight set's chunks side by side (the kernels release the GIL)."""
+PLATEAU_SPLIT = 1 << 15
+"""Runs at or above which :func:`_plateaus` is split over :data:`WEIGHT_THREADS`."""
 ENDPOINT_CACHE = 1 << 14
 """Edges whose endpoint tables a weight set keeps, per side (then the cache restarts)."""
 ENDPOINT_PREFILL_EDGES = 20_000
@@ -429,7 +435,7 @@ def likely_run_speeds(
         # Only the runs whose inputs changed since the last round can change now.
         c = _changed(seen, (v_in, v_out, v))
         seen = (v_in, v_out, v)
-        best = max_plateaus_mps(v_in[c], v_out[c], run_len[c], v[c], driver)
+        best = _plateaus_mps(v_in[c], v_out[c], run_len[c], v[c], driver)
         if not np.any(best < v[c] - 1e-12):
             break
         v = v.copy()
@@ -591,14 +597,14 @@ class _GradeLookup:
                 nxt, prv, cont is not None, MAX_SPILL_HOPS)  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # the weight pool's threads run it side by side
 def _grade_at(edge, x_m, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
     out = np.empty(edge.size)
     _grades(edge, x_m, out, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops)
     return out
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # the weight pool's threads run it side by side
 def _grades(edge, x_m, out, lengths, ptr, offset, piece_grade, edge_grade, nxt, prv, spill, hops):
     """:meth:`_GradeLookup.at` of the positions ``x_m`` on ``edge``, into ``out`` (the loop
     body written out: a compiled call per position, passing these arrays, costs ~10x it)."""
@@ -673,7 +679,7 @@ def sustainable_speeds(
         # Only the chains whose inputs changed since the last round can change now.
         c = _changed(seen, (before, after, v))
         seen = (before, after, v)
-        best = max_plateaus_mps(before[c], after[c], chains.length[c], v[c], driver)
+        best = _plateaus_mps(before[c], after[c], chains.length[c], v[c], driver)
         if not np.any(best < v[c]):
             break
         v = v.copy()
@@ -705,6 +711,43 @@ def _slowest_ends(v, frm, to, stop_turn, tail_stops):
         if not np.isfinite(after[c]):
             after[c] = 0.0
     return before, after
+
+
+_pool: ThreadPoolExecutor | None = None
+_pool_lock = threading.Lock()
+
+
+def _in_pool(task: Callable[[int], None], items) -> None:
+    """``task`` on every item, on :data:`WEIGHT_THREADS` threads when there are several
+    items (a new setting is seconds of compiled work at 10^6 edges; one item runs here)."""
+    global _pool
+    items = list(items)
+    if len(items) < 2 or WEIGHT_THREADS < 2:
+        for it in items:
+            task(it)
+        return
+    with _pool_lock:
+        if _pool is None:
+            _pool = ThreadPoolExecutor(WEIGHT_THREADS, thread_name_prefix="weights")
+    for future in [_pool.submit(task, it) for it in items]:
+        future.result()
+
+
+def _plateaus_mps(before, after, length_m, cap_mps, driver: DriverModel) -> np.ndarray:
+    """:func:`~app.synthesis.hill.max_plateaus_mps` of 1-D arrays, split over the weight
+    pool when large (each element is its own bisection: the same floats)."""
+    n = len(before)
+    if n < PLATEAU_SPLIT or WEIGHT_THREADS < 2:
+        return max_plateaus_mps(before, after, length_m, cap_mps, driver)
+    out = np.empty(n)
+    step = -(-n // WEIGHT_THREADS)
+
+    def part(lo: int) -> None:
+        s = slice(lo, lo + step)
+        out[s] = max_plateaus_mps(before[s], after[s], length_m[s], cap_mps[s], driver)
+
+    _in_pool(part, range(0, n, step))
+    return out
 
 
 def _transition_costs(
@@ -741,12 +784,15 @@ def _transition_costs(
     t_out = np.zeros(ends.shape)
     idx = np.flatnonzero(v_hi > v_lo)
     step = max(1, CHUNK_SAMPLES // (ends.shape[1] * TRANSITION_SAMPLES))
-    for c in range(0, idx.size, step):
+
+    def chunk(c: int) -> None:  # rows of its own: the threads write disjoint slices
         i = idx[c : c + step]
         e_out[i], t_out[i] = _transition_chunk(
             v_lo[i], v_hi[i], edge[i], ends[i], v_cruise[i], grades, power, driver,
             braking=braking, cont=cont, traction=traction,
         )  # fmt: skip
+
+    _in_pool(chunk, range(0, idx.size, step))
     if at_m is None:
         return e_out[:, 0], t_out[:, 0]
     return e_out, t_out
@@ -850,7 +896,7 @@ def _integral(dt, v, a, g, vc, total, dist, pw, tabs, w):
     return e_trans - e_cruise, total - (t_run if slow else dist / vc)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # the weight pool's threads run it side by side
 def _transition_rows(x, v, a, total, dist, ends, ed, vc, braking, lookup, pw, tabs):
     """Every (transition, offset) row of a chunk (:func:`_transition_chunk`): energies and
     times (N, K), and which launches ask for more than the vehicle has (left at 0, for
@@ -898,7 +944,7 @@ def _transition_rows(x, v, a, total, dist, ends, ed, vc, braking, lookup, pw, ta
     return e_out, t_out, short
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # the weight pool's threads run it side by side
 def _integrate_rows(dt, v, a, g, vc, total, dist, pw, tabs):
     """:func:`_integral` of sampled rows (the capped launches)."""
     rows, n_s = v.shape
@@ -1092,7 +1138,7 @@ def _short_entry_runs(r, edge, v_lo, v, stops, energy, time, grades, cont, power
         run_m[go] += L[n_e[go]]
     after = nxt[tail]
     v_out = np.where(stops[tail] | (after < 0), 0.0, np.minimum(v[np.maximum(after, 0)], v[tail]))
-    p = max_plateaus_mps(v_lo[idx], v_out, run_m, ve[idx], driver)
+    p = _plateaus_mps(v_lo[idx], v_out, run_m, ve[idx], driver)
     # Left slower than v_out, the run hands its deficit to the next one, which the weights
     # do not see: those launches are left as they are.
     miss = uniform & (p < ve[idx] - 1e-9) & (p >= v_out)

@@ -215,7 +215,7 @@ def _piece(v_lo, v_hi, c):
     return peak, t1, t2, t3, dist
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _pieces_of(v_lo, v_hi, c):
     m = v_lo.size
     peak, t1, t2, t3, dist = np.empty(m), np.empty(m), np.empty(m), np.empty(m), np.empty(m)
@@ -266,7 +266,7 @@ def _root_bracket(b, f, d, lo, hi, c):
     return -np.inf, np.inf
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _plateaus(before, after, length, cap, c, snap_mps):
     m = before.size
     out = np.empty(m)
@@ -358,7 +358,7 @@ def launch_samples(
     return dt, x, v, a, total, dist
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _launch_samples(v_lo, peak, t1, t2, t3, total, n_s):
     """:func:`launch_samples`' mid-step samples, sample by sample (compiled: ~40 array
     passes in numpy). Jerk J = peak/t1 in R1 and taper n·J = peak/t3 in R3 (0 where

@@ -674,7 +674,7 @@ def cap_launches(
     )  # fmt: skip
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
 def _cap_launches(v_lo, v_hi, peak, t1, t2, t3, step_m, grades, tab, par, taper, n_s):
     rows = v_lo.size
     n_g = grades.shape[1]
