@@ -67,10 +67,8 @@ limits and ranks by that.
 
 from __future__ import annotations
 
-import os
 import threading
 from collections.abc import Callable
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,6 +78,7 @@ import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba r
 # isort: split
 import numba
 
+from app import parallel
 from app.energy.predictive import PredictivePower, power_one_w
 from app.energy.tractive import glider_params, tractive_force_one_n
 from app.graph.region import RegionGraph
@@ -111,10 +110,9 @@ CAP_EXTENT_M = 100.0
 """A capped launch is followed over at most this factor of the wish's distance plus this."""
 CHUNK_SAMPLES = 1 << 16
 """Transition samples integrated at once (a few MiB of temporaries, whatever the region)."""
-WEIGHT_THREADS = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1
-"""Threads that integrate a weight set's chunks side by side (the kernels release the GIL)."""
 PLATEAU_SPLIT = 1 << 15
-"""Runs at or above which :func:`_plateaus` is split over :data:`WEIGHT_THREADS`."""
+"""Runs at or above which the plateau bisection is split over the cores
+(:mod:`app.parallel`; the transition chunks always are)."""
 ENDPOINT_CACHE = 1 << 14
 """Edges whose endpoint tables a weight set keeps, per side (then the cache restarts)."""
 ENDPOINT_PREFILL_EDGES = 20_000
@@ -713,40 +711,20 @@ def _slowest_ends(v, frm, to, stop_turn, tail_stops):
     return before, after
 
 
-_pool: ThreadPoolExecutor | None = None
-_pool_lock = threading.Lock()
-
-
-def _in_pool(task: Callable[[int], None], items) -> None:
-    """``task`` on every item, on :data:`WEIGHT_THREADS` threads when there are several
-    items (a new setting is seconds of compiled work at 10^6 edges; one item runs here)."""
-    global _pool
-    items = list(items)
-    if len(items) < 2 or WEIGHT_THREADS < 2:
-        for it in items:
-            task(it)
-        return
-    with _pool_lock:
-        if _pool is None:
-            _pool = ThreadPoolExecutor(WEIGHT_THREADS, thread_name_prefix="weights")
-    for future in [_pool.submit(task, it) for it in items]:
-        future.result()
-
-
 def _plateaus_mps(before, after, length_m, cap_mps, driver: DriverModel) -> np.ndarray:
     """:func:`~app.synthesis.hill.max_plateaus_mps` of 1-D arrays, split over the weight
     pool when large (each element is its own bisection: the same floats)."""
     n = len(before)
-    if n < PLATEAU_SPLIT or WEIGHT_THREADS < 2:
+    if n < PLATEAU_SPLIT or parallel.THREADS < 2:
         return max_plateaus_mps(before, after, length_m, cap_mps, driver)
     out = np.empty(n)
-    step = -(-n // WEIGHT_THREADS)
+    step = -(-n // parallel.THREADS)
 
     def part(lo: int) -> None:
         s = slice(lo, lo + step)
         out[s] = max_plateaus_mps(before[s], after[s], length_m[s], cap_mps[s], driver)
 
-    _in_pool(part, range(0, n, step))
+    parallel.run_all(part, range(0, n, step), pool="weights")
     return out
 
 
@@ -792,7 +770,7 @@ def _transition_costs(
             braking=braking, cont=cont, traction=traction,
         )  # fmt: skip
 
-    _in_pool(chunk, range(0, idx.size, step))
+    parallel.run_all(chunk, range(0, idx.size, step), pool="weights")
     if at_m is None:
         return e_out[:, 0], t_out[:, 0]
     return e_out, t_out

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from app import parallel
 from app.energy import PredictivePower, load_vehicle
 from app.energy.limits import traction_limits
 from app.energy.tractive import road_load_n
@@ -45,6 +46,39 @@ def test_chunk_size_does_not_change_a_weight(monaco_router, monkeypatch):
         a, b = big.ends.rows(e, start=start), small.ends.all(rr.region.n_edges, start=start)
         assert np.allclose(a[0], b[0][e], rtol=1e-12, atol=1e-9)
         assert np.allclose(a[1], b[1][e], rtol=1e-12, atol=1e-12)
+
+
+@pytest.mark.parametrize("signals", ["red", "expected"])
+def test_weights_on_the_pool_equal_one_thread(andorra, signals, monkeypatch):
+    """A weight set's transition chunks and plateau bisections split over threads
+    (app/parallel.py) write their own rows: the weights are one thread's bit for bit.
+    Small chunks and a low split make Andorra take both paths many times over."""
+    rr = P.RegionRouter(andorra)
+    veh = load_vehicle("leaf-2013")
+    monkeypatch.setattr(W, "CHUNK_SAMPLES", 64 * W.TRANSITION_SAMPLES)
+    monkeypatch.setattr(W, "PLATEAU_SPLIT", 64)
+    monkeypatch.setattr(parallel, "THREADS", 1)
+    one = _weights(rr.region, rr.turn_ids, veh, signals)
+    monkeypatch.setattr(parallel, "THREADS", 4)
+    pooled = _weights(rr.region, rr.turn_ids, veh, signals)
+    for name in ("cruise_speed_mps", "edge_energy_j", "edge_time_s", "turn_energy_j",
+                 "turn_time_s"):  # fmt: skip
+        assert np.array_equal(getattr(one, name), getattr(pooled, name)), name
+
+
+def test_run_all_keeps_order_and_raises_after_every_part_ended(monkeypatch):
+    monkeypatch.setattr(parallel, "THREADS", 2)
+    assert parallel.run_all(lambda i: i * i, range(7), pool="test") == [0, 1, 4, 9, 16, 25, 36]
+    done = []
+
+    def task(i):
+        if i == 0:
+            raise ValueError("part 0")
+        done.append(i)
+
+    with pytest.raises(ValueError, match="part 0"):
+        parallel.run_all(task, range(5), pool="test")
+    assert sorted(done) == [1, 2, 3, 4]
 
 
 def test_endpoint_tables_on_demand_equal_the_whole_table(monaco_router):
