@@ -15,7 +15,7 @@ import contextvars
 import os
 import threading
 from collections.abc import Callable, Iterable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import TypeVar
 
 T = TypeVar("T")
@@ -42,7 +42,17 @@ def run_all(task: Callable[[T], R], items: Iterable[T], *, pool: str) -> list[R]
     if len(items) < 2 or THREADS < 2:
         return [task(it) for it in items]
     ex = _pool(pool)
-    futures = [ex.submit(contextvars.copy_context().run, task, it) for it in items]
+    futures: list[Future] = []
+    for it in items:
+        try:
+            futures.append(ex.submit(contextvars.copy_context().run, task, it))
+        except RuntimeError:  # the interpreter is exiting (a daemon thread's late work)
+            done: Future = Future()
+            try:
+                done.set_result(task(it))
+            except Exception as exc:  # raised below, as the pool would raise it
+                done.set_exception(exc)
+            futures.append(done)
     for f in futures:  # every part ends before any error leaves (no part writes on after)
         f.exception()
     return [f.result() for f in futures]

@@ -112,6 +112,16 @@ class Hierarchy:
         self._arc_cch[keep] = _find_arcs(self.up_ptr, self.up_head, lo[keep], hi[keep])
         self._arc_up = ru < rv
         self.tail = np.repeat(np.arange(n, dtype=_INT), np.diff(self.up_ptr))
+        # For unpacking shortcuts (_split_arc) without per-weighting middles: each rank's
+        # lower neighbours (supergraph arcs by upper end, then lower), and each
+        # supergraph arc's input arcs (CSR positions, ascending).
+        self._low_arc = np.lexsort((self.tail, self.up_head)).astype(_INT)
+        low_n = np.bincount(self.up_head, minlength=n)
+        self._low_ptr = np.concatenate(([0], np.cumsum(low_n))).astype(np.int64)
+        mapped = np.flatnonzero(self._arc_cch >= 0)
+        self._in_arcs = mapped[np.argsort(self._arc_cch[mapped], kind="stable")].astype(_INT)
+        in_n = np.bincount(self._arc_cch[mapped], minlength=self.n_cch_arcs)
+        self._in_ptr = np.concatenate(([0], np.cumsum(in_n))).astype(_INT)  # < 2**31 arcs
         # Query labels (~57 bytes per vertex), shared by the weight sets and by the threads:
         # a query takes a free set and gives it back, so there are as many as queries ever
         # ran at once, not one per thread that ever ran one (a server's thread pool has 40:
@@ -142,7 +152,8 @@ class Hierarchy:
     def nbytes(self) -> int:
         """Bytes held by the preprocessing's arrays."""
         arrays = (self.rank, self.order, self.up_ptr, self.up_head, self.parent,
-                  self._arc_cch, self._arc_up, self.tail)  # fmt: skip
+                  self._arc_cch, self._arc_up, self.tail, self._low_arc, self._low_ptr,
+                  self._in_arcs, self._in_ptr)  # fmt: skip
         return int(sum(a.nbytes for a in arrays))
 
     def customize(self, weighting: Weighting) -> CustomizedHierarchy:
@@ -170,11 +181,8 @@ class Hierarchy:
             i = int(np.flatnonzero(w < 0)[0])
             msg = f"reduced weight {w[i]!r} of arc {int(self.graph._order[i])} is negative"
             raise ValueError(msg)
-        up, down, mid_up, mid_down, orig_up, orig_down = _customize(
-            self.up_ptr, self.up_head, self._arc_cch, self._arc_up, w
-        )
-        return CustomizedHierarchy(self, weighting, up, down, mid_up, mid_down, orig_up,
-                                   orig_down)  # fmt: skip
+        up, down = _customize(self.up_ptr, self.up_head, self._arc_cch, self._arc_up, w)
+        return CustomizedHierarchy(self, weighting, up, down, w)
 
 
 def build_hierarchy(graph: TurnGraph, lat, lon, *, order=None) -> Hierarchy:
@@ -225,20 +233,20 @@ class CustomizedHierarchy:
         Vertices the last query of this thread on the hierarchy scanned (both searches).
     """
 
-    def __init__(self, hierarchy, weighting, up, down, mid_up, mid_down, orig_up, orig_down):
+    def __init__(self, hierarchy, weighting, up, down, w):
         self.hierarchy = hierarchy
         self.weighting = weighting
         self.up, self.down = up, down
-        self._mid_up, self._mid_down = mid_up, mid_down
-        self._orig_up, self._orig_down = orig_up, orig_down
         g = hierarchy.graph
         self._w_csr = np.ascontiguousarray(weighting.weights[g._order])  # original, CSR order
+        h = hierarchy
+        self._unpack_args = (h._low_ptr, h._low_arc, h._in_ptr, h._in_arcs, h._arc_up, up, down,
+                             w)  # fmt: skip
 
     @property
     def nbytes(self) -> int:
         """Bytes held by this weight set's arrays."""
-        arrays = (self.up, self.down, self._mid_up, self._mid_down, self._orig_up,
-                  self._orig_down, self._w_csr)  # fmt: skip
+        arrays = (self.up, self.down, self._w_csr)
         return int(sum(a.nbytes for a in arrays))
 
     @property
@@ -249,7 +257,7 @@ class CustomizedHierarchy:
         """The kernels' arrays: hierarchy, weight set, graph, then the query's labels ``s``."""
         h, g = self.hierarchy, self.hierarchy.graph
         return (h.up_ptr, h.up_head, h.tail, h.parent, h.rank, h.order, self.up, self.down,
-                self._mid_up, self._mid_down, self._orig_up, self._orig_down, g._src, g._dst,
+                self._unpack_args, g._src, g._dst,
                 g._in_indptr, g._in_pos, self.weighting._reduced_csr, self._w_csr,
                 self.weighting.potential, s.dist_f, s.dist_b, s.pred_f, s.pred_b, s.mark,
                 s.space_f, s.space_b, s.end_pos, s.tag, s.counts)  # fmt: skip
@@ -468,10 +476,6 @@ def _customize(ptr, head, arc_cch, arc_up, w):
     m = head.size
     up = np.full(m, np.inf)
     down = np.full(m, np.inf)
-    mid_up = np.full(m, -1, dtype=np.int32)
-    mid_down = np.full(m, -1, dtype=np.int32)
-    orig_up = np.full(m, -1, dtype=np.int32)
-    orig_down = np.full(m, -1, dtype=np.int32)
     for i in range(w.size):
         a = arc_cch[i]
         if a < 0:
@@ -479,10 +483,8 @@ def _customize(ptr, head, arc_cch, arc_up, w):
         if arc_up[i]:
             if w[i] < up[a]:
                 up[a] = w[i]
-                orig_up[a] = i
         elif w[i] < down[a]:
             down[a] = w[i]
-            orig_down[a] = i
     n = ptr.size - 1
     for v in range(n):
         for i in range(ptr[v], ptr[v + 1]):
@@ -495,12 +497,10 @@ def _customize(ptr, head, arc_cch, arc_up, w):
                 c = down[i] + up[j]  # x -> v -> y
                 if c < up[q]:
                     up[q] = c
-                    mid_up[q] = v
                 c = down[j] + up[i]  # y -> v -> x
                 if c < down[q]:
                     down[q] = c
-                    mid_down[q] = v
-    return up, down, mid_up, mid_down, orig_up, orig_down
+    return up, down
 
 
 @numba.njit(cache=True)
@@ -622,7 +622,45 @@ def _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark):
 
 
 @numba.njit(cache=True)
-def _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_b, meet):
+def _split_arc(ptr, head, tail, unp, a, v, u, is_up):
+    """What supergraph arc ``a`` (ranks ``v`` below ``u``) stands for in the direction
+    ``is_up``: ``(input arc, -1, -1)`` (its CSR position) if an input arc carries its
+    weight, else ``(-1, a_v, a_u)``, the arcs ``mid -> v`` and ``mid -> u`` of the
+    triangle through ``mid`` that does.
+
+    The choice the customization (:func:`_customize`) made, found again instead of kept
+    per weight set (four int32 per supergraph arc, ~96 MiB for each customized weighting
+    at 10^6 edges, for ~0.5 ms more per unpacked 800-arc path): the first input arc, in
+    CSR order, whose weight equals the arc's, else the lowest ``mid`` whose triangle sum
+    equals it. The sums are the same float operations on the same final values as the
+    customization's, so the equalities are exact and the path is the same."""
+    low_ptr, low_arc, in_ptr, in_arcs, arc_up, up, down, w = unp
+    target = up[a] if is_up else down[a]
+    for p in range(in_ptr[a], in_ptr[a + 1]):
+        i = in_arcs[p]
+        if arc_up[i] == is_up and w[i] == target:
+            return np.int64(i), np.int64(-1), np.int64(-1)
+    # The common lower neighbours, by rank: those of the end with fewer, each looked up in
+    # its row of upper neighbours (a mid below both ends is joined to both: chordal).
+    if low_ptr[v + 1] - low_ptr[v] <= low_ptr[u + 1] - low_ptr[u]:
+        lo, hi, other = low_ptr[v], low_ptr[v + 1], u
+    else:
+        lo, hi, other = low_ptr[u], low_ptr[u + 1], v
+    for p in range(lo, hi):
+        a_own = low_arc[p]
+        mid = tail[a_own]
+        q = _find(head, ptr[mid], ptr[mid + 1], other)
+        if q == ptr[mid + 1] or head[q] != other:
+            continue
+        a_v, a_u = (a_own, q) if other == u else (q, a_own)
+        c = down[a_v] + up[a_u] if is_up else down[a_u] + up[a_v]
+        if c == target:
+            return np.int64(-1), np.int64(a_v), np.int64(a_u)
+    return np.int64(-1), np.int64(-1), np.int64(-1)  # not reached: every weight has a source
+
+
+@numba.njit(cache=True)
+def _unpack(ptr, head, tail, unp, pred_f, pred_b, meet):
     """Turn-graph arcs (CSR positions) of sources -> rank ``meet`` (upward arcs, read
     back) then ``meet`` -> the backward search's start (downward arcs), every shortcut
     unpacked; and that start's rank."""
@@ -658,15 +696,15 @@ def _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_
             a, is_up = stack.pop()
             v = tail[a]
             u = head[a]
-            # Upward v -> u through mid: v -> mid (downward on {mid, v}), mid -> u (upward);
-            # downward u -> v through mid: u -> mid (downward on {mid, u}), mid -> v (upward).
-            mid = mid_up[a] if is_up else mid_down[a]
-            if mid == -1:
-                out.append(np.int64(orig_up[a] if is_up else orig_down[a]))
-                continue
-            first, second = (v, u) if is_up else (u, v)
-            stack.append((_find(head, ptr[mid], ptr[mid + 1], second), True))
-            stack.append((_find(head, ptr[mid], ptr[mid + 1], first), False))
+            orig, a_v, a_u = _split_arc(ptr, head, tail, unp, a, v, u, is_up)
+            if orig >= 0:
+                out.append(orig)
+            elif is_up:  # v -> mid (downward on {mid, v}), then mid -> u (upward)
+                stack.append((a_u, True))
+                stack.append((a_v, False))
+            else:  # u -> mid (downward on {mid, u}), then mid -> v (upward)
+                stack.append((a_v, True))
+                stack.append((a_u, False))
     res = np.empty(len(out), dtype=np.int64)
     for i in range(len(out)):
         res[i] = out[i]
@@ -674,11 +712,10 @@ def _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f, pred_
 
 
 @numba.njit(cache=True)
-def _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up, orig_down, src_csr, dst_csr,
-              w_csr, pred_f, pred_b, end_pos, srcs, s_cost, tgts, t_cost, meet):  # fmt: skip
+def _route_at(ptr, head, tail, order, unp, src_csr, dst_csr, w_csr, pred_f, pred_b, end_pos,
+              srcs, s_cost, tgts, t_cost, meet):  # fmt: skip
     """Vertices, arcs (CSR positions) and original cost of the route through ``meet``."""
-    pos, r_end = _unpack(ptr, head, tail, mid_up, mid_down, orig_up, orig_down, pred_f,
-                         pred_b, meet)  # fmt: skip
+    pos, r_end = _unpack(ptr, head, tail, unp, pred_f, pred_b, meet)
     e = end_pos[r_end]
     n_pos = pos.size + (1 if e >= 0 else 0)
     arcs = np.empty(n_pos, dtype=np.int64)
@@ -704,8 +741,8 @@ def _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up, orig_down, src_
 
 
 @numba.njit(cache=True, nogil=True)  # other threads run meanwhile
-def _route(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_up,
-           orig_down, src_csr, dst_csr, in_ptr, in_pos, red_csr, w_csr, pot, dist_f, dist_b,
+def _route(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, in_ptr, in_pos,
+           red_csr, w_csr, pot, dist_f, dist_b,
            pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
            srcs, s_cost, tgts, t_cost, single):  # fmt: skip
     """One exact query: (found, vertices, arcs as CSR positions, original cost)."""
@@ -715,8 +752,8 @@ def _route(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, ori
     if meet == -1:
         _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
         return False, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.inf
-    verts, arcs, cost = _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up, orig_down,
-                                  src_csr, dst_csr, w_csr, pred_f, pred_b, end_pos, srcs,
+    verts, arcs, cost = _route_at(ptr, head, tail, order, unp, src_csr, dst_csr, w_csr, pred_f,
+                                  pred_b, end_pos, srcs,
                                   s_cost, tgts, t_cost, meet)  # fmt: skip
     _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
     return True, verts, arcs, cost
@@ -726,8 +763,8 @@ _CURRENT = np.int64(1) << np.int64(62)  # tag bit: on the candidate being checke
 
 
 @numba.njit(cache=True, nogil=True)  # other threads run meanwhile
-def _via(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_up,
-         orig_down, src_csr, dst_csr, in_ptr, in_pos, red_csr, w_csr, pot, dist_f, dist_b,
+def _via(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, in_ptr, in_pos,
+         red_csr, w_csr, pot, dist_f, dist_b,
          pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
          srcs, s_cost, tgts, t_cost, length, max_overlap, max_vias, n_routes):  # fmt: skip
     """Via-vertex routes (at least one turn): (found, vertices, arcs, route offsets, costs).
@@ -773,8 +810,8 @@ def _via(ptr, head, tail, parent, rank, order, up, down, mid_up, mid_down, orig_
         if score[idx[c]] == np.inf or n_kept >= n_routes:
             break
         x = space_f[idx[c]]
-        verts, arcs, cost = _route_at(ptr, head, tail, order, mid_up, mid_down, orig_up,
-                                      orig_down, src_csr, dst_csr, w_csr, pred_f, pred_b,
+        verts, arcs, cost = _route_at(ptr, head, tail, order, unp, src_csr, dst_csr, w_csr,
+                                      pred_f, pred_b,
                                       end_pos, srcs, s_cost, tgts, t_cost, x)  # fmt: skip
         simple = True
         for v in verts:
