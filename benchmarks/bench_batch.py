@@ -22,6 +22,11 @@ rounds and its ratio to Compass's median. Targets: k = 1 with 2 workers >= Compa
 rate; k = 3 with 2 workers >= half of it. Compass's vehicle is its bundled 2017 Chevrolet
 Bolt model; ours is ``bolt-2017``. The numbers go to docs/batch.md by hand, with the
 machine's load; this module only prints.
+
+``--region=NAME`` (for example ``big_region``, docs/big_region.md) measures ``run_batch``
+alone on a region with no Compass dataset: N pairs 10-60 km apart as the crow flies (the
+latency benchmark's band), 1 and 2 workers, k = 1 and k = 3, the server's default
+vehicle leaf-2013 unless ``--vehicle`` says otherwise.
 """
 
 from __future__ import annotations
@@ -175,6 +180,72 @@ def measure(n_pairs: int, rounds: int, vehicle: str, worker_counts=(1, 2)) -> di
     return out
 
 
+def measure_region(name: str, n_pairs: int, rounds: int, vehicle: str,
+                   worker_counts=(1, 2)) -> dict:  # fmt: skip
+    """``run_batch``'s rates on region ``name`` (no Compass reference): see the module doc."""
+    from app.batch.route import Job
+    from app.graph import load_region
+    from benchmarks.bench_latency import TRIP_BAND_M
+
+    region = load_region(name, verify=False)
+    rng = np.random.default_rng(SEED)
+    pairs = pairs_in_band(region, rng, n_pairs, band_m=TRIP_BAND_M)
+    warm_pairs = pairs_in_band(region, rng, WARM_PAIRS, band_m=TRIP_BAND_M)
+    out: dict = {"region": name, "edges": region.n_road_edges, "pairs": n_pairs,
+                 "rounds": rounds, "vehicle": vehicle,
+                 "crow_km": float(np.median([c for *_, c in pairs])) / 1e3}  # fmt: skip
+    del region
+    job = Job(name, defaults={"vehicle": vehicle})
+    rates: dict[str, list[float]] = {}
+    with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp_name:
+        tmp = Path(tmp_name)
+        pairs_csv, warm_csv = tmp / "pairs.csv", tmp / "warm.csv"
+        _write_pairs(pairs_csv, pairs)
+        _write_pairs(warm_csv, warm_pairs)
+        for n in worker_counts:  # one cluster at a time: each worker holds the whole region
+            c = _Cluster(n, job, warm_csv, tmp)
+            try:
+                out[f"cluster{n}"] = {"start_s": c.start_s, "load_s": c.load_s,
+                                      "warm_s": c.warm_s}  # fmt: skip
+                for _ in range(rounds):
+                    for k in (1, 3):
+                        rate, errors = c.rate(pairs_csv, job, k, tmp / f"out-{n}-{k}.parquet")
+                        rates.setdefault(f"w{n}k{k}", []).append(rate)
+                        out[f"w{n}k{k}_errors"] = errors
+                out[f"cluster{n}"]["rss_mib"] = c.rss_mib()
+            finally:
+                c.close()
+    out["rates"] = rates
+    out["loadavg"] = os.getloadavg()
+    return out
+
+
+def print_region(res: dict) -> None:
+    rates = res["rates"]
+    print(f"{res['region']} ({res['edges']} road edges), {res['pairs']} pairs 10-60 km apart "
+          f"(median crow-fly {res['crow_km']:.1f} km), {res['rounds']} round(s) after a "
+          f"warm-up; vehicle {res['vehicle']}; host load average "
+          f"{' '.join(f'{x:.1f}' for x in res['loadavg'])}")  # fmt: skip
+    print(f"{'':42} {'pairs/s':>8} {'per round':>22}")
+    for key in sorted(rates):
+        n, k = int(key[1]), int(key[3])
+        label = f"ecoroute batch, k={k}, {n} worker{'s' if n > 1 else ''}"
+        per = " ".join(f"{r:.1f}" for r in rates[key])
+        print(f"{label:42} {float(np.median(rates[key])):8.1f} {per:>22}")
+    for n in (1, 2):
+        a, b = rates.get(f"w1k{n * 2 - 1}"), rates.get(f"w2k{n * 2 - 1}")
+        if a and b:
+            print(f"k={n * 2 - 1}: 2 workers / 1 worker = {np.median(b) / np.median(a):.2f}")
+    for key in sorted(k for k in res if k.startswith("cluster")):
+        c = res[key]
+        print(f"{key}: started in {c['start_s']:.1f} s, region loaded on the workers in "
+              f"{c['load_s']:.1f} s, warm-up pairs (the weight set and hierarchy included) "
+              f"{c['warm_s']:.1f} s, worker RSS {', '.join(f'{m:.0f}' for m in c['rss_mib'])} "
+              "MiB")  # fmt: skip
+    errors = {k: v for k, v in res.items() if k.endswith("_errors") and v}
+    print(f"error rows: {errors or 0}")
+
+
 def print_results(res: dict) -> None:
     rates = res["rates"]
     ref = float(np.median(rates["compass"]))
@@ -215,6 +286,12 @@ def main(argv: list[str] | None = None) -> None:
         import_compass()
     except ImportError as exc:  # `python -m benchmarks` runs every benchmark: go on
         print(f"skipped: {exc}")
+        return
+    region = _opt(argv, "--region")
+    if region and region != "andorra":
+        print_region(measure_region(region, int(_opt(argv, "--pairs", "100")),
+                                    int(_opt(argv, "--rounds", "1")),
+                                    _opt(argv, "--vehicle", "leaf-2013")))  # fmt: skip
         return
     print_results(measure(int(_opt(argv, "--pairs", "300")), int(_opt(argv, "--rounds", "2")),
                           _opt(argv, "--vehicle", "bolt-2017")))  # fmt: skip

@@ -155,13 +155,19 @@ class Gzip:
     ``minimum_size`` bytes, its ``Content-Length`` set to the compressed size and the
     compression timed into the request's ``gzip`` span; a streamed one (static files) is
     compressed as it goes. Already encoded answers and types in no :data:`GZIP_TYPES`
-    pass unchanged. ``level``: zlib's 1-9 (docs/latency_breakdown.md: its cost).
+    pass unchanged. ``level``: zlib's 1-9 (docs/latency_breakdown.md: its cost), and
+    ``large_level`` for a body of at least ``large_size`` bytes (a k = 3 answer across a
+    10^6-edge region is ~230 kB: level 5 took 6.5 ms of its ~100, level 1 less than half
+    that, for ~10 % more bytes).
     """
 
-    def __init__(self, app: ASGIApp, *, minimum_size: int = 1024, level: int = 5) -> None:
+    def __init__(self, app: ASGIApp, *, minimum_size: int = 1024, level: int = 5,
+                 large_size: int = 64 << 10, large_level: int = 1) -> None:  # fmt: skip
         self.app = app
         self.minimum_size = minimum_size
         self.level = level
+        self.large_size = large_size
+        self.large_level = large_level
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
         if scope["type"] != "http" or not _accepts_gzip(Headers(scope=scope)):
@@ -188,7 +194,8 @@ class Gzip:
                 if not more:  # the whole answer in one body
                     if eligible and len(body) >= self.minimum_size:
                         t0 = time.perf_counter()
-                        c = zlib.compressobj(self.level, zlib.DEFLATED, 31)  # 31: gzip
+                        level = self.level if len(body) < self.large_size else self.large_level
+                        c = zlib.compressobj(level, zlib.DEFLATED, 31)  # 31: gzip
                         body = c.compress(body) + c.flush()
                         timing.add("gzip", time.perf_counter() - t0)
                         _gzip_headers(headers, len(body))
