@@ -36,6 +36,7 @@ from app.api import (
     vehicles,
 )
 from app.api.middleware import Gzip, Limits, RequestContext
+from app.memory import configure_heap
 from app.routing.alternatives import warm_up as warm_up_routing
 from app.routing.hierarchy import warm_up as warm_up_hierarchy
 from app.settings import Settings
@@ -51,6 +52,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     # A fatal signal (a SIGBUS from a mapped cache file truncated mid-read) still leaves
     # a traceback in the log.
     faulthandler.enable()
+    configure_heap()  # before the region's arrays: large ones unmapped when freed
     log.info("starting", extra={"version": __version__, "settings": settings.public()})
     # The synthesis kernels compile (~15 s of CPU) the first time on a machine, else load
     # from numba's cache: before serving, so that no request waits for it.

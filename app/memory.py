@@ -38,13 +38,31 @@ _trim_lock = threading.Lock()
 _last_trim = [0.0]
 
 
-def _malloc_trim():
+def _libc(name: str):
     with contextlib.suppress(OSError, AttributeError):
-        return ctypes.CDLL("libc.so.6").malloc_trim
+        return getattr(ctypes.CDLL("libc.so.6"), name)
     return None
 
 
-_MALLOC_TRIM = _malloc_trim()
+_MALLOC_TRIM = _libc("malloc_trim")
+_MALLOPT = _libc("mallopt")
+_M_MMAP_THRESHOLD = -3  # glibc's malloc.h
+
+MMAP_THRESHOLD_BYTES = 4 << 20
+"""Allocations at least this large get pages of their own, unmapped when freed."""
+
+
+def configure_heap() -> None:
+    """Set glibc's mmap threshold to :data:`MMAP_THRESHOLD_BYTES` (elsewhere nothing).
+
+    glibc raises its threshold to the size of each large block freed, up to 32 MiB, so
+    a route's arrays of a few MiB come from the heap and their pages stay there once
+    freed. Fixed at 4 MiB, a worker on the 10^6-edge region held 1.79 GiB after 8-client
+    load instead of 2.12, at the same answers per second (docs/scale.md); at 128 KiB
+    (``MALLOC_MMAP_THRESHOLD_``) every medium array is faulted in again (k = 3 p50
+    88 -> 236 ms). Written by hand because no library wraps ``mallopt``."""
+    if _MALLOPT is not None:
+        _MALLOPT(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
 
 
 def trim_heap(*, force: bool = False) -> None:
@@ -54,8 +72,7 @@ def trim_heap(*, force: bool = False) -> None:
     A route's and a weight set's working arrays are freed into glibc's heap, which keeps
     their pages: a worker on the 10^6-edge region held ~0.2 GiB more after 30 routes than
     it needed, which a trim returned (docs/scale.md). Written by hand because no library
-    wraps it; ``MALLOC_MMAP_THRESHOLD_`` would return the pages too, but faults them in
-    again on every allocation (k = 3 p50 88 -> 236 ms there)."""
+    wraps it (see also :func:`configure_heap`)."""
     if _MALLOC_TRIM is None:
         return
     now = time.monotonic()

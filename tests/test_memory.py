@@ -31,3 +31,37 @@ def test_trim_returns_the_heaps_free_pages():
     got = json.loads(out.stdout.strip().splitlines()[-1])
     # 1000 freed blocks of 96 KiB: ~94 MiB of holes; most of it comes back.
     assert got["before"] - got["after"] > 60, got
+
+
+_CHILD_THRESHOLD = r"""
+import json, sys
+import numpy as np
+from app.memory import configure_heap
+
+def anon_mib():
+    return next(int(l.split()[1]) for l in open("/proc/self/status")
+                if l.startswith("RssAnon")) / 1024
+
+if sys.argv[1] == "fixed":
+    configure_heap()
+big = np.ones(30 << 17)  # 30 MiB, mapped; freed, it raises glibc's own threshold to 30 MiB
+del big
+base = anon_mib()
+blocks = [np.ones(1 << 20) for _ in range(10)]  # 10 x 8 MiB
+keep = np.ones(1 << 17)  # a 1 MiB block after them, on the heap either way
+del blocks
+print(json.dumps({"held": anon_mib() - base}))
+"""
+
+
+def _held_mib(mode: str) -> float:
+    out = subprocess.run([sys.executable, "-c", _CHILD_THRESHOLD, mode], capture_output=True,
+                         text=True, check=True, timeout=120)  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])["held"]
+
+
+def test_fixed_mmap_threshold_returns_freed_large_arrays():
+    """80 MiB of 8 MiB arrays, freed: with glibc's adaptive threshold (raised by an earlier
+    30 MiB block) they stay in the heap; with configure_heap's 4 MiB they are unmapped."""
+    assert _held_mib("default") > 60
+    assert _held_mib("fixed") < 10

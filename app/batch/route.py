@@ -19,6 +19,7 @@ from typing import Any
 from pydantic import ValidationError
 
 from app.batch.pairs import request_body
+from app.memory import configure_heap
 
 ROUTE_FIELDS = ("energy_kwh", "energy_full_kwh", "tractive_kwh", "ttt_s", "distance_m",
                 "limited_s", "additive_energy_kwh", "additive_ttt_s", "eco", "fastest",
@@ -59,6 +60,7 @@ def worker_router(job: Job):
                                  regions_file=job.regions_file)  # fmt: skip
             if not _routers:
                 atexit.register(_drop_routers)
+                configure_heap()  # as a server's worker (app/memory.py)
             rr = _routers[key] = RegionRouter(region)
         return rr
 
