@@ -63,6 +63,32 @@ def configure_heap() -> None:
     88 -> 236 ms). Written by hand because no library wraps ``mallopt``."""
     if _MALLOPT is not None:
         _MALLOPT(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
+        _heap["fixed"] = True
+
+
+BULK_MMAP_THRESHOLD_BYTES = 32 << 20
+"""The threshold while a weight set is computed (glibc's own ceiling): its thousands of
+large temporaries come from the heap and are not faulted in again one by one (big
+region, expected: 11.7 s at 4 MiB against 8.3-10.3 s); the trim after it returns them."""
+_heap = {"fixed": False, "bulk": 0}
+_heap_lock = threading.Lock()
+
+
+@contextlib.contextmanager
+def bulk_allocations():
+    """Within: :data:`BULK_MMAP_THRESHOLD_BYTES` (if :func:`configure_heap` set one);
+    after the last such block ends, :data:`MMAP_THRESHOLD_BYTES` again."""
+    with _heap_lock:
+        _heap["bulk"] += 1
+        if _heap["fixed"] and _heap["bulk"] == 1:
+            _MALLOPT(_M_MMAP_THRESHOLD, BULK_MMAP_THRESHOLD_BYTES)
+    try:
+        yield
+    finally:
+        with _heap_lock:
+            _heap["bulk"] -= 1
+            if _heap["fixed"] and _heap["bulk"] == 0:
+                _MALLOPT(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
 
 
 def trim_heap(*, force: bool = False) -> None:

@@ -36,14 +36,17 @@ def test_trim_returns_the_heaps_free_pages():
 _CHILD_THRESHOLD = r"""
 import json, sys
 import numpy as np
-from app.memory import configure_heap
+import contextlib
+from app.memory import bulk_allocations, configure_heap
 
 def anon_mib():
     return next(int(l.split()[1]) for l in open("/proc/self/status")
                 if l.startswith("RssAnon")) / 1024
 
-if sys.argv[1] == "fixed":
+if sys.argv[1] != "default":
     configure_heap()
+scope = bulk_allocations() if sys.argv[1] == "bulk" else contextlib.nullcontext()
+scope.__enter__()
 big = np.ones(30 << 17)  # 30 MiB, mapped; freed, it raises glibc's own threshold to 30 MiB
 del big
 base = anon_mib()
@@ -62,6 +65,8 @@ def _held_mib(mode: str) -> float:
 
 def test_fixed_mmap_threshold_returns_freed_large_arrays():
     """80 MiB of 8 MiB arrays, freed: with glibc's adaptive threshold (raised by an earlier
-    30 MiB block) they stay in the heap; with configure_heap's 4 MiB they are unmapped."""
+    30 MiB block) they stay in the heap; with configure_heap's 4 MiB they are unmapped;
+    within bulk_allocations (a weight set's computation) they come from the heap again."""
     assert _held_mib("default") > 60
     assert _held_mib("fixed") < 10
+    assert _held_mib("bulk") > 60

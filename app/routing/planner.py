@@ -29,7 +29,7 @@ from app.energy import PredictivePower, Vehicle
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
-from app.memory import available_memory_bytes, trim_heap
+from app.memory import available_memory_bytes, bulk_allocations, trim_heap
 from app.profile import SpeedProfile
 from app.routing import hierarchy as hier
 from app.routing.alternatives import deviations, pareto_mask, via_alternatives
@@ -374,7 +374,8 @@ class RegionRouter:
             if needed > available:
                 raise InsufficientMemoryError(self.region.name, needed, available)
             try:
-                return _compute_set()
+                with bulk_allocations():
+                    return _compute_set()
             except MemoryError as exc:  # the estimate was short: the same clear refusal
                 raise InsufficientMemoryError(self.region.name, needed, available) from exc
             finally:
