@@ -4,8 +4,9 @@ While a run goes on, finished rows are written to ``RESULTS.parts/part-NNNNNN.pa
 each to a temporary name first and then renamed (``os.replace``): a part is there whole
 or not at all, so a killed run leaves only whole parts, and the next run with the same
 ``--out`` skips their ids. At the end, the previous ``RESULTS`` (if any), and every part
-are written, in the pairs file's order, to a temporary file renamed to ``RESULTS``, and
-the parts are removed. ``RESULTS`` is Parquet, or CSV when its name ends in ``.csv``
+are written, in the pairs file's order and a window of rows at a time (memory bounded
+whatever the run's length), to a temporary file renamed to ``RESULTS``, and the parts are
+removed. ``RESULTS`` is Parquet, or CSV when its name ends in ``.csv``
 (per-route lists as JSON arrays there).
 """
 
@@ -171,34 +172,120 @@ class Results:
 
     def finish(self, order: pa.Array) -> int:
         """Write ``RESULTS`` from the previous one and every part, in the order of the ids
-        ``order`` (the pairs file's; others after), then remove the parts; its row count."""
+        ``order`` (the pairs file's; others after), then remove the parts; its row count.
+
+        Bounded in memory: the ids of every source are read first, then the rows are
+        written :data:`MERGE_ROWS` at a time, each window read from the sources that hold
+        its rows (a day of trips with geometry is gigabytes; the ids are 8 bytes a row)."""
         self.flush()
-        tables = [self._read_final()] if self.out.exists() else []
-        parts = self._read_parts()
-        if not parts and tables:
-            return tables[0].num_rows  # nothing new: the file stays as it is
-        table = pa.concat_tables([*tables, *parts]) if tables or parts else (
-            self.schema.empty_table())  # fmt: skip
-        table = _in_order(table, order)
+        sources = self._sources()
+        if sources and not any(kind == "part" for kind, *_ in sources):
+            return sum(len(ids) for *_, ids in sources)  # nothing new: the file stays
+        src, row = _merge_order([ids for *_, ids in sources], order)
         self.out.parent.mkdir(parents=True, exist_ok=True)
+        reader = _SourceReader(sources, self)
+
+        def windows():
+            for lo in range(0, src.size, MERGE_ROWS):
+                yield reader.take(src[lo : lo + MERGE_ROWS], row[lo : lo + MERGE_ROWS])
+
         if is_csv(self.out):
-            _atomic(self.out, lambda tmp: _write_csv(table, tmp))
+            _atomic(self.out, lambda tmp: _write_csv(windows(), tmp, self.schema))
         else:
-            _atomic(self.out, lambda tmp: pq.write_table(table, tmp))
+            _atomic(self.out, lambda tmp: _write_parquet(windows(), tmp, self.schema))
         shutil.rmtree(self.parts, ignore_errors=True)
-        return table.num_rows
+        return int(src.size)
+
+    def _sources(self) -> list[tuple[str, Any, pa.Array]]:
+        """(kind, where, ids): the previous final file (by row group if Parquet, whole if
+        CSV), then the parts in their order."""
+        out: list[tuple[str, Any, pa.Array]] = []
+        if self.out.exists():
+            if is_csv(self.out):
+                table = self._read_final()
+                out.append(("table", table, table.column("id").combine_chunks()))
+            else:
+                self._read_ids(self.out, final=True)  # its columns checked, or a clear error
+                f = pq.ParquetFile(self.out)
+                for g in range(f.num_row_groups):
+                    ids = f.read_row_group(g, columns=["id"]).column("id")
+                    out.append(("group", g, ids.cast(self._id_type).combine_chunks()))
+        for p in self._part_paths():
+            out.append(("part", p, self._read_ids(p).combine_chunks()))
+        return out
+
+    def _read_source(self, kind: str, where: Any) -> pa.Table:
+        if kind == "table":
+            return where
+        path = self.out if kind == "group" else where
+        try:
+            if kind == "group":
+                return self._conform(pq.ParquetFile(path).read_row_group(where), path)
+            return self._conform(pq.read_table(path), path)
+        except pa.ArrowException as exc:
+            raise self._unreadable(path, exc, final=kind == "group") from exc
 
 
-def _in_order(table: pa.Table, order: pa.Array) -> pa.Table:
-    """Rows in the order of ``order``'s ids (rows of other ids last), each id once (a
-    part that a kill left beside the finished file it was already merged into)."""
+MERGE_ROWS = 10_000
+"""Rows the final merge holds at a time (a row with geometry: ~15 kB on Andorra)."""
+MERGE_SOURCES = 8
+"""Sources (parts, row groups) the merge keeps read: parts come nearly in the pairs'
+order, so a window reads few of them."""
+
+
+def _merge_order(ids: list[pa.Array], order: pa.Array) -> tuple[np.ndarray, np.ndarray]:
+    """(source, row) of every output row: in the order of ``order``'s ids (rows of other
+    ids last, in source order), each id once (its first source: a part that a kill left
+    beside the finished file it was already merged into)."""
     import pyarrow.compute as pc
 
-    pos = pc.index_in(table.column("id"), value_set=order).to_numpy(zero_copy_only=False)
-    pos = np.where(np.isnan(pos.astype(float)), len(order), pos)
-    _, first = np.unique(table.column("id").to_numpy(zero_copy_only=False), return_index=True)
+    sizes = [len(a) for a in ids]
+    if not sum(sizes):
+        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    src = np.repeat(np.arange(len(ids)), sizes)
+    row = np.concatenate([np.arange(n) for n in sizes])
+    all_ids = pa.chunked_array(ids).combine_chunks()
+    pos = pc.index_in(all_ids, value_set=order).to_numpy(zero_copy_only=False)
+    pos = np.where(np.isnan(pos.astype(float)), len(order), pos).astype(np.int64)
+    _, first = np.unique(all_ids.to_numpy(zero_copy_only=False), return_index=True)
     keep = np.sort(first)
-    return table.take(keep[np.argsort(pos[keep], kind="stable")])
+    keep = keep[np.argsort(pos[keep], kind="stable")]
+    return src[keep], row[keep]
+
+
+class _SourceReader:
+    """The rows of a window, from the sources that hold them (the last few kept read)."""
+
+    def __init__(self, sources: list, results: Results) -> None:
+        self.sources = sources
+        self.results = results
+        self.cache: dict[int, pa.Table] = {}
+
+    def _table(self, i: int) -> pa.Table:
+        if i not in self.cache:
+            if len(self.cache) >= MERGE_SOURCES:
+                self.cache.pop(next(iter(self.cache)))
+            kind, where, _ = self.sources[i]
+            self.cache[i] = self.results._read_source(kind, where)
+        return self.cache[i]
+
+    def take(self, src: np.ndarray, row: np.ndarray) -> pa.Table:
+        """Rows ``row[j]`` of sources ``src[j]``, in that order."""
+        pieces, at = [], []
+        for i in np.unique(src):
+            sel = np.flatnonzero(src == i)
+            pieces.append(self._table(int(i)).take(pa.array(row[sel])))
+            at.append(sel)
+        table = pa.concat_tables(pieces)
+        back = np.empty(src.size, dtype=np.int64)
+        back[np.concatenate(at)] = np.arange(src.size)
+        return table.take(pa.array(back))
+
+
+def _write_parquet(windows, path: Path, schema: pa.Schema) -> None:
+    with pq.ParquetWriter(path, schema) as w:
+        for table in windows:
+            w.write_table(table)  # a row group per window, which a later resume reads so
 
 
 def _atomic(path: Path, write) -> None:
@@ -212,17 +299,21 @@ def _atomic(path: Path, write) -> None:
             tmp.unlink()
 
 
-def _write_csv(table: pa.Table, path: Path) -> None:
+def _write_csv(windows, path: Path, schema: pa.Schema) -> None:
     import pyarrow.csv as pcsv
 
-    cols = {}
-    for name in table.column_names:
-        col = table.column(name)
-        if pa.types.is_list(col.type):
-            col = pa.array([None if v is None else orjson.dumps(v).decode() for v in
-                            col.to_pylist()], type=pa.string())  # fmt: skip
-        cols[name] = col
-    pcsv.write_csv(pa.table(cols), path)
+    text = pa.schema([pa.field(f.name, pa.string()) if pa.types.is_list(f.type) else f
+                      for f in schema])  # fmt: skip
+    with pcsv.CSVWriter(path, text) as w:
+        for table in windows:
+            cols = {}
+            for name in text.names:
+                col = table.column(name)
+                if pa.types.is_list(col.type):
+                    col = pa.array([None if v is None else orjson.dumps(v).decode() for v in
+                                    col.to_pylist()], type=pa.string())  # fmt: skip
+                cols[name] = col
+            w.write_table(pa.table(cols, schema=text))
 
 
 def _read_csv(path: Path, schema: pa.Schema) -> pa.Table:

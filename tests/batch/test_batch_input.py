@@ -112,3 +112,33 @@ def test_resume_with_other_columns_is_refused(tmp_path):
     assert Results(out, pa.int64(), geometry=True).done_ids().to_pylist() == [1]
     with pytest.raises(ResultsError, match=r"--geometry differs"):
         Results(out, pa.int64(), geometry=False).done_ids()
+
+
+@pytest.mark.parametrize("name", ["results.parquet", "results.csv"])
+def test_final_merge_in_windows_keeps_the_pairs_order(tmp_path, monkeypatch, name):
+    """The merge writes a few rows at a time from parts finished out of order, a previous
+    results file and a repeated id (a kill after the merge, before the parts' removal):
+    the file holds each id once, in the pairs' order, the previous rows kept."""
+    from app.batch import results as R
+
+    monkeypatch.setattr(R, "MERGE_ROWS", 3)
+    monkeypatch.setattr(R, "MERGE_SOURCES", 2)
+    out = tmp_path / name
+
+    def row(i):
+        return {"id": i, "status": 200, "error": "", "error_field": "", "n_routes": 1,
+                "energy_kwh": [0.1 * i], "eco": [True]}  # fmt: skip
+
+    first = R.Results(out, pa.int64(), geometry=False)
+    first.add([row(i) for i in (4, 0)])
+    assert first.finish(pa.array([0, 4])) == 2  # an earlier run's file: 0, 4
+    res = R.Results(out, pa.int64(), geometry=False)
+    for chunk in ([9, 7], [1, 8, 2], [6, 3], [5, 4]):  # 4 again: already in the file
+        res.add([row(i) for i in chunk])
+        res.flush()
+    order = pa.array(list(range(10)))
+    assert res.finish(order) == 10
+    table = pq.read_table(out) if name.endswith("parquet") else R._read_csv(out, res.schema)
+    assert table.column("id").to_pylist() == list(range(10))
+    assert table.column("energy_kwh").to_pylist() == [[0.1 * i] for i in range(10)]
+    assert not R.parts_dir(out).exists()
