@@ -64,9 +64,9 @@ def _held_mib(mode: str) -> float:
 
 
 def test_fixed_mmap_threshold_returns_freed_large_arrays():
-    """80 MiB of 8 MiB arrays, freed: with glibc's adaptive threshold (raised by an earlier
-    30 MiB block) they stay in the heap; with configure_heap's 4 MiB they are unmapped;
-    within bulk_allocations (a weight set's computation) they come from the heap again."""
-    assert _held_mib("default") > 60
-    assert _held_mib("fixed") < 10
+    """80 MiB of 8 MiB arrays, freed: within bulk_allocations (a weight set's computation;
+    32 MiB, where glibc's adaptive threshold goes after freeing a 30 MiB block) they stay
+    in the heap; with configure_heap's 4 MiB they are unmapped. (glibc's own adaptive
+    case is not asserted: in one full test run it had unmapped them too.)"""
     assert _held_mib("bulk") > 60
+    assert _held_mib("fixed") < 10

@@ -131,12 +131,21 @@ class RunningTotals:
 
     @classmethod
     def of(
-        cls, profile: SpeedProfile, vehicle: Vehicle, steps: Steps | None = None
-    ) -> RunningTotals:
-        """``steps``: the profile's :meth:`Steps.from_profile`, if the caller has it."""
+        cls, profile: SpeedProfile, vehicle: Vehicle, steps: Steps | None = None, *,
+        used: NDArray[np.intp] | None = None,
+    ) -> RunningTotals:  # fmt: skip
+        """``steps``: the profile's :meth:`Steps.from_profile`, if the caller has it.
+        ``used``: the only steps whose figures are wanted (indices, ascending); the
+        others count as zero, so only stretches made of used steps are right."""
         steps = Steps.from_profile(profile) if steps is None else steps
-        wheel_w = tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle.glider)
-        trace = _powertrain(steps, wheel_w, vehicle)
+        if used is None:
+            wheel_w = tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle.glider)
+            trace = _powertrain(steps, wheel_w, vehicle)
+        else:
+            sub = Steps(*(getattr(steps, f)[used] for f in ("dt_s", "v_mps", "a_mps2", "grade")))
+            sub_wheel_w = tractive_power_w(sub.v_mps, sub.a_mps2, sub.grade, vehicle.glider)
+            trace = _scatter(_powertrain(sub, sub_wheel_w, vehicle), used, steps.dt_s.size)
+            wheel_w = trace.wheel_w
         dt = steps.dt_s
         return cls(
             terminal_j=_running(trace.terminal_w * dt),
@@ -147,6 +156,16 @@ class RunningTotals:
             steps=steps,
             trace=trace,
         )
+
+
+def _scatter(trace: PowertrainTrace, used: NDArray[np.intp], n: int) -> PowertrainTrace:
+    """``trace`` of the steps ``used``, as a trace of ``n`` steps (0 / False elsewhere)."""
+    out = {}
+    for name, value in vars(trace).items():
+        full = np.zeros(n, dtype=value.dtype)
+        full[used] = value
+        out[name] = full
+    return PowertrainTrace(**out)
 
 
 def stretch_totals(

@@ -50,6 +50,7 @@ from app.routing.sections import (
     evaluate_sections,
     join_sections,
     path_summaries,
+    prepare_totals,
     section_totals,
 )
 from app.routing.snap import (
@@ -896,6 +897,7 @@ class RegionRouter:
             summary = route_summary(evaluated, self.region)
             chosen = select_routes(evaluated, options.k, self.region)
         with timing.span("energy"):
+            prepare_totals([s for ev in chosen for _, secs, _ in ev.case_sections for s in secs])
             for ev in chosen:  # only the routes returned need the full powertrain (and these)
                 self.complete(ev)
                 ev.additive_energy_j, ev.additive_time_s = self.additive_cost(

@@ -42,8 +42,9 @@ SectionKey = tuple[tuple[int, ...], float, float | None, float]
 
 class SectionBatch:
     """Sections synthesized together: their one profile, and its full-model running
-    totals (:class:`~app.energy.evaluate.RunningTotals`), computed on first use: only
-    the batches that hold a returned route's sections need them."""
+    totals (:class:`~app.energy.evaluate.RunningTotals`) over the steps of the sections
+    asked for (:meth:`totals_for`): only the returned routes' sections need them, about
+    half of a k = 3 query's batch on the 10^6-edge region."""
 
     def __init__(self, profile: SpeedProfile, vehicle: Vehicle, dt_s: float, steps: Steps) -> None:
         self.profile = profile  # steady pieces sampled at their ends only
@@ -51,11 +52,20 @@ class SectionBatch:
         self._vehicle = vehicle
         self._steps = steps  # the profile's, from the predictive pass
         self._totals: RunningTotals | None = None
+        self._covered = np.zeros(steps.dt_s.size, dtype=bool)
 
-    @property
-    def totals(self) -> RunningTotals:
-        if self._totals is None:
-            self._totals = RunningTotals.of(self.profile, self._vehicle, self._steps)
+    def totals_for(self, sections: list[Section]) -> RunningTotals:
+        """The running totals, right over (at least) the steps of ``sections`` (all of
+        this batch): computed again over the union when a section is not covered yet."""
+        want = np.zeros(self._covered.size + 1, dtype=np.int64)
+        for s in sections:
+            want[s.i0] += 1
+            want[s.i1] -= 1
+        need = np.cumsum(want[:-1]) > 0
+        if self._totals is None or np.any(need & ~self._covered):
+            self._covered |= need
+            self._totals = RunningTotals.of(self.profile, self._vehicle, self._steps,
+                                            used=np.flatnonzero(self._covered))  # fmt: skip
         return self._totals
 
 
@@ -259,7 +269,18 @@ def section_totals(sections: list[Section]) -> tuple[float, float, bool, str]:
     """Full-model terminal energy (J, accessory included), net tractive energy (J),
     feasibility and its message of the path made of ``sections``: what
     :func:`~app.energy.evaluate` gives for their joined profile, summed per section."""
-    return stretch_totals([(s.batch.totals, s.i0, s.i1) for s in sections])
+    totals = prepare_totals(sections)
+    return stretch_totals([(totals[id(s.batch)], s.i0, s.i1) for s in sections])
+
+
+def prepare_totals(sections: list[Section]) -> dict[int, RunningTotals]:
+    """Each batch's running totals over (at least) the steps of ``sections`` that are
+    its own, by ``id`` of the batch; asked once for all the routes to be returned, each
+    batch computes them once."""
+    by_batch: dict[int, tuple[SectionBatch, list[Section]]] = {}
+    for s in sections:
+        by_batch.setdefault(id(s.batch), (s.batch, []))[1].append(s)
+    return {key: batch.totals_for(secs) for key, (batch, secs) in by_batch.items()}
 
 
 def cumulative_energy_j(
