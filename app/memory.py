@@ -57,10 +57,9 @@ def configure_heap() -> None:
 
     glibc raises its threshold to the size of each large block freed, up to 32 MiB, so
     a route's arrays of a few MiB come from the heap and their pages stay there once
-    freed. Fixed at 4 MiB, a worker on the 10^6-edge region held 1.79 GiB after 8-client
-    load instead of 2.12, at the same answers per second (docs/scale.md); at 128 KiB
-    (``MALLOC_MMAP_THRESHOLD_``) every medium array is faulted in again (k = 3 p50
-    88 -> 236 ms). Written by hand because no library wraps ``mallopt``."""
+    freed; fixed, they are unmapped when freed. 4 MiB: a much lower threshold faults
+    every medium array in again (measurements: docs/scale.md). Written by hand because
+    no library wraps ``mallopt``."""
     if _MALLOPT is not None:
         _MALLOPT(_M_MMAP_THRESHOLD, MMAP_THRESHOLD_BYTES)
         _heap["fixed"] = True
@@ -68,8 +67,8 @@ def configure_heap() -> None:
 
 BULK_MMAP_THRESHOLD_BYTES = 32 << 20
 """The threshold while a weight set is computed (glibc's own ceiling): its thousands of
-large temporaries come from the heap and are not faulted in again one by one (big
-region, expected: 11.7 s at 4 MiB against 8.3-10.3 s); the trim after it returns them."""
+large temporaries come from the heap instead of being faulted in one by one, and the
+trim after it returns them (docs/scale.md)."""
 _heap = {"fixed": False, "bulk": 0}
 _heap_lock = threading.Lock()
 

@@ -157,8 +157,8 @@ class Gzip:
     compressed as it goes. Already encoded answers and types in no :data:`GZIP_TYPES`
     pass unchanged. ``level``: zlib's 1-9 (docs/latency_breakdown.md: its cost), and
     ``large_level`` for a body of at least ``large_size`` bytes (a k = 3 answer across a
-    10^6-edge region is ~230 kB: level 5 took 6.5 ms of its ~100, level 1 less than half
-    that, for ~10 % more bytes).
+    10^6-edge region is ~230 kB; level 1 takes less than half of level 5's time for ~10 %
+    more bytes: docs/latency_breakdown.md).
     """
 
     def __init__(self, app: ASGIApp, *, minimum_size: int = 1024, level: int = 5,

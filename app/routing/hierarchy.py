@@ -629,10 +629,9 @@ def _split_arc(ptr, head, tail, unp, a, v, u, is_up):
     triangle through ``mid`` that does.
 
     The choice the customization (:func:`_customize`) made, found again instead of kept
-    per weight set (four int32 per supergraph arc, ~96 MiB for each customized weighting
-    at 10^6 edges, for ~0.5 ms more per unpacked 800-arc path): the first input arc, in
-    CSR order, whose weight equals the arc's, else the lowest ``mid`` whose triangle sum
-    equals it. The sums are the same float operations on the same final values as the
+    per weight set (four int32 per supergraph arc; docs/hierarchy.md): the first input
+    arc, in CSR order, whose weight equals the arc's, else the lowest ``mid`` whose
+    triangle sum equals it. The sums are the same float operations on the same final values as the
     customization's, so the equalities are exact and the path is the same."""
     low_ptr, low_arc, in_ptr, in_arcs, arc_up, up, down, w = unp
     target = up[a] if is_up else down[a]

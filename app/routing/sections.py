@@ -43,8 +43,7 @@ SectionKey = tuple[tuple[int, ...], float, float | None, float]
 class SectionBatch:
     """Sections synthesized together: their one profile, and its full-model running
     totals (:class:`~app.energy.evaluate.RunningTotals`) over the steps of the sections
-    asked for (:meth:`totals_for`): only the returned routes' sections need them, about
-    half of a k = 3 query's batch on the 10^6-edge region."""
+    asked for (:meth:`totals_for`): only the returned routes' sections need them."""
 
     def __init__(self, profile: SpeedProfile, vehicle: Vehicle, dt_s: float, steps: Steps) -> None:
         self.profile = profile  # steady pieces sampled at their ends only
