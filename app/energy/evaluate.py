@@ -138,14 +138,13 @@ class RunningTotals:
         ``used``: the only steps whose figures are wanted (indices, ascending); the
         others count as zero, so only stretches made of used steps are right."""
         steps = Steps.from_profile(profile) if steps is None else steps
-        if used is None:
-            wheel_w = tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle.glider)
-            trace = _powertrain(steps, wheel_w, vehicle)
-        else:
-            sub = Steps(*(getattr(steps, f)[used] for f in ("dt_s", "v_mps", "a_mps2", "grade")))
-            sub_wheel_w = tractive_power_w(sub.v_mps, sub.a_mps2, sub.grade, vehicle.glider)
-            trace = _scatter(_powertrain(sub, sub_wheel_w, vehicle), used, steps.dt_s.size)
-            wheel_w = trace.wheel_w
+        part = steps if used is None else Steps(
+            *(getattr(steps, f)[used] for f in ("dt_s", "v_mps", "a_mps2", "grade")))  # fmt: skip
+        wheel_w = tractive_power_w(part.v_mps, part.a_mps2, part.grade, vehicle.glider)
+        trace = _powertrain(part, wheel_w, vehicle)
+        if used is not None:
+            trace = _scatter(trace, used, steps.dt_s.size)
+            wheel_w = _scatter_one(wheel_w, used, steps.dt_s.size)
         dt = steps.dt_s
         return cls(
             terminal_j=_running(trace.terminal_w * dt),
@@ -158,14 +157,16 @@ class RunningTotals:
         )
 
 
+def _scatter_one(values: np.ndarray, used: NDArray[np.intp], n: int) -> np.ndarray:
+    """``values`` of the steps ``used``, as ``n`` steps (0 / False elsewhere)."""
+    full = np.zeros(n, dtype=values.dtype)
+    full[used] = values
+    return full
+
+
 def _scatter(trace: PowertrainTrace, used: NDArray[np.intp], n: int) -> PowertrainTrace:
     """``trace`` of the steps ``used``, as a trace of ``n`` steps (0 / False elsewhere)."""
-    out = {}
-    for name, value in vars(trace).items():
-        full = np.zeros(n, dtype=value.dtype)
-        full[used] = value
-        out[name] = full
-    return PowertrainTrace(**out)
+    return PowertrainTrace(**{k: _scatter_one(v, used, n) for k, v in vars(trace).items()})
 
 
 def stretch_totals(

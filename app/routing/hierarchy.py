@@ -631,8 +631,8 @@ def _split_arc(ptr, head, tail, unp, a, v, u, is_up):
     The choice the customization (:func:`_customize`) made, found again instead of kept
     per weight set (four int32 per supergraph arc; docs/hierarchy.md): the first input
     arc, in CSR order, whose weight equals the arc's, else the lowest ``mid`` whose
-    triangle sum equals it. The sums are the same float operations on the same final values as the
-    customization's, so the equalities are exact and the path is the same."""
+    triangle sum equals it. The sums are the same float operations on the same final
+    values as the customization's, so the equalities are exact and the path is the same."""
     low_ptr, low_arc, in_ptr, in_arcs, arc_up, up, down, w = unp
     target = up[a] if is_up else down[a]
     for p in range(in_ptr[a], in_ptr[a + 1]):
@@ -740,10 +740,9 @@ def _route_at(ptr, head, tail, order, unp, src_csr, dst_csr, w_csr, pred_f, pred
 
 
 @numba.njit(cache=True, nogil=True)  # other threads run meanwhile
-def _route(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, in_ptr, in_pos,
-           red_csr, w_csr, pot, dist_f, dist_b,
-           pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
-           srcs, s_cost, tgts, t_cost, single):  # fmt: skip
+def _route(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, in_ptr,
+           in_pos, red_csr, w_csr, pot, dist_f, dist_b, pred_f, pred_b, mark, space_f,
+           space_b, end_pos, tag, counts, srcs, s_cost, tgts, t_cost, single):  # fmt: skip
     """One exact query: (found, vertices, arcs as CSR positions, original cost)."""
     meet = _search(ptr, head, parent, rank, up, down, src_csr, in_ptr, in_pos, red_csr, pot,
                    dist_f, dist_b, pred_f, pred_b, mark, space_f, space_b, end_pos, counts,
@@ -752,8 +751,7 @@ def _route(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr
         _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
         return False, np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64), np.inf
     verts, arcs, cost = _route_at(ptr, head, tail, order, unp, src_csr, dst_csr, w_csr, pred_f,
-                                  pred_b, end_pos, srcs,
-                                  s_cost, tgts, t_cost, meet)  # fmt: skip
+                                  pred_b, end_pos, srcs, s_cost, tgts, t_cost, meet)  # fmt: skip
     _reset(space_f, space_b, counts, dist_f, dist_b, pred_f, pred_b, mark)
     return True, verts, arcs, cost
 
@@ -762,10 +760,10 @@ _CURRENT = np.int64(1) << np.int64(62)  # tag bit: on the candidate being checke
 
 
 @numba.njit(cache=True, nogil=True)  # other threads run meanwhile
-def _via(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, in_ptr, in_pos,
-         red_csr, w_csr, pot, dist_f, dist_b,
-         pred_f, pred_b, mark, space_f, space_b, end_pos, tag, counts,
-         srcs, s_cost, tgts, t_cost, length, max_overlap, max_vias, n_routes):  # fmt: skip
+def _via(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, in_ptr,
+         in_pos, red_csr, w_csr, pot, dist_f, dist_b, pred_f, pred_b, mark, space_f,
+         space_b, end_pos, tag, counts, srcs, s_cost, tgts, t_cost, length, max_overlap,
+         max_vias, n_routes):  # fmt: skip
     """Via-vertex routes (at least one turn): (found, vertices, arcs, route offsets, costs).
 
     ``tag`` bit ``k`` marks the vertices of kept route ``k`` (shared length in one pass
@@ -810,8 +808,8 @@ def _via(ptr, head, tail, parent, rank, order, up, down, unp, src_csr, dst_csr, 
             break
         x = space_f[idx[c]]
         verts, arcs, cost = _route_at(ptr, head, tail, order, unp, src_csr, dst_csr, w_csr,
-                                      pred_f, pred_b,
-                                      end_pos, srcs, s_cost, tgts, t_cost, x)  # fmt: skip
+                                      pred_f, pred_b, end_pos, srcs, s_cost, tgts, t_cost,
+                                      x)  # fmt: skip
         simple = True
         for v in verts:
             if tag[v] & _CURRENT:

@@ -19,12 +19,11 @@ import contextlib
 import os
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from app import deadline, timing
+from app import deadline, parallel, timing
 from app.energy import PredictivePower, Vehicle
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
@@ -92,7 +91,7 @@ MIB = 1 << 20
 WEIGHT_CACHE_BYTES = 2 << 30
 """Memory the cached weight sets of one region may take together (at least two sets are
 kept): 32 sets of a city, two or three of a 10^6-edge region."""
-ROUTES_AT_ONCE = max(2, os.cpu_count() or 2)
+ROUTES_AT_ONCE = max(2, parallel.THREADS)
 """Routes a router searches and synthesizes at once; further requests wait their turn.
 Under the GIL more threads than cores add no answers per second, while each route holds
 its own working arrays (at 10^6 edges one worker at 8 clients held 2.66 GiB, against
@@ -419,11 +418,9 @@ class RegionRouter:
             fill.daemon = True
             fill.start()
         h = self.hierarchy
-        with ThreadPoolExecutor(1, thread_name_prefix="customize") as other:  # nogil: 2 cores
-            time_h = other.submit(h.customize, time_s)
-            energy_h = h.customize(energy)
-            return WeightBundle(w, energy, time_s, length, energy_h, time_h.result(),
-                                self.length_hierarchy(length))  # fmt: skip
+        energy_h, time_h = parallel.run_all(h.customize, (energy, time_s), pool="customize")
+        return WeightBundle(w, energy, time_s, length, energy_h, time_h,
+                            self.length_hierarchy(length))  # fmt: skip
 
     # ---------------------------------------------------------------- snapping
     def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:
