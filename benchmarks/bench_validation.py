@@ -1186,7 +1186,9 @@ def main(argv: list[str] | None = None) -> dict:
         results, label=label, n_pairs=n_pairs, elapsed_s=elapsed, plots=plots, baseline=baseline
     )
     if out is not None:
-        (out / "validation.md").write_text(text)
+        from benchmarks.bench_soc_fastsim import keep_section
+
+        (out / "validation.md").write_text(keep_section(out / "validation.md", text))
         record = {
             "label": label,
             "commit": _git_commit(),

@@ -91,6 +91,7 @@ class Run:
     first_miss_s: float  # time of the first missed step (NaN if followed)
     soc_max: float  # highest SOC of the run
     error: str = ""  # FASTSim refused the run (then energy is NaN)
+    soc: tuple[float, ...] = ()  # FASTSim's SOC at each step (with history), of its capacity
 
 
 def profile_heights(profile: SpeedProfile) -> np.ndarray:
@@ -241,7 +242,9 @@ def drive(
     state = d["veh"]["state"]
     res = d["veh"]["pt_type"]["BEV"]["res"]
     first_miss_s = soc_max = float("nan")
+    soc: tuple[float, ...] = ()
     if history:
+        soc = tuple(float(x) for x in res["history"]["soc"])
         met = np.asarray(d["veh"]["history"]["cyc_met_overall"], dtype=bool)
         missed = np.flatnonzero(~met)
         first_miss_s = float(trace.t_s[missed[0]]) if missed.size else float("nan")
@@ -255,6 +258,7 @@ def drive(
         trace_distance_m=float(np.sum(trace.step_m)),
         first_miss_s=first_miss_s,
         soc_max=soc_max,
+        soc=soc,
     )
 
 

@@ -136,3 +136,18 @@ def test_red_green_scenario_is_consistent(quick):
         p = B.OPTIONS.p_red
         bound = p * r["red_eco_energy"] + (1 - p) * r["green_eco_energy"]
         assert r["expected_eco_energy"] >= bound - 1e-9
+
+
+def test_a_rewritten_validation_page_keeps_the_soc_section(tmp_path):
+    from benchmarks.bench_soc_fastsim import BEGIN, END, keep_section, write_section
+
+    page = tmp_path / "validation.md"
+    page.write_text("# Validation\n\n## 3. Red and green\n\ntext\n\n## Regenerating\n\nhow\n")
+    write_section("| a | b |\n|---|---|\n| 1 | 2 |\n", page)
+    written = page.read_text()
+    assert written.index(BEGIN) < written.index("| 1 | 2 |") < written.index(END)
+    assert written.index(END) < written.index("## Regenerating")
+    new = keep_section(page, "# Validation\n\n## 3. Red and green\n\nnew\n\n## Regenerating\n")
+    assert "new" in new and "| 1 | 2 |" in new and new.index(END) < new.index("## Regenerating")
+    write_section("| a | b |\n|---|---|\n| 3 | 4 |\n", page)  # replaced, not added
+    assert page.read_text().count(BEGIN) == 1 and "| 3 | 4 |" in page.read_text()

@@ -22,7 +22,7 @@ from pydantic import BaseModel, ConfigDict, Field
 from app.api.deps import Regions, region_router
 from app.api.errors import BODY_ERRORS, responses
 from app.api.routes import RouteRequest, plan_route
-from app.energy.evaluate import RunningTotals
+from app.energy.evaluate import RunningTotals, profile_soc
 from app.energy.vehicle import Vehicle
 from app.profile import SpeedProfile
 from app.routing.planner import J_PER_KWH, EvaluatedRoute, RegionRouter
@@ -59,6 +59,10 @@ class RouteSeries(BaseModel):
     )
     lon: list[float] = Field(description="longitude of each sample, degrees")
     lat: list[float] = Field(description="latitude of each sample, degrees")
+    soc_pct: list[float] | None = Field(
+        default=None, description="with soc_start_pct: state of charge, % of the usable capacity"
+    )
+    soc_reserve_pct: float | None = Field(default=None, description="with soc_start_pct")
 
 
 class RouteProfiles(BaseModel):
@@ -120,6 +124,10 @@ def route_series(
     idx = thin(profile.v_mps, max_points)
     lon, lat = along_line(np.asarray(rr.path_coordinates(ev.edges, ev.start_offset_m,
                                                          ev.end_offset_m)), x[idx])  # fmt: skip
+    soc = {}
+    if ev.battery is not None:  # the SoC of this case, from the route's start SoC
+        soc_pct = profile_soc(profile, vehicle, ev.battery.soc_start_pct).soc_pct
+        soc = {"soc_pct": soc_pct[idx], "soc_reserve_pct": ev.battery.soc_reserve_pct}
     return {
         "signal_case": case,
         "case_weight": float(weights[k]),
@@ -133,6 +141,7 @@ def route_series(
         "energy_full_kwh": full_j[idx] / J_PER_KWH,
         "lon": lon,
         "lat": lat,
+        **soc,
     }
 
 

@@ -33,6 +33,7 @@ from app.api.energy import Strict, vehicle_or_422
 from app.api.errors import BODY_ERRORS, COMMON_ERRORS, InputError, responses
 from app.api.synthesize import Samples, check_samples
 from app.energy import Vehicle
+from app.energy.evaluate import profile_soc
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
 from app.routing.planner import (
@@ -72,6 +73,22 @@ class Options(Strict):
         "power, battery power, drivetrain losses); false: the Calibrated Hill Model's wish alone",
     )
     region: str | None = Field(default=None, description="region (default: found from the points)")
+    soc_start_pct: float | None = Field(
+        default=None,
+        ge=0.0,
+        le=100.0,
+        allow_inf_nan=False,
+        description="state of charge at the start, % of the vehicle's usable capacity; with it "
+        "each route carries soc_arrival_pct, soc_min_pct, reachable and regen_lost_kwh "
+        "(default: none, and no battery figures)",
+    )
+    soc_reserve_pct: float = Field(
+        default=10.0,
+        ge=0.0,
+        le=100.0,
+        allow_inf_nan=False,
+        description="the least SoC a route may reach and be reachable, % (at most soc_start_pct)",
+    )
 
 
 class RouteRequest(Options):
@@ -158,7 +175,29 @@ class RouteOut(BaseModel):
         default=None, description="where on the last edge it ends, m from its start"
     )
     geometry: LineString
-    profile: Samples | None = Field(default=None, description='with "profile": true')
+    profile: Samples | None = Field(
+        default=None,
+        description='with "profile": true (and, with soc_start_pct, soc_pct: the SoC at each '
+        "sample, %)",
+    )
+    soc_arrival_pct: float | None = Field(
+        default=None,
+        description="with soc_start_pct: state of charge on arrival, % of the usable capacity "
+        "(below 0: what the route is short of); expected over the signal cases",
+    )
+    soc_min_pct: float | None = Field(
+        default=None, description="with soc_start_pct: the lowest SoC along the route, %"
+    )
+    reachable: bool | None = Field(
+        default=None,
+        description="with soc_start_pct: the SoC stays at or above soc_reserve_pct all the way "
+        "(in every signal case); unreachable routes rank after reachable ones",
+    )
+    regen_lost_kwh: float | None = Field(
+        default=None,
+        description="with soc_start_pct: regeneration the battery could not take (full, or "
+        "beyond its charge-power limit near full), kWh at the terminals",
+    )
 
 
 class SnapEdge(BaseModel):
@@ -232,8 +271,15 @@ class EdgeEnergy(BaseModel):
 
 def route_options(req: Options, k: int = 1) -> RouteOptions:
     """The planner's options of a request (``k``: most routes; 1 for one path)."""
+    if req.soc_start_pct is not None and req.soc_reserve_pct > req.soc_start_pct:
+        msg = (
+            f"soc_reserve_pct {req.soc_reserve_pct:g} is above soc_start_pct "
+            f"{req.soc_start_pct:g}: the route would be unreachable before it starts"
+        )
+        raise InputError("soc_reserve_pct", msg)
     return RouteOptions(max_accel_mps2=req.max_accel, signals=req.signals, p_red=req.p_red, k=k,
-                        vehicle_limits=req.vehicle_limits)  # fmt: skip
+                        vehicle_limits=req.vehicle_limits, soc_start_pct=req.soc_start_pct,
+                        soc_reserve_pct=req.soc_reserve_pct)  # fmt: skip
 
 
 def _check_profiles(request: Request, routes: list[EvaluatedRoute], req: Options) -> None:
@@ -274,10 +320,25 @@ def route_numbers(ev: EvaluatedRoute) -> dict[str, Any]:
         "feasible": ev.feasible,
         "message": ev.message,
         "limited_s": round(ev.limited_s, S_DECIMALS),
+        **battery_numbers(ev),
     }
 
 
-def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: bool) -> dict:
+def battery_numbers(ev: EvaluatedRoute) -> dict[str, Any]:
+    """A route's battery figures (none without a start SoC), rounded."""
+    b = ev.battery
+    if b is None:
+        return {}
+    return {
+        "soc_arrival_pct": round(b.soc_arrival_pct, PCT_DECIMALS),
+        "soc_min_pct": round(b.soc_min_pct, PCT_DECIMALS),
+        "reachable": b.reachable,
+        "regen_lost_kwh": round(b.regen_lost_j / J_PER_KWH, KWH_DECIMALS),
+    }
+
+
+def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: bool,
+                vehicle: Vehicle) -> dict:  # fmt: skip
     """One route of an answer (:func:`route_numbers`, its path and geometry)."""
     coords = rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m)
     out: dict[str, Any] = {
@@ -291,6 +352,9 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
     }
     if with_profile and ev.profile is not None:
         out["profile"] = Samples.of(ev.profile).model_dump()
+        if ev.battery is not None:  # SoC against the same samples
+            soc = profile_soc(ev.profile, vehicle, ev.battery.soc_start_pct).soc_pct
+            out["profile"]["soc_pct"] = soc.round(PCT_DECIMALS).tolist()
     return out
 
 
@@ -429,7 +493,10 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
                 "region": rr.region.name,
                 "vehicle": plan.vehicle.name,
                 "signals": req.signals,
-                "routes": [_route_json(rr, ev, i + 1, req.profile) for i, ev in enumerate(routes)],
+                "routes": [
+                    _route_json(rr, ev, i + 1, req.profile, plan.vehicle)
+                    for i, ev in enumerate(routes)
+                ],
                 **{k: round(v, PCT_DECIMALS) for k, v in summary.items()},
                 "snap": {"origin": _snap_json(so, rr), "destination": _snap_json(sd, rr)},
             }
@@ -483,7 +550,7 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
             "region": rr.region.name,
             "vehicle": vehicle.name,
             "signals": req.signals,
-            **_route_json(rr, ev, 1, req.profile),
+            **_route_json(rr, ev, 1, req.profile, vehicle),
         })  # fmt: skip
     raise InputError(field, error or "no region is loaded", status_code=404)
 

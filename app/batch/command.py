@@ -36,6 +36,12 @@ def add_parser(sub, add_dirs) -> None:
     group.add_argument("--signals", help="red, green or expected (default expected)")
     group.add_argument("--p-red", type=float, help="probability a signal is red (default 0.5)")
     group.add_argument("--max-accel", type=float, help="driver's largest acceleration, m/s²")
+    group.add_argument(
+        "--soc-start-pct",
+        type=float,
+        help="state of charge at the start, %% (default: no battery figures)",
+    )
+    group.add_argument("--soc-reserve-pct", type=float, help="least SoC to be reachable, %% (10)")
     add_dirs(p)
     p.set_defaults(func=run_command)
 

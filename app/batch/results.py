@@ -28,8 +28,9 @@ from app.batch.route import ROUTE_FIELDS
 PART_PREFIX = "part-"
 TMP_SUFFIX = ".tmp"
 _FLOAT_LISTS = ("energy_kwh", "energy_full_kwh", "tractive_kwh", "ttt_s", "distance_m",
-                "limited_s", "additive_energy_kwh", "additive_ttt_s")  # fmt: skip
-_BOOL_LISTS = ("eco", "fastest", "pareto", "feasible")
+                "limited_s", "additive_energy_kwh", "additive_ttt_s", "soc_arrival_pct",
+                "soc_min_pct", "regen_lost_kwh")  # fmt: skip
+_BOOL_LISTS = ("eco", "fastest", "pareto", "feasible", "reachable")
 
 
 class ResultsError(ValueError):

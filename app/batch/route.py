@@ -23,9 +23,11 @@ from app.memory import configure_heap
 
 ROUTE_FIELDS = ("energy_kwh", "energy_full_kwh", "tractive_kwh", "ttt_s", "distance_m",
                 "limited_s", "additive_energy_kwh", "additive_ttt_s", "eco", "fastest",
-                "pareto", "feasible", "message")  # fmt: skip
+                "pareto", "feasible", "message", "soc_arrival_pct", "soc_min_pct", "reachable",
+                "regen_lost_kwh")  # fmt: skip
 """Per-route numbers and flags of a result row, one list each, in rank order (the
-fields of ``POST /route``'s routes of the same names)."""
+fields of ``POST /route``'s routes of the same names; the battery's are null without a
+start SoC)."""
 
 
 @dataclass(frozen=True)
@@ -128,7 +130,7 @@ def _routed(row: dict[str, Any], rr, regions: dict, job: Job) -> dict[str, Any]:
         "destination_snap_m": round(plan.destination.distance_m, M_DECIMALS),
     }
     for name in ROUTE_FIELDS:
-        out[name] = [n[name] for n in numbers]
+        out[name] = [n.get(name) for n in numbers]
     if job.geometry:
         out["geometry"] = [_wkt(rr, ev) for ev in plan.routes]
     return out

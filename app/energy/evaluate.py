@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from app.energy.battery import SocTrace, soc_along
 from app.energy.powertrain import PowertrainTrace, run_powertrain
 from app.energy.predictive import predictive_traction_w
 from app.energy.tractive import Steps, TractiveEnergy, tractive_energy, tractive_power_w
@@ -25,7 +26,9 @@ class EnergyResult:
     accessory_j`` is its counterpart (``predicted_total_j``). ``feasible`` is
     False when the vehicle cannot follow the trace (beyond its motor envelope or
     battery power); the energies are then those the trace would need and
-    ``message`` says where it fails.
+    ``message`` says where it fails. ``soc`` (per sample, a fraction of the usable
+    window) starts at the vehicle file's ``soc_start``
+    (:func:`~app.energy.battery.soc_along`).
     """
 
     distance_m: float
@@ -217,7 +220,7 @@ def evaluate(
     dt = steps.dt_s
     internal_steps = trace.internal_w * dt
     bat = vehicle.battery
-    soc = bat.soc_start - np.concatenate(([0.0], np.cumsum(internal_steps))) / bat.capacity_j
+    soc = soc_along(trace.terminal_w, dt, vehicle, 100.0 * bat.soc_start).soc_pct / 100.0
     feasible, message = _feasibility(steps, trace, float(profile.t_s[0]))
     return EnergyResult(
         distance_m=profile.distance_m,
@@ -237,3 +240,12 @@ def evaluate(
         predictive_w=pred_w,
         soc=soc,
     )
+
+
+def profile_soc(profile: SpeedProfile, vehicle: Vehicle, soc_start_pct: float) -> SocTrace:
+    """The state of charge at each sample of ``profile`` from ``soc_start_pct`` (%), over
+    the full model's terminal power (:func:`~app.energy.battery.soc_along`)."""
+    steps = Steps.from_profile(profile)
+    trace = _powertrain(steps, tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade,
+                                                vehicle.glider), vehicle)  # fmt: skip
+    return soc_along(trace.terminal_w, steps.dt_s, vehicle, soc_start_pct)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import itertools
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -83,7 +84,51 @@ class Motor:
 
 
 @dataclass(frozen=True)
+class ChargeCurve:
+    """Charging power against state of charge, piecewise linear (W at SoC in %)."""
+
+    soc_pct: tuple[float, ...]
+    power_w: tuple[float, ...]
+
+    def __post_init__(self) -> None:
+        soc, power = self.soc_pct, self.power_w
+        if len(soc) != len(power) or len(soc) < 2:
+            msg = "a charging curve needs as many powers as SoC points, at least two"
+            raise ValueError(msg)
+        if soc[0] != 0.0 or soc[-1] != 100.0 or any(b <= a for a, b in itertools.pairwise(soc)):
+            msg = f"a charging curve's soc_pct must rise from 0 to 100, got {list(soc)}"
+            raise ValueError(msg)
+        if any(not 0.0 <= x < math.inf for x in power) or max(power) <= 0.0:
+            msg = f"a charging curve's powers must be finite, >= 0 and not all 0, got {list(power)}"
+            raise ValueError(msg)
+
+    @property
+    def peak_w(self) -> float:
+        return max(self.power_w)
+
+    def power_at_w(self, soc_pct):
+        """The curve's power at ``soc_pct`` (a number or an array), W."""
+        return np.interp(soc_pct, self.soc_pct, self.power_w)
+
+
+@dataclass(frozen=True)
+class Charging:
+    """How the vehicle charges: its AC and DC curves and its connectors (OSM ``socket:*``
+    names: ``type1``, ``type2``, ``chademo``, ``type1_combo``, ``type2_combo``, ...)."""
+
+    ac: ChargeCurve
+    dc: ChargeCurve
+    connectors: tuple[str, ...]
+
+
+@dataclass(frozen=True)
 class Battery:
+    """The pack. ``capacity_j`` is the nominal energy of the resistance model (thesis Eq.
+    2-14); ``usable_j`` is the window the state of charge runs over (0–100 % on the
+    dash). ``charge_limit_share`` at ``charge_limit_soc_pct`` is the charge-power limit
+    against SoC as a share of ``max_charge_w`` (piecewise linear; ~1 where it does not
+    bind, falling towards 0 at full): it caps regeneration near full."""
+
     capacity_j: float
     form: str  # "resistance" or "efficiency"
     voltage_v: float = 0.0
@@ -92,6 +137,9 @@ class Battery:
     max_discharge_w: float = math.inf
     max_charge_w: float = math.inf
     soc_start: float = 0.9
+    usable_j: float = math.nan
+    charge_limit_soc_pct: tuple[float, ...] = (0.0, 100.0)
+    charge_limit_share: tuple[float, ...] = (1.0, 1.0)
 
 
 PREDICTIVE_FORMS = ("loss", "thesis")
@@ -181,6 +229,8 @@ class Vehicle:
     regen_min_speed_mps: float
     regen_max_power_w: float
     predictive: Predictive
+    charging: Charging | None = None
+    """AC/DC charging curves and connectors (None: the file gives none)."""
     regen_fraction: float = 1.0
     """Share of the motor-side braking the motor takes above the minimum speed (the friction
     brakes take the rest); 1 unless a vehicle file gives ``regen.fraction``."""
@@ -318,12 +368,55 @@ def _motor(d: dict) -> Motor:
     raise ValueError(msg)
 
 
-def _battery(d: dict) -> Battery:
+def _curve(d: Any, path: str) -> ChargeCurve:
+    if not isinstance(d, dict) or "soc_pct" not in d or "power_kw" not in d:
+        msg = f"{path}: expected soc_pct and power_kw lists"
+        raise ValueError(msg)
+    soc = _arr(d["soc_pct"], f"{path}.soc_pct", "%")
+    kw = _arr(d["power_kw"], f"{path}.power_kw", "kW")
+    try:
+        return ChargeCurve(soc, tuple(1000.0 * x for x in kw))
+    except ValueError as exc:
+        raise ValueError(f"{path}: {exc}") from exc
+
+
+def _charging(d: Any) -> Charging | None:
+    """The ``charging`` block (None if the file has none)."""
+    if d is None:
+        return None
+    conn = d.get("connectors") if isinstance(d, dict) else None
+    if (
+        not isinstance(conn, dict)
+        or not isinstance(conn.get("value"), list)
+        or not conn.get("source")
+    ):
+        msg = "charging.connectors: expected a mapping with a list value and a source"
+        raise ValueError(msg)
+    return Charging(_curve(d.get("ac"), "charging.ac"), _curve(d.get("dc"), "charging.dc"),
+                    tuple(str(c) for c in conn["value"]))  # fmt: skip
+
+
+def _battery(d: dict, charging: Charging | None) -> Battery:
     cap = _num(d["capacity_wh"], "battery.capacity_wh", "Wh") * 3600.0
+    usable = cap
+    if "usable_capacity_wh" in d:
+        usable = _num(d["usable_capacity_wh"], "battery.usable_capacity_wh", "Wh") * 3600.0
+        if not 0.0 < usable <= cap:
+            msg = f"battery.usable_capacity_wh must be in (0, capacity_wh], got {usable / 3600}"
+            raise ValueError(msg)
+    # The charge-power limit against SoC: the DC curve's shape (what the pack accepts as it
+    # fills; a DC charger follows the pack's limit), scaled to max_charge_w.
+    limit = {}
+    if charging is not None:
+        dc = charging.dc
+        limit = {"charge_limit_soc_pct": dc.soc_pct,
+                 "charge_limit_share": tuple(p / dc.peak_w for p in dc.power_w)}  # fmt: skip
     common = {
         "max_discharge_w": _num(d["max_discharge_w"], "battery.max_discharge_w", "W"),
         "max_charge_w": _num(d["max_charge_w"], "battery.max_charge_w", "W"),
         "soc_start": _num(d["soc_start"], "battery.soc_start", "1"),
+        "usable_j": usable,
+        **limit,
     }
     form = d.get("form", "resistance")
     if form == "resistance":
@@ -388,6 +481,7 @@ def vehicle_from_dict(name: str, data: dict) -> Vehicle:
         msg = f"final_drive.loss.form must be torque_fraction or efficiency, got {fd_form!r}"
         raise ValueError(msg)
     regen = data["regen"]
+    charging = _charging(data.get("charging"))
     return Vehicle(
         name=name,
         description=str(data.get("description", "")),
@@ -396,7 +490,8 @@ def vehicle_from_dict(name: str, data: dict) -> Vehicle:
         final_drive_form=fd_form,
         final_drive_value=fd_value,
         motor=_motor(data["motor"]),
-        battery=_battery(data["battery"]),
+        battery=_battery(data["battery"], charging),
+        charging=charging,
         accessory_w=_num(data["accessory_w"], "accessory_w", "W"),
         regen_min_speed_mps=_num(regen["min_speed_mps"], "regen.min_speed_mps", "m/s"),
         regen_max_power_w=_num(regen["max_power_w"], "regen.max_power_w", "W"),

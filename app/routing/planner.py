@@ -25,6 +25,7 @@ import numpy as np
 
 from app import deadline, parallel, timing
 from app.energy import PredictivePower, Vehicle
+from app.energy.battery import soc_along
 from app.energy.limits import traction_limits
 from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
 from app.graph.region import RegionGraph
@@ -50,6 +51,7 @@ from app.routing.sections import (
     join_sections,
     path_summaries,
     prepare_totals,
+    section_steps,
     section_totals,
 )
 from app.routing.snap import (
@@ -174,9 +176,23 @@ class RouteOptions:
     dt_s: float = 0.1
     vehicle_limits: bool = True
     """Cap the driver's wish by what the vehicle can deliver (False: the thesis's wish alone)."""
+    soc_start_pct: float | None = None
+    """State of charge at the start, % of the usable capacity (None: no battery figures)."""
+    soc_reserve_pct: float = 10.0
+    """The least SoC a route may reach and be ``reachable``, %."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "max_accel_mps2", MaxAccel(self.max_accel_mps2))
+        soc = self.soc_start_pct
+        if soc is not None and not 0.0 <= soc <= 100.0:
+            msg = f"soc_start_pct must be within 0..100, got {soc}"
+            raise ValueError(msg)
+        if not 0.0 <= self.soc_reserve_pct <= 100.0:
+            msg = f"soc_reserve_pct must be within 0..100, got {self.soc_reserve_pct}"
+            raise ValueError(msg)
+        if soc is not None and self.soc_reserve_pct > soc:
+            msg = f"soc_reserve_pct {self.soc_reserve_pct} is above soc_start_pct {soc}"
+            raise ValueError(msg)
         if self.signals not in SIGNAL_MODES:
             msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {self.signals!r}"
             raise ValueError(msg)
@@ -191,6 +207,35 @@ class RouteOptions:
     def driver(self) -> DriverModel:
         """The driver these options describe (the Calibrated Hill Model at ``max_accel``)."""
         return self.max_accel_mps2.driver()
+
+
+@dataclass(frozen=True)
+class RouteBattery:
+    """The battery along a route, from :attr:`RouteOptions.soc_start_pct`.
+
+    With two signal cases (``signals="expected"``) the arrival SoC and the lost
+    regeneration are their weighted means; the lowest SoC is the lower case's and the
+    route is ``reachable`` only if both stay at or above the reserve.
+    ``below_reserve_m``: where the SoC first falls below the reserve (m from the origin,
+    the first case that does), else None.
+    """
+
+    soc_start_pct: float
+    soc_reserve_pct: float
+    soc_arrival_pct: float
+    soc_min_pct: float
+    reachable: bool
+    regen_lost_j: float
+    below_reserve_m: float | None = None
+
+    def message(self) -> str:
+        """Why the route is not reachable (empty if it is)."""
+        if self.reachable:
+            return ""
+        at = "" if self.below_reserve_m is None else f" {self.below_reserve_m / 1000:.1f} km in"
+        return (f"not reachable from {self.soc_start_pct:g} % SoC: the battery falls below "
+                f"the {self.soc_reserve_pct:g} % reserve{at} (lowest {self.soc_min_pct:.1f} %, "
+                f"arrival {self.soc_arrival_pct:.1f} %)")  # fmt: skip
 
 
 @dataclass
@@ -212,6 +257,7 @@ class EvaluatedRoute:
     message: str = ""
     limited_s: float = 0.0  # time driven at the vehicle's limit (expected over signal cases)
     flags: dict[str, bool] = field(default_factory=dict)
+    battery: RouteBattery | None = None
     case_sections: list[tuple[float, list[Section], dict]] = field(default_factory=list, repr=False)
     _cases: list[tuple[float, SpeedProfile]] | None = field(default=None, repr=False)
 
@@ -597,7 +643,7 @@ class RegionRouter:
         end = length if end_offset_m is None else end_offset_m
         spec = PathSpec(list(edges), start_offset_m, end)
         (ev,) = self.evaluate_paths([spec], vehicle, options, sections=sections)
-        return self.complete(ev) if full else ev
+        return add_battery(self.complete(ev), vehicle, options) if full else ev
 
     def evaluate_paths(
         self,
@@ -897,10 +943,12 @@ class RegionRouter:
             prepare_totals([s for ev in chosen for _, secs, _ in ev.case_sections for s in secs])
             for ev in chosen:  # only the routes returned need the full powertrain (and these)
                 self.complete(ev)
+                add_battery(ev, vehicle, options)
                 ev.additive_energy_j, ev.additive_time_s = self.additive_cost(
                     bundle, ev.edges, ev.start_offset_m, ev.end_offset_m,
                     ends=(s_ends[ev.edges[0]], d_ends[ev.edges[-1]]),
                 )  # fmt: skip
+            chosen.sort(key=rank_key)  # those the battery reaches first
         return chosen, summary
 
 
@@ -968,9 +1016,39 @@ def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
     return traction_j + vehicle.accessory_w * profile.duration_s
 
 
-def rank_key(ev: EvaluatedRoute) -> tuple[bool, float]:
-    """Routes the vehicle can drive first, then by energy."""
-    return (not ev.feasible, ev.energy_j)
+def rank_key(ev: EvaluatedRoute) -> tuple[bool, bool, float]:
+    """Routes the vehicle can drive first, then those the battery reaches (where its
+    figures are known), then by energy."""
+    return (not ev.feasible, ev.battery is not None and not ev.battery.reachable, ev.energy_j)
+
+
+def add_battery(ev: EvaluatedRoute, vehicle: Vehicle, options: RouteOptions) -> EvaluatedRoute:
+    """Give ``ev`` (evaluated for ``vehicle`` and ``options``) its :class:`RouteBattery`
+    from ``options.soc_start_pct`` (nothing without one), integrated over the full model's
+    terminal power of its sections (:func:`~app.energy.battery.soc_along`); an
+    unreachable route's ``message`` says so."""
+    start = options.soc_start_pct
+    if start is None:
+        return ev
+    reserve = options.soc_reserve_pct
+    arrival = lost = 0.0
+    lowest = float("inf")
+    below_m = None
+    for weight, secs, _ in ev.case_sections:
+        power_w, dt_s, x_m = section_steps(secs)
+        trace = soc_along(power_w, dt_s, vehicle, start)
+        arrival += weight * trace.arrival_pct
+        lost += weight * trace.regen_lost_j
+        lowest = min(lowest, trace.min_pct)
+        i = trace.first_below(reserve)
+        if i is not None and below_m is None:
+            below_m = float(x_m[i - 1]) if i > 0 else 0.0
+    if lowest == float("inf"):
+        lowest = arrival = start
+    ev.battery = RouteBattery(start, reserve, arrival, lowest, below_m is None, lost, below_m)
+    if not ev.battery.reachable:
+        ev.message = "; ".join(m for m in (ev.message, ev.battery.message()) if m)
+    return ev
 
 
 def _fastest_key(ev: EvaluatedRoute) -> tuple[bool, float, float]:

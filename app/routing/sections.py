@@ -272,6 +272,22 @@ def section_totals(sections: list[Section]) -> tuple[float, float, bool, str]:
     return stretch_totals([(totals[id(s.batch)], s.i0, s.i1) for s in sections])
 
 
+def section_steps(sections: list[Section]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The path made of ``sections``, step by step: the full model's terminal power (W,
+    accessory included), the step lengths (s) and the distance at each step's end (m from
+    the path's start): what the state of charge is integrated over."""
+    totals = prepare_totals(sections)
+    power, dt, dx = [], [], []
+    for s in sections:
+        r = totals[id(s.batch)]
+        power.append(r.trace.terminal_w[s.i0 : s.i1])
+        dt.append(r.steps.dt_s[s.i0 : s.i1])
+        dx.append(np.diff(s.batch.profile.x_m[s.i0 : s.i1 + 1]))
+    if not power:
+        return np.zeros(0), np.zeros(0), np.zeros(0)
+    return np.concatenate(power), np.concatenate(dt), np.cumsum(np.concatenate(dx))
+
+
 def prepare_totals(sections: list[Section]) -> dict[int, RunningTotals]:
     """Each batch's running totals over (at least) the steps of ``sections`` that are
     its own, by ``id`` of the batch; asked once for all the routes to be returned, each

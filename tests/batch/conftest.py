@@ -24,6 +24,8 @@ BAD_ROWS = [
     ("not-a-number", "42.5063", "1.52x", "42.5440", "1.5960", "", ""),
     ("k-zero", "42.5063", "1.5218", "42.5440", "1.5960", "", "0"),
     ("same-point", "42.5063", "1.5218", "42.5063", "1.5218", "", ""),
+    # soc_start_pct 5 under the default 10 % reserve
+    ("reserve-above-start", "42.5063", "1.5218", "42.5440", "1.5960", "", "", "", "", "", "5"),
 ]
 
 
@@ -53,7 +55,7 @@ def job(andorra, graph_cache) -> Job:
 
 def _good_rows(region, n: int = GOOD_PAIRS, seed: int = SEED) -> list[tuple]:
     """Graph nodes moved 5-20 m off the network, >= 300 m apart (as bench_route draws them),
-    with varied options: vehicle, k, signals, p_red, max_accel."""
+    with varied options: vehicle, k, signals, p_red, max_accel, soc_start_pct."""
     from benchmarks.bench_route import pairs_in_band
 
     rng = np.random.default_rng(seed)
@@ -64,12 +66,12 @@ def _good_rows(region, n: int = GOOD_PAIRS, seed: int = SEED) -> list[tuple]:
         rows.append((i, f"{o[1]:.7f}", f"{o[0]:.7f}", f"{d[1]:.7f}", f"{d[0]:.7f}",
                      vehicles[i % 2], "" if i % 3 == 0 else str(1 + i % 3),
                      signals[(i // 2) % 2], "0.3" if i == 5 else "",
-                     "1.8" if i == 7 else ""))  # fmt: skip
+                     "1.8" if i == 7 else "", "" if i % 4 else str(40 + 15 * (i % 3))))  # fmt: skip
     return rows
 
 
 HEADER = ["id", "origin_lat", "origin_lon", "destination_lat", "destination_lon", "vehicle", "k",
-          "signals", "p_red", "max_accel"]  # fmt: skip
+          "signals", "p_red", "max_accel", "soc_start_pct"]  # fmt: skip
 
 
 def _write_csv(path, rows: list[dict]) -> None:

@@ -54,7 +54,7 @@ def _body(row: dict) -> dict:
     for name in ("vehicle", "signals"):
         if row.get(name):
             body[name] = row[name]
-    for name in ("k", "p_red", "max_accel"):
+    for name in ("k", "p_red", "max_accel", "soc_start_pct"):
         if row.get(name):
             body[name] = int(row[name]) if name == "k" else float(row[name])
     return body
@@ -96,7 +96,7 @@ def test_rows_equal_post_route(client, job, api, pairs_csv, pair_rows, tmp_path)
         assert b["origin_snap_m"] == a["snap"]["origin"]["distance_m"]
         assert b["destination_snap_m"] == a["snap"]["destination"]["distance_m"]
         for name in ROUTE_FIELDS:
-            assert b[name] == [r[name] for r in a["routes"]], name
+            assert b[name] == [r.get(name) for r in a["routes"]], name
         for wkt, r in zip(b["geometry"], a["routes"], strict=True):
             line = shapely.get_coordinates(shapely.from_wkt(wkt))
             np.testing.assert_allclose(line, r["geometry"]["coordinates"], atol=1.01e-6, rtol=0)

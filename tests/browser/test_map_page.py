@@ -177,6 +177,41 @@ def test_route_compare_profile_and_hover(page, server, artifacts):
     page.watch.assert_clean()
 
 
+def test_battery_charge_in_the_table_and_its_chart(page, server, artifacts):
+    """From 25 % of the Leaf's 24 kWh, the ~4 kWh climb to Encamp (about 17 % of it)
+    leaves less than the 10 % reserve: the table says so and the SoC chart shows it."""
+    _open(page, server)
+    page.fill("#soc", "25")
+    page.fill("#reserve", "10")
+    _click_latlon(page, *ORIGIN)
+    page.wait_for_function("ecoroute.origin !== null")
+    _click_latlon(page, *DESTINATION)
+    _wait_routes(page)
+    page.wait_for_function("ecoroute.profiles !== null && ecoroute.charts.length === 4",
+                           timeout=ROUTE_TIMEOUT_MS)  # fmt: skip
+    routes = page.evaluate("ecoroute.result")["routes"]
+    assert "Battery on arrival" in page.locator("#routes thead").inner_text()
+    rows = page.locator("#routes tbody tr")
+    for i, r in enumerate(routes):
+        assert r["soc_arrival_pct"] < 10 and r["reachable"] is False
+        cell = rows.nth(i).locator("td").nth(11).inner_text()
+        assert cell == f"{r['soc_arrival_pct']:.1f} % ⚠ no"
+        assert rows.nth(i).locator("td").nth(10).inner_text() == "yes"  # drivable, not reachable
+    assert "reserve" in page.locator("#route-notes").inner_text()
+    status = page.locator("#status").inner_text()
+    assert "None of them keeps the battery above the reserve" in status
+    assert "cannot be driven" not in status
+    assert page.locator("#chart-soc").is_visible()
+    legend = page.locator("#chart-soc .u-legend").inner_text()
+    assert "charge" in legend and "reserve" in legend
+    prof = page.evaluate("ecoroute.profiles[0]")
+    assert prof["soc_pct"][0] == 25.0
+    assert prof["soc_pct"][-1] == pytest.approx(routes[0]["soc_arrival_pct"], abs=0.6)
+    assert "soc=25" in page.url and "reserve=10" in page.url  # the shareable link keeps them
+    page.screenshot(path=artifacts / "map_battery.png")
+    page.watch.assert_clean()
+
+
 def test_typed_points_drag_and_edge_inspection(page, server, artifacts):
     _open(page, server, "?signals=red")
     page.fill("#origin", f"{ORIGIN[0]}, {ORIGIN[1]}")

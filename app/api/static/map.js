@@ -549,6 +549,10 @@ function routeRequest() {
     signals: d.signals, k: Number($("k").value),
   };
   if (d.p_red !== undefined) body.p_red = Number(d.p_red);
+  if ($("soc").value !== "") {
+    body.soc_start_pct = Number($("soc").value);
+    if ($("reserve").value !== "") body.soc_reserve_pct = Number($("reserve").value);
+  }
   return body;
 }
 
@@ -611,6 +615,7 @@ const routeColour = (i) => ROUTE_COLORS[i % ROUTE_COLORS.length];
 function routeProblems(r) {
   const out = [];
   if (r.feasible === false) out.push(r.message || "the vehicle cannot follow this route's speed profile");
+  else if (r.reachable === false) out.push(r.message || "the battery falls below the reserve on the way");
   for (const key of ["warnings", "warning"]) {
     const w = r[key];
     for (const item of Array.isArray(w) ? w : w ? [w] : []) {
@@ -619,6 +624,9 @@ function routeProblems(r) {
   }
   return out;
 }
+
+/** The problems that make a route not drivable as planned (not the battery's reach). */
+const driveProblems = (r) => routeProblems({ ...r, reachable: undefined });
 
 function drawRoutes() {
   routeLayer.clearLayers();
@@ -637,7 +645,7 @@ function drawRoutes() {
     // low zoom, where wide offsets would wander off the roads.
     const scale = Math.min(1, Math.max(0.5, (map.getZoom() - 11) / 4));
     const offset = sel ? 0 : (side % 2 ? -1 : 1) * (8 + 5 * scale * Math.floor(side++ / 2));
-    const bad = routeProblems(r).length > 0;
+    const bad = driveProblems(r).length > 0;
     L.polyline(latlngs, { renderer: routeRenderer, color: "#ffffff", weight: sel ? 11 : 7.5,
       opacity: 0.95, offset, interactive: false, lineJoin: "round",
       className: "route-casing" }).addTo(routeLayer);
@@ -711,7 +719,8 @@ function fillTable() {
       <td>${r.fastest ? "–" : pct(saving)}</td>
       <td>${r.fastest ? "–" : pct(penalty)}</td>
       <td>${r.pareto === true ? "yes" : r.pareto === false ? "no" : "–"}</td>
-      <td title="${esc(problems.join("; "))}">${problems.length ? "⚠ no" : "yes"}</td>
+      <td title="${esc(problems.join("; "))}">${driveProblems(r).length ? "⚠ no" : "yes"}</td>
+      <td class="soc" title="${num(r.soc_min_pct) ? `lowest on the way ${fmt(r.soc_min_pct, 1)} %` : ""}">${num(r.soc_arrival_pct) ? `${fmt(r.soc_arrival_pct, 1)} %${r.reachable === false ? " ⚠ no" : ""}` : "–"}</td>
     </tr>`;
   });
   const tbody = $("routes").tBodies[0];
@@ -726,7 +735,7 @@ function showNotes() {
   const r = routes[state.selected];
   const others = routes.filter((x, i) => i !== state.selected && routeProblems(x).length).length;
   const lines = r ? routeProblems(r).map((m) => `<div class="warn">⚠ Route ${esc(r.rank ?? state.selected + 1)}: ${esc(m)}</div>`) : [];
-  if (others) lines.push(`<div>${others} other route${others > 1 ? "s" : ""} marked ⚠ too (select one, or hover its “Drivable?” cell).</div>`);
+  if (others) lines.push(`<div>${others} other route${others > 1 ? "s" : ""} marked ⚠ too (select one, or hover its ⚠ cell).</div>`);
   $("route-notes").innerHTML = lines.join("");
 }
 
@@ -742,9 +751,14 @@ function summarise(res) {
   } else {
     text += "The least-energy route is also the fastest.";
   }
-  const bad = routes.filter((r) => routeProblems(r).length).length;
+  const bad = routes.filter((r) => driveProblems(r).length).length;
   if (bad) text += ` <br>⚠ ${bad} of them cannot be driven as planned by this vehicle (dashed; see the table).`;
-  status(text, bad ? "warn" : "");
+  const short = routes.filter((r) => r.reachable === false).length;
+  if (short) {
+    text += ` <br>⚠ ${short === routes.length ? "None" : `${routes.length - short}`} of them `
+      + `${routes.length - short > 1 ? "keep" : "keeps"} the battery above the reserve all the way (see the table).`;
+  }
+  status(text, bad || short ? "warn" : "");
 }
 
 function showSnaps(snap) {
@@ -789,7 +803,8 @@ hoverMarker.bindTooltip("", { permanent: true, direction: "top", offset: [0, -8]
 function destroyCharts() {
   for (const c of state.charts) c.destroy();
   state.charts = [];
-  for (const id of ["chart-speed", "chart-elev", "chart-energy"]) $(id).innerHTML = "";
+  for (const id of ["chart-speed", "chart-elev", "chart-energy", "chart-soc"]) $(id).innerHTML = "";
+  $("chart-soc").hidden = true;
 }
 
 function selectedProfile() {
@@ -822,7 +837,10 @@ function drawCharts() {
   }
   $("charts-title").textContent = title;
   const km = p.x_m.map((x) => x / 1000);
-  const width = Math.max(220, Math.floor(($("charts").clientWidth - 12) / 3));
+  const withSoc = Array.isArray(p.soc_pct) && p.soc_pct.length === p.x_m.length;
+  $("chart-soc").hidden = !withSoc;
+  const nCharts = withSoc ? 4 : 3;
+  const width = Math.max(200, Math.floor(($("charts").clientWidth - 6 * nCharts) / nCharts));
   const base = (yLabel) => ({
     width, height: 175,
     cursor: { sync: { key: "ecoroute-profile" }, drag: { x: false, y: false }, points: { size: 6 } },
@@ -852,6 +870,15 @@ function drawCharts() {
       { label: "full model", stroke: "#333", width: 1.5, dash: [5, 3], value: (u, v) => fmt(v, 3) }],
   }, [km, p.energy_kwh, p.energy_full_kwh], $("chart-energy"));
   state.charts = [speed, elev, energy];
+  if (withSoc) {
+    const reserve = num(p.soc_reserve_pct) ? p.soc_reserve_pct : null;
+    state.charts.push(new uPlot({
+      ...base("state of charge, %"),
+      series: [{ label: "km", value: (u, v) => fmt(v, 2) },
+        { label: "charge", stroke: "#1a9850", width: 2, value: (u, v) => `${fmt(v, 1)} %` },
+        { label: "reserve", stroke: "#d73027", width: 1.5, dash: [6, 4], value: (u, v) => `${fmt(v, 0)} %` }],
+    }, [km, p.soc_pct, p.x_m.map(() => reserve)], $("chart-soc")));
+  }
 }
 
 function hoverAt(idx) {
@@ -891,6 +918,7 @@ function shareLink() {
   const q = new URLSearchParams({ region: state.region.name, vehicle: $("vehicle").value,
     accel: $("accel").value, signals: $("signals").value, k: $("k").value });
   if ($("signals").value === "expected") q.set("p_red", $("p_red").value);
+  if ($("soc").value !== "") { q.set("soc", $("soc").value); q.set("reserve", $("reserve").value); }
   if (state.origin) q.set("o", state.origin.map((x) => x.toFixed(6)).join(","));
   if (state.destination) q.set("d", state.destination.map((x) => x.toFixed(6)).join(","));
   history.replaceState(null, "", `${location.pathname}?${q}`);
@@ -938,11 +966,12 @@ async function init() {
   if (!regions.length) { status("No region is loaded: start the server with --region NAME.", "error"); return; }
   $("region").innerHTML = regions.map((r) => `<option>${esc(r.name)}</option>`).join("");
 
-  // Shareable links: /map?region=andorra&o=lat,lon&d=lat,lon[&vehicle=&accel=&signals=&p_red=&k=]
+  // Shareable links: /map?region=andorra&o=lat,lon&d=lat,lon[&vehicle=&accel=&signals=&p_red=&k=&soc=&reserve=]
   const params = new URLSearchParams(location.search);
   if (params.get("region") && regions.some((r) => r.name === params.get("region"))) $("region").value = params.get("region");
   if (params.get("vehicle") && state.vehicles.some((v) => v.name === params.get("vehicle"))) $("vehicle").value = params.get("vehicle");
-  for (const [param, id] of [["accel", "accel"], ["signals", "signals"], ["p_red", "p_red"], ["k", "k"]]) {
+  for (const [param, id] of [["accel", "accel"], ["signals", "signals"], ["p_red", "p_red"], ["k", "k"],
+    ["soc", "soc"], ["reserve", "reserve"]]) {
     if (params.get(param)) $(id).value = params.get(param);
   }
   updateControls();
@@ -950,7 +979,7 @@ async function init() {
   state.ready = true;
 
   $("region").addEventListener("change", () => { clearRoutes(); setPoint("origin", null); setPoint("destination", null); loadRegion(true); });
-  for (const id of ["vehicle", "accel", "signals", "p_red"]) $(id).addEventListener("change", onDrivingChange);
+  for (const id of ["vehicle", "accel", "signals", "p_red", "soc", "reserve"]) $(id).addEventListener("change", onDrivingChange);
   $("accel").addEventListener("input", updateControls);
   $("k").addEventListener("change", () => route());
   $("form").addEventListener("submit", (ev) => { ev.preventDefault(); if (readTypedPoints()) route(); });

@@ -26,11 +26,20 @@ motor:
 battery:
   form: resistance
   capacity_wh: {value: 60000.0, unit: Wh, source: "GM Bolt EV 60 kWh pack"}
+  usable_capacity_wh: {value: 60000.0, unit: Wh, source: "GM 2017 Bolt EV specification, 60 kWh (independent tests report ~57-60 kWh usable when new)"}
   voltage_v: {value: 350.0, unit: V, source: "96 series cells × 3.65 V nominal (LG Chem pouch cells, 96s3p)"}
   resistance_kappa_h: {value: 0.01093, unit: h, source: "the Leaf's fitted value (docs/calibrate_leaf.txt; thesis Eq. 2-14 scaling: R = kappa V^2/E = 0.0223 Ohm for this pack)"}
   max_discharge_w: {value: 160000.0, unit: W, source: "assumed: motor rating plus margin"}
   max_charge_w: {value: 70000.0, unit: W, source: "assumed regeneration/charge limit"}
   soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
+charging:
+  connectors: {value: [type1, type1_combo], unit: "1", source: "Chevrolet Bolt EV 2017: SAE J1772 (Type 1) AC inlet, SAE CCS Combo 1 DC inlet (option); OSM socket:* names"}
+  ac:
+    soc_pct: {value: [0.0, 90.0, 100.0], unit: "%", source: "flat at the on-board charger's rating, tapering in the last 10 % (approximate)"}
+    power_kw: {value: [7.2, 7.2, 2.0], unit: kW, source: "GM 2017 Bolt EV 7.2 kW on-board charger (GM specification); taper end approximate"}
+  dc:
+    soc_pct: {value: [0.0, 5.0, 48.0, 52.0, 68.0, 72.0, 84.0, 88.0, 100.0], unit: "%", source: "points of published 2017 Bolt CCS sessions (the well-known steps at ~50 % and ~70 %; e.g. Fastned's and Bjorn Nyland's charging-curve tests), read by hand: approximate, not verifiable offline"}
+    power_kw: {value: [40.0, 55.0, 55.0, 38.0, 38.0, 24.0, 24.0, 12.0, 2.0], unit: kW, source: "as soc_pct: GM 55 kW peak DC fast charge (90 miles in 30 min)"}
 accessory_w: {value: 300.0, unit: W, source: "assumed as for the Leaf"}
 regen:
   min_speed_mps: {value: 1.4, unit: m/s, source: "assumed as for the Leaf"}

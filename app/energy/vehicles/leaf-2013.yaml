@@ -30,11 +30,20 @@ motor:
 battery:
   form: resistance
   capacity_wh: {value: 24000.0, unit: Wh, source: "Nissan 2013 Leaf specification, 24 kWh pack"}
+  usable_capacity_wh: {value: 24000.0, unit: Wh, source: "Nissan 2013 Leaf specification, 24 kWh lithium-ion pack (the figure Nissan publishes; it does not publish the dash window, and independent tests report ~21-22 kWh usable when new)"}
   voltage_v: {value: 364.8, unit: V, source: "96 series cells × 3.8 V nominal (Nissan: 192 cells, 96s2p)"}
   resistance_kappa_h: {value: 0.01093, unit: h, source: "fitted by docs/calibrate_leaf.py with the motor constants (thesis Eq. 2-14, R = kappa V^2/E), bounded to R = 0.03-0.3 Ohm; gives R = 0.0606 Ohm (published 2013 Leaf pack DC resistance is of order 0.05-0.1 Ohm). Identifiable only on the internal basis, where the I2R loss is part of the efficiency (docs/calibrate_leaf.txt section 3a)"}
   max_discharge_w: {value: 90000.0, unit: W, source: "Leaf pack peak discharge ~90 kW (public data)"}
   max_charge_w: {value: 80000.0, unit: W, source: "assumed: set to the motor's 80 kW so that the fitted regen.max_power_w binds first (the thesis limits regeneration by the motor's torque, power and a minimum speed, §2.4; no battery charge limit is given); a 50 kW limit made the 3.5 m/s² high-speed modes recover 64 %, below the thesis's 71.4 % minimum"}
   soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
+charging:
+  connectors: {value: [type1, chademo], unit: "1", source: "Nissan 2013 Leaf: SAE J1772 (Type 1) inlet for AC, CHAdeMO inlet for DC quick charge (SV/SL, optional on S); OSM socket:* names"}
+  ac:
+    soc_pct: {value: [0.0, 90.0, 100.0], unit: "%", source: "flat at the on-board charger's rating, tapering in the last 10 % (usual constant-current/constant-voltage end; approximate)"}
+    power_kw: {value: [6.6, 6.6, 1.5], unit: kW, source: "Nissan 2013 Leaf SV/SL 6.6 kW on-board charger (S: 3.3 kW); taper end approximate"}
+  dc:
+    soc_pct: {value: [0.0, 5.0, 10.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0], unit: "%", source: "points of published 24 kWh Leaf CHAdeMO sessions on 50 kW chargers (e.g. Fastned's and Bjorn Nyland's charging-curve tests), read by hand: approximate, not verifiable offline"}
+    power_kw: {value: [30.0, 40.0, 45.0, 44.0, 38.0, 30.0, 20.0, 10.0, 2.0], unit: kW, source: "as soc_pct: ~45 kW peak (Nissan: 50 kW CHAdeMO, 80 % in ~30 min), tapering from ~55 %"}
 accessory_w: {value: 300.0, unit: W, source: "assumed constant accessory load (lights, electronics, no HVAC), order of ANL D3 2013 Leaf auxiliary power"}
 regen:
   min_speed_mps: {value: 1.017, unit: m/s, source: "fitted by docs/calibrate_leaf.py (3.7 km/h; friction brakes below it); plausible range 0.5-4.5 m/s (2-16 km/h). Weakly identified: the 71.4 % deceleration minimum is the 3.5 m/s2 110 km/h mode (regeneration cap), and any value from 0.5 to ~2.4 m/s keeps all six within 0.5 point (docs/calibrate_leaf.txt section 3h)"}

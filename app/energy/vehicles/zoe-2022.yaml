@@ -26,10 +26,19 @@ motor:
 battery:
   form: efficiency
   capacity_wh: {value: 54660.0, unit: Wh, source: "FASTSim res.energy_capacity_joules 196776000 J"}
+  usable_capacity_wh: {value: 51984.0, unit: Wh, source: "FASTSim res window (max_soc 0.98 - min_soc 0.029) x 54.66 kWh = 51.98 kWh; Renault publishes 52 kWh usable for the ZE50 battery"}
   efficiency: {value: 0.9848857801796105, unit: "1", source: "FASTSim res.eff_interp Constant"}
   max_discharge_w: {value: 1000000.0, unit: W, source: "FASTSim res.pwr_out_max_watts"}
   max_charge_w: {value: 1000000.0, unit: W, source: "FASTSim res.pwr_out_max_watts (FASTSim applies the same limit to charging)"}
   soc_start: {value: 0.9, unit: "1", source: "convention for reports"}
+charging:
+  connectors: {value: [type2, type2_combo], unit: "1", source: "Renault Zoe ZE50: Type 2 AC inlet (Chameleon charger), CCS Combo 2 DC inlet (50 kW option); OSM socket:* names"}
+  ac:
+    soc_pct: {value: [0.0, 85.0, 100.0], unit: "%", source: "flat at the Chameleon charger's rating, tapering above ~85 % (approximate)"}
+    power_kw: {value: [22.0, 22.0, 5.0], unit: kW, source: "Renault Zoe ZE50 22 kW three-phase AC charging (Renault specification); taper end approximate"}
+  dc:
+    soc_pct: {value: [0.0, 10.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0], unit: "%", source: "points of published Zoe ZE50 CCS sessions on 50 kW chargers (e.g. Fastned's charging-curve page, Bjorn Nyland's tests), read by hand: approximate, not verifiable offline"}
+    power_kw: {value: [40.0, 46.0, 46.0, 44.0, 40.0, 33.0, 24.0, 14.0, 4.0], unit: kW, source: "as soc_pct: Renault 50 kW DC option, ~46 kW measured peak, tapering from ~45 %"}
 accessory_w: {value: 250.0, unit: W, source: "FASTSim pwr_aux_base_watts"}
 regen:
   min_speed_mps: {value: 0.0, unit: m/s, source: "FASTSim BEV regenerates down to standstill (no speed threshold)"}
