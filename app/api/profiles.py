@@ -94,7 +94,7 @@ def post_route_profiles(req: ProfilesRequest, request: Request, regions: Regions
     rr, vehicle, routes = plan.router, plan.vehicle, plan.routes
     body = {
         "region": rr.region.name,
-        "vehicle": vehicle.name,
+        "vehicle": req.vehicle,
         "signals": req.signals,
         "routes": [
             {"rank": i + 1, **route_series(rr, ev, vehicle, req.signals, req.max_points)}

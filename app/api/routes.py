@@ -33,7 +33,9 @@ from app.api.energy import Strict, vehicle_or_422
 from app.api.errors import BODY_ERRORS, COMMON_ERRORS, InputError, responses
 from app.api.synthesize import Samples, check_samples
 from app.energy import Vehicle
+from app.energy.climate import AMBIENT_STEP_C, MAX_PAYLOAD_KG, with_conditions
 from app.energy.evaluate import profile_soc
+from app.energy.vehicle import load_vehicle
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
 from app.routing.planner import (
@@ -81,6 +83,23 @@ class Options(Strict):
         description="state of charge at the start, % of the vehicle's usable capacity; with it "
         "each route carries soc_arrival_pct, soc_min_pct, reachable and regen_lost_kwh "
         "(default: none, and no battery figures)",
+    )
+    payload_kg: float = Field(
+        default=0.0,
+        ge=0.0,
+        le=MAX_PAYLOAD_KG,
+        allow_inf_nan=False,
+        description="load beyond the vehicle file's test mass (passengers, cargo), kg, taken to "
+        "the nearest 10 kg: in the synthesis's limits, the weights and every energy",
+    )
+    ambient_c: float | None = Field(
+        default=None,
+        ge=-50.0,
+        le=60.0,
+        allow_inf_nan=False,
+        description="outside temperature, °C, to the nearest 1 °C: adds the cabin heating or "
+        "cooling (the vehicle file's hvac model) to the accessory load (default: none, the "
+        "file's constant accessory)",
     )
     soc_reserve_pct: float = Field(
         default=10.0,
@@ -269,6 +288,29 @@ class EdgeEnergy(BaseModel):
     turns: list[TurnOut]
 
 
+def trip_vehicle(req: Options) -> Vehicle:
+    """The request's vehicle with its payload and ambient temperature, or a 422 naming the
+    field."""
+    vehicle = vehicle_or_422(req.vehicle)
+    try:
+        return with_conditions(vehicle, payload_kg=req.payload_kg, ambient_c=req.ambient_c)
+    except ValueError as exc:
+        raise InputError("ambient_c" if "ambient" in str(exc) else "payload_kg", str(exc)) from exc
+
+
+def conditions_json(req: Options, vehicle: Vehicle) -> dict[str, Any]:
+    """What the answer says of the payload and climate it was computed for (nothing when
+    neither was given): the values as applied and the accessory load they make."""
+    if not req.payload_kg and req.ambient_c is None:
+        return {}
+    payload = round(vehicle.glider.mass_kg - load_vehicle(req.vehicle).glider.mass_kg, 1)
+    ambient = None
+    if req.ambient_c is not None:
+        ambient = round(req.ambient_c / AMBIENT_STEP_C) * AMBIENT_STEP_C
+    return {"conditions": {"payload_kg": payload, "ambient_c": ambient,
+                           "accessory_w": round(vehicle.accessory_w, 1)}}  # fmt: skip
+
+
 def route_options(req: Options, k: int = 1) -> RouteOptions:
     """The planner's options of a request (``k``: most routes; 1 for one path)."""
     if req.soc_start_pct is not None and req.soc_reserve_pct > req.soc_start_pct:
@@ -427,7 +469,7 @@ def plan_route(
     """The vehicle, region, snaps and ranked routes of a request, or an
     :class:`~app.api.errors.InputError` naming the field (the HTTP path and ``ecoroute
     batch`` both route through here)."""
-    vehicle = vehicle_or_422(req.vehicle)
+    vehicle = trip_vehicle(req)
     with timing.span("snap"):
         rr, so, sd = _snap_both(router_for, regions, req)
     try:
@@ -491,7 +533,8 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
         with timing.span("answer"):
             content = {
                 "region": rr.region.name,
-                "vehicle": plan.vehicle.name,
+                "vehicle": req.vehicle,
+                **conditions_json(req, plan.vehicle),
                 "signals": req.signals,
                 "routes": [
                     _route_json(rr, ev, i + 1, req.profile, plan.vehicle)
@@ -515,7 +558,7 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
     parallel edges the shortest), from ``start_offset_m`` on the first edge to
     ``end_offset_m`` on the last (default: the whole edges). A /route route sent back with
     its edges and offsets gets the same distance, time and energies."""
-    vehicle = vehicle_or_422(req.vehicle)
+    vehicle = trip_vehicle(req)
     if (req.nodes is None) == (req.edges is None):
         raise InputError("nodes", "give the path as either nodes or edges (exactly one)")
     field = "nodes" if req.edges is None else "edges"
@@ -548,7 +591,8 @@ def post_route_evaluate(req: EvaluateRequest, request: Request, regions: Regions
         deadline.check("writing the answer")
         return _json({
             "region": rr.region.name,
-            "vehicle": vehicle.name,
+            "vehicle": req.vehicle,
+            **conditions_json(req, vehicle),
             "signals": req.signals,
             **_route_json(rr, ev, 1, req.profile, vehicle),
         })  # fmt: skip

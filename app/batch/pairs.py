@@ -15,7 +15,7 @@ import pyarrow as pa
 
 REQUIRED_COLUMNS = ("id", "origin_lat", "origin_lon", "destination_lat", "destination_lon")
 OPTION_COLUMNS = ("vehicle", "max_accel", "signals", "p_red", "k", "max_snap_m", "vehicle_limits",
-                  "soc_start_pct", "soc_reserve_pct")  # fmt: skip
+                  "soc_start_pct", "soc_reserve_pct", "payload_kg", "ambient_c")  # fmt: skip
 """The optional columns: ``POST /route``'s options of the same names (a row's empty cell
 takes the command line's value, else the API's default)."""
 MAX_LISTED = 5

@@ -121,7 +121,7 @@ def _routed(row: dict[str, Any], rr, regions: dict, job: Job) -> dict[str, Any]:
         "error": "",
         "error_field": "",
         "region": rr.region.name,
-        "vehicle": plan.vehicle.name,
+        "vehicle": req.vehicle,
         "signals": req.signals,
         "k": req.k,
         "n_routes": len(plan.routes),

@@ -41,6 +41,20 @@ charging:
     soc_pct: {value: [0.0, 5.0, 48.0, 52.0, 68.0, 72.0, 84.0, 88.0, 100.0], unit: "%", source: "points of published 2017 Bolt CCS sessions (the well-known steps at ~50 % and ~70 %; e.g. Fastned's and Bjorn Nyland's charging-curve tests), read by hand: approximate, not verifiable offline"}
     power_kw: {value: [40.0, 55.0, 55.0, 38.0, 38.0, 24.0, 24.0, 12.0, 2.0], unit: kW, source: "as soc_pct: GM 55 kW peak DC fast charge (90 miles in 30 min)"}
 accessory_w: {value: 300.0, unit: W, source: "assumed as for the Leaf"}
+hvac:
+  # Steady cabin heat balance (app/energy/climate.py): heating below heat_below_c, cooling above
+  # cool_above_c, load ua_w_per_k x the difference, over a COP, capped, plus a blower. The form is
+  # the usual steady-state one for EV cabins (e.g. Kambly & Bradley 2014, "Estimating the HVAC
+  # energy consumption of plug-in electric vehicles", J. Power Sources 259); the values are
+  # assumptions of the order such studies report for a compact car, not measurements of this one.
+  ua_w_per_k: {value: 120.0, unit: W/K, source: "assumed: cabin conductance and ventilation of a compact hatchback (order 100-150 W/K): 3.4 kW of heat at -10 degC"}
+  heat_below_c: {value: 18.0, unit: degC, source: "assumed heating balance point: cabin at 21 degC with ~3 K from occupants, sun and electronics"}
+  cool_above_c: {value: 24.0, unit: degC, source: "assumed cooling balance point (cabin 21-22 degC; solar gains make the compressor run above ~24 degC)"}
+  heat_cop: {value: 1.0, unit: "1", source: "resistive PTC heater (2017 Bolt EV: no heat pump): COP 1"}
+  cool_cop: {value: 2.5, unit: "1", source: "assumed: automotive electric A/C COP of order 2-3"}
+  max_heat_w: {value: 7500.0, unit: W, source: "GM 2017 Bolt EV PTC cabin heater of order 7.5 kW (as commonly published); assumed"}
+  max_cool_w: {value: 3000.0, unit: W, source: "assumed: electric A/C compressor rating of order 3 kW"}
+  blower_w: {value: 150.0, unit: W, source: "assumed: cabin blower at mid speed, of order 100-200 W"}
 regen:
   min_speed_mps: {value: 1.4, unit: m/s, source: "assumed as for the Leaf"}
   max_power_w: {value: 70000.0, unit: W, source: "assumed regeneration limit (GM: up to 70 kW regen)"}

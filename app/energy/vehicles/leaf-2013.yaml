@@ -45,6 +45,20 @@ charging:
     soc_pct: {value: [0.0, 5.0, 10.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0], unit: "%", source: "points of published 24 kWh Leaf CHAdeMO sessions on 50 kW chargers (e.g. Fastned's and Bjorn Nyland's charging-curve tests), read by hand: approximate, not verifiable offline"}
     power_kw: {value: [30.0, 40.0, 45.0, 44.0, 38.0, 30.0, 20.0, 10.0, 2.0], unit: kW, source: "as soc_pct: ~45 kW peak (Nissan: 50 kW CHAdeMO, 80 % in ~30 min), tapering from ~55 %"}
 accessory_w: {value: 300.0, unit: W, source: "assumed constant accessory load (lights, electronics, no HVAC), order of ANL D3 2013 Leaf auxiliary power"}
+hvac:
+  # Steady cabin heat balance (app/energy/climate.py): heating below heat_below_c, cooling above
+  # cool_above_c, load ua_w_per_k x the difference, over a COP, capped, plus a blower. The form is
+  # the usual steady-state one for EV cabins (e.g. Kambly & Bradley 2014, "Estimating the HVAC
+  # energy consumption of plug-in electric vehicles", J. Power Sources 259); the values are
+  # assumptions of the order such studies report for a compact car, not measurements of this one.
+  ua_w_per_k: {value: 120.0, unit: W/K, source: "assumed: cabin conductance and ventilation of a compact hatchback (order 100-150 W/K): 3.4 kW of heat at -10 degC"}
+  heat_below_c: {value: 18.0, unit: degC, source: "assumed heating balance point: cabin at 21 degC with ~3 K from occupants, sun and electronics"}
+  cool_above_c: {value: 24.0, unit: degC, source: "assumed cooling balance point (cabin 21-22 degC; solar gains make the compressor run above ~24 degC)"}
+  heat_cop: {value: 1.8, unit: "1", source: "heat pump (Nissan 2013 Leaf SV/SL: heat pump, the S a PTC heater); seasonal COP of order 1.5-2.5 reported for EV heat pumps near 0 degC; assumed 1.8"}
+  cool_cop: {value: 2.5, unit: "1", source: "assumed: automotive electric A/C COP of order 2-3"}
+  max_heat_w: {value: 5000.0, unit: W, source: "Nissan 2013 Leaf cabin heater of order 5 kW (PTC, as commonly published); assumed"}
+  max_cool_w: {value: 3000.0, unit: W, source: "assumed: electric A/C compressor rating of order 3 kW"}
+  blower_w: {value: 150.0, unit: W, source: "assumed: cabin blower at mid speed, of order 100-200 W"}
 regen:
   min_speed_mps: {value: 1.017, unit: m/s, source: "fitted by docs/calibrate_leaf.py (3.7 km/h; friction brakes below it); plausible range 0.5-4.5 m/s (2-16 km/h). Weakly identified: the 71.4 % deceleration minimum is the 3.5 m/s2 110 km/h mode (regeneration cap), and any value from 0.5 to ~2.4 m/s keeps all six within 0.5 point (docs/calibrate_leaf.txt section 3h)"}
   max_power_w: {value: 63510.0, unit: W, source: "fitted by docs/calibrate_leaf.py (mechanical regeneration cap); plausible range 20-80 kW (at most the motor's 80 kW). It sets the deceleration efficiency of the 2.5/3.5 m/s² high-speed modes (3.5 m/s2 from 110 km/h: the 71.4 % minimum)"}

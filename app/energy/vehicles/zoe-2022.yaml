@@ -40,6 +40,20 @@ charging:
     soc_pct: {value: [0.0, 10.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0], unit: "%", source: "points of published Zoe ZE50 CCS sessions on 50 kW chargers (e.g. Fastned's charging-curve page, Bjorn Nyland's tests), read by hand: approximate, not verifiable offline"}
     power_kw: {value: [40.0, 46.0, 46.0, 44.0, 40.0, 33.0, 24.0, 14.0, 4.0], unit: kW, source: "as soc_pct: Renault 50 kW DC option, ~46 kW measured peak, tapering from ~45 %"}
 accessory_w: {value: 250.0, unit: W, source: "FASTSim pwr_aux_base_watts"}
+hvac:
+  # Steady cabin heat balance (app/energy/climate.py): heating below heat_below_c, cooling above
+  # cool_above_c, load ua_w_per_k x the difference, over a COP, capped, plus a blower. The form is
+  # the usual steady-state one for EV cabins (e.g. Kambly & Bradley 2014, "Estimating the HVAC
+  # energy consumption of plug-in electric vehicles", J. Power Sources 259); the values are
+  # assumptions of the order such studies report for a compact car, not measurements of this one.
+  ua_w_per_k: {value: 120.0, unit: W/K, source: "assumed: cabin conductance and ventilation of a compact hatchback (order 100-150 W/K): 3.4 kW of heat at -10 degC"}
+  heat_below_c: {value: 18.0, unit: degC, source: "assumed heating balance point: cabin at 21 degC with ~3 K from occupants, sun and electronics"}
+  cool_above_c: {value: 24.0, unit: degC, source: "assumed cooling balance point (cabin 21-22 degC; solar gains make the compressor run above ~24 degC)"}
+  heat_cop: {value: 2.0, unit: "1", source: "heat pump (Renault Zoe ZE50: heat pump); seasonal COP of order 1.5-2.5 reported for EV heat pumps near 0 degC; assumed 2.0"}
+  cool_cop: {value: 2.5, unit: "1", source: "assumed: automotive electric A/C COP of order 2-3"}
+  max_heat_w: {value: 5000.0, unit: W, source: "assumed: of the order of compact EV heaters (5 kW)"}
+  max_cool_w: {value: 3000.0, unit: W, source: "assumed: electric A/C compressor rating of order 3 kW"}
+  blower_w: {value: 150.0, unit: W, source: "assumed: cabin blower at mid speed, of order 100-200 W"}
 regen:
   min_speed_mps: {value: 0.0, unit: m/s, source: "FASTSim BEV regenerates down to standstill (no speed threshold)"}
   max_power_w: {value: 100000.0, unit: W, source: "FASTSim em.pwr_out_max_watts"}
