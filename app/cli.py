@@ -64,7 +64,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
     settings = _settings(args)
     try:
         if args.osm:
-            spec = region_from_files(args.region, args.osm, args.dem or [], args.country or "")
+            spec = region_from_files(args.region, args.osm, args.dem or [], args.country or "",
+                                     station_files=args.stations or [])  # fmt: skip
             progress = _tqdm_progress(args.region)
             try:
                 region = load_or_build(
@@ -75,6 +76,11 @@ def _cmd_build(args: argparse.Namespace) -> int:
                 )
             finally:
                 progress.close()
+        elif args.stations:
+            msg = (
+                "--stations needs --osm (a custom region), or a `stations:` entry in a regions file"
+            )
+            raise ValueError(msg)
         else:
             region = _load(args.region, settings, rebuild=args.force)
     except (KeyError, ValueError, FileNotFoundError, MemoryError) as exc:
@@ -90,6 +96,8 @@ def _cmd_build(args: argparse.Namespace) -> int:
         f"{elev.get('nodes', {})}"
     )
     print(f"{s['name']}: turn restrictions {s['turn_restrictions']}")
+    print(f"{s['name']}: {len(region.stations)} charging stations "
+          f"({region.meta.get('stations_dropped', 0)} left out)")  # fmt: skip
     _print_warnings("build", region)
     _build_hierarchy(region)
     return 0
@@ -245,6 +253,10 @@ def build_parser() -> argparse.ArgumentParser:
     build.add_argument(
         "--dem", action="append", metavar="FILE", help="DEM file of a custom region (repeatable)"
     )
+    build.add_argument(
+        "--stations", action="append", metavar="FILE",
+        help="charging stations (CSV or GeoJSON) beside the OSM's, custom region (repeatable)",
+    )  # fmt: skip
     build.add_argument(
         "--country", help="ISO country code of a custom region (implicit speed limits)"
     )

@@ -23,6 +23,7 @@ Usage::
 
 from __future__ import annotations
 
+import dataclasses
 import heapq
 import itertools
 import math
@@ -614,7 +615,8 @@ def _write_pbf(path: Path, sources, copies, coords, links) -> None:
 
 def write_big_region(path: str | Path, *, cells: int = DEFAULT_CELLS) -> Mosaic:
     """Write the mosaic of ``cells`` cells (growth order: see the module docstring) as an
-    OSM PBF at ``path`` and return what it holds."""
+    OSM PBF at ``path``, and its charging stations beside it (:func:`write_stations`), and
+    return what it holds."""
     if cells < 1:
         msg = f"cells must be >= 1, got {cells}"
         raise ValueError(msg)
@@ -641,7 +643,7 @@ def write_big_region(path: str | Path, *, cells: int = DEFAULT_CELLS) -> Mosaic:
         lon, lat = (a[sources[c.source].road_mask] for a in coords[c.index])
         boxes.append((float(lon.min()), float(lat.min()), float(lon.max()), float(lat.max())))
     b = np.array(boxes)
-    return Mosaic(
+    mosaic = Mosaic(
         path=path, copies=copies, connectors=[(i, j, ln) for i, _, j, _, ln in links],
         sources={n: {**s.counts, "size_m": s.size_m} for n, s in sources.items()},
         cells=len(placed), block_grade=[g for *_, g in placed],
@@ -649,10 +651,86 @@ def write_big_region(path: str | Path, *, cells: int = DEFAULT_CELLS) -> Mosaic:
               float(b[:, 3].max())),
         copy_bbox=boxes,
     )  # fmt: skip
+    write_stations(mosaic)
+    return mosaic
+
+
+FUEL_CHARGER = "type2_combo:50;chademo:50;type2:43"
+"""What each real fuel station of the extracts is given in the mosaic: one 50 kW
+multi-standard DC charger (CCS Combo 2 and CHAdeMO, with a 43 kW Type 2 AC cable), the
+common European fast charger at a fuel station. The extracts tag no sockets (7
+charging stations in all, none with ``socket:*``), so this is the benchmark's rule, not
+a survey."""
+STATION_CHARGER = "type2:22"
+"""What each real ``amenity=charging_station`` of the extracts is given: a 22 kW Type 2
+AC point, the most common public charger in Europe."""
+
+
+def station_points(path: Path) -> list[tuple[str, float, float, str]]:
+    """The extract's fuel and charging stations: (kind, lon, lat, name), areas at their
+    centroid."""
+    import osmium
+
+    out = []
+
+    class Handler(osmium.SimpleHandler):
+        def node(self, n) -> None:
+            kind = n.tags.get("amenity")
+            if kind in ("fuel", "charging_station") and n.location.valid():
+                out.append((kind, n.location.lon, n.location.lat, n.tags.get("name", "")))
+
+        def way(self, w) -> None:
+            kind = w.tags.get("amenity")
+            pts = [(nd.lon, nd.lat) for nd in w.nodes if nd.location.valid()]
+            if kind in ("fuel", "charging_station") and pts:
+                lon, lat = np.mean(pts, axis=0)
+                out.append((kind, float(lon), float(lat), w.tags.get("name", "")))
+
+    Handler().apply_file(str(path), locations=True)
+    return out
+
+
+def write_stations(mosaic: Mosaic, path: Path | None = None) -> Path:
+    """The mosaic's charging stations as a station file (app/graph/stations.py), beside
+    its PBF: every copy's real fuel and charging stations, moved as its roads were, given
+    :data:`FUEL_CHARGER` and :data:`STATION_CHARGER`."""
+    import csv
+
+    path = stations_path(mosaic.path) if path is None else path
+    sources = _Sources()
+    points = {
+        name: station_points(source_paths()[name]) for name in {c.source for c in mosaic.copies}
+    }
+    with path.open("w", newline="", encoding="utf-8") as fh:
+        w = csv.writer(fh)
+        w.writerow(["id", "name", "lat", "lon", "connectors", "capacity"])
+        for c in mosaic.copies:
+            pts = points[c.source]
+            if not pts:
+                continue
+            src = sources[c.source]
+            lon = np.array([p[1] for p in pts])
+            lat = np.array([p[2] for p in pts])
+            if c.source != "andorra":
+                moved = dataclasses.replace(src, lon=lon, lat=lat)
+                lon, lat = _translate(moved, c.center_lon, c.center_lat)
+            for k, (kind, _, _, name) in enumerate(pts):
+                conn = FUEL_CHARGER if kind == "fuel" else STATION_CHARGER
+                w.writerow([f"copy{c.index}/{c.source}/{k}", name, f"{lat[k]:.7f}",
+                            f"{lon[k]:.7f}", conn, 2])  # fmt: skip
+    return path
+
+
+def stations_path(pbf: str | Path) -> Path:
+    pbf = Path(pbf)
+    return pbf.with_name(pbf.name.removesuffix(".osm.pbf") + ".stations.csv")
 
 
 def big_region_spec(path: str | Path, name: str = "big_region"):
-    """The builder's spec for a written mosaic: its PBF on the N42E001 tile, Spain's rules."""
+    """The builder's spec for a written mosaic: its PBF on the N42E001 tile, Spain's rules,
+    and its stations file if written (:func:`write_stations`)."""
     from app.graph import region_from_files
 
-    return region_from_files(name, [path], [dem_path()], country=COUNTRY)
+    stations = stations_path(path)
+    return region_from_files(name, [path], [dem_path()], country=COUNTRY,
+                             station_files=[stations] if stations.exists() else [])  # fmt: skip

@@ -25,6 +25,17 @@ def andorra_2013(graph_cache):
 
 
 @pytest.fixture(scope="session")
+def big_cut(tmp_path_factory):
+    """The big region's small cut (benchmarks/big_region.py, its first four cells) and its
+    stations file: (mosaic, region)."""
+    from benchmarks.big_region import big_region_spec, write_big_region
+
+    folder = tmp_path_factory.mktemp("big_region")
+    mosaic = write_big_region(folder / "cut.osm.pbf", cells=4)
+    return mosaic, load_region(big_region_spec(mosaic.path), cache_dir=folder / "cache")
+
+
+@pytest.fixture(scope="session")
 def monaco(graph_cache):
     return load_region("monaco", cache_dir=graph_cache)
 

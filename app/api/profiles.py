@@ -126,7 +126,7 @@ def route_series(
                                                          ev.end_offset_m)), x[idx])  # fmt: skip
     soc = {}
     if ev.battery is not None:  # the SoC of this case, from the route's start SoC
-        soc_pct = profile_soc(profile, vehicle, ev.battery.soc_start_pct).soc_pct
+        soc_pct = profile_soc(profile, vehicle, ev.battery.soc_start_pct, ev.soc_resets).soc_pct
         soc = {"soc_pct": soc_pct[idx], "soc_reserve_pct": ev.battery.soc_reserve_pct}
     return {
         "signal_case": case,

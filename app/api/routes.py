@@ -38,6 +38,7 @@ from app.energy.evaluate import profile_soc
 from app.energy.vehicle import load_vehicle
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
+from app.routing.charging import route_with_charging
 from app.routing.planner import (
     J_PER_KWH,
     EvaluatedRoute,
@@ -100,6 +101,17 @@ class Options(Strict):
         description="outside temperature, °C, to the nearest 1 °C: adds the cabin heating or "
         "cooling (the vehicle file's hvac model) to the accessory load (default: none, the "
         "file's constant accessory)",
+    )
+    charging: Literal["none", "plan"] = Field(
+        default="none",
+        description='"plan": when no route keeps soc_reserve_pct from soc_start_pct, add '
+        "first a route with charging stops at the region's stations (each route then carries "
+        "charge_stops, charge_s and trip_s); needs soc_start_pct",
+    )
+    charging_objective: Literal["time", "energy"] = Field(
+        default="time",
+        description="what the charging plan minimises: total trip time (driving and "
+        "charging) or the driving energy",
     )
     soc_reserve_pct: float = Field(
         default=10.0,
@@ -313,6 +325,10 @@ def conditions_json(req: Options, vehicle: Vehicle) -> dict[str, Any]:
 
 def route_options(req: Options, k: int = 1) -> RouteOptions:
     """The planner's options of a request (``k``: most routes; 1 for one path)."""
+    if req.charging == "plan" and req.soc_start_pct is None:
+        raise InputError(
+            "charging", 'charging "plan" needs soc_start_pct (the charge at the start)'
+        )
     if req.soc_start_pct is not None and req.soc_reserve_pct > req.soc_start_pct:
         msg = (
             f"soc_reserve_pct {req.soc_reserve_pct:g} is above soc_start_pct "
@@ -392,12 +408,42 @@ def _route_json(rr: RegionRouter, ev: EvaluatedRoute, rank: int, with_profile: b
         "end_offset_m": ev.end_offset_m,
         "geometry": {"type": "LineString", "coordinates": coords.round(DEG_DECIMALS)},
     }
+    if ev.charge_stops is not None:
+        out.update(charging_numbers(rr, ev))
     if with_profile and ev.profile is not None:
         out["profile"] = Samples.of(ev.profile).model_dump()
         if ev.battery is not None:  # SoC against the same samples
-            soc = profile_soc(ev.profile, vehicle, ev.battery.soc_start_pct).soc_pct
+            soc = profile_soc(ev.profile, vehicle, ev.battery.soc_start_pct,
+                              ev.soc_resets).soc_pct  # fmt: skip
             out["profile"]["soc_pct"] = soc.round(PCT_DECIMALS).tolist()
     return out
+
+
+def charging_numbers(rr: RegionRouter, ev: EvaluatedRoute) -> dict[str, Any]:
+    """A route's charging stops (``charging: "plan"``), their time and the trip's."""
+    stops = []
+    for stop in ev.charge_stops:
+        st = stop.charger.station
+        _, _, number = st.station_id.partition("/")
+        stops.append({
+            "station": {
+                "osm_id": int(number) if st.source == "osm" and number.isdigit() else None,
+                "id": st.station_id, "source": st.source, "name": st.name,
+                "lat": round(st.lat, DEG_DECIMALS), "lon": round(st.lon, DEG_DECIMALS),
+                "power_kw": round(stop.charger.station_w / 1000.0, 1),
+                "connector": stop.charger.connector, "snap_m": st.snap_m,
+            },
+            "soc_arrive_pct": round(stop.soc_arrive_pct, PCT_DECIMALS),
+            "soc_depart_pct": round(stop.soc_depart_pct, PCT_DECIMALS),
+            "charge_s": round(stop.charge_s, S_DECIMALS),
+            "energy_kwh": round(stop.energy_kwh, KWH_DECIMALS),
+            "at_edge": stop.at_edge,
+            "distance_m": round(stop.at_m, M_DECIMALS),
+        })  # fmt: skip
+    charge_s = sum(s.charge_s for s in ev.charge_stops)
+    return {"charging": bool(ev.flags.get("charging", False)), "charge_stops": stops,
+            "charge_s": round(charge_s, S_DECIMALS),
+            "trip_s": round(ev.ttt_s + charge_s, S_DECIMALS)}  # fmt: skip
 
 
 def _finite_or_none(value: float | None, scale: float, decimals: int) -> float | None:
@@ -472,9 +518,14 @@ def plan_route(
     vehicle = trip_vehicle(req)
     with timing.span("snap"):
         rr, so, sd = _snap_both(router_for, regions, req)
+    options = route_options(req, req.k)
     try:
         with timing.span("route"):
-            routes, summary = rr.route(so, sd, vehicle, route_options(req, req.k))
+            if req.charging == "plan":
+                routes, summary = route_with_charging(rr, so, sd, vehicle, options,
+                                                      objective=req.charging_objective)  # fmt: skip
+            else:
+                routes, summary = rr.route(so, sd, vehicle, options)
     except RouteNotFoundError as exc:
         raise InputError("destination", str(exc), status_code=404) from exc
     return PlannedRoute(vehicle, rr, so, sd, routes, summary)

@@ -41,6 +41,7 @@ from app.graph.speed import (
     parse_maxspeed_kph,
     speed_context,
 )
+from app.graph.stations import MAX_SNAP_M, read_osm_stations, read_station_file, snap_stations
 from app.graph.stops import (
     STOP_GIVE_WAY,
     STOP_ROUNDABOUT,
@@ -55,7 +56,7 @@ from app.graph.stops import (
 from app.graph.urban import BuiltUp, built_up_share, read_built_up
 from app.memory import available_memory_bytes
 
-BUILDER_VERSION = "6"
+BUILDER_VERSION = "7"
 
 # Stop codes (node_stop, edge_end_stop): app/graph/stops.py. Order = priority when two
 # apply at one edge end.
@@ -1029,9 +1030,29 @@ def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
     """Build ``spec`` from its files: ``{"arrays": {...}, "meta": {...}}``."""
     spec.check_files()
     try:
-        return edges_to_arrays(build_edges(spec, progress), spec, progress)
+        built = edges_to_arrays(build_edges(spec, progress), spec, progress)
     except BuildMemoryError:
         raise
     except MemoryError:  # an address-space limit met before the estimate said
         pass  # raised below, once the handler's traceback (and the build's arrays) is gone
+    else:
+        return _add_stations(built, spec)
     raise BuildMemoryError(spec.name, available_memory_bytes())
+
+
+def _add_stations(built: dict, spec: RegionSpec) -> dict:
+    """The region's charging stations (its OSM's and its station files'), snapped to the
+    graph, in ``built["meta"]["stations"]`` (app/graph/stations.py)."""
+    found = read_osm_stations(spec.osm_files)
+    for path in spec.station_files:
+        found += read_station_file(path)
+    a = built["arrays"]
+    kept, dropped = snap_stations(found, a["node_lat"], a["node_lon"])
+    meta = built["meta"]
+    meta["stations"] = [st.as_json() for st in kept]
+    meta["stations_dropped"] = dropped
+    if dropped:
+        meta["warnings"] = [*meta.get("warnings", []),
+                            f"{dropped} of {len(found)} charging stations left out: farther than "
+                            f"{MAX_SNAP_M:g} m from the road graph, or private"]  # fmt: skip
+    return built

@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
+from app.graph.stations import Station
 
 # Array names and dtypes written to / read from the cache (docs/graph.md documents each).
 ARRAY_DTYPES: dict[str, str] = {
@@ -58,6 +59,15 @@ class RegionGraph:
     @property
     def has_elevation(self) -> bool:
         return bool(self.meta.get("has_elevation"))
+
+    @property
+    def stations(self) -> list[Station]:
+        """The region's charging stations, each snapped to a node (app/graph/stations.py)."""
+        cached = self.__dict__.get("_stations")
+        if cached is None:
+            cached = [Station.from_json(s) for s in self.meta.get("stations", [])]
+            self.__dict__["_stations"] = cached
+        return cached
 
     @property
     def highway_names(self) -> list[str]:
@@ -127,6 +137,11 @@ class RegionGraph:
             "turn_restrictions": {
                 key: restrictions.get(key, 0 if key != "skipped" else {})
                 for key in ("parsed", "applied", "skipped", "copies")
+            },
+            "charging_stations": {
+                "stations": len(self.stations),
+                "with_connectors": sum(1 for st in self.stations if st.sockets),
+                "left_out": int(self.meta.get("stations_dropped", 0)),
             },
         }
 

@@ -57,6 +57,8 @@ class RegionSpec:
         the region has no elevation and every grade is 0.
     country
         ISO 3166-1 alpha-2 code whose default speed limits fill untagged roads.
+    station_files
+        Charging stations beside the OSM's own (CSV or GeoJSON, app/graph/stations.py).
     """
 
     name: str
@@ -64,13 +66,17 @@ class RegionSpec:
     dem_files: tuple[Path, ...] = ()
     country: str = ""
     remote: tuple[RemoteFile, ...] = field(default=(), compare=False)
+    station_files: tuple[Path, ...] = ()
 
     @property
     def has_elevation(self) -> bool:
         return bool(self.dem_files)
 
     def missing_files(self) -> list[Path]:
-        return [p for p in (*self.osm_files, *self.dem_files) if not p.is_file()]
+        return [p for p in self._files() if not p.is_file()]
+
+    def _files(self) -> tuple[Path, ...]:
+        return (*self.osm_files, *self.dem_files, *self.station_files)
 
     def check_files(self) -> None:
         """Raise :class:`InputFileError` naming the first input that is missing or empty."""
@@ -79,7 +85,7 @@ class RegionSpec:
             if self.remote
             else "check the path given to --osm/--dem or in the regions file"
         )
-        for path in (*self.osm_files, *self.dem_files):
+        for path in self._files():
             if not path.exists():
                 raise InputFileError(path, "is missing", f"region {self.name!r} needs it: {fetch}")
             if not path.is_file():
@@ -92,7 +98,9 @@ class RegionSpec:
         self.check_files()
         h = hashlib.sha256()
         h.update(f"{self.name}|{self.country}|{len(self.osm_files)}|{len(self.dem_files)}".encode())
-        for path in (*self.osm_files, *self.dem_files):
+        if self.station_files:
+            h.update(f"|stations {len(self.station_files)}".encode())
+        for path in self._files():
             h.update(path.name.encode())
             try:
                 with path.open("rb") as fh:
@@ -109,6 +117,7 @@ class RegionSpec:
             "osm": [str(p) for p in self.osm_files],
             "dem": [str(p) for p in self.dem_files],
             "country": self.country,
+            "stations": [str(p) for p in self.station_files],
         }
 
     @classmethod
@@ -118,6 +127,7 @@ class RegionSpec:
             osm_files=tuple(Path(p) for p in raw.get("osm", [])),
             dem_files=tuple(Path(p) for p in raw.get("dem", [])),
             country=str(raw.get("country", "")),
+            station_files=tuple(Path(p) for p in raw.get("stations", [])),
         )
 
 
@@ -221,7 +231,12 @@ def builtin_regions(data_dir: Path | None = None) -> dict[str, RegionSpec]:
 
 
 def region_from_files(
-    name: str, osm_files: list[str | Path], dem_files: list[str | Path] = (), country: str = ""
+    name: str,
+    osm_files: list[str | Path],
+    dem_files: list[str | Path] = (),
+    country: str = "",
+    *,
+    station_files: list[str | Path] = (),
 ) -> RegionSpec:
     """A custom region from files given on the command line."""
     _check_name(name)
@@ -233,6 +248,7 @@ def region_from_files(
         osm_files=tuple(Path(p).expanduser().resolve() for p in osm_files),
         dem_files=tuple(Path(p).expanduser().resolve() for p in dem_files),
         country=country.upper(),
+        station_files=tuple(Path(p).expanduser().resolve() for p in station_files),
     )
 
 
@@ -244,6 +260,7 @@ def regions_from_config(path: str | Path) -> dict[str, RegionSpec]:
         osm: [osm/gorges.osm.pbf]     # relative paths: to the config file's folder
         dem: [dem/N44E003.hgt.zip]
         country: FR
+        stations: [chargers.csv]    # optional: charging stations beside the OSM's
     """
     path = Path(path).expanduser()
     raw: dict[str, Any] = yaml.safe_load(path.read_text()) or {}
@@ -256,8 +273,9 @@ def regions_from_config(path: str | Path) -> dict[str, RegionSpec]:
             return [base / p for p in ([val] if isinstance(val, str) else val)]
 
         out[name] = region_from_files(
-            name, _paths("osm"), _paths("dem"), str(entry.get("country", ""))
-        )
+            name, _paths("osm"), _paths("dem"), str(entry.get("country", "")),
+            station_files=_paths("stations"),
+        )  # fmt: skip
     return out
 
 

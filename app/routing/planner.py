@@ -258,6 +258,9 @@ class EvaluatedRoute:
     limited_s: float = 0.0  # time driven at the vehicle's limit (expected over signal cases)
     flags: dict[str, bool] = field(default_factory=dict)
     battery: RouteBattery | None = None
+    charge_stops: list | None = None  # a charging plan's stops (app/routing/charging.py)
+    soc_resets: list[tuple[float, float]] = field(default_factory=list)
+    """Where a charging plan's SoC is set anew: (distance from the origin m, SoC %)."""
     case_sections: list[tuple[float, list[Section], dict]] = field(default_factory=list, repr=False)
     _cases: list[tuple[float, SpeedProfile]] | None = field(default=None, repr=False)
 

@@ -14,14 +14,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from app.graph import STOP_SIGNAL, load_region
+from app.graph import STOP_SIGNAL
 from app.graph.dem import load_dem
 from benchmarks.big_region import (
     NODE_STRIDE,
     REL_STRIDE,
     TILE,
     WAY_STRIDE,
-    big_region_spec,
     dem_path,
     read_source,
     source_paths,
@@ -32,10 +31,9 @@ CUT_CELLS = 4
 
 
 @pytest.fixture(scope="module")
-def cut(tmp_path_factory):
-    folder = tmp_path_factory.mktemp("big_region")
-    mosaic = write_big_region(folder / "cut.osm.pbf", cells=CUT_CELLS)
-    region = load_region(big_region_spec(mosaic.path), cache_dir=folder / "cache")
+def cut(big_cut):
+    mosaic, region = big_cut
+    assert mosaic.cells == CUT_CELLS
     return mosaic, region
 
 
@@ -190,3 +188,22 @@ def test_heights_are_a_potential(cut):
     net = np.add.reduceat(dz, a["gp_ptr"][:-1])
     h = a["node_elev_m"]
     np.testing.assert_allclose(net, h[a["edge_v"]] - h[a["edge_u"]], atol=1e-6)
+
+
+def test_cut_stations_are_its_sources_fuel_and_charging_stations(cut):
+    """Each copy carries its source's real fuel and charging stations (read from the
+    extract here), given the benchmark's chargers (FUEL_CHARGER, STATION_CHARGER)."""
+    from benchmarks.big_region import FUEL_CHARGER, STATION_CHARGER, station_points
+
+    mosaic, region = cut
+    want = collections.Counter()
+    for c in mosaic.copies:
+        for kind, *_ in station_points(source_paths()[c.source]):
+            want["type2_combo" if kind == "fuel" else "type2"] += 1
+    assert "type2_combo:50" in FUEL_CHARGER and STATION_CHARGER == "type2:22"
+    got = collections.Counter("type2_combo" if "type2_combo" in st.sockets else "type2"
+                              for st in region.stations)  # fmt: skip
+    dropped = region.meta["stations_dropped"]
+    assert sum(got.values()) + dropped == sum(want.values()) > 20
+    assert dropped <= 0.1 * sum(want.values())  # a station is by its road
+    assert all(st.snap_m <= 300 and 0 <= st.node < region.n_nodes for st in region.stations)
