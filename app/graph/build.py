@@ -1029,6 +1029,7 @@ def _add_restrictions(arrays: dict[str, np.ndarray], edges: RoadEdges) -> dict:
 def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
     """Build ``spec`` from its files: ``{"arrays": {...}, "meta": {...}}``."""
     spec.check_files()
+    from_files = [st for path in spec.station_files for st in read_station_file(path)]  # first
     try:
         built = edges_to_arrays(build_edges(spec, progress), spec, progress)
     except BuildMemoryError:
@@ -1036,16 +1037,14 @@ def build_arrays(spec: RegionSpec, progress: Progress | None = None) -> dict:
     except MemoryError:  # an address-space limit met before the estimate said
         pass  # raised below, once the handler's traceback (and the build's arrays) is gone
     else:
-        return _add_stations(built, spec)
+        return _add_stations(built, spec, from_files)
     raise BuildMemoryError(spec.name, available_memory_bytes())
 
 
-def _add_stations(built: dict, spec: RegionSpec) -> dict:
-    """The region's charging stations (its OSM's and its station files'), snapped to the
-    graph, in ``built["meta"]["stations"]`` (app/graph/stations.py)."""
-    found = read_osm_stations(spec.osm_files)
-    for path in spec.station_files:
-        found += read_station_file(path)
+def _add_stations(built: dict, spec: RegionSpec, from_files: list) -> dict:
+    """The region's charging stations (its OSM's and ``from_files``, its station files'),
+    snapped to the graph, in ``built["meta"]["stations"]`` (app/graph/stations.py)."""
+    found = read_osm_stations(spec.osm_files) + from_files
     a = built["arrays"]
     kept, dropped = snap_stations(found, a["node_lat"], a["node_lon"])
     meta = built["meta"]

@@ -552,6 +552,7 @@ function routeRequest() {
   if ($("soc").value !== "") {
     body.soc_start_pct = Number($("soc").value);
     if ($("reserve").value !== "") body.soc_reserve_pct = Number($("reserve").value);
+    if ($("charging").checked) body.charging = "plan";
   }
   return body;
 }
@@ -659,6 +660,15 @@ function drawRoutes() {
     line.on("click", (ev) => { L.DomEvent.stop(ev); select(i); });
     if (sel) line.on("mousemove", (ev) => hoverFromMap(ev.latlng));
     line.addTo(routeLayer);
+    if (sel) {
+      for (const [k, stop] of (r.charge_stops || []).entries()) {
+        const st = stop.station || {};
+        L.circleMarker([st.lat, st.lon], { pane: "snap", radius: 8, color: "#000", weight: 2,
+          fillColor: "#1a9850", fillOpacity: 1, className: "charge-marker" })
+          .bindTooltip(`⚡ ${k + 1}: ${esc(st.name || st.id || "station")}, ${fmt(stop.charge_s / 60, 1)} min`)
+          .addTo(routeLayer);
+      }
+    }
   }
 }
 
@@ -706,7 +716,8 @@ function fillTable() {
     const st = stopsText(r.stops);
     const [saving, penalty] = versusFastest(r, fastest);
     const problems = routeProblems(r);
-    const badges = (r.eco ? '<span class="badge eco">eco</span>' : "")
+    const badges = (r.charging ? '<span class="badge charging">⚡ charging</span>' : "")
+      + (r.eco ? '<span class="badge eco">eco</span>' : "")
       + (r.fastest ? '<span class="badge fastest">fastest</span>' : "");
     return `<tr data-index="${i}" class="${i === state.selected ? "selected" : ""}${problems.length ? " infeasible" : ""}">
       <td><span class="swatch" style="background:${routeColour(i)}"></span></td>
@@ -735,6 +746,16 @@ function showNotes() {
   const r = routes[state.selected];
   const others = routes.filter((x, i) => i !== state.selected && routeProblems(x).length).length;
   const lines = r ? routeProblems(r).map((m) => `<div class="warn">⚠ Route ${esc(r.rank ?? state.selected + 1)}: ${esc(m)}</div>`) : [];
+  for (const [k, s] of ((r && r.charge_stops) || []).entries()) {
+    const st = s.station || {};
+    lines.push(`<div class="charge-stop">⚡ Stop ${k + 1} at ${fmt(s.distance_m / 1000, 1)} km: `
+      + `${esc(st.name || st.id || "station")} (${esc(st.connector)}, ${fmt(st.power_kw, 0)} kW), `
+      + `${fmt(s.soc_arrive_pct, 1)} → ${fmt(s.soc_depart_pct, 1)} %, ${fmt(s.charge_s / 60, 1)} min`
+      + ` (${fmt(s.energy_kwh, 2)} kWh)</div>`);
+  }
+  if (r && num(r.trip_s) && r.charge_stops && r.charge_stops.length) {
+    lines.push(`<div>Trip ${fmt(r.trip_s / 60, 1)} min: ${fmt(r.ttt_s / 60, 1)} driving, ${fmt(r.charge_s / 60, 1)} charging.</div>`);
+  }
   if (others) lines.push(`<div>${others} other route${others > 1 ? "s" : ""} marked ⚠ too (select one, or hover its ⚠ cell).</div>`);
   $("route-notes").innerHTML = lines.join("");
 }
@@ -919,6 +940,7 @@ function shareLink() {
     accel: $("accel").value, signals: $("signals").value, k: $("k").value });
   if ($("signals").value === "expected") q.set("p_red", $("p_red").value);
   if ($("soc").value !== "") { q.set("soc", $("soc").value); q.set("reserve", $("reserve").value); }
+  if ($("soc").value !== "" && $("charging").checked) q.set("charging", "plan");
   if (state.origin) q.set("o", state.origin.map((x) => x.toFixed(6)).join(","));
   if (state.destination) q.set("d", state.destination.map((x) => x.toFixed(6)).join(","));
   history.replaceState(null, "", `${location.pathname}?${q}`);
@@ -974,12 +996,13 @@ async function init() {
     ["soc", "soc"], ["reserve", "reserve"]]) {
     if (params.get(param)) $(id).value = params.get(param);
   }
+  if (params.get("charging") === "plan") $("charging").checked = true;
   updateControls();
   await loadRegion(true);
   state.ready = true;
 
   $("region").addEventListener("change", () => { clearRoutes(); setPoint("origin", null); setPoint("destination", null); loadRegion(true); });
-  for (const id of ["vehicle", "accel", "signals", "p_red", "soc", "reserve"]) $(id).addEventListener("change", onDrivingChange);
+  for (const id of ["vehicle", "accel", "signals", "p_red", "soc", "reserve", "charging"]) $(id).addEventListener("change", onDrivingChange);
   $("accel").addEventListener("input", updateControls);
   $("k").addEventListener("change", () => route());
   $("form").addEventListener("submit", (ev) => { ev.preventDefault(); if (readTypedPoints()) route(); });
