@@ -159,7 +159,12 @@ def test_get_regions(client, andorra):
     a = body[0]
     assert set(a) == {"name", "nodes", "edges", "bbox", "has_elevation", "stops", "grade",
                       "speed_limit_source", "speed_source", "elevation", "warnings",
-                      "turn_restrictions"}  # fmt: skip
+                      "turn_restrictions", "charging_stations"}  # fmt: skip
+    # amenity=charging_station (pyosmium count): Andorra 2021 3, Helsinki 4, none tagged
+    # with socket:* (app/graph/stations.py keeps them, with no connector).
+    for r, n in ((a, 3), (body[1], 4)):
+        c = r["charging_stations"]
+        assert c["stations"] + c["left_out"] == n and c["with_connectors"] == 0
     assert a["nodes"] == andorra.n_nodes and a["edges"] == andorra.n_road_edges
     # type=restriction relations (pyosmium count): Helsinki 45, Andorra 2021 65 (data
     # README; the 2013 extract had none), of which this builder applies 55 (issue 19).
