@@ -4,7 +4,8 @@ Pipeline: read drivable ways (osmnx drive filter) -> segments, unsimplified, by
 osmnx's rules as arrays (app/graph/network.py) -> per-segment stop, crossing, speed and
 structure attributes -> osmnx's simplification keeping stop nodes -> largest strongly
 connected component (its share of the drivable length kept) -> roundabout entries ->
-speed limits (tags, else the country's legal default in or out of town) -> arrays:
+speed limits (tags, else the country's legal default in or out of town; a roundabout's
+ring at most its design speed, ROUNDABOUT_KPH) -> arrays:
 geometry, DEM grade profile (smoothed along the road, no height made up), turns. No
 networkx object is made on the way (docs/graph.md says why).
 """
@@ -56,7 +57,7 @@ from app.graph.stops import (
 from app.graph.urban import BuiltUp, built_up_share, read_built_up
 from app.memory import available_memory_bytes
 
-BUILDER_VERSION = "7"
+BUILDER_VERSION = "8"
 
 # Stop codes (node_stop, edge_end_stop): app/graph/stops.py. Order = priority when two
 # apply at one edge end.
@@ -66,8 +67,14 @@ STOP_KIND = {
     "signal": "conditional",
     "give_way": "conditional",
     "stop": "mandatory",
-    "roundabout": "mandatory",
+    "roundabout": "conditional",
 }
+ROUNDABOUT_KPH = 35.0
+"""Speed on a roundabout's ring (its circulating lane, which the entry slows to): the
+FHWA roundabout guide's recommended maximum entry design speed for an urban single-lane
+roundabout, 35 km/h (Robinson et al., *Roundabouts: An Informational Guide*, FHWA-RD-00-067,
+2000, Exhibit 6-4; 25 km/h for mini and compact, 40 km/h rural single-lane). A ring's
+tagged limit below it stands."""
 _NODE_HIGHWAY_STOP = {
     "traffic_signals": STOP_SIGNAL,
     "stop": STOP_STOP,
@@ -409,6 +416,8 @@ def build_edges(spec: RegionSpec, progress: Progress | None = None) -> RoadEdges
     country = spec.country.upper()
     built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
     _add_speeds(edges, data, country, built)
+    ring = np.isin(edges.junction.astype(str), _RING)
+    edges.speed_kph[ring] = np.minimum(edges.speed_kph[ring], ROUNDABOUT_KPH)
     restrictions, skipped = parse_restrictions(data)
     # Junctions whose signals are mapped on two or more of the graph's nodes.
     clusters = tagged["clusters"]

@@ -4,11 +4,13 @@ Stop rules (thesis §2.8, MODEL.md §5):
 
 * traffic signals are *conditional*: with ``red`` every one stops for
   ``SIGNAL_DWELL_S`` (25 s, the thesis's value); with ``green`` none stops;
-* stop signs and roundabout entries are *mandatory*: the vehicle always
-  stops, with no dwell (stop and go);
-* give-way signs are treated like signals without dwell: a stop in the red
-  case, none in the green one (the driver yields when there is traffic;
-  the two cases bound it, as they bound signals);
+* stop signs are *mandatory*: the vehicle always stops, with no dwell (stop and go);
+* give-way signs and roundabout entries are treated like signals without dwell: a
+  stop in the red case, none in the green one (the driver yields when there is
+  traffic; the two cases bound it, as they bound signals, and ``expected`` weighs them
+  by the driver's ``p_red``). Without a stop the vehicle still slows into a roundabout:
+  its ring's speed is at most the design guide's entry speed
+  (:data:`app.graph.build.ROUNDABOUT_KPH`, 35 km/h);
 * a U-turn (the router allows them only at dead ends) is a stop without dwell;
 * the route starts and ends at rest.
 
@@ -36,11 +38,11 @@ KPH_PER_MPS = 3.6
 
 def stop_dwell_s(code: int, *, red: bool) -> float | None:
     """Dwell at an edge-end stop of type ``code``, or None when the vehicle does not stop."""
-    if code in (STOP_STOP, STOP_ROUNDABOUT):
+    if code == STOP_STOP:
         return 0.0
     if code == STOP_SIGNAL:
         return SIGNAL_DWELL_S if red else None
-    if code == STOP_GIVE_WAY:
+    if code in (STOP_GIVE_WAY, STOP_ROUNDABOUT):
         return 0.0 if red else None
     return None
 

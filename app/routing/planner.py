@@ -27,7 +27,7 @@ from app import deadline, parallel, timing
 from app.energy import PredictivePower, Vehicle
 from app.energy.battery import soc_along
 from app.energy.limits import traction_limits
-from app.graph.build import STOP_GIVE_WAY, STOP_SIGNAL
+from app.graph.build import STOP_GIVE_WAY, STOP_ROUNDABOUT, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.memory import available_memory_bytes, bulk_allocations, trim_heap
 from app.profile import SpeedProfile
@@ -356,7 +356,8 @@ class RegionRouter:
         self.index = build_segment_index(region)
         self.piece_ptr = np.searchsorted(self.index.edge, np.arange(r.n_edges + 1))
         # Edges ending at a conditional stop (signal, give-way): red and green differ there.
-        self._conditional_end = np.isin(r.edge_end_stop, (STOP_SIGNAL, STOP_GIVE_WAY))
+        self._conditional_end = np.isin(r.edge_end_stop,
+                                        (STOP_SIGNAL, STOP_GIVE_WAY, STOP_ROUNDABOUT))  # fmt: skip
         self.bbox = region.bbox  # a reduction over all geometry: once, not per request
         n_sets = int(WEIGHT_CACHE_BYTES // (SET_BYTES_PER_ARC * max(self.graph.n_arcs, 1)))
         self.weight_sets: SingleFlight[WeightBundle] = SingleFlight(

@@ -169,44 +169,46 @@ def test_run_lengths_walked_per_chain_equal_the_rounds(andorra, red):
 
 
 # Sums of the edge energies, turn energies and turn times (J, J, s) over every edge and
-# turn, computed by running the numpy cost model these kernels replaced (main at bf5d3a2
-# with the short-entry launches of c238de8, i.e. commit baf292f; the planner's turn ids,
-# the planner's power closure): (vehicle, max_accel, signals, p_red, traction limits) -> sums.
+# turn (the planner's turn ids, the planner's power closure): (vehicle, max_accel, signals,
+# p_red, traction limits) -> sums. Where they come from: the numpy cost model these
+# kernels replaced (main at bf5d3a2 with the short-entry launches of c238de8, commit
+# baf292f), run under the stop rules of then, gave sums the compiled model matched bit for
+# bit (docs/cost_model.md). Issue 21 then made roundabout entries yields and capped their
+# rings at 35 km/h, a change of the model both read; the sums below are the compiled
+# model's under the new rules (the roundabout commit of issue 21), so the test guards that the
+# weights change only when the model is meant to.
 MAIN_SUMS = {
     "andorra_2013": {
-        ("leaf-2013", 2.0, "red", 0.5, True): (354300493.90599954, 17147655.88222076,
-                                               8135.7491276104665),
-        # The green case's reuse of red turns missed launches reading ahead (see
-        # test_reused_turns_equal_every_turn_integrated): this one entry is the fixed
-        # code's, +0.087 % turn energy (was 24259831.086775124 J, 6208.903518075913 s).
-        ("leaf-2013", 3.0, "expected", 0.5, True): (354646812.9896683, 24281030.674359165,
-                                                    6208.351034687156),
-        ("leaf-2013", 1.5, "expected", 0.3, False): (354104119.25467604, 13001382.47100215,
-                                                     9402.88078486733),
-        ("bolt-2017", 3.5, "expected", 0.7, True): (371679114.8788462, 50819923.58233029,
-                                                    5838.287711807072),
-        ("zoe-2022", 1.0, "red", 0.5, False): (346342467.0470954, 7063053.150517014,
-                                               13177.155564016071),
+        ("leaf-2013", 2.0, "red", 0.5, True): (354146894.10116667, 16933761.556175098,
+                                               8026.310464225727),
+        ("leaf-2013", 3.0, "expected", 0.5, True): (354543822.012048, 17995096.484735675,
+                                                    4904.5017127866),
+        ("leaf-2013", 1.5, "expected", 0.3, False): (354069983.8880091, 7202399.069527477,
+                                                     6548.825013526173),
+        ("bolt-2017", 3.5, "expected", 0.7, True): (371688708.89393866, 43298804.91743912,
+                                                    5107.245327866147),
+        ("zoe-2022", 1.0, "red", 0.5, False): (345936289.30041134, 8021731.471944837,
+                                               12887.903007412071),
     },
     "monaco": {
-        ("leaf-2013", 2.0, "red", 0.5, True): (32661232.628292687, 3205118.9931743224,
-                                               1914.5823897868017),
-        ("leaf-2013", 2.5, "green", 0.5, True): (32663299.322687764, 2457814.7443446973,
-                                                 744.7222991009902),
-        ("bolt-2017", 3.5, "expected", 0.7, True): (35336972.40528114, 6177454.985392235,
-                                                    1311.130379055929),
-        ("zoe-2022", 2.5, "expected", 0.5, True): (29197980.11410942, 2344981.032660239,
-                                                   1256.4238563552428),
+        ("leaf-2013", 2.0, "red", 0.5, True): (32664737.089787606, 3140383.460373817,
+                                               1910.0381994263644),
+        ("leaf-2013", 2.5, "green", 0.5, True): (32666013.567670092, 1058225.771310453,
+                                                 365.8589723054031),
+        ("bolt-2017", 3.5, "expected", 0.7, True): (35361214.133112125, 5255417.748996185,
+                                                    1216.0246486008073),
+        ("zoe-2022", 2.5, "expected", 0.5, True): (29178830.924425516, 1881888.2839602672,
+                                                   1066.393232404586),
     },
 }  # fmt: skip
 
 
 @pytest.mark.parametrize("name", ["andorra_2013", "monaco"])
 def test_weights_equal_the_numpy_cost_models(name, request):
-    """The compiled cost model gives the weights of the numpy one it replaced, to 1e-9
-    relative (measured: bit for bit on every edge and turn), on Andorra 2013 and Monaco, for
-    red, green and expected signals, three vehicles, with and without traction limits.
-    The reference sums were computed by running that code (MAIN_SUMS)."""
+    """The compiled cost model's weights, to 1e-9 relative, on Andorra 2013 and Monaco, for
+    red, green and expected signals, three vehicles, with and without traction limits:
+    the numpy model it replaced matched them bit for bit under the old stop rules; the
+    sums are now the compiled model's under issue 21's (MAIN_SUMS says how)."""
     region = request.getfixturevalue(name)
     turn_ids = P.RegionRouter(region).turn_ids
     for (veh_name, accel, signals, p_red, limits), sums in MAIN_SUMS[name].items():
