@@ -23,7 +23,9 @@ if [ "$(id -u)" -ne 0 ]; then
     exit 0
   fi
 fi
-echo "ensure-chromium: installing Debian's chromium (one-off, ~1-2 min)" >&2
+echo "ensure-chromium: $CHROMIUM is missing; installing the Debian packages chromium and" \
+     "fonts-dejavu-core with apt-get as root (one-off, ~1-2 min): the map page's browser" \
+     "tests drive it (set ECOROUTE_CHROMIUM to use another Chromium instead)" >&2
 export DEBIAN_FRONTEND=noninteractive
 $SUDO apt-get update -qq
 $SUDO apt-get install -y -qq --no-install-recommends chromium fonts-dejavu-core >/dev/null

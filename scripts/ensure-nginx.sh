@@ -11,7 +11,9 @@ if [ "$(id -u)" != 0 ] || ! command -v apt-get >/dev/null 2>&1; then
     echo "ensure-nginx: nginx is missing and cannot be installed here (needs root and apt-get)" >&2
     exit 0
 fi
-echo "ensure-nginx: installing Debian's nginx" >&2
+echo "ensure-nginx: nginx is missing; installing the Debian package nginx-light with" \
+     "apt-get as root (its service is not started): the deployment test runs two replicas" \
+     "behind it (tests/service/test_deploy.py)" >&2
 policy=/usr/sbin/policy-rc.d
 made_policy=no
 if [ ! -e "$policy" ]; then

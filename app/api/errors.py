@@ -76,6 +76,7 @@ def responses(*codes: int) -> dict[int | str, dict[str, Any]]:
         400: "body is not parseable JSON",
         404: "unknown region, point off the network, unknown node or edge",
         413: "request body over the size limit",
+        415: "the body is not JSON (send content-type: application/json)",
         422: "invalid input (the field is named in loc)",
         503: "server saturated (see Retry-After) or not ready",
         504: "the request's time budget ran out",
@@ -85,7 +86,7 @@ def responses(*codes: int) -> dict[int | str, dict[str, Any]]:
 
 COMMON_ERRORS = responses(413, 422, 503, 504)
 """Statuses every computing endpoint can answer (limits and budget)."""
-BODY_ERRORS = responses(400, 413, 422, 503, 504)
+BODY_ERRORS = responses(400, 413, 415, 422, 503, 504)
 """The same for an endpoint with a JSON body (400: not parseable)."""
 
 

@@ -65,6 +65,15 @@ async def _send_error(send: Send, status: int, loc: list, msg: str, kind: str, h
         await send(message)
 
 
+_BODY_METHODS = ("POST", "PUT", "PATCH")
+
+
+def _is_json(content_type: bytes) -> bool:
+    """``application/json`` or a ``+json`` type, parameters (charset) aside."""
+    kind = content_type.split(b";")[0].strip().lower()
+    return kind == b"application/json" or kind.endswith(b"+json")
+
+
 async def _drain(receive: Receive) -> None:
     """Read the rest of a request body that will not be used (a refused request's)."""
     from fastapi import HTTPException
@@ -290,6 +299,18 @@ class Limits:
             metrics.REJECTED.labels(reason="body_too_large").inc()
             msg = f"the request body is {declared} bytes, over the limit of {limit} bytes"
             await _send_error(send, 413, ["body"], msg, "body_too_large")
+            return
+        content_type = headers.get(b"content-type")
+        if (
+            scope.get("method") in _BODY_METHODS
+            and content_type is not None
+            and not _is_json(content_type)
+        ):
+            await _drain(receive)
+            shown = content_type.decode("latin-1").split(";")[0].strip()
+            msg = (f"the request body must be JSON (content-type: application/json), "
+                   f"not {shown!r}")  # fmt: skip
+            await _send_error(send, 415, ["header", "content-type"], msg, "unsupported_media_type")
             return
         received = 0
 

@@ -85,7 +85,7 @@ def load_region(
     progress
         Optional callable taking a step description, called during a build.
     """
-    from app.graph.cache import cached_spec, load_or_build
+    from app.graph.cache import cached_regions, cached_spec, load_or_build
 
     cache = Path(cache_dir) if cache_dir else default_cache_dir()
     if isinstance(name_or_spec, RegionSpec):
@@ -100,5 +100,10 @@ def load_region(
             # spec remembered with its cache.
             spec = cached_spec(cache, name_or_spec)
             if spec is None:
-                raise
+                configured = all_regions(Path(data_dir) if data_dir else None, regions_file)
+                known = sorted(set(configured) | set(cached_regions(cache)))
+                msg = (f"unknown region {name_or_spec!r}; servable: {', '.join(known)} (built-in, "
+                       f"configured, or built in {cache}); build a new one with `ecoroute "
+                       f"build {name_or_spec} --osm FILE [--dem FILE] --country CC`")  # fmt: skip
+                raise KeyError(msg) from None
     return load_or_build(spec, cache, rebuild=rebuild, verify=verify, progress=progress)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -148,8 +149,12 @@ class RegionGraph:
     @property
     def elevation(self) -> dict[str, Any]:
         """Elevation coverage (``GET /regions``): nodes by height source, the share with a
-        height (``coverage``), the DEM files, voids filled and left, the smoothing window."""
-        return dict(self.meta.get("elevation", {}))
+        height (``coverage``), the DEM files (their names, not the server's paths), voids
+        filled and left, the smoothing window."""
+        out = dict(self.meta.get("elevation", {}))
+        if "dem_files" in out:
+            out["dem_files"] = [Path(f).name for f in out["dem_files"]]
+        return out
 
     def speed_source_counts(self) -> dict[str, int]:
         """Road edges per speed-limit source (``edge_speed_source``: tag, country rule,
