@@ -3,7 +3,10 @@
 * a body that is not JSON gets 415 naming the content type, whatever the endpoint;
 * an unknown region's message lists every region that could be served: built-in,
   configured and built from files into the cache;
-* ``GET /regions`` names a region's DEM files, never the server's paths to them.
+* ``GET /regions`` names a region's DEM files, never the server's paths to them;
+* a region built without ``--country`` takes the country of the nearest GeoNames places
+  to its roads (Monaco's extract: MC) and says so; an unknown country code says that
+  untagged roads fall back to the region's means.
 """
 
 from __future__ import annotations
@@ -58,3 +61,12 @@ def test_regions_name_dem_files_not_server_paths(client):
     files = a["elevation"]["dem_files"]
     assert files == ["N42E001.hgt.zip"]
     assert all("/" not in f for f in files)
+
+
+def test_the_country_is_inferred_or_the_fallback_named(tmp_path):
+    osm = default_data_dir() / "osm" / "monaco.osm.gz"
+    guessed = load_region(region_from_files("mc-guess", [osm], [], ""), cache_dir=tmp_path)
+    assert guessed.meta["country"] == "MC"
+    assert any("inferred MC" in w for w in guessed.meta["warnings"])
+    unknown = load_region(region_from_files("mc-xx", [osm], [], "XX"), cache_dir=tmp_path)
+    assert any("country XX has no legal speed table" in w for w in unknown.meta["warnings"])

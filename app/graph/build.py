@@ -405,15 +405,21 @@ def build_edges(spec: RegionSpec, progress: Progress | None = None) -> RoadEdges
         msg = f"region {spec.name!r}: no drivable ways in {[str(p) for p in spec.osm_files]}"
         raise ValueError(msg)
     check_build_memory(spec.name, data)
+    country, country_note = spec.country.upper(), None
+    if not country:
+        country, country_note = infer_country(data, spec.name)
+    elif country not in LEGAL_DEFAULT_KPH:
+        country_note = (f"region {spec.name!r}: country {country} has no legal speed table "
+                        f"(known: {', '.join(sorted(LEGAL_DEFAULT_KPH))}): untagged roads take "
+                        "the region's mean per road type")  # fmt: skip
     say("building graph")
     seg = segments_from_ways(data)
-    tagged = _tag_segments(seg, data, spec.country)
+    tagged = _tag_segments(seg, data, country)
     say("simplifying")
     edges = _largest_scc(_simplified_edges(seg, tagged, data), spec)
     del seg
     _mark_roundabout_entries(edges)
     say("speed limits")
-    country = spec.country.upper()
     built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
     _add_speeds(edges, data, country, built)
     ring = np.isin(edges.junction.astype(str), _RING)
@@ -423,12 +429,43 @@ def build_edges(spec: RegionSpec, progress: Progress | None = None) -> RoadEdges
     clusters = tagged["clusters"]
     on = set(edges.node_osmid[edges.end_nodes()].tolist())
     signals = {n for n in clusters if n in on}
+    if country_note:
+        edges.meta.setdefault("warnings", []).append(country_note)
     edges.meta.update(
+        country=country,
         crossing_nodes_raw=len(data.crossing_ids), restrictions=restrictions,
         restrictions_skipped=skipped, restrictions_parsed=len(data.restrictions),
         signal_clusters=len({c for c in clusters.values() if len(c & signals) > 1}),
     )  # fmt: skip
     return edges
+
+
+COUNTRY_SAMPLE = 400
+"""Road nodes whose nearest GeoNames place votes for a region's country (infer_country)."""
+
+
+def infer_country(data: OsmData, name: str) -> tuple[str, str]:
+    """The country of a region built without ``--country``, and the warning that says
+    so: the most common country of the nearest GeoNames places (of 1 000+ people) to
+    :data:`COUNTRY_SAMPLE` of its road nodes, evenly spread (``reverse_geocode``, offline;
+    a border region takes its majority). ("", a warning) when there are no nodes."""
+    n = len(data.node_lat)
+    if n == 0:
+        return "", f"region {name!r}: no --country given and no road node to infer it from"
+    import reverse_geocode
+
+    pick = np.linspace(0, n - 1, min(n, COUNTRY_SAMPLE)).astype(np.int64)
+    pts = list(zip(data.node_lat[pick].tolist(), data.node_lon[pick].tolist(), strict=True))
+    codes = [str(p.get("country_code", "")).upper() for p in reverse_geocode.search(pts)]
+    values, counts = np.unique(codes, return_counts=True)
+    best = int(np.argmax(counts))
+    code, share = str(values[best]), counts[best] / len(codes)
+    rule = "its legal speed limits fill untagged roads" if code in LEGAL_DEFAULT_KPH else (
+        "it has no legal speed table here: untagged roads take the region's mean per road "
+        "type")  # fmt: skip
+    return code, (f"region {name!r}: no --country given; inferred {code} from the nearest "
+                  f"places of {100 * share:.0f} % of {len(codes)} sampled road nodes (offline "
+                  f"GeoNames); {rule}. Give --country CC to set it")  # fmt: skip
 
 
 # Edge attributes whose change along a road ends a simplified edge (osmnx edge_attrs_differ).
@@ -599,7 +636,7 @@ def edges_to_arrays(edges: RoadEdges, spec: RegionSpec, progress: Progress | Non
         "turn_restrictions": restriction_meta,
         **elev_meta,
         "speed_source_names": list(SPEED_SOURCE_NAMES),
-        "country": spec.country.upper(),
+        "country": m.get("country", spec.country.upper()),
         "scc": m.get("scc", {}),
         "warnings": [*m.get("warnings", []), *elev_meta.get("warnings", [])],
     }
