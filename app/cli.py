@@ -100,7 +100,28 @@ def _cmd_build(args: argparse.Namespace) -> int:
           f"({region.meta.get('stations_dropped', 0)} left out)")  # fmt: skip
     _print_warnings("build", region)
     _build_hierarchy(region)
+    _build_basemap(region, settings)
     return 0
+
+
+def _build_basemap(region, settings) -> None:
+    """Write the map page's basemap into the cache now, so that a server on a read-only
+    cache has it (app/graph/basemap.py)."""
+    import time
+
+    from app.graph import RegionSpec
+    from app.graph.basemap import load_basemap
+    from app.graph.regions import default_cache_dir
+
+    t0 = time.perf_counter()
+    spec = RegionSpec.from_dict(region.meta["spec"])
+    try:
+        data = load_basemap(spec, settings.cache_dir or default_cache_dir())
+    except FileNotFoundError as exc:
+        print(f"ecoroute build: warning: no basemap: {exc}", file=sys.stderr)
+        return
+    print(f"{region.name}: basemap written in {time.perf_counter() - t0:.1f} s "
+          f"({len(data) / 2**20:.1f} MiB gzipped)")  # fmt: skip
 
 
 def _build_hierarchy(region) -> None:

@@ -4,7 +4,9 @@
 # ECOROUTE_DATA: the folder of OSM extracts and SRTM tiles (default ../../shared/data).
 
 x-ecoroute: &ecoroute
-  image: ecoroute:latest
+  # Built here by the "build" service (pull_policy: build), never pulled from a registry:
+  # no registry image has this name.
+  image: ecoroute:local
   environment: &env
     ECOROUTE_REGIONS: ${ECOROUTE_REGIONS:-andorra}
     ECOROUTE_DATA_DIR: /data
@@ -15,6 +17,7 @@ services:
     build:
       context: ..
       dockerfile: docker/Dockerfile
+    pull_policy: build
     command: ["build"]
     volumes:
       - cache:/var/cache/ecoroute
@@ -22,6 +25,7 @@ services:
 
   api:
     <<: *ecoroute
+    pull_policy: never  # the image the build service made
     command: ["serve"]
     environment:
       <<: *env

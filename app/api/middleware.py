@@ -127,6 +127,12 @@ class RequestContext:
         try:
             with timing.record(spans):
                 await self.app(scope, receive, send_with_id)
+        except Exception:
+            # Raised past this middleware: the server's error handler outside it answers
+            # 500, which this one never sees being sent; log and count what the client gets.
+            if status == 0:
+                status = 500
+            raise
         finally:
             duration = time.perf_counter() - t0
             route = scope.get("route")

@@ -99,6 +99,8 @@ def basemap_key(spec: RegionSpec) -> str:
 def load_basemap(spec: RegionSpec, cache_dir: Path) -> bytes:
     """The region's basemap as gzipped GeoJSON bytes, built first if not cached.
 
+    ``ecoroute build`` writes it beside the region's graph. A cache that cannot be written
+    (a read-only volume) still serves: the basemap is built in memory and not kept.
     Raises FileNotFoundError (naming the files) when the region's OSM extract is missing.
     """
     missing = [p for p in spec.osm_files if not p.is_file()]
@@ -109,21 +111,35 @@ def load_basemap(spec: RegionSpec, cache_dir: Path) -> bytes:
     path = folder / f"{spec.name}.{basemap_key(spec)[:16]}.json.gz"
     if path.is_file():
         return path.read_bytes()
-    folder.mkdir(parents=True, exist_ok=True)
-    with FileLock(str(folder / f"{spec.name}.lock"), timeout=600):
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        lock = FileLock(str(folder / f"{spec.name}.lock"), timeout=600)
+        lock.acquire()
+    except OSError:  # read-only: build it for this process only
+        return _compressed(spec)
+    try:
         if path.is_file():  # another builder finished while this one waited
             return path.read_bytes()
-        data = gzip.compress(orjson.dumps(build_basemap(spec)), compresslevel=6, mtime=0)
-        fd, tmp = tempfile.mkstemp(prefix=f".tmp-{spec.name}-", dir=folder)
-        with os.fdopen(fd, "wb") as fh:
-            fh.write(data)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        data = _compressed(spec)
+        try:
+            fd, tmp = tempfile.mkstemp(prefix=f".tmp-{spec.name}-", dir=folder)
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+                fh.flush()
+                os.fsync(fh.fileno())
+            os.replace(tmp, path)
+        except OSError:  # full or read-only since: serve it unkept
+            return data
         for old in folder.glob(f"{spec.name}.*.json.gz"):
             if old != path:
                 old.unlink(missing_ok=True)
-    return data
+        return data
+    finally:
+        lock.release()
+
+
+def _compressed(spec: RegionSpec) -> bytes:
+    return gzip.compress(orjson.dumps(build_basemap(spec)), compresslevel=6, mtime=0)
 
 
 def build_basemap(spec: RegionSpec) -> dict[str, Any]:
