@@ -41,6 +41,7 @@ from app.graph.region import RegionGraph
 from app.routing.charging import route_with_charging
 from app.routing.planner import (
     J_PER_KWH,
+    ROUTE_OVERLAP,
     EvaluatedRoute,
     OffsetError,
     RegionRouter,
@@ -254,6 +255,24 @@ class Snaps(BaseModel):
     destination: SnapOut
 
 
+class FastestOut(BaseModel):
+    rank: int | None = Field(description="its rank among the routes, null if not returned")
+    ttt_s: float
+    energy_kwh: float
+    distance_m: float
+
+
+class OmittedOut(BaseModel):
+    requested: int = Field(description="k")
+    returned: int
+    candidates: int = Field(description="distinct candidate paths re-synthesized")
+    shared_over_80_pct: int = Field(
+        description="candidates held back for sharing more than 80 % of their length with a "
+        "returned route"
+    )
+    reason: str
+
+
 class RouteResponse(BaseModel):
     model_config = ConfigDict(extra="allow")
 
@@ -261,7 +280,11 @@ class RouteResponse(BaseModel):
     vehicle: str
     signals: str
     routes: list[RouteOut]
-    eco_saving_pct: float = Field(description="eco route's saving against the fastest, %")
+    eco_saving_pct: float = Field(
+        description="eco route's saving against the fastest (the answer's `fastest`), % of "
+        "max(|fastest's energy_kwh|, 0.1 kWh): the floor keeps a near-zero energy (a "
+        "descent) from making a tiny difference a huge percentage"
+    )
     time_penalty_pct: float = Field(description="eco route's extra time against the fastest, %")
     eco_fastest_shared_pct: float | None = Field(
         default=None,
@@ -269,6 +292,20 @@ class RouteResponse(BaseModel):
         "in common, % (100: the eco route is the fastest)",
     )
     snap: Snaps
+    fastest: FastestOut | None = Field(
+        default=None,
+        description="the least-time route the saving is measured against, whatever k is: "
+        "its rank among the routes, or null when it is not one of them (k = 1, or held back "
+        "as too similar), with its figures",
+    )
+    eco_fastest_edges_apart: int | None = Field(
+        default=None,
+        description="road edges the eco route drives and the fastest does not, or the other "
+        "way round (0: the same path; a few: nearly the same route)",
+    )
+    omitted: OmittedOut | None = Field(
+        default=None, description="when fewer than k routes come back: why"
+    )
 
 
 class EvaluateResponse(RouteOut):
@@ -531,6 +568,39 @@ def plan_route(
     return PlannedRoute(vehicle, rr, so, sd, routes, summary)
 
 
+SUMMARY_PCT = ("eco_saving_pct", "time_penalty_pct", "eco_fastest_shared_pct")
+
+
+def summary_json(summary: dict[str, Any], routes: list[EvaluatedRoute], k: int) -> dict:
+    """The answer's summary: the percentages, the reference fastest route (returned or
+    not), how far apart the eco and the fastest are, and why fewer than ``k`` routes
+    came back."""
+    out: dict[str, Any] = {key: round(summary[key], PCT_DECIMALS) for key in SUMMARY_PCT
+                           if key in summary}  # fmt: skip
+    fastest = summary.get("fastest")
+    if fastest is not None:
+        rank = next((i + 1 for i, ev in enumerate(routes) if ev is fastest), None)
+        out["fastest"] = {"rank": rank, "ttt_s": round(fastest.ttt_s, S_DECIMALS),
+                          "energy_kwh": round(fastest.energy_j / J_PER_KWH, KWH_DECIMALS),
+                          "distance_m": round(fastest.distance_m, M_DECIMALS)}  # fmt: skip
+    if "eco_fastest_edges_apart" in summary:
+        out["eco_fastest_edges_apart"] = int(summary["eco_fastest_edges_apart"])
+    direct = [ev for ev in routes if not ev.flags.get("charging")]
+    if len(direct) < k and "candidates" in summary:
+        shared = int(summary.get("dropped_shared", 0))
+        found = int(summary["candidates"])
+        why = []
+        if shared:
+            why.append(
+                f"{shared} more candidate path(s) shared over "
+                f"{100 * ROUTE_OVERLAP:.0f} % of their length with a route returned"
+            )
+        why.append(f"the search found {found} distinct candidate path(s) in all: no further path")
+        out["omitted"] = {"requested": k, "returned": len(direct), "candidates": found,
+                          "shared_over_80_pct": shared, "reason": "; ".join(why)}  # fmt: skip
+    return out
+
+
 def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
     r = rr.region
     e = s.edges[0]
@@ -591,7 +661,7 @@ def post_route(req: RouteRequest, request: Request, regions: Regions) -> Respons
                     _route_json(rr, ev, i + 1, req.profile, plan.vehicle)
                     for i, ev in enumerate(routes)
                 ],
-                **{k: round(v, PCT_DECIMALS) for k, v in summary.items()},
+                **summary_json(summary, routes, req.k),
                 "snap": {"origin": _snap_json(so, rr), "destination": _snap_json(sd, rr)},
             }
         return _json(content)

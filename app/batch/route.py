@@ -110,7 +110,14 @@ def route_row(row: dict[str, Any], rr, regions: dict, job: Job) -> dict[str, Any
 
 
 def _routed(row: dict[str, Any], rr, regions: dict, job: Job) -> dict[str, Any]:
-    from app.api.routes import M_DECIMALS, PCT_DECIMALS, RouteRequest, plan_route, route_numbers
+    from app.api.routes import (
+        M_DECIMALS,
+        PCT_DECIMALS,
+        SUMMARY_PCT,
+        RouteRequest,
+        plan_route,
+        route_numbers,
+    )
 
     req = RouteRequest.model_validate(request_body(row, rr.region.name, job.defaults))
     plan = plan_route(req, regions, lambda _region: rr)
@@ -125,7 +132,7 @@ def _routed(row: dict[str, Any], rr, regions: dict, job: Job) -> dict[str, Any]:
         "signals": req.signals,
         "k": req.k,
         "n_routes": len(plan.routes),
-        **{k: round(v, PCT_DECIMALS) for k, v in plan.summary.items()},
+        **{k: round(plan.summary[k], PCT_DECIMALS) for k in SUMMARY_PCT if k in plan.summary},
         "origin_snap_m": round(plan.origin.distance_m, M_DECIMALS),
         "destination_snap_m": round(plan.destination.distance_m, M_DECIMALS),
     }

@@ -942,7 +942,11 @@ class RegionRouter:
         deadline.check("evaluating the chosen routes")
         with timing.span("summary"):
             summary = route_summary(evaluated, self.region)
-            chosen = select_routes(evaluated, options.k, self.region)
+            dropped: dict[str, int] = {}
+            chosen = select_routes(evaluated, options.k, self.region, dropped=dropped)
+            summary["fastest"] = min(evaluated, key=_fastest_key)
+            summary["candidates"] = len(evaluated)
+            summary["dropped_shared"] = dropped.get("shared", 0)
         with timing.span("energy"):
             prepare_totals([s for ev in chosen for _, secs, _ in ev.case_sections for s in secs])
             for ev in chosen:  # only the routes returned need the full powertrain (and these)
@@ -1060,7 +1064,11 @@ def _fastest_key(ev: EvaluatedRoute) -> tuple[bool, float, float]:
 
 
 def select_routes(
-    evaluated: list[EvaluatedRoute], k: int, region: RegionGraph | None = None
+    evaluated: list[EvaluatedRoute],
+    k: int,
+    region: RegionGraph | None = None,
+    *,
+    dropped: dict[str, int] | None = None,
 ) -> list[EvaluatedRoute]:
     """Keep the eco and the fastest route and fill up to ``k`` by energy; flag each.
 
@@ -1069,9 +1077,11 @@ def select_routes(
     shorter one's length with every route kept (:func:`shared_length_m`; the eco and the
     fastest may be close, :func:`route_summary` says how close); that needs the routes'
     ``region`` (the router passes it; without it, as for hand-made routes, no route is
-    held back).
+    held back). ``dropped``, if given, gets ``shared``: how many candidates were held
+    back so.
     """
     by_energy = sorted(evaluated, key=rank_key)
+    held = 0
     eco = by_energy[0]
     fastest = min(evaluated, key=_fastest_key)
     chosen = [eco] if k == 1 else [eco] + ([fastest] if fastest is not eco else [])
@@ -1091,6 +1101,10 @@ def select_routes(
                for c, (klo, khi) in zip(chosen, kept, strict=True)):  # fmt: skip
             chosen.append(ev)
             kept.append(_driven_arrays(ev, region))
+        else:
+            held += 1
+    if dropped is not None:
+        dropped["shared"] = held
     chosen.sort(key=rank_key)
     mask = pareto_mask(np.array([c.energy_j for c in chosen]), np.array([c.ttt_s for c in chosen]))
     for c, m in zip(chosen, mask, strict=True):
@@ -1152,7 +1166,8 @@ def route_summary(
 ) -> dict[str, float]:
     """Energy saving and time penalty (%) of the least-energy route against the fastest, and
     (given the routes' ``region``) the share of the shorter one's length (%) they drive in
-    common (100: the eco route is the fastest).
+    common (100: the eco route is the fastest) and how many road edges one drives that
+    the other does not (``eco_fastest_edges_apart``).
 
     The saving is relative to ``max(|E_fastest|, 0.1 kWh)`` (:data:`SAVING_FLOOR_J`).
     """
@@ -1163,4 +1178,6 @@ def route_summary(
     out = {"eco_saving_pct": saving, "time_penalty_pct": penalty}
     if region is not None:
         out["eco_fastest_shared_pct"] = 100.0 * shared_fraction(eco, fastest, region)
+        a, b = (set(region.edge_original[np.asarray(r.edges)].tolist()) for r in (eco, fastest))
+        out["eco_fastest_edges_apart"] = len(a ^ b)
     return out

@@ -71,16 +71,21 @@ def test_legal_defaults(cc, context, kph):
 
 def test_krems_untagged_roads_take_austrian_law(krems):
     """Krems (AT, never tuned on): no edge falls back to the regional mean; every untagged
-    edge has the StVO 1960 §20(2) limit of its context (50 in town, 100 outside)."""
+    edge has the StVO 1960 §20(2) limit of its context (50 in town, 100 outside), but a
+    roundabout's ring, which is driven at most at the design guide's 35 km/h
+    (ROUNDABOUT_KPH)."""
     s = krems.summary()["speed_source"]
     print("krems", s)
     assert s["regional_mean"] == 0 and s["fallback_table"] == 0
     assert s["tag"] + s["rule_urban"] + s["rule_rural"] + s["rule_road_class"] == krems.n_road_edges
     src = np.asarray(krems.edge_speed_source)
     names = krems.meta["speed_source_names"]
-    urban, rural = src == names.index("rule_urban"), src == names.index("rule_rural")
+    ring = np.asarray(krems.edge_roundabout)
+    urban = (src == names.index("rule_urban")) & ~ring
+    rural = (src == names.index("rule_rural")) & ~ring
     assert urban.sum() > 150 and rural.sum() > 5
     assert (krems.edge_speed_kph[urban] == 50).all() and (krems.edge_speed_kph[rural] == 100).all()
+    assert ring.any() and (krems.edge_speed_kph[ring] <= 35).all()
     assert (krems.edge_speed_tagged == (src == names.index("tag"))).all()
 
 
@@ -118,11 +123,12 @@ def test_moscow_is_a_city(moscow):
 
 
 def test_country_without_table_falls_back_to_regional_mean(tmp_path):
-    """Monaco's extract built as an unknown country: untagged edges take the region's
-    mean per highway type (or the fill-in table), and say so."""
+    """Monaco's extract built as an unknown country (XX; without --country the builder
+    would infer MC): untagged edges take the region's mean per highway type (or the
+    fill-in table), and say so."""
     from app.graph import default_data_dir, load_region, region_from_files
 
-    spec = region_from_files("monaco-xx", [default_data_dir() / "osm" / "monaco.osm.gz"], [], "")
+    spec = region_from_files("monaco-xx", [default_data_dir() / "osm" / "monaco.osm.gz"], [], "XX")
     r = load_region(spec, cache_dir=tmp_path)
     s = r.summary()["speed_source"]
     print("monaco, no country", s)

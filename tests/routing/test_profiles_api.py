@@ -9,8 +9,8 @@ Expected facts and their sources:
 * the speed limit under each sample is one of the route's edges' limits, and the
   synthesized speed respects it (the Calibrated Hill Model cruises at or below it);
 * the elevation starts at the DEM height of the start (between its first edge's end
-  nodes' heights) and climbs by the profile's integrated grade: Andorra la Vella (about
-  1,020 m) to the Encamp hillside (about 1,400 m).
+  nodes' heights) and climbs by the profile's integrated grade: Sant Julià de Lòria
+  (about 910 m) to the Encamp hillside (about 1,400 m).
 """
 
 from __future__ import annotations
@@ -23,8 +23,8 @@ from app.api.profiles import thin
 from app.main import create_app
 from app.settings import Settings
 
-BODY = {
-    "origin": {"lat": 42.5063, "lon": 1.5218},
+BODY = {  # the README's trip: three routes even with every signal red
+    "origin": {"lat": 42.4636, "lon": 1.4913},
     "destination": {"lat": 42.5440, "lon": 1.5960},
     "signals": "red",
     "k": 3,
@@ -77,7 +77,7 @@ def test_speed_limit_and_elevation(both, andorra):
         assert max(p["speed_kph"]) > 50 and min(p["speed_kph"]) == 0
         first = sorted(andorra.node_elev_m[ids[:2]])
         assert first[0] - 1 <= p["elevation_m"][0] <= first[1] + 1
-        assert 1000 < p["elevation_m"][0] < 1050 and 1380 < p["elevation_m"][-1] < 1430
+        assert 890 < p["elevation_m"][0] < 940 and 1380 < p["elevation_m"][-1] < 1430
 
 
 def test_thinning_keeps_every_stop():

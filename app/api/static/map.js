@@ -766,11 +766,25 @@ function summarise(res) {
   const eco = routes.find((r) => r.eco) || routes[0];
   const fastest = routes.find((r) => r.fastest);
   let text = `${routes.length} route${routes.length > 1 ? "s" : ""} in ${esc(res.region || state.region.name)}. `;
+  const ref = res.fastest || null;  // the reference fastest route, returned or not
   if (fastest && fastest !== eco && num(res.eco_saving_pct)) {
     text += `The eco route (${esc(eco.rank)}) saves <b>${pct(res.eco_saving_pct)}</b> battery energy `
       + `against the fastest (${esc(fastest.rank)}) for <b>${pct(res.time_penalty_pct)}</b> more time.`;
+  } else if (!fastest && ref && num(res.eco_saving_pct) && res.eco_fastest_edges_apart > 0) {
+    text += `The eco route saves <b>${pct(res.eco_saving_pct)}</b> battery energy against the fastest `
+      + `route (not shown: ${fmt(ref.ttt_s / 60, 1)} min, ${fmt(ref.energy_kwh, 3)} kWh) for `
+      + `<b>${pct(res.time_penalty_pct)}</b> more time.`;
   } else {
     text += "The least-energy route is also the fastest.";
+  }
+  const apart = res.eco_fastest_edges_apart;
+  if (num(apart) && apart > 0 && (apart <= 2 || res.eco_fastest_shared_pct >= 95)) {
+    text += ` The eco and the fastest are nearly one route: ${apart} road edge${apart > 1 ? "s" : ""} `
+      + `apart, ${pct(res.eco_fastest_shared_pct)} of the length shared.`;
+  }
+  if (res.omitted && res.omitted.reason) {
+    text += ` <br>${esc(res.omitted.returned)} of the ${esc(res.omitted.requested)} routes asked for: `
+      + `${esc(res.omitted.reason)}.`;
   }
   const bad = routes.filter((r) => driveProblems(r).length).length;
   if (bad) text += ` <br>⚠ ${bad} of them cannot be driven as planned by this vehicle (dashed; see the table).`;
