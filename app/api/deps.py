@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from typing import Annotated, Literal
 
-from fastapi import Depends, FastAPI, Query, Request
+from fastapi import Depends, Query, Request
 from pydantic import AfterValidator, Field
 
 from app.api.errors import InputError
+from app.api.loading import check_all, router_of
 from app.graph.region import RegionGraph
 from app.routing.planner import RegionRouter
 from app.synthesis.driver import MaxAccel
@@ -29,8 +30,6 @@ async def get_regions(request: Request) -> dict[str, RegionGraph]:
     On the event loop (async): the check costs nothing while the caches' watch saw no
     change, and a synchronous dependency would hop to a worker thread and back for it
     before the handler's own hop (docs/latency_breakdown.md)."""
-    from app.api.loading import check_all
-
     app = request.app
     check_all(app)
     served = ServedRegions(getattr(app.state, "regions", {}))
@@ -76,21 +75,6 @@ def region_by_name(regions: dict[str, RegionGraph], name: str, *, field: str = "
             location=location,
         )
     return region
-
-
-def router_of(app: FastAPI, region: RegionGraph) -> RegionRouter:
-    """The routing state of ``region`` (turn graph, snapping index, weight cache),
-    built on first use and kept on ``app.state.routers``."""
-    from app.api.metrics import weights_observer
-
-    state = app.state
-    with state.routers_lock:
-        rr = state.routers.get(region.name)
-        if rr is None or rr.source is not region:
-            rr = RegionRouter(region)
-            rr.weight_sets.observer = weights_observer(region.name)
-            state.routers[region.name] = rr
-    return rr
 
 
 def region_router(request: Request, region: RegionGraph) -> RegionRouter:

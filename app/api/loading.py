@@ -18,6 +18,7 @@ from fastapi import FastAPI
 
 from app.api import metrics
 from app.graph.region import RegionGraph
+from app.routing.planner import RegionRouter
 
 log = logging.getLogger("ecoroute.regions")
 
@@ -127,7 +128,6 @@ def start_warming(app: FastAPI) -> threading.Thread | None:
 
 
 def _warm(app: FastAPI) -> None:
-    from app.api.deps import router_of
     from app.energy import load_vehicle
     from app.routing.planner import RouteOptions
 
@@ -144,3 +144,16 @@ def _warm(app: FastAPI) -> None:
 
 def _lock(app: FastAPI) -> threading.Lock:
     return app.state.routers_lock
+
+
+def router_of(app: FastAPI, region: RegionGraph) -> RegionRouter:
+    """The routing state of ``region`` (turn graph, snapping index, weight cache),
+    built on first use and kept on ``app.state.routers``."""
+    state = app.state
+    with state.routers_lock:
+        rr = state.routers.get(region.name)
+        if rr is None or rr.source is not region:
+            rr = RegionRouter(region)
+            rr.weight_sets.observer = metrics.weights_observer(region.name)
+            state.routers[region.name] = rr
+    return rr

@@ -102,7 +102,7 @@ def test_budget_spent_waiting_for_a_new_weight_set_is_a_504_and_the_set_still_la
     (docs/cost_model.md), its hierarchy's customization more: a 0.02 s budget gives a 504
     while waiting for it; the computation it joined goes on and is cached, so the retry
     is answered."""
-    from app.api.deps import router_of
+    from app.api.loading import router_of
 
     app = create_app(Settings(warm=False, request_timeout_s=0.02))
     app.state.regions = {"andorra": andorra}
@@ -431,6 +431,8 @@ ROUTE_OUT_FIELDS = {"rank", "energy_kwh", "energy_full_kwh", "tractive_kwh", "tt
                     "additive_ttt_s", "feasible", "message", "limited_s", "nodes", "edges",
                     "start_offset_m", "end_offset_m", "geometry"}  # fmt: skip
 SNAP_FIELDS = {"lat", "lon", "distance_m", "edge", "candidate_edges", "node"}
+ADDED_FIELDS = {"fastest", "eco_fastest_edges_apart", "omitted"}
+"""Fields added since (issue 21): an answer may carry them beside the published ones."""
 
 
 def _decimals_at_most(x: float, n: int) -> bool:
@@ -445,7 +447,8 @@ def test_route_answer_keeps_its_field_names_and_rounds_its_numbers(monaco, k):
     resp = c.post("/route", json={**ROUTE, "k": k})
     assert resp.status_code == 200, resp.text
     body = resp.json()
-    assert set(body) == ROUTE_FIELDS
+    assert ROUTE_FIELDS <= set(body) <= ROUTE_FIELDS | ADDED_FIELDS
+    assert set(body["fastest"]) == {"rank", "ttt_s", "energy_kwh", "distance_m"}
     assert set(body["snap"]["origin"]) == SNAP_FIELDS
     assert 1 <= len(body["routes"]) <= k
     for key in ("eco_saving_pct", "time_penalty_pct", "eco_fastest_shared_pct"):
