@@ -105,12 +105,14 @@ class TractionLimits:
             return np.where(v > v_top, f[-1] * v_top / np.maximum(v, 1e-300), grid)
 
     def road_force_n(self, v_mps, grade) -> np.ndarray:
-        """Road load plus grade force (N) at constant speed: the glider model's
-        (:func:`app.energy.tractive.road_load_n`, on these coefficients). The compiled
-        kernels below carry its scalar twin, ``_road``."""
-        from app.energy.tractive import road_load_n  # at call time: energy imports synthesis
-
-        return road_load_n(v_mps, grade, self)
+        """Road load plus grade force (N) at constant speed, broadcasting: the glider
+        model's (:func:`app.energy.tractive.road_load_n`, on these coefficients), by the
+        kernels' own scalar ``_road``, so synthesis needs nothing of the energy package
+        (docs/architecture.md)."""
+        v, g = np.broadcast_arrays(np.asarray(v_mps, dtype=np.float64),
+                                   np.asarray(grade, dtype=np.float64))  # fmt: skip
+        return _road_many(np.ascontiguousarray(v).ravel(), np.ascontiguousarray(g).ravel(),
+                          self.params()).reshape(v.shape)  # fmt: skip
 
     def max_accel_mps2(self, v_mps, grade) -> np.ndarray:
         """Largest acceleration (m/s²) the vehicle can reach at ``v_mps`` on ``grade``."""
@@ -313,6 +315,14 @@ def _road(v, g, par):
     if v > 0.0:
         f += par[3] * cos_b
     return f
+
+
+@numba.njit(cache=True)
+def _road_many(v, g, par):
+    out = np.empty(v.size)
+    for i in range(v.size):
+        out[i] = _road(v[i], g[i], par)
+    return out
 
 
 @numba.njit(cache=True)
