@@ -7,7 +7,7 @@ plus the climb of the segment entered, propulsion charged at 1/η (η drawn per
 arc, 0.5–0.9, like the predictive model's state-dependent cruise/accel
 coefficients), regeneration credited at 0.74. The physical potential given to
 :func:`reweight` is ``mgh / 0.75``, which, like the real one on Andorra
-(MODEL.md §5), leaves about 1 % of arcs negative for the Bellman–Ford pass.
+(docs/model.md §5), leaves about 1 % of arcs negative for the Bellman–Ford pass.
 "no phi" is the worst case (Johnson alone on every downhill chain). Query
 pairs are seeded random vertex pairs; the endpoints are both directions of an
 origin and of a destination street, with partial-edge costs, as the planner

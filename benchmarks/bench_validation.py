@@ -1082,7 +1082,7 @@ def report(
         "## 3. Red and green: the thesis's three-route scenario (§2.8)",
         "",
         "The thesis bounds each route by two edge cases, every signal red and every signal "
-        "green, on three routes of equal ~10 min travel time (MODEL.md §5). Here: the "
+        "green, on three routes of equal ~10 min travel time (docs/model.md §5). Here: the "
         f"{SCENARIO_VEHICLE} pairs whose candidates' expected travel times are within "
         f"{100 * TTT_BAND:.0f} % of each other; every candidate is evaluated all red and all "
         "green (`evaluate_path`, the router's own synthesis) beside its expected figures. In "

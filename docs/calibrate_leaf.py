@@ -2,7 +2,7 @@
 
 Run: ``.venv/bin/python docs/calibrate_leaf.py > docs/calibrate_leaf.txt``
 
-1. Glider (MODEL.md §1, thesis §1.7): with the mass and the linear rolling term
+1. Glider (docs/model.md §1, thesis §1.7): with the mass and the linear rolling term
    fixed, the net wheel energy of a stop-to-stop mode is ``A·d + B·∫v² + C·∫v³``;
    the constrained 1.5 and 3.5 m/s² modes (d = 398.66 m, T = 35.49 s) must give
    110.4 and 93.4 kJ, two linear equations for A (→ rolling c0) and C (→ Cd).

@@ -1,4 +1,4 @@
-"""Energy models (MODEL.md §2–4): tractive, full BEV powertrain, predictive terminal energy.
+"""Energy models (docs/model.md §2–4): tractive, full BEV powertrain, predictive terminal energy.
 
 Public entry points for the routing and HTTP layers:
 

@@ -1,6 +1,6 @@
 """Backward-facing BEV powertrain: wheels → final drive → motor → accessory → battery.
 
-MODEL.md §3, thesis §2.4 (Figure 2.2). Every step is a power balance evaluated
+docs/model.md §3, thesis §2.4 (Figure 2.2). Every step is a power balance evaluated
 on whole arrays at once:
 
 1. axle: ``ω_w = v/r``, ``T_w = F·r``;

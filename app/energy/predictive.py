@@ -1,4 +1,4 @@
-"""Predictive terminal energy (thesis §2.7; MODEL.md §4): battery power from the glider alone.
+"""Predictive terminal energy (thesis §2.7; docs/model.md §4): battery power from the glider alone.
 
 Only the glider and a few coefficients per vehicle are needed: the traction power
 at the battery terminals is predicted from the tractive power ``P = F·v`` at the
@@ -22,7 +22,7 @@ wheels, in one of two forms (``vehicle.predictive.form``):
 
 Both forms charge propulsion at ≥ 1× and credit regeneration at ≤ 1× the wheel
 energy, with losses ≥ 0 (:class:`~app.energy.vehicle.Predictive` checks the bounds),
-so no closed loop has negative predictive energy (MODEL.md §5). The accessory load
+so no closed loop has negative predictive energy (docs/model.md §5). The accessory load
 is *not* included: it is reported separately and added to route totals.
 """
 

@@ -1,4 +1,4 @@
-"""Tractive force and power at the wheels (glider model, MODEL.md §2, thesis Eq. 1-4/2-1).
+"""Tractive force and power at the wheels (glider model, docs/model.md §2, thesis Eq. 1-4/2-1).
 
 Profiles are integrated step by step: over the step from sample ``i-1`` to ``i``
 the speed is the step mean ``v̄ = (v[i-1] + v[i])/2``, the acceleration the

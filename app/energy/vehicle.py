@@ -148,7 +148,7 @@ PREDICTIVE_FORMS = ("loss", "thesis")
 
 @dataclass(frozen=True)
 class Predictive:
-    """Coefficients of the predictive terminal energy (MODEL.md §4), in one of two forms.
+    """Coefficients of the predictive terminal energy (docs/model.md §4), in one of two forms.
 
     ``"loss"`` (the catalogue's form): the battery traction power is the wheel power
     through a marginal efficiency plus the powertrain's losses,
@@ -186,7 +186,7 @@ class Predictive:
                 msg = f"predictive.form {self.form!r} needs predictive.{key}"
                 raise ValueError(msg)
         # The bounds that keep every closed loop's predictive energy at least its road load
-        # (MODEL.md §5): propulsion charged at >= 1x, regeneration credited at <= 1x,
+        # (docs/model.md §5): propulsion charged at >= 1x, regeneration credited at <= 1x,
         # losses >= 0.
         for key in ("eta_accel", "eta_decel", "eta_propel", "eta_regen"):
             value = getattr(self, key)

@@ -1,4 +1,4 @@
-"""Routing: generic exact search on the turn graph (MODEL.md §5).
+"""Routing: generic exact search on the turn graph (docs/model.md §5).
 
 :mod:`app.routing.search` knows no physics: a :class:`TurnGraph` (topology),
 :func:`reweight` (any-sign weights to non-negative reduced weights by a

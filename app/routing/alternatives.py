@@ -1,7 +1,7 @@
 """Candidate routes: the exact optimum, diverse alternatives, the fastest route.
 
 Built on :mod:`app.routing.search`; still physics-free. The final ranking
-(re-synthesizing each candidate end to end, MODEL.md §5) is the planner's job.
+(re-synthesizing each candidate end to end, docs/model.md §5) is the planner's job.
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
 """From a path on the road graph to a synthesis route plan.
 
-Stop rules (thesis §2.8, MODEL.md §5):
+Stop rules (thesis §2.8, docs/model.md §5):
 
 * traffic signals are *conditional*: with ``red`` every one stops for
   ``SIGNAL_DWELL_S`` (25 s, the thesis's value); with ``green`` none stops;

@@ -1,6 +1,6 @@
 """The eco router of a region: candidates by additive weights, ranking by end-to-end synthesis.
 
-Thesis Figure 2.1 and §2.8 (MODEL.md §5): origin and destination are snapped
+Thesis Figure 2.1 and §2.8 (docs/model.md §5): origin and destination are snapped
 onto edges; the additive energy and time weights (:mod:`app.routing.weights`)
 choose a pool of candidate paths (the exact energy optimum, diverse
 alternatives and near-duplicates, the exact time optimum, the shortest path);
@@ -456,7 +456,7 @@ class RegionRouter:
         to_edge = r.turn_to_edge[self.turn_ids]
         arc_e = (w.turn_energy_j[self.turn_ids] + w.edge_energy_j[to_edge]) / J_PER_KWH
         arc_t = w.turn_time_s[self.turn_ids] + w.edge_time_s[to_edge]
-        # Physical potential at the end of each edge (MODEL.md §5): height and speed
+        # Physical potential at the end of each edge (docs/model.md §5): height and speed
         # energy. Propulsion is charged at ≥ 1× and regeneration credited at ≤ 1×, so it
         # leaves few arcs negative; Johnson's pass in reweight() removes the rest exactly.
         phi_j = height_j + 0.5 * glider.inertial_mass_kg * w.cruise_speed_mps**2

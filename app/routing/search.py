@@ -14,7 +14,7 @@ It takes arrays and returns arrays:
   source vertices (with initial costs) to a set of target vertices (with final
   costs) and reports the path's cost in the ORIGINAL weights.
 
-Negative weights (MODEL.md §5)
+Negative weights (docs/model.md §5)
 ------------------------------
 Downhill edges and speed drops regenerate, so energy arcs can be negative, but
 no cycle is negative. We never clamp a negative weight to zero (that changes

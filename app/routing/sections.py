@@ -1,6 +1,6 @@
 """Stop-to-stop sections: a path's end-to-end synthesis, evaluated and cached in parts.
 
-A synthesized route comes to rest at every stop it makes (MODEL.md §1: each
+A synthesized route comes to rest at every stop it makes (docs/model.md §1: each
 stop-to-stop stretch is one Hill-model run from rest to rest), and the plan of
 one stretch never looks past a stop (:func:`app.synthesis.route.plan_plateaus`
 treats a stop as speed 0 on both sides). So the end-to-end profile of a path

@@ -1,6 +1,6 @@
 """Additive energy and time weights of a region for one vehicle, driver and signal case.
 
-MODEL.md §5: a route's synthesized energy is, to good accuracy, the sum of
+docs/model.md §5: a route's synthesized energy is, to good accuracy, the sum of
 
 * a *cruise* weight per edge: the predictive battery energy (traction with
   the conditional powertrain coefficient, plus accessory power) of driving
@@ -45,7 +45,7 @@ until no negative cycle is left (Monaco 14 edges in 2 rounds, Andorra 63 in 8,
 Helsinki none). It ends: a cycle whose edges are all at sustainable speeds
 describes a real, continuous profile on its own geometry (its transitions fit
 without spilling), whose predictive energy is at least its road load
-(MODEL.md §5), so it is not negative; and the weights returned have passed the
+(docs/model.md §5), so it is not negative; and the weights returned have passed the
 check.
 
 Transitions are evaluated on the profile itself: each is sampled at

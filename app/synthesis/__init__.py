@@ -1,4 +1,4 @@
-"""Speed synthesis: the Calibrated Hill Model (thesis ch. 1, MODEL.md §1).
+"""Speed synthesis: the Calibrated Hill Model (thesis ch. 1, docs/model.md §1).
 
 Public entry points:
 

@@ -1,4 +1,4 @@
-"""Kinematics of the Calibrated Hill Model (thesis ch. 1; MODEL.md §1).
+"""Kinematics of the Calibrated Hill Model (thesis ch. 1; docs/model.md §1).
 
 A speed change is built from regions of piecewise-constant jerk. An
 acceleration half (R1–R3) raises the speed from ``v_lo`` to ``v_hi``:
@@ -521,7 +521,7 @@ def accel_pieces(dv_mps: float, driver: DriverModel) -> list[Piece]:
 
     When the speed change is too small for the peak acceleration to develop,
     R2 vanishes and the peak is lowered, keeping J and n, to
-    ``a' = sqrt(2·J·Δv·n/(1+n))`` (MODEL.md §1).
+    ``a' = sqrt(2·J·Δv·n/(1+n))`` (docs/model.md §1).
     """
     if dv_mps <= 0.0:
         return []
@@ -586,7 +586,7 @@ def critical_distance_m(
 ) -> float:
     """Shortest distance in which a mode ``v_start → cruise → v_end`` reaches its cruise speed.
 
-    0 → 90 km/h → 0 at 1.5 m/s² gives 578.3 m (MODEL.md §1; thesis 0.58 km).
+    0 → 90 km/h → 0 at 1.5 m/s² gives 578.3 m (docs/model.md §1; thesis 0.58 km).
     """
     return transition_distance_m(v_start_mps, cruise_speed_mps, driver) + transition_distance_m(
         v_end_mps, cruise_speed_mps, driver

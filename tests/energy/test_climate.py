@@ -2,7 +2,7 @@
 
 Expected numbers and their sources:
 
-* the road load (MODEL.md §2): ``F = m·g·cosβ·(c0 + c1·v) + ½·ρ·Cd·A·v² + m·g·sinβ +
+* the road load (docs/model.md §2): ``F = m·g·cosβ·(c0 + c1·v) + ½·ρ·Cd·A·v² + m·g·sinβ +
   m_i·a``: on the same profile a payload p scales the rolling and grade energies by
   (m + p)/m and the inertial one by (m_i + p)/m_i, and leaves the drag alone;
 * the Leaf file's hvac block: a 120 W/K cabin below its 18 °C balance point, a heat pump

@@ -84,7 +84,8 @@ def test_steady_wheel_power_by_hand():
 
 @pytest.mark.parametrize(("accel", "expected_kj"), [(1.5, 110.4), (3.5, 93.4)])
 def test_constrained_mode_wheel_energy_thesis_pair(accel, expected_kj):
-    """Thesis §1.7 (MODEL.md §1): d = 398.66 m, T = 35.49 s; net 110.4 kJ at 1.5, 93.4 at 3.5."""
+    """Thesis §1.7 (docs/model.md §1): d = 398.66 m, T = 35.49 s; net 110.4 kJ at 1.5 m/s²,
+    93.4 kJ at 3.5."""
     drv = DriverModel(accel)
     prof = synthesize_mode(398.66, solve_cruise_speed(398.66, 35.49, drv), drv, dt_s=0.1)
     assert evaluate(prof, LEAF).tractive.net_j / 1e3 == pytest.approx(expected_kj, abs=0.15)
@@ -402,7 +403,7 @@ def test_predictive_vectorized_over_edges():
 
 @pytest.mark.parametrize("name", ["leaf-2013", "zoe-2022", "bolt-2017"])
 def test_predictive_never_below_tractive(name):
-    """MODEL.md §5's no-negative-cycle argument, per sample: in both forms the predicted
+    """docs/model.md §5's no-negative-cycle argument, per sample: in both forms the predicted
     traction power is at least the wheel power (propulsion charged at ≥ 1×, regeneration
     credited at ≤ 1×, losses ≥ 0), over random speeds 0–40 m/s, accelerations ±4 m/s² and
     grades ±20 %, so a closed loop (net wheel energy = its road load > 0) is never negative."""
@@ -504,7 +505,7 @@ def test_505_synthesis_net_wheel_energy_thesis():
     """Thesis §1.6: the synthesized 505's net wheel energy is within 3.4 % of the cycle's.
 
     With the hill durations taken as moving time (first to last non-zero sample) we get −3.35 %;
-    rest-to-rest durations (the "direct reconstruction" of MODEL.md §1) give −5.6 %.
+    rest-to-rest durations (the "direct reconstruction" of docs/model.md §1) give −5.6 %.
     """
     cyc = evaluate(load_cycle("udds505"), LEAF).tractive.net_j
     syn = evaluate(synthesize_505()[0], LEAF).tractive.net_j

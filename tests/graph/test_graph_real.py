@@ -77,7 +77,7 @@ def test_grades_clipped_and_consistent(name, request):
 )
 def test_heights_are_a_potential(name, max_change_m, request):
     """Every edge's clipped profile climbs exactly its nodes' height difference, so every
-    loop climbs what it descends (its grade energy m·g·Δh is 0: MODEL.md §5's
+    loop climbs what it descends (its grade energy m·g·Δh is 0: docs/model.md §5's
     no-negative-cycle argument needs it); the node heights differ from the DEM only where
     an edge's ends were more than 25 % of its length apart (docs/graph.md)."""
     r = request.getfixturevalue(name)

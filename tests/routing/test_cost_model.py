@@ -120,7 +120,7 @@ def test_a_position_past_an_edge_end_reads_that_edge(andorra):
 
 def test_launch_samples_integrate_to_the_closed_form_distance():
     """The midpoint samples of a launch 0 → 50 km/h at 2.5 m/s² cover the closed-form
-    distance of MODEL.md §1 (hill.transition_distance_m) to the midpoint rule's O(dt²)
+    distance of docs/model.md §1 (hill.transition_distance_m) to the midpoint rule's O(dt²)
     error, end at the target speed, and keep the peak acceleration."""
     d = DriverModel(2.5)
     lo, hi = np.array([0.0, 5.0]), np.array([50 / 3.6, 6.0])

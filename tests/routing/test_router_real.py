@@ -7,9 +7,9 @@ Expected facts and their sources:
   path (issue 5 target: worse by > 0.5 % on under 2 % of pairs);
 * no negative cycles although many arcs are negative: the run-speed weights are
   checked and the edges of any negative cycle lowered to their sustainable speeds
-  (a real closed profile's predictive energy is at least its road load, MODEL.md
+  (a real closed profile's predictive energy is at least its road load, docs/model.md
   §5), and reweight() verifies the result; most edges keep their run speeds;
-* ``expected`` signals are the p_red blend of all-red and all-green (MODEL.md §5);
+* ``expected`` signals are the p_red blend of all-red and all-green (docs/model.md §5);
 * a red signal costs its 25 s dwell (thesis §2.8) plus the stop's braking and launch.
 """
 

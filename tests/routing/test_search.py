@@ -5,7 +5,7 @@ on a tiny graph, or brute force (every simple path enumerated with networkx's
 ``all_simple_paths``, which is the definition of the optimum when no cycle is
 negative: a walk that repeats a vertex contains a cycle of weight >= 0).
 
-Random weights are built the physical way (MODEL.md §5): a positive road load
+Random weights are built the physical way (docs/model.md §5): a positive road load
 plus a potential difference (height), ``raw = load + h(v) − h(u)``, then a
 state-dependent factor that charges propulsion at ``1/η`` and credits
 regeneration at ``η`` (η < 1), like the predictive model. On any cycle the

@@ -21,7 +21,7 @@ def _errors(resp):
 
 
 def test_contract_fields_and_thesis_mode(client):
-    # 0 → 90 → 0 km/h at 1.5 m/s² over its critical distance: 42.0 s (MODEL.md §1).
+    # 0 → 90 → 0 km/h at 1.5 m/s² over its critical distance: 42.0 s (docs/model.md §1).
     body = {
         "segments": [
             {"length_m": 578.3, "speed_kph": 90, "grade": 0.0, "stop_at_end": False, "dwell_s": 0}

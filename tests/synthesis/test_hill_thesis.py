@@ -1,6 +1,6 @@
-"""The Calibrated Hill Model reproduces the thesis's mode figures (MODEL.md §1).
+"""The Calibrated Hill Model reproduces the thesis's mode figures (docs/model.md §1).
 
-Expected numbers are those MODEL.md recomputed from the restored equations,
+Expected numbers are those docs/model.md recomputed from the restored equations,
 with the thesis's own figures (Moniot 2017, ch. 1) in the comments.
 """
 
@@ -27,14 +27,14 @@ CALM, BRISK, AGGRESSIVE = DriverModel(1.5), DriverModel(2.5), DriverModel(3.5)
 
 
 def test_constants_peak_jerk_and_full_accel_threshold():
-    # Thesis: a = 1.5 m/s² gives jerks of 0.75 m/s³ (k = 0.5 s⁻¹); MODEL.md: the
+    # Thesis: a = 1.5 m/s² gives jerks of 0.75 m/s³ (k = 0.5 s⁻¹); docs/model.md: the
     # peak develops only for speed changes ≥ a(1+1/n)/(2k) = 6.5 m/s at 1.5 m/s².
     assert CALM.peak_jerk_mps3 == pytest.approx(0.75)
     assert CALM.full_accel_speed_change_mps == pytest.approx(6.5)
 
 
 def test_region_durations_of_an_acceleration():
-    # MODEL.md §1 table: R1 lasts 1/k = 2 s, R3 1/(nk) ≈ 6.67 s; R2 fills the rest.
+    # docs/model.md §1 table: R1 lasts 1/k = 2 s, R3 1/(nk) ≈ 6.67 s; R2 fills the rest.
     (t1, _, j1), (t2, a2, j2), (t3, _, j3) = accel_pieces(25.0, CALM)
     assert t1 == pytest.approx(2.0)
     assert t3 == pytest.approx(1 / (0.3 * 0.5))
@@ -43,13 +43,13 @@ def test_region_durations_of_an_acceleration():
 
 
 def test_zero_to_90_kph_at_calm_acceleration():
-    # MODEL.md §1: 0 → 90 km/h at 1.5 m/s² takes 21.0 s and 289.1 m.
+    # docs/model.md §1: 0 → 90 km/h at 1.5 m/s² takes 21.0 s and 289.1 m.
     assert transition_duration_s(0.0, 90 * KPH, CALM) == pytest.approx(21.0, abs=1e-9)
     assert transition_distance_m(0.0, 90 * KPH, CALM) == pytest.approx(289.14, abs=0.01)
 
 
 def test_critical_distance_and_mode_times_across_drivers():
-    # MODEL.md §1: critical distance of 0→90→0 at 1.5 m/s² is 578.3 m (thesis
+    # docs/model.md §1: critical distance of 0→90→0 at 1.5 m/s² is 578.3 m (thesis
     # 0.58 km) and 42.0 s (thesis 42.2 s; its ~0.2 s excess looks like a 0.1 s
     # step). Over the same distance, 2.5 and 3.5 m/s² take 35.5 s and 32.7 s
     # (thesis 35.7, 32.9).
@@ -62,7 +62,7 @@ def test_critical_distance_and_mode_times_across_drivers():
 
 
 def test_constrained_comparison_of_thesis_section_1_7():
-    # MODEL.md §1: the calm mode at its critical distance for 72.4 km/h gives
+    # docs/model.md §1: the calm mode at its critical distance for 72.4 km/h gives
     # d = 398.66 m, T = 35.482 s. Solving the cruise speed for the same d and T:
     # 53.1 km/h at 2.5 (thesis 53.1) and 50.05 at 3.5 (thesis 49.9); time-RMS
     # speeds 47.2 / 44.2 / 43.4 km/h (thesis 47.0 / 43.8 / 43.0).
@@ -85,7 +85,7 @@ def test_constrained_comparison_of_thesis_section_1_7():
 
 def test_unreachable_duration_states_the_minimum():
     # The 1.5 m/s² mode over 398.66 m cannot be faster than its critical-speed
-    # mode, 35.482 s (MODEL.md §1); asking for 30 s is refused with that minimum.
+    # mode, 35.482 s (docs/model.md §1); asking for 30 s is refused with that minimum.
     d = critical_distance_m(72.4 * KPH, CALM)
     with pytest.raises(UnreachableDurationError) as info:
         solve_cruise_speed(d, 30.0, CALM)
@@ -114,7 +114,7 @@ def test_short_distance_lowers_the_plateau_to_fit_exactly():
 
 def test_small_speed_change_lowers_the_peak_acceleration():
     # Δv = 2 m/s < 6.5 m/s at 1.5 m/s²: no R2, and the peak is
-    # a' = sqrt(2·J·Δv·n/(1+n)) = sqrt(2·0.75·2·0.3/1.3) = 0.832 m/s² (MODEL.md §1).
+    # a' = sqrt(2·J·Δv·n/(1+n)) = sqrt(2·0.75·2·0.3/1.3) = 0.832 m/s² (docs/model.md §1).
     pieces = accel_pieces(2.0, CALM)
     peak = max(a0 + j * tau for tau, a0, j in pieces)
     assert peak == pytest.approx((2 * 0.75 * 2 * 0.3 / 1.3) ** 0.5)

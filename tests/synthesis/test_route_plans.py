@@ -1,6 +1,6 @@
 """Route plans into profiles: continuity, exact lengths, limits, stops and transitions.
 
-The expected facts are kinematic identities of the model (MODEL.md §1): a
+The expected facts are kinematic identities of the model (docs/model.md §1): a
 profile covers the route exactly, never exceeds a segment's limit, is
 continuous in speed and acceleration (jerk is the only discontinuous
 quantity), and brakes into a slower segment before it, accelerating out into
