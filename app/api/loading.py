@@ -73,8 +73,8 @@ def watch_caches(app: FastAPI) -> bool:
     """Have the kernel signal (dnotify, SIGIO) any change in the served regions' cache
     folders, so that :func:`check_all` re-reads the files' sizes only after one.
 
-    An ``fstat`` per array is ~0.5 µs on a plain kernel but 20 µs in this project's
-    sandbox (0.7 ms per region per request); with the watch the check costs nothing
+    An ``fstat`` per array is cheap on a plain kernel but can cost tens of µs in a
+    container or VM (docs/latency_breakdown.md); with the watch the check costs nothing
     until a file changes. Only the main thread may set a signal handler: elsewhere (a
     test client's thread) nothing is watched and every request checks.
     """

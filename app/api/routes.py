@@ -622,12 +622,11 @@ def _snap_json(s: Snap, rr: RegionRouter) -> dict[str, Any]:
 def _json(content: dict[str, Any]) -> Response:
     """The response as JSON, serialized by orjson (timed as the ``json`` span).
 
-    The content is plain Python values and numpy arrays (the geometries): FastAPI's
-    generic path would walk every coordinate of three route geometries through
-    ``jsonable_encoder`` (~1.5 ms of a ~10 ms Monaco request) and then ``json.dumps``
-    them (~2.5 ms on Andorra); orjson writes the same JSON in ~0.2 ms. Non-finite numbers
-    (none are expected: fields that can be undefined are None) become null, never
-    invalid JSON.
+    The content is plain Python values and numpy arrays (the geometries): orjson writes
+    them directly, where FastAPI's generic path would walk every coordinate through
+    ``jsonable_encoder`` and ``json.dumps`` (docs/latency_breakdown.md measures both).
+    Non-finite numbers (none are expected: fields that can be undefined are None) become
+    null, never invalid JSON.
     """
     with timing.span("json"):
         raw = orjson.dumps(content, option=orjson.OPT_SERIALIZE_NUMPY)

@@ -84,9 +84,8 @@ TREE_SEARCH_MAX_EDGES = 100_000
 and deviations (their candidates are better, docs/hierarchy.md); beyond, a tree costs a
 second or more, and the pool comes from the hierarchy's via vertices alone."""
 SET_BYTES_PER_ARC = 400
-"""A weight set's memory per turn-graph arc, about: the weights (~184 bytes, docs/cost_model.md),
-three weightings and two customized hierarchies (docs/hierarchy.md); a bundle's arrays on
-Andorra measured 409 bytes per arc."""
+"""A weight set's memory per turn-graph arc, about: the weights, three weightings and two
+customized hierarchies (docs/cost_model.md, docs/hierarchy.md, docs/scale.md measure it)."""
 TRANSIENT_BYTES = 256 << 20
 """Working memory of a weight set's computation beyond what it keeps (its chunks)."""
 MIB = 1 << 20
@@ -96,8 +95,7 @@ kept): 32 sets of a city, two or three of a 10^6-edge region."""
 ROUTES_AT_ONCE = max(2, parallel.THREADS)
 """Routes a router searches and synthesizes at once; further requests wait their turn.
 Under the GIL more threads than cores add no answers per second, while each route holds
-its own working arrays (at 10^6 edges one worker at 8 clients held 2.66 GiB, against
-2.0 GiB answering one at a time: docs/scale.md)."""
+its own working arrays (docs/scale.md measures what that costs at 10^6 edges)."""
 CCH_ORDER_FILE = "cch_order.npy"
 """The hierarchy's vertex order, kept beside the region's cache arrays once computed."""
 POOL_EXTRA = 2
@@ -110,13 +108,12 @@ NEAR_POOL = 2
 DEVIATION_SLACK = 0.06
 """Only deviations within this fraction of the optimum's additive energy (or of 0.1 kWh,
 whichever is larger) are re-synthesized: further off, the additive model is trusted.
-(The pool has no sidetracks of :func:`~app.routing.alternatives.via_alternatives`: with
-the deviation rounds' detours and entries, 8 of them cost 16 % more candidates and 17 %
-more sections on the benchmark's 100 Andorra pairs and found no better eco route.)"""
+(The pool has no sidetracks of :func:`~app.routing.alternatives.via_alternatives`:
+docs/routing.md, "Candidates", says what they cost and found.)"""
 DEVIATION_POOL = 6
 """One-arc deviations of the end-to-end best candidate re-synthesized in a second round
-(within the same slack of its additive score), and as many local detours (6 rather than 4:
-Andorra's pairs beaten by a Yen path by > 0.5 % went from 2 % to 1 %)."""
+(within the same slack of its additive score), and as many local detours (6 rather than
+4: docs/routing.md, "Candidates", has the measurement)."""
 ENTRY_POOL = 6
 """Entries into that candidate (the forward tree's path to an arc into it, then its rest)."""
 DEVIATION_BASES = 1

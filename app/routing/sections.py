@@ -8,8 +8,7 @@ is exactly the concatenation of its *sections* (the edges from one stop, or
 the origin, to the next stop, or the destination, with the dwell at that
 stop), each synthesized on its own, and the predictive energy and the time
 are sums over sections. Candidate paths between one origin and destination
-share most of their sections (on Andorra the distinct sections of a query's
-candidates are ~10 % of their length), so each distinct section is
+share most of their sections, so each distinct section is
 synthesized once per query (:class:`SectionCache`); the sample grid restarts
 at every section (``restart_grid_at_stops``), so a section's samples, and its
 energy, do not depend on the path it was first met on (to rounding).

@@ -18,16 +18,14 @@ same-limit edges without a stop into one stretch and lowers its plateau only
 where the stretch is too short for its launch and braking
 (:mod:`app.synthesis.route`). An arc ``a → b`` knows only ``a`` and ``b``, so
 every edge is given a *likely continuation* both ways (:func:`continuations`:
-among its turns, one at the same limit, then the least heading change; on the
-Monaco benchmark routes it is the route's own next edge at 79 % of turns), and
+among its turns, one at the same limit, then the least heading change; docs/routing.md
+measures how often it is the route's own next edge), and
 cruises at the plateau of the run it would be merged into along them
 (:func:`likely_run_speeds`, the planner's plateau rule); a transition longer
 than its edge runs on over the likely next edges (a launch) or back over the
 likely previous ones (a braking), on their grades, as the synthesis places it
-past a junction. (On fixed Monaco routes: 3.40 % median error with the
-worst-case speeds and transitions clamped to their edge or forced chain, 3.33 %
-at the limits so clamped, 1.94 % at the limits with likely spills, 1.64 % with
-likely runs too; 0.56 % if the continuations were the route's own.) A launch into
+past a junction (docs/routing.md compares this with the other choices tried). A launch
+into
 an edge off its likely run, where the run ahead is too short for the launch and its
 braking, is charged at the plateau that fits (:func:`_short_entry_runs`).
 
@@ -41,12 +39,11 @@ plateau, at most its limit, that leaves room on the edge (or its forced chain,
 :class:`Chains`) for the launch from the slowest speed it can be entered at and
 the braking to the slowest speed it can be left at (0 where it stops), solved
 as a fixed point over the graph (:func:`sustainable_speeds`); the check repeats
-until no negative cycle is left (Monaco 14 edges in 2 rounds, Andorra 63 in 8,
-Helsinki none). It ends: a cycle whose edges are all at sustainable speeds
-describes a real, continuous profile on its own geometry (its transitions fit
-without spilling), whose predictive energy is at least its road load
-(docs/model.md §5), so it is not negative; and the weights returned have passed the
-check.
+until no negative cycle is left (docs/routing.md counts the rounds). It ends: a cycle
+whose edges are all at sustainable speeds describes a real, continuous profile on its
+own geometry (its transitions fit without spilling), whose predictive energy is at least
+its road load (docs/model.md §5), so it is not negative; and the weights returned have
+passed the check.
 
 Transitions are evaluated on the profile itself: each is sampled at
 :data:`TRANSITION_SAMPLES` mid-step points (:func:`app.synthesis.hill.launch_samples`,
