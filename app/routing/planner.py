@@ -19,21 +19,30 @@ import contextlib
 import os
 import threading
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from app import deadline, parallel, timing
 from app.energy import PredictivePower, Vehicle
-from app.energy.battery import soc_along
-from app.energy.limits import traction_limits
+from app.energy.vehicle import G_MPS2
 from app.graph.build import STOP_GIVE_WAY, STOP_ROUNDABOUT, STOP_SIGNAL
 from app.graph.region import RegionGraph
 from app.memory import available_memory_bytes, bulk_allocations, trim_heap
-from app.profile import SpeedProfile
 from app.routing import hierarchy as hier
 from app.routing.alternatives import deviations, pareto_mask, via_alternatives
+from app.routing.evaluation import (
+    EvaluatedRoute,
+    RouteBattery,
+    RouteEvaluator,
+    _traction,
+    add_battery,
+    predictive_energy_j,
+    rank_key,
+)
 from app.routing.flight import SingleFlight
+from app.routing.lookup import OffsetError, RegionLookup
+from app.routing.options import RouteOptions
 from app.routing.search import (
     NoRouteError,
     Path,
@@ -44,35 +53,17 @@ from app.routing.search import (
 )
 from app.routing.sections import (
     PathSpec,
-    Section,
     SectionCache,
-    cumulative_energy_j,
-    evaluate_sections,
-    join_sections,
-    path_summaries,
     prepare_totals,
-    section_steps,
-    section_totals,
 )
-from app.routing.snap import (
-    MAX_SNAP_M,
-    Snap,
-    build_segment_index,
-    edge_coords_between,
-    same_point,
-    snap,
-)
+from app.routing.snap import Snap, same_point
 from app.routing.weights import (
     ENDPOINT_PREFILL_EDGES,
-    SIGNAL_MODES,
     Weights,
     compute_weights,
 )
-from app.synthesis import DriverModel
-from app.synthesis.driver import DEFAULT_MAX_ACCEL, MaxAccel
 
 J_PER_KWH = 3.6e6
-G_MPS2 = 9.80665
 WEIGHT_CACHE_SIZE = 32
 """Weight sets kept per region (one per vehicle × max_accel × signals × p_red)."""
 MAX_ACCEL_STEP_MPS2 = 0.1
@@ -158,123 +149,6 @@ def candidate_plan(k: int) -> CandidatePlan:
 
 
 @dataclass(frozen=True)
-class RouteOptions:
-    """What a route request may vary (all optional in the HTTP contract).
-
-    ``max_accel_mps2`` is a :class:`~app.synthesis.driver.MaxAccel` (a plain number is
-    taken as one, checked against its bounds) and is passed as such to the weights and the
-    re-synthesis.
-    """
-
-    max_accel_mps2: MaxAccel = DEFAULT_MAX_ACCEL
-    signals: str = "red"
-    p_red: float = 0.5
-    k: int = 3
-    dt_s: float = 0.1
-    vehicle_limits: bool = True
-    """Cap the driver's wish by what the vehicle can deliver (False: the thesis's wish alone)."""
-    soc_start_pct: float | None = None
-    """State of charge at the start, % of the usable capacity (None: no battery figures)."""
-    soc_reserve_pct: float = 10.0
-    """The least SoC a route may reach and be ``reachable``, %."""
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "max_accel_mps2", MaxAccel(self.max_accel_mps2))
-        soc = self.soc_start_pct
-        if soc is not None and not 0.0 <= soc <= 100.0:
-            msg = f"soc_start_pct must be within 0..100, got {soc}"
-            raise ValueError(msg)
-        if not 0.0 <= self.soc_reserve_pct <= 100.0:
-            msg = f"soc_reserve_pct must be within 0..100, got {self.soc_reserve_pct}"
-            raise ValueError(msg)
-        if soc is not None and self.soc_reserve_pct > soc:
-            msg = f"soc_reserve_pct {self.soc_reserve_pct} is above soc_start_pct {soc}"
-            raise ValueError(msg)
-        if self.signals not in SIGNAL_MODES:
-            msg = f"signals must be one of {', '.join(SIGNAL_MODES)}, got {self.signals!r}"
-            raise ValueError(msg)
-        if not 0.0 <= self.p_red <= 1.0:
-            msg = f"p_red must be in [0, 1], got {self.p_red}"
-            raise ValueError(msg)
-        if not 1 <= self.k <= 10:
-            msg = f"k must be between 1 and 10, got {self.k}"
-            raise ValueError(msg)
-
-    @property
-    def driver(self) -> DriverModel:
-        """The driver these options describe (the Calibrated Hill Model at ``max_accel``)."""
-        return self.max_accel_mps2.driver()
-
-
-@dataclass(frozen=True)
-class RouteBattery:
-    """The battery along a route, from :attr:`RouteOptions.soc_start_pct`.
-
-    With two signal cases (``signals="expected"``) the arrival SoC and the lost
-    regeneration are their weighted means; the lowest SoC is the lower case's and the
-    route is ``reachable`` only if both stay at or above the reserve.
-    ``below_reserve_m``: where the SoC first falls below the reserve (m from the origin,
-    the first case that does), else None.
-    """
-
-    soc_start_pct: float
-    soc_reserve_pct: float
-    soc_arrival_pct: float
-    soc_min_pct: float
-    reachable: bool
-    regen_lost_j: float
-    below_reserve_m: float | None = None
-
-    def message(self) -> str:
-        """Why the route is not reachable (empty if it is)."""
-        if self.reachable:
-            return ""
-        at = "" if self.below_reserve_m is None else f" {self.below_reserve_m / 1000:.1f} km in"
-        return (f"not reachable from {self.soc_start_pct:g} % SoC: the battery falls below "
-                f"the {self.soc_reserve_pct:g} % reserve{at} (lowest {self.soc_min_pct:.1f} %, "
-                f"arrival {self.soc_arrival_pct:.1f} %)")  # fmt: skip
-
-
-@dataclass
-class EvaluatedRoute:
-    """One path, re-synthesized end to end and evaluated (energies in J, time in s)."""
-
-    edges: list[int]
-    start_offset_m: float
-    end_offset_m: float
-    energy_j: float  # predictive traction + accessory: the ranking metric
-    energy_full_j: float  # full powertrain at the terminals, accessory included
-    tractive_j: float  # net at the wheels
-    ttt_s: float  # total travel time, dwell included
-    distance_m: float
-    stops: dict[str, int]
-    additive_energy_j: float | None = None
-    additive_time_s: float | None = None
-    feasible: bool = True
-    message: str = ""
-    limited_s: float = 0.0  # time driven at the vehicle's limit (expected over signal cases)
-    flags: dict[str, bool] = field(default_factory=dict)
-    battery: RouteBattery | None = None
-    charge_stops: list | None = None  # a charging plan's stops (app/routing/charging.py)
-    soc_resets: list[tuple[float, float]] = field(default_factory=list)
-    """Where a charging plan's SoC is set anew: (distance from the origin m, SoC %)."""
-    case_sections: list[tuple[float, list[Section], dict]] = field(default_factory=list, repr=False)
-    _cases: list[tuple[float, SpeedProfile]] | None = field(default=None, repr=False)
-
-    @property
-    def cases(self) -> list[tuple[float, SpeedProfile]]:
-        """Each signal case's weight and end-to-end profile (joined from its sections)."""
-        if self._cases is None:
-            self._cases = [(w, join_sections(secs, meta)) for w, secs, meta in self.case_sections]
-        return self._cases
-
-    @property
-    def profile(self) -> SpeedProfile | None:
-        """The synthesized profile of the more likely signal case (the only one, mostly)."""
-        return max(self.cases, key=lambda wp: wp[0])[1] if self.cases else None
-
-
-@dataclass(frozen=True)
 class WeightBundle:
     """The weight sets of one (vehicle, driver, signals) case.
 
@@ -313,16 +187,11 @@ class InsufficientMemoryError(MemoryError):
         )
 
 
-class OffsetError(ValueError):
-    """An end offset off its edge (``field`` names it: ``start_offset_m``, ``end_offset_m``)."""
-
-    def __init__(self, field: str, message: str) -> None:
-        super().__init__(message)
-        self.field = field
-
-
-class RegionRouter:
-    """Routing state of one region: turn graph, snapping index, cached weight sets.
+class RegionRouter(RegionLookup, RouteEvaluator):
+    """Routing state of one region: turn graph, snapping index, cached weight sets; the
+    orchestration of a query (:meth:`route`). Snapping and lookups are
+    :class:`~app.routing.lookup.RegionLookup`'s, evaluation
+    :class:`~app.routing.evaluation.RouteEvaluator`'s.
 
     U-turns are allowed only at dead ends (where they are the only way on), as a stop.
     """
@@ -350,12 +219,10 @@ class RegionRouter:
         self.graph = TurnGraph(
             r.turn_from_edge[self.turn_ids], r.turn_to_edge[self.turn_ids], n_vertices=r.n_edges
         )
-        self.index = build_segment_index(region)
-        self.piece_ptr = np.searchsorted(self.index.edge, np.arange(r.n_edges + 1))
+        self._init_lookup()
         # Edges ending at a conditional stop (signal, give-way): red and green differ there.
         self._conditional_end = np.isin(r.edge_end_stop,
                                         (STOP_SIGNAL, STOP_GIVE_WAY, STOP_ROUNDABOUT))  # fmt: skip
-        self.bbox = region.bbox  # a reduction over all geometry: once, not per request
         n_sets = int(WEIGHT_CACHE_BYTES // (SET_BYTES_PER_ARC * max(self.graph.n_arcs, 1)))
         self.weight_sets: SingleFlight[WeightBundle] = SingleFlight(
             max(2, min(WEIGHT_CACHE_SIZE, n_sets)), name=f"weights-{region.name}"
@@ -468,313 +335,6 @@ class RegionRouter:
         energy_h, time_h = parallel.run_all(h.customize, (energy, time_s), pool="customize")
         return WeightBundle(w, energy, time_s, length, energy_h, time_h,
                             self.length_hierarchy(length))  # fmt: skip
-
-    # ---------------------------------------------------------------- snapping
-    def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:
-        return snap(self.index, lon, lat, max_distance_m=max_distance_m)
-
-    def contains(self, lon: float, lat: float, *, margin_deg: float = 0.01) -> bool:
-        w, s, e, n = self.bbox
-        return w - margin_deg <= lon <= e + margin_deg and s - margin_deg <= lat <= n + margin_deg
-
-    # ---------------------------------------------------------------- paths and nodes
-    def node_ids(self, edges: list[int]) -> list[int]:
-        """OSM node ids along a path: the first edge's start, then every edge's end."""
-        r = self.region
-        e = np.asarray(edges, dtype=np.int64)
-        return r.node_osmid[np.concatenate((r.edge_u[e[:1]], r.edge_v[e]))].tolist()
-
-    def path_coordinates(
-        self, edges: list[int], start_offset_m: float, end_offset_m: float
-    ) -> list[list[float]]:
-        """[lon, lat] vertices of a path, its first and last edges cut at the offsets."""
-        return self.path_lonlat(edges, start_offset_m, end_offset_m).tolist()
-
-    def path_lonlat(self, edges: list[int], start_offset_m: float, end_offset_m: float
-                    ) -> np.ndarray:  # fmt: skip
-        """:meth:`path_coordinates` as an array of shape (n, 2), degrees."""
-        r = self.region
-        road = r.edge_original  # the snapping index holds road edges, not restricted copies
-        first = edge_coords_between(
-            self.index, self.piece_ptr, road[edges[0]], start_offset_m,
-            end_offset_m if len(edges) == 1 else float(r.edge_length_m[edges[0]]),
-        )  # fmt: skip
-        if len(edges) == 1:
-            return np.array(first, dtype=np.float64).reshape(-1, 2)
-        last = edge_coords_between(self.index, self.piece_ptr, road[edges[-1]], 0.0, end_offset_m)
-        # Inner edges: their whole geometry, each without its first point (the shared node).
-        inner = np.asarray(edges[1:-1], dtype=np.int64)
-        lo, hi = r.geom_ptr[inner] + 1, r.geom_ptr[inner + 1]
-        n = hi - lo
-        idx = np.repeat(lo - np.concatenate(([0], np.cumsum(n)[:-1])), n) + np.arange(n.sum())
-        parts = (np.array(first, dtype=np.float64).reshape(-1, 2),
-                 np.column_stack((r.geom_lon[idx], r.geom_lat[idx])).astype(np.float64),
-                 np.array(last[1:], dtype=np.float64).reshape(-1, 2))  # fmt: skip
-        return np.concatenate(parts)
-
-    def find_edge(self, u_osm: int, v_osm: int, key: int | None = None) -> int | None:
-        """Index of the edge ``u → v`` (OSM ids; the given key, else the shortest), or None."""
-        r = self.region
-        ids = np.array([u_osm, v_osm], dtype=np.int64)
-        pos = np.minimum(np.searchsorted(r.node_osmid, ids), r.n_nodes - 1)
-        if np.any(r.node_osmid[pos] != ids):
-            return None
-        out = np.arange(r.node_out_ptr[pos[0]], r.node_out_ptr[pos[0] + 1])
-        cand = out[r.edge_v[out] == pos[1]]
-        if key is not None:
-            cand = cand[r.edge_key[cand] == key]
-        return int(cand[np.argmin(r.edge_length_m[cand])]) if cand.size else None
-
-    def edges_from_nodes(self, osm_ids: list[int]) -> list[int]:
-        """The edges joining consecutive OSM nodes (the shortest of parallel edges).
-
-        Raises
-        ------
-        LookupError
-            Naming the first node that is not in the graph, or the first consecutive
-            pair that no edge joins.
-        """
-        r = self.region
-        ids = np.asarray(osm_ids, dtype=np.int64)
-        pos = np.searchsorted(r.node_osmid, ids)
-        pos_c = np.minimum(pos, r.n_nodes - 1)
-        missing = r.node_osmid[pos_c] != ids
-        if missing.any():
-            i = int(np.flatnonzero(missing)[0])
-            msg = f"node {int(ids[i])} (position {i}) is not in region {r.name!r}"
-            raise LookupError(msg)
-        edges = []
-        for i in range(len(pos) - 1):
-            u, v = int(pos[i]), int(pos[i + 1])
-            out = np.arange(r.node_out_ptr[u], r.node_out_ptr[u + 1])
-            cand = out[r.edge_v[out] == v]
-            if cand.size == 0:
-                msg = (
-                    f"no edge joins node {int(ids[i])} to node {int(ids[i + 1])} "
-                    f"(positions {i} and {i + 1})"
-                )
-                raise LookupError(msg)
-            edges.append(int(cand[np.argmin(r.edge_length_m[cand])]))
-        return r.lift_path(edges)
-
-    def edge_keys(self, edges: list[int]) -> list[list[int]]:
-        """``[u, v, key]`` of each edge (OSM node ids and the parallel-edge key): a path
-        exactly, where parallel edges make ``nodes`` ambiguous."""
-        r = self.region
-        e = r.edge_original[np.asarray(edges, dtype=np.int64)]  # a restricted copy: its road
-        return np.column_stack(
-            (r.node_osmid[r.edge_u[e]], r.node_osmid[r.edge_v[e]], r.edge_key[e])
-        ).tolist()
-
-    def edges_from_keys(self, keys: list[tuple[int, int, int]]) -> list[int]:
-        """The edges named by ``[u, v, key]`` triples (:meth:`edge_keys`), checked to form
-        a path.
-
-        Raises
-        ------
-        LookupError
-            Naming the first triple that is no edge of the region, or the first two
-            consecutive edges that do not meet (one must end where the next starts).
-        """
-        r = self.region
-        edges = []
-        for i, (u, v, key) in enumerate(keys):
-            e = self.find_edge(int(u), int(v), int(key))
-            if e is None:
-                msg = f"edge {i} ({u} -> {v}, key {key}) is not in region {r.name!r}"
-                raise LookupError(msg)
-            if edges and r.edge_v[edges[-1]] != r.edge_u[e]:
-                msg = f"edge {i} ({u} -> {v}) does not start where edge {i - 1} ends"
-                raise LookupError(msg)
-            edges.append(e)
-        return r.lift_path(edges)
-
-    def check_offsets(self, edges: list[int], start_offset_m: float, end_offset_m: float) -> None:
-        """Refuse end offsets that leave the path's end edges, or drive one for nothing.
-
-        The end-offset rule (:mod:`app.routing.snap`): a path starts on its first edge at
-        ``start_offset_m`` (m from the edge's start) and ends on its last at
-        ``end_offset_m``; each end edge must be driven for some length, or the path would
-        turn onto (off) an edge at its own end node.
-
-        Raises
-        ------
-        OffsetError
-            Naming the offset (``field``) and what is wrong with it.
-        """
-        L = self.region.edge_length_m
-        first, last = float(L[edges[0]]), float(L[edges[-1]])
-        if not 0.0 <= start_offset_m < first:
-            msg = f"start_offset_m {start_offset_m} must be in [0, {first}) m: the first edge"
-            raise OffsetError("start_offset_m", msg)
-        if not 0.0 < end_offset_m <= last:
-            msg = f"end_offset_m {end_offset_m} must be in (0, {last}] m: the last edge"
-            raise OffsetError("end_offset_m", msg)
-        if len(edges) == 1 and end_offset_m <= start_offset_m:
-            msg = f"end_offset_m {end_offset_m} must be after start_offset_m {start_offset_m}"
-            raise OffsetError("end_offset_m", msg)
-
-    # ---------------------------------------------------------------- evaluation
-    def evaluate_path(
-        self,
-        edges: list[int],
-        vehicle: Vehicle,
-        options: RouteOptions,
-        *,
-        start_offset_m: float = 0.0,
-        end_offset_m: float | None = None,
-        full: bool = True,
-        sections: SectionCache | None = None,
-    ) -> EvaluatedRoute:
-        """Re-synthesize ``edges`` end to end and evaluate every energy model.
-
-        The synthesis runs section by section (:mod:`app.routing.sections`: the
-        profile is the same, but a stop-to-stop section already synthesized for another
-        candidate in ``sections`` is not synthesized again); the cache must belong to
-        this vehicle and these options.
-
-        With ``signals="expected"`` the figures are the ``p_red``-weighted mean of
-        the all-red and all-green profiles (each signal's effect is, to the
-        additive model's accuracy, independent of the others); ``profile`` is the
-        more likely of the two. ``full=False`` computes the predictive energy
-        only (the ranking metric; full-model and tractive figures stay NaN until
-        :meth:`complete` adds them from the synthesized sections).
-        """
-        length = float(self.region.edge_length_m[edges[-1]])
-        end = length if end_offset_m is None else end_offset_m
-        spec = PathSpec(list(edges), start_offset_m, end)
-        (ev,) = self.evaluate_paths([spec], vehicle, options, sections=sections)
-        return add_battery(self.complete(ev), vehicle, options) if full else ev
-
-    def evaluate_paths(
-        self,
-        paths: list[PathSpec],
-        vehicle: Vehicle,
-        options: RouteOptions,
-        *,
-        sections: SectionCache | None = None,
-    ) -> list[EvaluatedRoute]:
-        """:meth:`evaluate_path` with ``full=False`` for many paths, synthesized together.
-
-        Every section the paths need and ``sections`` lacks is synthesized in one batch
-        per signal case (:func:`~app.routing.sections.evaluate_sections`).
-        """
-        r = self.region
-        driver = options.driver
-        cache = SectionCache() if sections is None else sections
-        traction = _traction(vehicle, options)
-        cases_of = [self._signal_cases(p.edges, options) for p in paths]
-        # All paths' sections of one signal case in one batch.
-        results: dict[tuple[int, bool], tuple[list[Section], float]] = {}
-        for red in (True, False):
-            idx = [i for i, cases in enumerate(cases_of) if any(c == red for _, c in cases)]
-            if idx:
-                out = evaluate_sections(r, [paths[i] for i in idx], driver, vehicle, red=red,
-                                        dt_s=options.dt_s, cache=cache,
-                                        traction=traction)  # fmt: skip
-                results.update({(i, red): o for i, o in zip(idx, out, strict=True)})
-        evaluated = []
-        summaries = path_summaries(r, paths) if paths else []
-        for i, p in enumerate(paths):
-            cases = cases_of[i]
-            case_sections = []
-            energy_j = ttt_s = limited_s = 0.0
-            summary = summaries[i]
-            stall = None
-            for weight, red in cases:
-                secs, dwell_s = results[(i, red)]
-                meta = {"stops": len(secs), "dwell_s": dwell_s,
-                        "route_length_m": summary["length_m"],
-                        "max_accel_mps2": driver.max_accel_mps2}  # fmt: skip
-                case_sections.append((weight, secs, meta))
-                energy_j += weight * sum(s.energy_j for s in secs)
-                ttt_s += weight * sum(s.duration_s for s in secs)
-                limited_s += weight * sum(s.limited_s for s in secs)
-                if stall is None:
-                    stall = _first_stall(secs)
-            evaluated.append(EvaluatedRoute(
-                edges=list(p.edges),
-                start_offset_m=p.start_offset_m,
-                end_offset_m=p.end_offset_m,
-                energy_j=energy_j,
-                energy_full_j=float("nan"),
-                tractive_j=float("nan"),
-                ttt_s=ttt_s,
-                distance_m=summary["length_m"],
-                stops=summary["stops"],
-                case_sections=case_sections,
-                feasible=stall is None,
-                message="" if stall is None else _stall_message(*stall, vehicle),
-                limited_s=limited_s,
-            ))  # fmt: skip
-        return evaluated
-
-    def _signal_cases(self, edges: list[int], options: RouteOptions) -> list[tuple[float, bool]]:
-        """(weight, red) of each signal case a path is driven in."""
-        conditional = self._conditional_end[edges[:-1]].any()
-        if options.signals == "red" or not conditional:
-            return [(1.0, options.signals != "green")]
-        if options.signals == "green":
-            return [(1.0, False)]
-        return [(options.p_red, True), (1.0 - options.p_red, False)]
-
-    @staticmethod
-    def complete(ev: EvaluatedRoute) -> EvaluatedRoute:
-        """Add the full-powertrain and tractive figures (and feasibility) to ``ev``.
-
-        Summed over its sections (:func:`~app.routing.sections.section_totals`), whose
-        batches were synthesized for ``ev``'s vehicle: the figures of
-        :func:`~app.energy.evaluate` of its joined profile, without joining it.
-        """
-        full = tractive = 0.0
-        for weight, secs, _ in ev.case_sections:
-            terminal_j, net_j, feasible, message = section_totals(secs)
-            full += weight * terminal_j
-            tractive += weight * net_j
-            if not feasible and ev.feasible:  # a stall's message says more
-                ev.feasible, ev.message = False, message
-        ev.energy_full_j, ev.tractive_j = full, tractive
-        return ev
-
-    def endpoint_costs(
-        self, w: Weights, edges, offsets_m, *, start: bool
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Additive energy (J) and time (s) of a route's first (``start``) or last edges.
-
-        Start: launch from rest, then the rest of the edge from the offset. End: brake
-        to rest, minus the part of the edge beyond the offset (the arc into an edge
-        charges all of it). So source + arcs + target is the additive cost of a route.
-        """
-        return w.endpoint(self.region, edges, offsets_m, start=start)
-
-    def additive_cost(
-        self,
-        bundle: WeightBundle,
-        edges: list[int],
-        start_offset_m: float,
-        end_offset_m: float,
-        *,
-        ends: tuple[tuple[float, float], tuple[float, float]] | None = None,
-    ) -> tuple[float, float]:
-        """The additive model's energy (J) and time (s) of a path, for comparison.
-
-        ``ends``: the path's start and end weights ((J, s), (J, s)) at those offsets, if
-        the caller has them (:meth:`route` computed them for its query's snapped edges).
-        """
-        w = bundle.weights
-        try:
-            turns = self.turn_ids[self.graph.arc_ids(edges)]
-        except ValueError:  # a turn the router does not take (a U-turn away from a dead end)
-            return float("nan"), float("nan")
-        if ends is None:
-            (s_e,), (s_t,) = self.endpoint_costs(w, edges[:1], [start_offset_m], start=True)
-            (t_e,), (t_t,) = self.endpoint_costs(w, edges[-1:], [end_offset_m], start=False)
-        else:
-            (s_e, s_t), (t_e, t_t) = ends
-        entered = np.asarray(edges[1:], dtype=np.int64)
-        energy = s_e + t_e + w.turn_energy_j[turns].sum() + w.edge_energy_j[entered].sum()
-        time = s_t + t_t + w.turn_time_s[turns].sum() + w.edge_time_s[entered].sum()
-        return float(energy), float(time)
 
     # ---------------------------------------------------------------- routing
     def _with_copies(self, s: Snap) -> Snap:
@@ -982,78 +542,9 @@ def _write_order(path, order: np.ndarray) -> None:
             tmp.unlink()
 
 
-def _traction(vehicle: Vehicle, options: RouteOptions):
-    """The vehicle's traction limits, or None when the options ask for the wish alone."""
-    return traction_limits(vehicle) if options.vehicle_limits else None
-
-
-def _first_stall(sections: list[Section]) -> tuple[float, float] | None:
-    """(offset along the path in m, grade) of the first stall among a path's sections."""
-    offset = 0.0
-    for s in sections:
-        if s.stall is not None:
-            return offset + s.stall[0], s.stall[1]
-        b = s.batch.profile
-        offset += float(b.x_m[s.i1] - b.x_m[s.i0])
-    return None
-
-
-def _stall_message(offset_m: float, grade: float, vehicle: Vehicle) -> str:
-    return (
-        f"the vehicle cannot drive this route: {vehicle.name} cannot climb the "
-        f"{100 * grade:.0f} % grade {offset_m / 1000:.2f} km along it (beyond the force its "
-        "motor can hold); the figures are those of the driver's wish there"
-    )
-
-
 def _quantize(value: float, step: float) -> float:
     """``value`` at the nearest multiple of ``step`` (``step`` 0: unchanged)."""
     return value if step <= 0 else round(round(value / step) * step, 10)
-
-
-def predictive_energy_j(profile: SpeedProfile, vehicle: Vehicle) -> float:
-    """Predictive traction plus accessory energy of a profile, J: the ranking metric alone.
-
-    The same sum the router prices its sections with
-    (:func:`~app.routing.sections.cumulative_energy_j`), for a whole profile.
-    """
-    traction_j = float(cumulative_energy_j(profile, vehicle)[-1])
-    return traction_j + vehicle.accessory_w * profile.duration_s
-
-
-def rank_key(ev: EvaluatedRoute) -> tuple[bool, bool, float]:
-    """Routes the vehicle can drive first, then those the battery reaches (where its
-    figures are known), then by energy."""
-    return (not ev.feasible, ev.battery is not None and not ev.battery.reachable, ev.energy_j)
-
-
-def add_battery(ev: EvaluatedRoute, vehicle: Vehicle, options: RouteOptions) -> EvaluatedRoute:
-    """Give ``ev`` (evaluated for ``vehicle`` and ``options``) its :class:`RouteBattery`
-    from ``options.soc_start_pct`` (nothing without one), integrated over the full model's
-    terminal power of its sections (:func:`~app.energy.battery.soc_along`); an
-    unreachable route's ``message`` says so."""
-    start = options.soc_start_pct
-    if start is None:
-        return ev
-    reserve = options.soc_reserve_pct
-    arrival = lost = 0.0
-    lowest = float("inf")
-    below_m = None
-    for weight, secs, _ in ev.case_sections:
-        power_w, dt_s, x_m = section_steps(secs)
-        trace = soc_along(power_w, dt_s, vehicle, start)
-        arrival += weight * trace.arrival_pct
-        lost += weight * trace.regen_lost_j
-        lowest = min(lowest, trace.min_pct)
-        i = trace.first_below(reserve)
-        if i is not None and below_m is None:
-            below_m = float(x_m[i - 1]) if i > 0 else 0.0
-    if lowest == float("inf"):
-        lowest = arrival = start
-    ev.battery = RouteBattery(start, reserve, arrival, lowest, below_m is None, lost, below_m)
-    if not ev.battery.reachable:
-        ev.message = "; ".join(m for m in (ev.message, ev.battery.message()) if m)
-    return ev
 
 
 def _fastest_key(ev: EvaluatedRoute) -> tuple[bool, float, float]:
@@ -1178,3 +669,10 @@ def route_summary(
         a, b = (set(region.edge_original[np.asarray(r.edges)].tolist()) for r in (eco, fastest))
         out["eco_fastest_edges_apart"] = len(a ^ b)
     return out
+
+
+__all__ = [  # what callers import from here; the types live in their own modules
+    "EvaluatedRoute", "InsufficientMemoryError", "OffsetError", "RegionRouter", "RouteBattery",
+    "RouteNotFoundError", "RouteOptions", "WeightBundle", "add_battery", "predictive_energy_j",
+    "rank_key", "route_summary", "select_routes", "shared_fraction", "shared_length_m",
+]  # fmt: skip
