@@ -129,7 +129,7 @@ def _build_hierarchy(region) -> None:
     server's start only contracts it (the order takes minutes at 10^6 edges)."""
     import time
 
-    from app.routing.planner import RegionRouter
+    from app.routing.router import RegionRouter
 
     t0 = time.perf_counter()
     h = RegionRouter(region).hierarchy

@@ -40,7 +40,7 @@ from app.memory import configure_heap
 from app.routing.alternatives import warm_up as warm_up_routing
 from app.routing.hierarchy import warm_up as warm_up_hierarchy
 from app.settings import Settings
-from app.synthesis.limits import warm_up
+from app.synthesis.capping import warm_up
 
 log = logging.getLogger("ecoroute.service")
 

@@ -109,7 +109,7 @@ class _Cluster:
 def _in_process_rate(region, pairs: list, vehicle: str) -> float:
     """k = 1 through plan_route in a loop, this process, warmed on the first 20 pairs."""
     from app.api.routes import RouteRequest, plan_route
-    from app.routing.planner import RegionRouter
+    from app.routing.router import RegionRouter
 
     rr = RegionRouter(region)
     regions = {region.name: region}

@@ -29,7 +29,7 @@ import numpy as np
 from app.energy import load_vehicle
 from app.graph import load_region
 from app.routing import charging as C
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 from benchmarks.bench_route import pairs_in_band
 
 

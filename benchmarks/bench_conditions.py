@@ -19,7 +19,7 @@ import numpy as np
 from app.energy import load_vehicle
 from app.energy.climate import with_conditions
 from app.graph import load_region
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 from benchmarks.bench_route import pairs_in_band
 
 CONDITIONS = {

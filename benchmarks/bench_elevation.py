@@ -28,7 +28,7 @@ import app.graph.build as B
 from app.energy import load_vehicle
 from app.graph.region import RegionGraph
 from app.graph.regions import builtin_regions
-from app.routing import planner as P
+from app.routing import router as P
 from benchmarks.bench_route import pairs_in_band
 
 WINDOWS_M = (0.0, 75.0, 150.0, 300.0, 500.0)

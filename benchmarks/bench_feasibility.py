@@ -27,7 +27,7 @@ import numpy as np
 
 from app.energy import list_vehicles, load_vehicle
 from app.graph import load_region
-from app.routing.planner import RegionRouter, RouteNotFoundError, RouteOptions
+from app.routing.router import RegionRouter, RouteNotFoundError, RouteOptions
 from app.routing.snap import SnapError
 from benchmarks.bench_route import pairs_in_band
 

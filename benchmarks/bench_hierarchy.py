@@ -48,7 +48,7 @@ from app.routing import hierarchy as hier
 from app.routing import search
 from app.routing.alternatives import via_alternatives
 from app.routing.alternatives import warm_up as warm_alternatives
-from app.routing.planner import J_PER_KWH, RegionRouter, RouteOptions
+from app.routing.router import J_PER_KWH, RegionRouter, RouteOptions
 
 
 def _rss_mib() -> float:

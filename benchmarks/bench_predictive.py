@@ -58,7 +58,7 @@ from app.energy.predictive import (
 )
 from app.energy.vehicle import Vehicle
 from app.graph import load_region
-from app.routing import planner as P
+from app.routing import router as P
 from benchmarks.bench_route import pairs_in_band
 
 REGIONS = ("andorra", "monaco", "helsinki")

@@ -37,12 +37,12 @@ import numpy as np
 
 from app.energy import load_vehicle
 from app.graph import load_region
-from app.routing import planner as P
+from app.routing import router as P
 from app.routing import sections as S
 from app.routing.alternatives import k_shortest_simple_paths
 from app.routing.alternatives import warm_up as warm_up_routing
 from app.routing.search import NoRouteError, reweight
-from app.synthesis.limits import warm_up as warm_up_synthesis
+from app.synthesis.capping import warm_up as warm_up_synthesis
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"
 REGIONS = ("andorra", "monaco")

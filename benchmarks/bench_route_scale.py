@@ -63,7 +63,7 @@ from app.energy import load_vehicle  # noqa: E402
 from app.graph import STOP_ROUNDABOUT, STOP_SIGNAL, load_region, region_from_files  # noqa: E402
 from app.graph.dem import load_dem  # noqa: E402
 from app.graph.regions import default_data_dir  # noqa: E402
-from app.routing import planner as P  # noqa: E402
+from app.routing import router as P  # noqa: E402
 from benchmarks.bench_route import VEHICLE, _Timer, pairs_in_band  # noqa: E402
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"

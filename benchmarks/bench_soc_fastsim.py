@@ -30,7 +30,7 @@ import numpy as np
 from app.energy import evaluate, load_vehicle
 from app.energy.battery import soc_along
 from app.graph import load_region
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 from benchmarks.bench_route import pairs_in_band
 from benchmarks.fastsim_drive import Worker, _vehicle_dict, resample
 

@@ -6,7 +6,7 @@ Two cases:
   (30–130 km/h), lengths (10–800 m) and a stop every ~8 segments: the median
   time to plan the plateaus and to synthesize the profile;
 * the router's case: ~200 seeded shortest paths of 30–150 edges on the
-  Andorra graph, planned with :func:`app.routing.plan.path_plan` (signals red)
+  Andorra graph, planned with :func:`app.routing.path_plan.path_plan` (signals red)
   and synthesized as ``POST /route`` does (2.5 m/s², 0.1 s, grade breaks
   sampled): the median and p95 per call, each plan timed as the best of 3,
   printed with the figures measured before the fast path (docs/synthesis.md).
@@ -69,16 +69,16 @@ def andorra_paths(
 
 
 def andorra_plans(n_paths: int = 200, *, seed: int = 11) -> list:
-    """:class:`~app.routing.plan.PathPlan` of each of :func:`andorra_paths` (signals red)."""
+    """:class:`~app.routing.path_plan.PathPlan` of each of :func:`andorra_paths` (signals red)."""
     from app.graph import load_region
-    from app.routing.plan import path_plan
+    from app.routing.path_plan import path_plan
 
     region = load_region("andorra")
     return [path_plan(region, p, red=True) for p in andorra_paths(n_paths, seed=seed)]
 
 
 def synthesize_plan(plan, driver: DriverModel):
-    """The router's call (``app.routing.planner``): 0.1 s, grade breaks sampled."""
+    """The router's call (``app.routing.router``): 0.1 s, grade breaks sampled."""
     return synthesize_route(
         plan.segments,
         driver,

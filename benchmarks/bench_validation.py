@@ -8,7 +8,7 @@ headline figures as ``validation_baseline.json``; later runs add a table against
 
 Seeded origin/destination pairs (points a quarter to three quarters along random edges,
 at least 300 m apart) on Andorra, Monaco and Helsinki are routed by
-:meth:`RegionRouter.route <app.routing.planner.RegionRouter.route>` for every catalogued
+:meth:`RegionRouter.route <app.routing.router.RegionRouter.route>` for every catalogued
 vehicle (k = 3, max_accel 2.5 m/s², signals expected, p_red 0.5). Over the distinct
 candidates of each answer:
 
@@ -43,7 +43,7 @@ import numpy as np
 
 from app.energy import load_vehicle
 from app.graph import load_region
-from app.routing import planner as P
+from app.routing import router as P
 from benchmarks import fastsim_drive as F
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"

@@ -15,7 +15,7 @@ import numpy as np
 
 from app.energy import load_vehicle
 from app.graph import load_region
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 
 # (max_accel, p_red) just inside half a step from the grid: 0.049 m/s², 0.024.
 SETTINGS = [(0.749, 0.276), (1.349, 0.524), (1.951, 0.126), (2.449, 0.774), (3.051, 0.476),

@@ -3,7 +3,7 @@
 ``python -m benchmarks weights [--pbf=PATH] [--dem=PATH] [--grid=SIDE] [--tile=N] [--regions=a,b]``
 
 For each region, in a fresh subprocess (so that the peak RSS is that process's alone):
-load the region, build its :class:`~app.routing.planner.RegionRouter`, compute one weight
+load the region, build its :class:`~app.routing.router.RegionRouter`, compute one weight
 set (``first``: kernels loaded from numba's cache, the region's first set), then two new
 settings, each measured alone: ``red`` (another ``max_accel``, every signal red) and
 ``expected`` (another ``max_accel``, signals red with ``p_red``, i.e. the red and the
@@ -150,9 +150,9 @@ def _bundle_bytes(bundle) -> int:
 def child(spec: dict) -> dict:
     """One region's measurements (run in a fresh process)."""
     from app.energy import load_vehicle
-    from app.routing import planner as P
+    from app.routing import router as P
     from app.routing import weights as W
-    from app.synthesis.limits import warm_up
+    from app.synthesis.capping import warm_up
 
     warm_up()
     t = time.perf_counter()

@@ -26,7 +26,7 @@ import numpy as np
 from benchmarks.bench_route import _pairs, VEHICLE
 from app.graph import load_region
 from app.energy import load_vehicle
-from app.routing import planner as P
+from app.routing import router as P
 region = load_region("andorra"); rr = P.RegionRouter(region); veh = load_vehicle(VEHICLE)
 opt = P.RouteOptions(k=3, signals="expected"); rr.weights(veh, opt)
 pairs = _pairs(region, np.random.default_rng(2024), 200)

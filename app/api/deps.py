@@ -10,7 +10,7 @@ from pydantic import AfterValidator, Field
 from app.api.errors import InputError
 from app.api.loading import check_all, router_of
 from app.graph.region import RegionGraph
-from app.routing.planner import RegionRouter
+from app.routing.router import RegionRouter
 from app.synthesis.driver import MaxAccel
 
 INT64_MIN, INT64_MAX = -(2**63), 2**63 - 1

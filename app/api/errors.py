@@ -18,7 +18,7 @@ from pydantic import BaseModel, Field
 from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from app.deadline import DeadlineExceeded
-from app.routing.planner import InsufficientMemoryError
+from app.routing.router import InsufficientMemoryError
 
 log = logging.getLogger("ecoroute.errors")
 

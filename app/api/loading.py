@@ -18,7 +18,7 @@ from fastapi import FastAPI
 
 from app.api import metrics
 from app.graph.region import RegionGraph
-from app.routing.planner import RegionRouter
+from app.routing.router import RegionRouter
 
 log = logging.getLogger("ecoroute.regions")
 
@@ -129,7 +129,7 @@ def start_warming(app: FastAPI) -> threading.Thread | None:
 
 def _warm(app: FastAPI) -> None:
     from app.energy import load_vehicle
-    from app.routing.planner import RouteOptions
+    from app.routing.router import RouteOptions
 
     vehicle = load_vehicle(DEFAULT_VEHICLE)
     options = RouteOptions(signals="expected", p_red=0.5)  # the default driver (MaxAccel)

@@ -25,7 +25,7 @@ from app.api.routes import RouteRequest, plan_route
 from app.energy.evaluate import RunningTotals, profile_soc
 from app.energy.vehicle import Vehicle
 from app.profile import SpeedProfile
-from app.routing.planner import J_PER_KWH, EvaluatedRoute, RegionRouter
+from app.routing.router import J_PER_KWH, EvaluatedRoute, RegionRouter
 from app.routing.sections import cumulative_energy_j
 
 router = APIRouter(tags=["routing"])

@@ -26,7 +26,7 @@ from app.api.energy import vehicle_or_422
 from app.api.errors import COMMON_ERRORS, InputError, responses
 from app.graph.build import STOP_NAMES, STRUCTURE_NAMES
 from app.graph.region import RegionGraph
-from app.routing.planner import J_PER_KWH, RouteOptions
+from app.routing.router import J_PER_KWH, RouteOptions
 from app.synthesis.driver import MaxAccel
 
 MAX_EDGE_FEATURES = 5000

@@ -1,7 +1,7 @@
 """Eco routing over HTTP: ``POST /route``, ``POST /route/evaluate``, ``GET /edges/{u}/{v}/energy``.
 
 Schemas and translation only: the search, synthesis and energy are in
-:mod:`app.routing.planner`.
+:mod:`app.routing.router`.
 """
 
 from __future__ import annotations
@@ -39,7 +39,7 @@ from app.energy.vehicle import load_vehicle
 from app.graph.build import STOP_NAMES
 from app.graph.region import RegionGraph
 from app.routing.charging import route_with_charging
-from app.routing.planner import (
+from app.routing.router import (
     J_PER_KWH,
     ROUTE_OVERLAP,
     EvaluatedRoute,

@@ -17,7 +17,7 @@ from app.api.deps import MaxAccelBody
 from app.api.energy import EnergyOut, Strict, energy_out, vehicle_or_422
 from app.api.errors import BODY_ERRORS, InputError
 from app.energy import evaluate
-from app.energy.limits import traction_limits
+from app.energy.traction import traction_limits
 from app.profile import SpeedProfile
 from app.synthesis import (
     DriverModel,

@@ -52,7 +52,7 @@ def worker_router(job: Job):
     """This process's router of the job's region: loaded from the cache on first use
     (memory-mapped; sizes and checksums verified), then kept for every later task."""
     from app.graph import load_region
-    from app.routing.planner import RegionRouter
+    from app.routing.router import RegionRouter
 
     key = (job.region, job.cache_dir, job.data_dir, job.regions_file)
     with _routers_lock:
@@ -93,7 +93,7 @@ def route_row(row: dict[str, Any], rr, regions: dict, job: Job) -> dict[str, Any
     """One row's result: ``status`` 200 and its routes, or the status, field and message
     ``POST /route`` answers the same body with."""
     from app.api.errors import InputError
-    from app.routing.planner import InsufficientMemoryError
+    from app.routing.router import InsufficientMemoryError
 
     try:
         return _routed(row, rr, regions, job)

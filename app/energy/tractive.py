@@ -102,7 +102,7 @@ def road_load_n(v_mps: ArrayLike, grade: ArrayLike, glider: Glider) -> FloatArra
     """Force in N to hold speed ``v_mps`` on ``grade``: rolling resistance, drag and grade
     (:func:`tractive_forces` without inertia), broadcasting. ``glider`` is anything with
     the :class:`~app.energy.vehicle.Glider` road-load fields (the synthesis's
-    :class:`~app.synthesis.limits.TractionLimits` carries them too)."""
+    :class:`~app.synthesis.capping.TractionLimits` carries them too)."""
     f = tractive_forces(v_mps, 0.0, grade, glider)
     return f.rolling_const_n + f.rolling_linear_n + f.drag_n + f.grade_n
 
@@ -160,7 +160,7 @@ class TractiveEnergy:
 def tractive_energy(steps: Steps, glider: Glider) -> tuple[TractiveEnergy, FloatArray]:
     """Component energies and the per-step wheel power (W) of a stepped profile."""
     f = tractive_forces(steps.v_mps, steps.a_mps2, steps.grade, glider)
-    vdt = steps.v_mps * steps.dt_s  # sums by einsum, not a BLAS dot (app/routing/planner.py)
+    vdt = steps.v_mps * steps.dt_s  # sums by einsum, not a BLAS dot (app/routing/router.py)
     p = f.total_n * steps.v_mps
     e = p * steps.dt_s
     return (

@@ -12,7 +12,7 @@ import networkx as nx
 import numpy as np
 from scipy.sparse.csgraph import dijkstra
 
-import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
 
 # isort: split
 import numba

@@ -22,7 +22,7 @@ The model (docs/charging.md):
   energy (then least time).
 
 The plan's legs are then re-synthesized and their state of charge integrated with the
-full model (:func:`app.routing.planner.add_battery`), charging at each stop to the planned
+full model (:func:`app.routing.router.add_battery`), charging at each stop to the planned
 departure SoC; if a leg falls below the reserve there (the additive weights are ~1 %
 off the full model), the plan is made again with the reserve raised by the shortfall.
 """
@@ -39,7 +39,7 @@ import numpy as np
 from app.energy import Vehicle
 from app.graph.stations import DC_CONNECTORS, Station
 from app.routing import hierarchy as hier
-from app.routing.planner import (
+from app.routing.router import (
     J_PER_KWH,
     EvaluatedRoute,
     RegionRouter,

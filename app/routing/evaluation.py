@@ -1,6 +1,6 @@
 """A path re-synthesized end to end and priced by every energy model.
 
-:class:`RouteEvaluator` is the part of :class:`~app.routing.planner.RegionRouter` that
+:class:`RouteEvaluator` is the part of :class:`~app.routing.router.RegionRouter` that
 turns a path (edges and end offsets) into an :class:`EvaluatedRoute`: its sections
 synthesized (:mod:`app.routing.sections`), the predictive energy that ranks it, the full
 model and the tractive energy of the routes returned, its battery (:func:`add_battery`)
@@ -16,7 +16,7 @@ import numpy as np
 
 from app.energy import Vehicle
 from app.energy.battery import soc_along
-from app.energy.limits import traction_limits
+from app.energy.traction import traction_limits
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
 from app.routing.options import RouteOptions
@@ -34,7 +34,7 @@ from app.routing.sections import (
 from app.routing.weights import Weights
 
 if TYPE_CHECKING:
-    from app.routing.planner import WeightBundle
+    from app.routing.router import WeightBundle
 
 
 @dataclass(frozen=True)

@@ -37,7 +37,7 @@ from contextlib import contextmanager
 
 import numpy as np
 
-import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
 
 # isort: split
 import numba

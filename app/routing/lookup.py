@@ -1,6 +1,6 @@
 """A region's places and paths: snapping, OSM ids and edge keys, geometry, end offsets.
 
-:class:`RegionLookup` is the part of :class:`~app.routing.planner.RegionRouter` that knows
+:class:`RegionLookup` is the part of :class:`~app.routing.router.RegionRouter` that knows
 where things are and nothing of energy: the planner adds evaluation
 (:mod:`app.routing.evaluation`) and the search on top.
 """

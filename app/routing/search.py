@@ -39,7 +39,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
 
 # isort: split
 import numba

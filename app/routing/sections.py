@@ -2,7 +2,7 @@
 
 A synthesized route comes to rest at every stop it makes (docs/model.md §1: each
 stop-to-stop stretch is one Hill-model run from rest to rest), and the plan of
-one stretch never looks past a stop (:func:`app.synthesis.route.plan_plateaus`
+one stretch never looks past a stop (:func:`app.synthesis.route_profile.plan_plateaus`
 treats a stop as speed 0 on both sides). So the end-to-end profile of a path
 is exactly the concatenation of its *sections* (the edges from one stop, or
 the origin, to the next stop, or the destination, with the dwell at that
@@ -32,9 +32,9 @@ from app.energy import Steps, Vehicle, predictive_power_w
 from app.energy.evaluate import RunningTotals, stretch_totals
 from app.graph.region import RegionGraph
 from app.profile import SpeedProfile
-from app.routing.plan import edge_end_stops, plan_runs, stop_counts_of_paths
+from app.routing.path_plan import edge_end_stops, plan_runs, stop_counts_of_paths
 from app.synthesis import DriverModel, refill_grid, synthesize_runs
-from app.synthesis.limits import TractionLimits
+from app.synthesis.capping import TractionLimits
 
 SectionKey = tuple[tuple[int, ...], float, float | None, float]
 

@@ -16,7 +16,7 @@ docs/model.md §5: a route's synthesized energy is, to good accuracy, the sum of
 **Cruise speeds: the likely run, checked.** The synthesis merges consecutive
 same-limit edges without a stop into one stretch and lowers its plateau only
 where the stretch is too short for its launch and braking
-(:mod:`app.synthesis.route`). An arc ``a → b`` knows only ``a`` and ``b``, so
+(:mod:`app.synthesis.route_profile`). An arc ``a → b`` knows only ``a`` and ``b``, so
 every edge is given a *likely continuation* both ways (:func:`continuations`:
 among its turns, one at the same limit, then the least heading change; docs/routing.md
 measures how often it is the route's own next edge), and
@@ -53,7 +53,7 @@ at the position of each sample; each distinct (edge, speed) braking or launch on
 whatever the region's size. Each row of samples is integrated in one compiled pass
 (grades, traction check, battery power, the cruise it replaces) on the energy and
 synthesis layers' compiled twins of their numpy models
-(:func:`app.energy.predictive.power_one_w`, :func:`app.synthesis.limits.max_forces_n`).
+(:func:`app.energy.predictive.power_one_w`, :func:`app.synthesis.capping.max_forces_n`).
 The launch from rest and the braking to rest inside an edge, where a route starts and
 ends, are tabulated on demand for the edges a query snaps to (:class:`EndpointTables`).
 Measurements: ``docs/cost_model.md`` (``python -m benchmarks weights``).
@@ -70,7 +70,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-import app.synthesis.limits  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
 
 # isort: split
 import numba
@@ -79,16 +79,16 @@ from app import parallel
 from app.energy.predictive import PredictivePower, power_one_w
 from app.energy.tractive import glider_params, tractive_force_one_n
 from app.graph.region import RegionGraph
-from app.routing.plan import dwell_table
+from app.routing.path_plan import dwell_table
 from app.routing.search import TurnGraph, negative_cycles
 from app.synthesis import DriverModel
-from app.synthesis.hill import launch_samples, max_plateaus_mps, transition_pieces
-from app.synthesis.limits import (
+from app.synthesis.capping import (
     TractionLimits,
     cap_launches,
     max_forces_n,
     top_speeds_mps,
 )
+from app.synthesis.hill import launch_samples, max_plateaus_mps, transition_pieces
 
 SIGNAL_MODES = ("red", "green", "expected")
 TRANSITION_SAMPLES = 48
@@ -280,7 +280,7 @@ class Chains:
     A turn ``e → f`` is forced when it is the only turn out of ``e``, the only
     turn into ``f``, both have the same speed limit and the vehicle does not stop
     between them: every path that drives ``e`` drives ``f`` next, and the
-    synthesis merges the two into one stretch (:mod:`app.synthesis.route`). A
+    synthesis merges the two into one stretch (:mod:`app.synthesis.route_profile`). A
     chain is a maximal run of such edges (most are one edge long).
 
     Attributes
@@ -735,14 +735,14 @@ def _transition_costs(
     The transition runs between ``v_lo`` and ``v_hi`` on ``edge``, positioned at its start
     (launch) or ending at its end (braking); the extra is over cruising the same distance
     at ``v_cruise`` (the edge's own cruise speed, or less where the vehicle cannot hold
-    it: :meth:`~app.synthesis.limits.TractionLimits.sustainable_speed_mps`) on the same
+    it: :meth:`~app.synthesis.capping.TractionLimits.sustainable_speed_mps`) on the same
     grades. With ``cont`` (:func:`continuations`), a transition longer than its edge runs
     on into (launch) or back over (braking) the likely next or previous edges, on their
     grades. ``at_m`` (optional, shape ``(N, K)`` for ``N`` transitions) moves the
     launch's start, or the braking's end, from the edge's start or end to each of ``K``
     offsets: the results are then ``(N, K)``. With ``traction``, a launch that asks for
     more force than the vehicle has is driven at its limit, as the synthesis drives it
-    (:func:`~app.synthesis.limits.cap_launches`); brakings are never limited.
+    (:func:`~app.synthesis.capping.cap_launches`); brakings are never limited.
 
     The transitions are integrated :data:`CHUNK_SAMPLES` samples at a time, so memory
     stays bounded whatever their number.
@@ -932,7 +932,7 @@ def _integrate_rows(dt, v, a, g, vc, total, dist, pw, tabs):
 
 
 def _capped_launches(lo, hi, edge, start_m, dist, grades, cont, traction, driver):
-    """:func:`~app.synthesis.limits.cap_launches` of the launches ``lo → hi`` starting at
+    """:func:`~app.synthesis.capping.cap_launches` of the launches ``lo → hi`` starting at
     ``start_m`` on ``edge``, their grade read along the likely continuations (on a grid
     of :data:`CAP_GRADE_POINTS` over a few times the wish's distance). Returns their
     (dt, x, v, a) samples, duration and distance."""

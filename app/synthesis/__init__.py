@@ -24,7 +24,7 @@ from app.synthesis.hill import (
     transition_distance_m,
     transition_duration_s,
 )
-from app.synthesis.route import (
+from app.synthesis.route_profile import (
     Segment,
     plan_plateaus,
     synthesize_mode,

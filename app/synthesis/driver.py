@@ -1,7 +1,7 @@
 """The driver option a request sets: the peak acceleration ``max_accel``, declared once.
 
 :class:`MaxAccel` holds its default, bounds, unit and description; the HTTP schemas
-(:mod:`app.api.deps`), :class:`~app.routing.planner.RouteOptions` and the cost model
+(:mod:`app.api.deps`), :class:`~app.routing.router.RouteOptions` and the cost model
 take the value as this type, so a range or default is never written twice::
 
     a = MaxAccel(3.0)            # a float in m/s², checked against the bounds

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from app.energy import list_vehicles, load_vehicle, with_predictive_form
-from app.routing.planner import RegionRouter, RouteNotFoundError, RouteOptions
+from app.routing.router import RegionRouter, RouteNotFoundError, RouteOptions
 
 OPTIONS = RouteOptions(k=3, max_accel_mps2=2.5, signals="expected")
 J_PER_KWH = 3.6e6

@@ -34,7 +34,7 @@ from app.graph.stops import (
     rank,
     stop_applies,
 )
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 
 PRIMARY, RESIDENTIAL = rank("primary"), rank("residential")
 

@@ -21,7 +21,7 @@ import pytest
 from fastapi.testclient import TestClient
 
 from app.main import create_app
-from app.routing.planner import EvaluatedRoute, RouteBattery, select_routes
+from app.routing.router import EvaluatedRoute, RouteBattery, select_routes
 from app.settings import Settings
 
 UP = {

@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from app.routing import planner as P
-from app.routing.plan import dwell_table
+from app.routing import router as P
+from app.routing.path_plan import dwell_table
 from app.routing.weights import (
     _GradeLookup,
     continuations,

@@ -11,9 +11,9 @@ import pytest
 
 from app import parallel
 from app.energy import PredictivePower, load_vehicle
-from app.energy.limits import traction_limits
+from app.energy.traction import traction_limits
 from app.energy.tractive import road_load_n
-from app.routing import planner as P
+from app.routing import router as P
 from app.routing import weights as W
 from app.synthesis import DriverModel
 from app.synthesis.hill import launch_samples, transition_distances_m
@@ -150,7 +150,7 @@ def test_run_lengths_walked_per_chain_equal_the_rounds(andorra, red):
     edge float for float (the nested sums in the rounds' order, the same end edges), on
     Andorra's real continuations with its signals red and green; Andorra has runs longer
     than 64 edges (cycles), for which all 64 rounds run and the walk applies."""
-    from app.routing.plan import dwell_table
+    from app.routing.path_plan import dwell_table
 
     r = andorra
     out_deg = np.diff(r.node_out_ptr)

@@ -28,7 +28,7 @@ from fastapi.testclient import TestClient
 
 from app.graph import STOP_SIGNAL, default_data_dir, load_region, region_from_files
 from app.main import create_app
-from app.routing.planner import RegionRouter
+from app.routing.router import RegionRouter
 from app.routing.snap import NODE_TOL_M
 from app.settings import Settings
 

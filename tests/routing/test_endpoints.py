@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from app.energy import load_vehicle
-from app.routing import planner as P
+from app.routing import router as P
 from app.synthesis import DriverModel
 from app.synthesis.hill import transition_distances_m
 

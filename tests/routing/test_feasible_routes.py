@@ -21,7 +21,7 @@ import numpy as np
 import pytest
 
 from app.energy import list_vehicles, load_vehicle
-from app.routing.planner import (
+from app.routing.router import (
     EvaluatedRoute,
     RegionRouter,
     RouteOptions,

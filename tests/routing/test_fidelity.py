@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from app.energy import load_vehicle
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 
 
 @pytest.mark.parametrize(("name", "limit"), [("monaco", 0.0225), ("andorra", 0.013)])

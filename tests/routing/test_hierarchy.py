@@ -17,7 +17,7 @@ import pytest
 from app.energy.vehicle import load_vehicle
 from app.routing import hierarchy as hier
 from app.routing import search
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 
 N_PAIRS = 500
 RTOL = ATOL = 1e-9  # kWh or s; summation-order round-off is ~1e-14 here

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from app.energy import load_vehicle
-from app.routing.planner import SAVING_FLOOR_J, RegionRouter, RouteNotFoundError, RouteOptions
+from app.routing.router import SAVING_FLOOR_J, RegionRouter, RouteNotFoundError, RouteOptions
 
 
 def _pairs(rr: RegionRouter, seed: int, n: int):

@@ -10,7 +10,7 @@ import time
 import numpy as np
 
 from app.energy import load_vehicle
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 
 
 def test_routes_beyond_the_slots_wait(andorra):

@@ -25,8 +25,8 @@ from fastapi.testclient import TestClient
 from app.energy import load_vehicle
 from app.graph import STOP_SIGNAL
 from app.main import create_app
-from app.routing.plan import dwell_table
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.path_plan import dwell_table
+from app.routing.router import RegionRouter, RouteOptions
 from app.routing.search import negative_cycles
 from app.routing.weights import find_chains, sustainable_speeds
 from app.settings import Settings

@@ -24,7 +24,7 @@ import pytest
 from app.energy import load_vehicle
 from app.routing import hierarchy as hier
 from app.routing import search
-from app.routing.planner import (
+from app.routing.router import (
     J_PER_KWH,
     ROUTE_OVERLAP,
     RegionRouter,

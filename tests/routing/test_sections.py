@@ -3,7 +3,7 @@
 Facts checked:
 
 * a synthesized route is at rest at every stop, and a section's plan never looks
-  past one (app/synthesis/route.py, thesis §1.8), so synthesizing a path's
+  past one (app/synthesis/route_profile.py, thesis §1.8), so synthesizing a path's
   stop-to-stop sections apart gives the profile of synthesizing it whole with the
   sample grid restarted at each stop: the same time to rounding (1e-9) and the same
   energy to 1e-6 (rounding: measured up to 4e-8 on the 2013 Andorra since issue 11's synthesis
@@ -34,9 +34,9 @@ import numpy as np
 import pytest
 
 from app.energy import evaluate, load_vehicle
-from app.energy.limits import traction_limits
-from app.routing.plan import path_plan
-from app.routing.planner import RegionRouter, RouteOptions, predictive_energy_j
+from app.energy.traction import traction_limits
+from app.routing.path_plan import path_plan
+from app.routing.router import RegionRouter, RouteOptions, predictive_energy_j
 from app.routing.sections import SectionCache
 from app.synthesis import DriverModel, synthesize_route
 

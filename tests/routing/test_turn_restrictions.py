@@ -31,7 +31,7 @@ import pytest
 
 from app.energy import load_vehicle
 from app.graph import default_data_dir, load_region, region_from_files
-from app.routing.planner import RegionRouter, RouteOptions
+from app.routing.router import RegionRouter, RouteOptions
 
 OPTIONS = RouteOptions(signals="red", k=3)
 

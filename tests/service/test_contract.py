@@ -132,7 +132,7 @@ def test_a_spent_budget_stops_the_route_computation(monaco):
     """The router checks the budget between its steps: with none left it stops at once."""
     from app import deadline
     from app.energy import load_vehicle
-    from app.routing.planner import RegionRouter, RouteOptions
+    from app.routing.router import RegionRouter, RouteOptions
 
     rr = RegionRouter(monaco)
     vehicle = load_vehicle("leaf-2013")
@@ -250,7 +250,7 @@ def test_settings_from_file_env_and_arguments(tmp_path, monkeypatch):
 
 def test_concurrent_first_requests_share_one_weight_computation(monaco):
     from app.energy import load_vehicle
-    from app.routing.planner import RegionRouter, RouteOptions
+    from app.routing.router import RegionRouter, RouteOptions
 
     rr = RegionRouter(monaco)
     events = []
@@ -273,7 +273,7 @@ def test_weight_sets_are_keyed_at_their_resolution(monaco):
     """max_accel at 0.1 m/s², p_red at 0.05: nearby values share a set, the route's
     re-synthesis keeps the request's own max_accel."""
     from app.energy import load_vehicle
-    from app.routing.planner import RegionRouter, RouteOptions
+    from app.routing.router import RegionRouter, RouteOptions
 
     rr = RegionRouter(monaco)
     v = load_vehicle("leaf-2013")
@@ -392,7 +392,7 @@ def test_max_accel_out_of_its_bounds_is_a_422_naming_it_at_every_endpoint(
 
 
 def test_max_accel_is_declared_once_with_its_bounds_and_default():
-    from app.routing.planner import RouteOptions
+    from app.routing.router import RouteOptions
     from app.synthesis.driver import MaxAccel, MaxAccelError
 
     assert (MaxAccel.MIN_MPS2, MaxAccel.DEFAULT_MPS2, MaxAccel.MAX_MPS2) == (0.3, 2.5, 6.0)

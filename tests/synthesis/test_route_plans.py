@@ -223,7 +223,7 @@ stop_part_st = st.tuples(
 )
 def test_restarted_grid_samples_each_stop_to_stop_part_as_if_alone(parts, accel):
     """A stop brings the vehicle to rest and the plan never looks past it (module
-    docstring of app/synthesis/route.py), so with the grid restarted at each stop a
+    docstring of app/synthesis/route_profile.py), so with the grid restarted at each stop a
     part's samples are those of the part synthesized on its own (to rounding)."""
     driver = DriverModel(accel)
     alone = []
@@ -256,7 +256,7 @@ def test_thinned_steady_pieces_keep_every_step_energy_and_refill_to_the_grid(par
     the full-model terminal energy over the thinned samples are those over the full grid
     (to rounding), and ``refill_grid`` gives back the full grid's samples."""
     from app.energy import evaluate, load_vehicle
-    from app.routing.planner import predictive_energy_j
+    from app.routing.router import predictive_energy_j
     from app.synthesis import refill_grid
 
     driver = DriverModel(accel)

@@ -1,4 +1,4 @@
-"""Vehicle-feasible synthesis (app/synthesis/limits.py, app/energy/limits.py).
+"""Vehicle-feasible synthesis (app/synthesis/capping.py, app/energy/traction.py).
 
 Facts checked:
 
@@ -24,8 +24,8 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from app.energy import evaluate, load_vehicle
-from app.energy.limits import traction_limits
 from app.energy.powertrain import motor_envelope_w, run_powertrain
+from app.energy.traction import traction_limits
 from app.synthesis import DriverModel, Segment, synthesize_route
 
 MPH_60 = 60 * 1.609344 / 3.6
@@ -154,7 +154,7 @@ def test_compiled_limits_are_the_numpy_methods():
     top_speeds_mps on TractionLimits.tables()) give TractionLimits.force_n and
     top_speed_mps bit for bit, on the Leaf and the Zoe, at the table's own speeds and
     grades, between them and beyond them (np.interp's arithmetic, not a re-derivation)."""
-    from app.synthesis.limits import max_forces_n, top_speeds_mps
+    from app.synthesis.capping import max_forces_n, top_speeds_mps
 
     rng = np.random.default_rng(3)
     for name in ("leaf-2013", "zoe-2022"):

@@ -164,7 +164,7 @@ def stop_counts_of_paths(region: RegionGraph, e: np.ndarray, last: np.ndarray) -
 @dataclass(frozen=True)
 class Runs:
     """A plan's segments as plain lists (each a run of edges with one limit and no stop
-    inside), for :func:`~app.synthesis.route.synthesize_runs`; with the grade breaks and
+    inside), for :func:`~app.synthesis.route_profile.synthesize_runs`; with the grade breaks and
     values (m from the first edge's start) and the total length (m)."""
 
     lengths_m: list[float]

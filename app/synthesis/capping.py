@@ -4,7 +4,7 @@ The Calibrated Hill Model describes what the driver *wants*: a speed at every pl
 the route. On a climb, or at speed, a real vehicle may not have the force for it. The
 vehicle's limits enter as :class:`TractionLimits`: the largest tractive force at the
 wheels at each speed (motor torque and power, battery discharge power and drivetrain
-losses, tabulated by ``app.energy.limits.traction_limits`` from the full powertrain
+losses, tabulated by ``app.energy.traction.traction_limits`` from the full powertrain
 model) and the glider's road load. :func:`cap_trajectory` then drives the wish as a
 vehicle would, in the distance domain:
 

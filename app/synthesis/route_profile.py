@@ -31,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from app.profile import SpeedProfile
+from app.synthesis.capping import TractionLimits, cap_trajectory
 from app.synthesis.hill import (
     DriverModel,
     _distances,
@@ -39,7 +40,6 @@ from app.synthesis.hill import (
     _max_plateau,
     _transition_arrays,
 )
-from app.synthesis.limits import TractionLimits, cap_trajectory
 from app.synthesis.trajectory import Trajectory
 
 KPH_PER_MPS = 3.6
@@ -275,8 +275,8 @@ def synthesize_route(
         step-wise energies from a third of the samples, for the router
         (:meth:`~app.synthesis.trajectory.Trajectory.sample`).
     traction
-        The vehicle's :class:`~app.synthesis.limits.TractionLimits`: the driver's wish is
-        capped by what the vehicle can deliver (:func:`~app.synthesis.limits.cap_trajectory`).
+        The vehicle's :class:`~app.synthesis.capping.TractionLimits`: the driver's wish is
+        capped by what the vehicle can deliver (:func:`~app.synthesis.capping.cap_trajectory`).
         Without, the profile is the Calibrated Hill Model's wish alone (the thesis's).
 
     Returns
@@ -319,7 +319,7 @@ def synthesize_runs(
 ) -> SpeedProfile:
     """:func:`synthesize_route` of segments already merged into runs (one limit and no
     stop inside each, as :func:`_merge_equal_limits` gives them), as plain lists: the
-    router plans its batches as such runs (``app.routing.plan.plan_runs``) and needs no
+    router plans its batches as such runs (``app.routing.path_plan.plan_runs``) and needs no
     :class:`Segment` objects. The grade is the arrays', the options
     :func:`synthesize_route`'s.
     """

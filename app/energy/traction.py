@@ -17,7 +17,7 @@ import numpy as np
 
 from app.energy.powertrain import run_powertrain
 from app.energy.vehicle import Vehicle
-from app.synthesis.limits import FORCE_MARGIN, TractionLimits
+from app.synthesis.capping import FORCE_MARGIN, TractionLimits
 
 SPEED_STEP_MPS = 0.05
 TOP_SPEED_MPS = 70.0
@@ -27,7 +27,7 @@ _STANDSTILL_MPS = 1e-3
 
 @functools.lru_cache(maxsize=32)
 def traction_limits(vehicle: Vehicle) -> TractionLimits:
-    """The :class:`~app.synthesis.limits.TractionLimits` of ``vehicle`` (module docstring),
+    """The :class:`~app.synthesis.capping.TractionLimits` of ``vehicle`` (module docstring),
     computed once per vehicle and process (vehicles are frozen, hashable data)."""
     v = np.arange(0.0, TOP_SPEED_MPS + SPEED_STEP_MPS / 2, SPEED_STEP_MPS)
     v_eval = np.maximum(v, _STANDSTILL_MPS)
