@@ -212,6 +212,20 @@ def test_battery_charge_in_the_table_and_its_chart(page, server, artifacts):
     page.watch.assert_clean()
 
 
+def test_with_one_route_the_page_names_the_fastest_it_does_not_show(page, server):
+    """k = 1 returns the eco route alone; the saving is against a fastest route the
+    answer summarises (`fastest`), and the page says so with its time and energy."""
+    o, d = ",".join(map(str, ORIGIN)), ",".join(map(str, DESTINATION))
+    _open(page, server, f"?region=andorra&k=1&o={o}&d={d}")
+    _wait_routes(page)
+    result = page.evaluate("ecoroute.result")
+    assert len(result["routes"]) == 1 and result["fastest"]["rank"] is None
+    text = page.locator("#status").inner_text()
+    minutes = f"{result['fastest']['ttt_s'] / 60:.1f} min"
+    assert "against the fastest route (not shown: " in text and minutes in text
+    page.watch.assert_clean()
+
+
 def test_typed_points_drag_and_edge_inspection(page, server, artifacts):
     _open(page, server, "?signals=red")
     page.fill("#origin", f"{ORIGIN[0]}, {ORIGIN[1]}")
