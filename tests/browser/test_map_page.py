@@ -226,6 +226,19 @@ def test_with_one_route_the_page_names_the_fastest_it_does_not_show(page, server
     page.watch.assert_clean()
 
 
+def test_eco_and_fastest_nearly_one_route_are_called_so(page, server):
+    """Two points of the valley road (seeded pairs_in_band, seed 21) whose eco and fastest
+    routes are two road edges apart, 99.6 % of their length shared: the page says so."""
+    _open(page, server, "?region=andorra&k=3&o=42.536247,1.529729&d=42.562037,1.597814")
+    _wait_routes(page)
+    result = page.evaluate("ecoroute.result")
+    apart = result["eco_fastest_edges_apart"]
+    assert 0 < apart <= 2
+    text = page.locator("#status").inner_text()
+    assert f"nearly one route: {apart} road edge" in text
+    page.watch.assert_clean()
+
+
 def test_typed_points_drag_and_edge_inspection(page, server, artifacts):
     _open(page, server, "?signals=red")
     page.fill("#origin", f"{ORIGIN[0]}, {ORIGIN[1]}")
