@@ -105,9 +105,9 @@ def _pools(sink: list):
     """Capture every candidate the router evaluates for an answer (not only those returned)."""
     orig = P.select_routes
 
-    def select(evaluated, k, *region):
+    def select(evaluated, k, *region, **kwargs):
         sink.append(list(evaluated))
-        return orig(evaluated, k, *region)
+        return orig(evaluated, k, *region, **kwargs)
 
     P.select_routes = select
     try:
