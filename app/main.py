@@ -28,6 +28,7 @@ from app.api import (
     health,
     loading,
     logs,
+    osrm,
     page,
     profiles,
     regions,
@@ -114,6 +115,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         page.router,
         basemap.router,
         profiles.router,
+        osrm.router,
     )
     for router in routers:
         app.include_router(router)

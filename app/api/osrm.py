@@ -1,0 +1,286 @@
+"""The OSRM v5 route service, with energy: ``GET /route/v1/{profile}/{coordinates}``.
+
+Front ends and fleet tools that speak OSRM's HTTP API (Leaflet Routing Machine, routingpy,
+...) can call the service as they call OSRM. The answer has OSRM's shape (``code: "Ok"``,
+``routes[]`` with ``distance``, ``duration``, ``weight``, ``weight_name``, ``geometry``,
+``legs[]``, and ``waypoints[]``) with our figures in it: the routes are our candidates
+ranked by energy, ``weight`` is the ranking energy in kWh (``weight_name: "energy"``), and
+each route and leg adds ``energy_kwh``, ``energy_full_kwh`` and our flags. Errors carry
+OSRM's ``code`` and ``message`` with the HTTP status OSRM uses for them, 400.
+
+Supported: 2–25 coordinates (``lon,lat;lon,lat``; alternatives only between two, as in
+OSRM), ``alternatives=false|true|N``, ``geometries=polyline|polyline6|geojson``,
+``overview=simplified|full|false``, ``steps=false`` (``steps=true`` is refused until turn
+instructions exist), and our driver and battery options as extra query parameters
+(``max_accel``, ``signals``, ``p_red``, ``soc_start_pct``, ``soc_reserve_pct``,
+``payload_kg``, ``ambient_c``). The profile names the vehicle: ``driving`` (and ``car``)
+is the default vehicle, a catalogue id such as ``zoe-2022`` that vehicle. Ignored, as
+OSRM options we do not model: ``continue_straight``, ``radiuses``, ``bearings``,
+``hints``, ``approaches``, ``exclude``, ``snapping``, ``skip_waypoints``, ``generate_hints``.
+"""
+
+from __future__ import annotations
+
+import itertools
+import re
+from typing import Any
+
+import numpy as np
+import orjson
+import polyline
+import shapely
+from fastapi import APIRouter, Request
+from fastapi.responses import Response
+from pydantic import BaseModel, Field, ValidationError
+
+from app.api.deps import Regions, region_router
+from app.api.errors import COMMON_ERRORS, InputError
+from app.api.routes import (
+    DEG_DECIMALS,
+    KWH_DECIMALS,
+    M_DECIMALS,
+    S_DECIMALS,
+    RouteRequest,
+    battery_numbers,
+    plan_route,
+)
+from app.energy import list_vehicles
+from app.routing.router import J_PER_KWH, EvaluatedRoute
+
+router = APIRouter(tags=["osrm"])
+
+DEFAULT_PROFILES = ("driving", "car")
+"""OSRM profile names that mean the default vehicle."""
+MAX_COORDINATES = 25
+SIMPLIFY_DEG = 5e-5
+"""``overview=simplified``: Douglas–Peucker tolerance, degrees (~5 m)."""
+IGNORED = {"continue_straight", "radiuses", "bearings", "hints", "approaches", "exclude",
+           "snapping", "skip_waypoints", "generate_hints", "annotations"}  # fmt: skip
+OURS = {"max_accel", "signals", "p_red", "soc_start_pct", "soc_reserve_pct", "payload_kg",
+        "ambient_c", "vehicle_limits", "region"}  # fmt: skip
+_NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
+_COORD = re.compile(rf"^\s*({_NUMBER})\s*,\s*({_NUMBER})\s*$")
+
+
+class OsrmError(Exception):
+    """An OSRM error answer: its ``code`` and ``message`` (HTTP 400, as OSRM)."""
+
+    def __init__(self, code: str, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+def _answer(body: dict[str, Any], status: int = 200) -> Response:
+    raw = orjson.dumps(body, option=orjson.OPT_SERIALIZE_NUMPY)
+    return Response(raw, status_code=status, media_type="application/json")
+
+
+def _coordinates(text: str) -> list[tuple[float, float]]:
+    parts = text.removesuffix(".json").split(";")
+    if not 2 <= len(parts) <= MAX_COORDINATES:
+        msg = f"expected 2 to {MAX_COORDINATES} coordinates lon,lat;lon,lat, got {len(parts)}"
+        raise OsrmError("InvalidUrl", msg)
+    out = []
+    for i, part in enumerate(parts):
+        m = _COORD.match(part)
+        if not m:
+            raise OsrmError("InvalidUrl", f"coordinate {i} is not lon,lat: {part!r}")
+        lon, lat = float(m.group(1)), float(m.group(2))
+        if not (-180.0 <= lon <= 180.0 and -90.0 <= lat <= 90.0):
+            msg = f"coordinate {i} ({lon}, {lat}) is outside lon -180..180, lat -90..90"
+            raise OsrmError("InvalidValue", msg)
+        out.append((lon, lat))
+    return out
+
+
+def _alternatives(value: str | None, n_coords: int) -> int:
+    """Routes to return: 1, or 1 + the alternatives asked for (``true``: 2)."""
+    if value in (None, "false"):
+        return 1
+    if value == "true":
+        k = 3
+    elif value.isdigit() and 0 <= int(value) <= 9:
+        k = int(value) + 1
+    else:
+        raise OsrmError("InvalidOptions", f"alternatives must be true, false or 0-9, got {value!r}")
+    return 1 if n_coords > 2 else max(k, 1)
+
+
+def _choice(params: dict[str, str], name: str, allowed: tuple[str, ...], default: str) -> str:
+    value = params.get(name, default)
+    if value not in allowed:
+        msg = f"{name} must be one of {', '.join(allowed)}, got {value!r}"
+        raise OsrmError("InvalidOptions", msg)
+    return value
+
+
+def _vehicle(profile: str) -> str | None:
+    if profile in DEFAULT_PROFILES:
+        return None
+    if profile not in list_vehicles():
+        msg = (f"unknown profile {profile!r}: use driving, or a vehicle of GET /vehicles "
+               f"({', '.join(list_vehicles())})")  # fmt: skip
+        raise OsrmError("InvalidValue", msg)
+    return profile
+
+
+def _geometry(lonlat: np.ndarray, geometries: str, overview: str) -> Any:
+    if overview == "simplified" and len(lonlat) > 2:
+        lonlat = np.asarray(shapely.simplify(shapely.LineString(lonlat), SIMPLIFY_DEG).coords)
+    if geometries == "geojson":
+        return {"type": "LineString", "coordinates": lonlat.round(DEG_DECIMALS).tolist()}
+    precision = 6 if geometries == "polyline6" else 5
+    return polyline.encode([(lat, lon) for lon, lat in lonlat.tolist()], precision)
+
+
+def _leg(ev: EvaluatedRoute) -> dict[str, Any]:
+    energy = round(ev.energy_j / J_PER_KWH, KWH_DECIMALS)
+    return {"distance": round(ev.distance_m, M_DECIMALS), "duration": round(ev.ttt_s, S_DECIMALS),
+            "weight": energy, "summary": "", "steps": [], "energy_kwh": energy,
+            "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS)}  # fmt: skip
+
+
+def _route(legs: list[EvaluatedRoute], rr, geometries: str, overview: str) -> dict[str, Any]:
+    parts = [_leg(ev) for ev in legs]
+    out: dict[str, Any] = {
+        "distance": round(sum(p["distance"] for p in parts), M_DECIMALS),
+        "duration": round(sum(p["duration"] for p in parts), S_DECIMALS),
+        "weight": round(sum(p["weight"] for p in parts), KWH_DECIMALS),
+        "weight_name": "energy",
+        "legs": parts,
+        "energy_kwh": round(sum(p["energy_kwh"] for p in parts), KWH_DECIMALS),
+        "energy_full_kwh": round(sum(p["energy_full_kwh"] for p in parts), KWH_DECIMALS),
+        "eco": all(ev.flags.get("eco", False) for ev in legs),
+        "fastest": all(ev.flags.get("fastest", False) for ev in legs),
+        "feasible": all(ev.feasible for ev in legs),
+        "message": "; ".join(ev.message for ev in legs if ev.message),
+    }
+    if len(legs) == 1:
+        out.update(battery_numbers(legs[0]))
+    if overview != "false":
+        lonlat = np.concatenate([rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m)
+                                 for ev in legs])  # fmt: skip
+        out["geometry"] = _geometry(lonlat, geometries, overview)
+    return out
+
+
+def _body(coords, vehicle: str | None, params: dict[str, str], k: int) -> dict[str, Any]:
+    body: dict[str, Any] = {"origin": {"lon": coords[0][0], "lat": coords[0][1]},
+                            "destination": {"lon": coords[1][0], "lat": coords[1][1]},
+                            "k": k}  # fmt: skip
+    if vehicle:
+        body["vehicle"] = vehicle
+    for name in OURS:
+        if name in params:
+            body[name] = params[name]
+    return body
+
+
+def _code(exc: InputError) -> str:
+    """OSRM's code for one of our errors: a point off the network (or outside every
+    region) is ``NoSegment``, no path ``NoRoute``, a bad option ``InvalidOptions``."""
+    if exc.status_code == 404:
+        if exc.field in ("origin", "destination", "region") and (
+            "nearest drivable road" in exc.message or "inside any loaded region" in exc.message
+            or "no region" in exc.message
+        ):  # fmt: skip
+            return "NoSegment"
+        return "NoRoute"
+    return "InvalidOptions"
+
+
+class OsrmErrorOut(BaseModel):
+    code: str = Field(description="OSRM's error code: InvalidUrl, InvalidValue, "
+                      "InvalidOptions, NoSegment, NoRoute")  # fmt: skip
+    message: str
+
+
+@router.get(
+    "/route/v1/{profile}/{coordinates}",
+    summary="OSRM v5 route service, with energy (weight: kWh)",
+    response_class=Response,
+    responses={
+        200: {
+            "content": {"application/json": {"schema": {"type": "object"}}},
+            "description": "OSRM's answer: code Ok, routes, waypoints",
+        },
+        400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
+        **COMMON_ERRORS,
+    },
+    # The OSRM options, documented here but read by the handler itself, so that a bad
+    # value gets OSRM's error shape rather than the service's own.
+    openapi_extra={
+        "parameters": [
+            {
+                "name": "alternatives",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "pattern": "^(true|false|[0-9])$"},
+            },
+            {
+                "name": "geometries",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "enum": ["polyline", "polyline6", "geojson"]},
+            },
+            {
+                "name": "overview",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "enum": ["simplified", "full", "false"]},
+            },
+            {
+                "name": "steps",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "enum": ["false"]},
+            },
+        ]
+    },
+)
+def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Regions) -> Response:
+    """OSRM's ``/route/v1`` answered with our energy-ranked routes (module docstring says
+    what is supported, ignored and added)."""
+    params = dict(request.query_params)
+    try:
+        coords = _coordinates(coordinates)
+        vehicle = _vehicle(profile)
+        k = _alternatives(params.get("alternatives"), len(coords))
+        geometries = _choice(params, "geometries", ("polyline", "polyline6", "geojson"), "polyline")
+        overview = _choice(params, "overview", ("simplified", "full", "false"), "simplified")
+        if params.get("steps", "false") not in ("false", "true"):
+            raise OsrmError(
+                "InvalidOptions", f"steps must be true or false, got {params['steps']!r}"
+            )
+        if params.get("steps") == "true":
+            raise OsrmError(
+                "InvalidOptions", "steps=true is not supported yet: no turn instructions"
+            )
+        unknown = sorted(set(params) - IGNORED - OURS - {"alternatives", "geometries", "overview",
+                                                        "steps"})  # fmt: skip
+        if unknown:
+            raise OsrmError("InvalidOptions", f"unknown option(s): {', '.join(unknown)}")
+        plans = []
+        for a, b in itertools.pairwise(coords):
+            try:
+                req = RouteRequest.model_validate(_body([a, b], vehicle, params, k))
+            except ValidationError as exc:
+                err = exc.errors()[0]
+                field = ".".join(str(x) for x in err["loc"])
+                raise OsrmError("InvalidOptions", f"{field}: {err['msg']}") from exc
+            plans.append(plan_route(req, regions, lambda region: region_router(request, region)))
+    except OsrmError as exc:
+        return _answer({"code": exc.code, "message": exc.message}, 400)
+    except InputError as exc:
+        return _answer({"code": _code(exc), "message": exc.message}, 400)
+    rr = plans[0].router
+    if len(plans) == 1:
+        routes = [_route([ev], rr, geometries, overview) for ev in plans[0].routes]
+    else:  # legs joined: each pair's eco route
+        routes = [_route([p.routes[0] for p in plans], rr, geometries, overview)]
+    snaps = [plans[0].origin] + [p.destination for p in plans]
+    waypoints = [{"location": [round(s.lon, DEG_DECIMALS), round(s.lat, DEG_DECIMALS)],
+                  "distance": round(s.distance_m, M_DECIMALS), "name": ""}
+                 for s in snaps]  # fmt: skip
+    return _answer({"code": "Ok", "routes": routes, "waypoints": waypoints})

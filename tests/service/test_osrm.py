@@ -1,0 +1,95 @@
+"""``GET /route/v1/{profile}/{coordinates}``: the OSRM v5 route service with energy (issue
+22, item 1), called by a third-party OSRM client, routingpy's ``OSRM``, unmodified, over
+HTTP against a real ``ecoroute serve``.
+
+Expected facts and their sources:
+
+* OSRM's answer shape (its HTTP API documentation): ``code: "Ok"``, ``routes[]`` with
+  ``distance``, ``duration``, ``weight``, ``weight_name``, ``geometry`` and ``legs[]``,
+  ``waypoints[]`` with ``location`` and ``distance``; errors ``{"code", "message"}`` with
+  HTTP 400 (OSRM answers NoRoute and NoSegment with 400 too);
+* the same trip through ``POST /route`` gives the same routes: ``weight`` is its
+  ``energy_kwh`` (``weight_name: "energy"``), ``distance`` and ``duration`` its
+  ``distance_m`` and ``ttt_s``, and the decoded polyline its geometry to the precision
+  of polyline encoding (1e-5° for ``polyline``, 1e-6° for ``polyline6``).
+"""
+
+from __future__ import annotations
+
+import httpx
+import polyline
+import pytest
+from routingpy import OSRM
+
+from tests.service.conftest import served
+
+A = (1.4913, 42.4636)  # Sant Julià de Lòria (lon, lat), the README's trip
+B = (1.5960, 42.5440)  # the Encamp hillside
+
+
+@pytest.fixture(scope="module")
+def server(built_cache):
+    with served("--region", "andorra", "--cache-dir", str(built_cache)) as s:
+        yield s
+
+
+def test_routingpy_gets_our_routes(server):
+    client = OSRM(base_url=server.url)
+    d = client.directions(locations=[list(A), list(B)], profile="driving", alternatives=True,
+                          geometries="polyline6", overview="full")  # fmt: skip
+    raw = d.raw
+    assert raw["code"] == "Ok" and len(raw["routes"]) >= 2
+    first = next(iter(d))  # one Direction per route, routingpy's own parse (whole m and s)
+    assert first.distance == int(raw["routes"][0]["distance"])
+    assert first.duration == int(raw["routes"][0]["duration"])
+    assert first.geometry[0] == pytest.approx(list(raw["waypoints"][0]["location"]), abs=2e-6)
+    ours = httpx.post(server.url + "/route", json={
+        "origin": {"lon": A[0], "lat": A[1]}, "destination": {"lon": B[0], "lat": B[1]},
+        "k": len(raw["routes"])}).json()  # fmt: skip
+    for o, r in zip(raw["routes"], ours["routes"], strict=True):
+        assert o["weight_name"] == "energy" and o["weight"] == r["energy_kwh"]
+        assert o["distance"] == r["distance_m"] and o["duration"] == r["ttt_s"]
+        assert o["energy_full_kwh"] == r["energy_full_kwh"] and o["eco"] == r["eco"]
+        assert len(o["legs"]) == 1 and o["legs"][0]["weight"] == o["weight"]
+        line = polyline.decode(o["geometry"], 6)
+        coords = r["geometry"]["coordinates"]
+        assert len(line) == len(coords)
+        assert all(abs(la - c[1]) <= 1.1e-6 and abs(lo - c[0]) <= 1.1e-6
+                   for (la, lo), c in zip(line, coords, strict=True))  # fmt: skip
+    snapped = raw["waypoints"][1]
+    assert snapped["distance"] == ours["snap"]["destination"]["distance_m"] > 300
+
+
+def test_options_geometries_and_legs(server):
+    url = f"{server.url}/route/v1/zoe-2022/{A[0]},{A[1]};1.5218,42.5063;{B[0]},{B[1]}"
+    r = httpx.get(url, params={"geometries": "geojson", "overview": "simplified",
+                               "signals": "red", "soc_start_pct": 80})  # fmt: skip
+    assert r.status_code == 200, r.text
+    body = r.json()
+    (route,) = body["routes"]  # alternatives only between two coordinates, as OSRM
+    assert len(route["legs"]) == 2 and len(body["waypoints"]) == 3
+    assert route["geometry"]["type"] == "LineString"
+    assert route["distance"] == pytest.approx(
+        sum(leg["distance"] for leg in route["legs"]), abs=0.2
+    )
+    short = httpx.get(url, params={"overview": "false"}).json()["routes"][0]
+    assert "geometry" not in short
+
+
+@pytest.mark.parametrize(
+    ("path", "params", "code"),
+    [
+        (f"/route/v1/driving/{A[0]},{A[1]}", {}, "InvalidUrl"),  # one coordinate
+        (f"/route/v1/driving/{A[0]},{A[1]};x,y", {}, "InvalidUrl"),
+        (f"/route/v1/driving/{A[0]},{A[1]};1.5,95", {}, "InvalidValue"),
+        (f"/route/v1/tesla/{A[0]},{A[1]};{B[0]},{B[1]}", {}, "InvalidValue"),
+        (f"/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}", {"geometries": "wkt"}, "InvalidOptions"),
+        (f"/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}", {"max_accel": "99"}, "InvalidOptions"),
+        (f"/route/v1/driving/{A[0]},{A[1]};2.3522,48.8566", {}, "NoSegment"),  # Paris
+        (f"/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}", {"bogus": "1"}, "InvalidOptions"),
+    ],
+)  # fmt: skip
+def test_errors_have_osrms_codes_and_status(server, path, params, code):
+    r = httpx.get(server.url + path, params=params)
+    assert r.status_code == 400, r.text
+    assert r.json()["code"] == code and r.json()["message"]
