@@ -11,7 +11,8 @@ OSRM's ``code`` and ``message`` with the HTTP status OSRM uses for them, 400.
 Supported: 2–25 coordinates (``lon,lat;lon,lat``; alternatives only between two, as in
 OSRM), ``alternatives=false|true|N``, ``geometries=polyline|polyline6|geojson``,
 ``overview=simplified|full|false``, ``steps=false`` (``steps=true`` is refused until turn
-instructions exist), and our driver and battery options as extra query parameters
+instructions exist), and ``format=gpx`` (ours: the eco route as GPX 1.1, track with heights
+and the snapped points as waypoints), and our driver and battery options as extra query parameters
 (``max_accel``, ``signals``, ``p_red``, ``soc_start_pct``, ``soc_reserve_pct``,
 ``payload_kg``, ``ambient_c``). The profile names the vehicle: ``driving`` (and ``car``)
 is the default vehicle, a catalogue id such as ``zoe-2022`` that vehicle. Ignored, as
@@ -35,6 +36,7 @@ from pydantic import BaseModel, Field, ValidationError
 
 from app.api.deps import Regions, region_router
 from app.api.errors import COMMON_ERRORS, InputError
+from app.api.profiles import route_heights
 from app.api.routes import (
     DEG_DECIMALS,
     KWH_DECIMALS,
@@ -190,6 +192,35 @@ def _code(exc: InputError) -> str:
     return "InvalidOptions"
 
 
+def _gpx(rr, legs: list[EvaluatedRoute], snaps, vehicle: str) -> Response:
+    """The eco route (its legs in order) as GPX 1.1: one track of the route's geometry with
+    each point's height (the synthesized profile's, from the DEM), and the snapped points
+    as waypoints (gpxpy writes it)."""
+    import gpxpy.gpx
+
+    gpx = gpxpy.gpx.GPX()
+    gpx.creator = "ecoroute"
+    total_kwh = sum(ev.energy_j for ev in legs) / J_PER_KWH
+    track = gpxpy.gpx.GPXTrack(name="eco route", description=(
+        f"{vehicle}: {total_kwh:.3f} kWh, {sum(ev.ttt_s for ev in legs) / 60:.1f} min, "
+        f"{sum(ev.distance_m for ev in legs) / 1000:.2f} km"))  # fmt: skip
+    gpx.tracks.append(track)
+    for ev in legs:
+        seg = gpxpy.gpx.GPXTrackSegment()
+        track.segments.append(seg)
+        for lon, lat, ele in route_heights(rr, ev).tolist():
+            seg.points.append(gpxpy.gpx.GPXTrackPoint(round(lat, DEG_DECIMALS),
+                                                      round(lon, DEG_DECIMALS),
+                                                      elevation=round(ele, 1)))  # fmt: skip
+    names = ["start", *(f"via {i}" for i in range(1, len(snaps) - 1)), "end"]
+    for name, snap in zip(names, snaps, strict=True):
+        point = gpxpy.gpx.GPXWaypoint(round(snap.lat, DEG_DECIMALS), round(snap.lon, DEG_DECIMALS),
+                                      name=name)  # fmt: skip
+        gpx.waypoints.append(point)
+    headers = {"Content-Disposition": 'attachment; filename="eco-route.gpx"'}
+    return Response(gpx.to_xml(version="1.1"), media_type="application/gpx+xml", headers=headers)
+
+
 class OsrmErrorOut(BaseModel):
     code: str = Field(description="OSRM's error code: InvalidUrl, InvalidValue, "
                       "InvalidOptions, NoSegment, NoRoute")  # fmt: skip
@@ -202,7 +233,10 @@ class OsrmErrorOut(BaseModel):
     response_class=Response,
     responses={
         200: {
-            "content": {"application/json": {"schema": {"type": "object"}}},
+            "content": {
+                "application/json": {"schema": {"type": "object"}},
+                "application/gpx+xml": {"schema": {"type": "string"}},
+            },
             "description": "OSRM's answer: code Ok, routes, waypoints",
         },
         400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
@@ -231,6 +265,12 @@ class OsrmErrorOut(BaseModel):
                 "schema": {"type": "string", "enum": ["simplified", "full", "false"]},
             },
             {
+                "name": "format",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "enum": ["json", "gpx"]},
+            },
+            {
                 "name": "steps",
                 "in": "query",
                 "required": False,
@@ -249,16 +289,12 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
         k = _alternatives(params.get("alternatives"), len(coords))
         geometries = _choice(params, "geometries", ("polyline", "polyline6", "geojson"), "polyline")
         overview = _choice(params, "overview", ("simplified", "full", "false"), "simplified")
-        if params.get("steps", "false") not in ("false", "true"):
-            raise OsrmError(
-                "InvalidOptions", f"steps must be true or false, got {params['steps']!r}"
-            )
-        if params.get("steps") == "true":
-            raise OsrmError(
-                "InvalidOptions", "steps=true is not supported yet: no turn instructions"
-            )
+        fmt = _choice(params, "format", ("json", "gpx"), "json")
+        if _choice(params, "steps", ("false", "true"), "false") == "true":
+            msg = "steps=true is not supported yet: no turn instructions"
+            raise OsrmError("InvalidOptions", msg)
         unknown = sorted(set(params) - IGNORED - OURS - {"alternatives", "geometries", "overview",
-                                                        "steps"})  # fmt: skip
+                                                        "steps", "format"})  # fmt: skip
         if unknown:
             raise OsrmError("InvalidOptions", f"unknown option(s): {', '.join(unknown)}")
         plans = []
@@ -275,6 +311,9 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
     except InputError as exc:
         return _answer({"code": _code(exc), "message": exc.message}, 400)
     rr = plans[0].router
+    if fmt == "gpx":
+        return _gpx(rr, [p.routes[0] for p in plans], [plans[0].origin] +
+                    [p.destination for p in plans], plans[0].vehicle.name)  # fmt: skip
     if len(plans) == 1:
         routes = [_route([ev], rr, geometries, overview) for ev in plans[0].routes]
     else:  # legs joined: each pair's eco route

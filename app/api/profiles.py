@@ -145,6 +145,21 @@ def route_series(
     }
 
 
+def route_heights(rr: RegionRouter, ev: EvaluatedRoute) -> np.ndarray:
+    """(lon, lat, height m) of each vertex of a route's geometry: the height of its
+    synthesized profile (the DEM along its edges) at the vertex's distance along it."""
+    coords = np.asarray(rr.path_coordinates(ev.edges, ev.start_offset_m, ev.end_offset_m))
+    profile = ev.profile
+    x = profile.x_m - profile.x_m[0]
+    h = _start_elevation_m(rr, ev) + _elevation(profile)
+    lon, lat = np.radians(coords[:, 0]), np.radians(coords[:, 1])
+    hav = (np.sin(np.diff(lat) / 2) ** 2
+           + np.cos(lat[1:]) * np.cos(lat[:-1]) * np.sin(np.diff(lon) / 2) ** 2)  # fmt: skip
+    s = np.concatenate(([0.0], np.cumsum(2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(hav)))))
+    at = s / s[-1] * x[-1] if s[-1] > 0 else np.zeros_like(s)
+    return np.column_stack((coords, np.interp(at, x, h)))
+
+
 def thin(v_mps: np.ndarray, max_points: int) -> np.ndarray:
     """Indices of at most about ``max_points`` samples, evenly spaced in time, always with the
     first and last and every sample where the vehicle is at rest between moving ones

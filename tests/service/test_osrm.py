@@ -93,3 +93,29 @@ def test_errors_have_osrms_codes_and_status(server, path, params, code):
     r = httpx.get(server.url + path, params=params)
     assert r.status_code == 400, r.text
     assert r.json()["code"] == code and r.json()["message"]
+
+
+def test_gpx_export_reads_back_with_gpxpy(server):
+    """``format=gpx``: the eco route's track, each point with its height (the README trip
+    climbs from ~916 m at Sant Julià to ~1 397 m), and the snapped ends as waypoints;
+    gpxpy reads it back (coordinates to the 1e-6° both answers round to, two roundings
+    apart at most)."""
+    import gpxpy
+
+    url = f"{server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}"
+    r = httpx.get(url, params={"format": "gpx"})
+    assert r.status_code == 200, r.text
+    assert r.headers["content-type"].startswith("application/gpx+xml")
+    gpx = gpxpy.parse(r.text)
+    (track,) = gpx.tracks
+    points = [p for seg in track.segments for p in seg.points]
+    full = httpx.get(url, params={"overview": "full", "geometries": "geojson"}).json()
+    coords = full["routes"][0]["geometry"]["coordinates"]
+    assert len(points) == len(coords)
+    assert all(abs(p.longitude - c[0]) <= 2e-6 and abs(p.latitude - c[1]) <= 2e-6
+               for p, c in zip(points, coords, strict=True))  # fmt: skip
+    assert 890 < points[0].elevation < 940 and 1380 < points[-1].elevation < 1430
+    assert [w.name for w in gpx.waypoints] == ["start", "end"]
+    end = full["waypoints"][1]["location"]
+    assert (gpx.waypoints[1].longitude, gpx.waypoints[1].latitude) == pytest.approx(end, abs=2e-6)
+    assert track.length_2d() == pytest.approx(full["routes"][0]["distance"], rel=0.01)
