@@ -12,9 +12,10 @@ Supported: 2–25 coordinates (``lon,lat;lon,lat``; alternatives only between tw
 OSRM), ``alternatives=false|true|N``, ``geometries=polyline|polyline6|geojson``,
 ``overview=simplified|full|false``, ``steps=false`` (``steps=true`` is refused until turn
 instructions exist), and ``format=gpx`` (ours: the eco route as GPX 1.1, track with heights
-and the snapped points as waypoints), and our driver and battery options as extra query parameters
-(``max_accel``, ``signals``, ``p_red``, ``soc_start_pct``, ``soc_reserve_pct``,
-``payload_kg``, ``ambient_c``). The profile names the vehicle: ``driving`` (and ``car``)
+and the snapped points as waypoints) or ``format=geojson`` (every route a LineString
+Feature with its figures, and the snapped points), for download; and our driver and
+battery options as extra query parameters (``max_accel``, ``signals``, ``p_red``,
+``soc_start_pct``, ``soc_reserve_pct``, ``payload_kg``, ``ambient_c``). The profile names the vehicle: ``driving`` (and ``car``)
 is the default vehicle, a catalogue id such as ``zoe-2022`` that vehicle. Ignored, as
 OSRM options we do not model: ``continue_straight``, ``radiuses``, ``bearings``,
 ``hints``, ``approaches``, ``exclude``, ``snapping``, ``skip_waypoints``, ``generate_hints``.
@@ -236,6 +237,7 @@ class OsrmErrorOut(BaseModel):
             "content": {
                 "application/json": {"schema": {"type": "object"}},
                 "application/gpx+xml": {"schema": {"type": "string"}},
+                "application/geo+json": {"schema": {"type": "object"}},
             },
             "description": "OSRM's answer: code Ok, routes, waypoints",
         },
@@ -268,7 +270,7 @@ class OsrmErrorOut(BaseModel):
                 "name": "format",
                 "in": "query",
                 "required": False,
-                "schema": {"type": "string", "enum": ["json", "gpx"]},
+                "schema": {"type": "string", "enum": ["json", "gpx", "geojson"]},
             },
             {
                 "name": "steps",
@@ -289,7 +291,7 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
         k = _alternatives(params.get("alternatives"), len(coords))
         geometries = _choice(params, "geometries", ("polyline", "polyline6", "geojson"), "polyline")
         overview = _choice(params, "overview", ("simplified", "full", "false"), "simplified")
-        fmt = _choice(params, "format", ("json", "gpx"), "json")
+        fmt = _choice(params, "format", ("json", "gpx", "geojson"), "json")
         if _choice(params, "steps", ("false", "true"), "false") == "true":
             msg = "steps=true is not supported yet: no turn instructions"
             raise OsrmError("InvalidOptions", msg)
@@ -314,6 +316,8 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
     if fmt == "gpx":
         return _gpx(rr, [p.routes[0] for p in plans], [plans[0].origin] +
                     [p.destination for p in plans], plans[0].vehicle.name)  # fmt: skip
+    if fmt == "geojson":  # every route a Feature, full geometry, figures as properties
+        geometries, overview = "geojson", "full"
     if len(plans) == 1:
         routes = [_route([ev], rr, geometries, overview) for ev in plans[0].routes]
     else:  # legs joined: each pair's eco route
@@ -322,4 +326,21 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
     waypoints = [{"location": [round(s.lon, DEG_DECIMALS), round(s.lat, DEG_DECIMALS)],
                   "distance": round(s.distance_m, M_DECIMALS), "name": ""}
                  for s in snaps]  # fmt: skip
+    if fmt == "geojson":
+        return _feature_collection(routes, waypoints)
     return _answer({"code": "Ok", "routes": routes, "waypoints": waypoints})
+
+
+def _feature_collection(routes: list[dict], waypoints: list[dict]) -> Response:
+    """The routes as a GeoJSON download: a LineString Feature each (its figures as
+    properties, rank first), and the snapped points as Point Features."""
+    features = [{"type": "Feature", "geometry": r.pop("geometry"),
+                 "properties": {"rank": i + 1, **r}} for i, r in enumerate(routes)]  # fmt: skip
+    names = ["start", *(f"via {i}" for i in range(1, len(waypoints) - 1)), "end"]
+    features += [{"type": "Feature", "geometry": {"type": "Point", "coordinates": w["location"]},
+                  "properties": {"waypoint": name, "snap_distance_m": w["distance"]}}
+                 for name, w in zip(names, waypoints, strict=True)]  # fmt: skip
+    raw = orjson.dumps({"type": "FeatureCollection", "features": features},
+                       option=orjson.OPT_SERIALIZE_NUMPY)  # fmt: skip
+    headers = {"Content-Disposition": 'attachment; filename="eco-routes.geojson"'}
+    return Response(raw, media_type="application/geo+json", headers=headers)

@@ -119,3 +119,23 @@ def test_gpx_export_reads_back_with_gpxpy(server):
     end = full["waypoints"][1]["location"]
     assert (gpx.waypoints[1].longitude, gpx.waypoints[1].latitude) == pytest.approx(end, abs=2e-6)
     assert track.length_2d() == pytest.approx(full["routes"][0]["distance"], rel=0.01)
+
+
+def test_geojson_export_is_a_feature_collection(server):
+    """``format=geojson``: every route a LineString Feature with its figures, in rank
+    order and equal to the JSON answer's, and the snapped ends as Point Features."""
+    url = f"{server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}"
+    r = httpx.get(url, params={"format": "geojson", "alternatives": "true"})
+    assert r.status_code == 200, r.text
+    assert r.headers["content-type"].startswith("application/geo+json")
+    fc = r.json()
+    lines = [f for f in fc["features"] if f["geometry"]["type"] == "LineString"]
+    points = [f for f in fc["features"] if f["geometry"]["type"] == "Point"]
+    plain = httpx.get(url, params={"alternatives": "true", "overview": "full",
+                                   "geometries": "geojson"}).json()  # fmt: skip
+    assert [f["properties"]["rank"] for f in lines] == list(range(1, len(plain["routes"]) + 1))
+    for f, route in zip(lines, plain["routes"], strict=True):
+        assert f["geometry"] == route["geometry"]
+        assert f["properties"]["energy_kwh"] == route["energy_kwh"] == route["weight"]
+    assert [p["properties"]["waypoint"] for p in points] == ["start", "end"]
+    assert points[1]["geometry"]["coordinates"] == plain["waypoints"][1]["location"]
