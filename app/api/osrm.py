@@ -15,8 +15,9 @@ instructions exist), and ``format=gpx`` (ours: the eco route as GPX 1.1, track w
 and the snapped points as waypoints) or ``format=geojson`` (every route a LineString
 Feature with its figures, and the snapped points), for download; and our driver and
 battery options as extra query parameters (``max_accel``, ``signals``, ``p_red``,
-``soc_start_pct``, ``soc_reserve_pct``, ``payload_kg``, ``ambient_c``). The profile names the vehicle: ``driving`` (and ``car``)
-is the default vehicle, a catalogue id such as ``zoe-2022`` that vehicle. Ignored, as
+``soc_start_pct``, ``soc_reserve_pct``, ``payload_kg``, ``ambient_c``). The profile names
+the vehicle: ``driving`` (and ``car``) is the default vehicle, a catalogue id such as
+``zoe-2022`` that vehicle. Ignored, as
 OSRM options we do not model: ``continue_straight``, ``radiuses``, ``bearings``,
 ``hints``, ``approaches``, ``exclude``, ``snapping``, ``skip_waypoints``, ``generate_hints``.
 """
