@@ -24,6 +24,21 @@ def andorra_2013(graph_cache):
     return load_region("andorra-2013", cache_dir=graph_cache)
 
 
+@pytest.fixture(scope="module")
+def andorra_client(andorra):
+    """A test client of the app serving the session's Andorra, one app per test module
+    (its weight sets and routers with it)."""
+    from fastapi.testclient import TestClient
+
+    from app.main import create_app
+    from app.settings import Settings
+
+    app = create_app(Settings())
+    app.state.regions = {"andorra": andorra}
+    with TestClient(app) as c:
+        yield c
+
+
 @pytest.fixture(scope="session")
 def big_cut(tmp_path_factory):
     """The big region's small cut (benchmarks/big_region.py, its first four cells) and its

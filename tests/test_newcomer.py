@@ -12,35 +12,23 @@
 from __future__ import annotations
 
 import pytest
-from fastapi.testclient import TestClient
 
 from app.graph import default_data_dir, load_region, region_from_files
-from app.main import create_app
-from app.settings import Settings
-
-
-@pytest.fixture(scope="module")
-def client(andorra):
-    app = create_app(Settings())
-    app.state.regions = {"andorra": andorra}
-    with TestClient(app) as c:
-        yield c
-
 
 BODY = '{"origin": {"lat": 42.5063, "lon": 1.5218}, "destination": {"lat": 42.5440, "lon": 1.5960}}'
 
 
 @pytest.mark.parametrize("path", ["/route", "/route/profiles", "/synthesize", "/energy"])
-def test_a_body_that_is_not_json_is_a_415(client, path):
+def test_a_body_that_is_not_json_is_a_415(andorra_client, path):
     for ctype in ("text/plain", "application/x-www-form-urlencoded"):
-        r = client.post(path, content=BODY, headers={"content-type": ctype})
+        r = andorra_client.post(path, content=BODY, headers={"content-type": ctype})
         assert r.status_code == 415, r.text
         detail = r.json()["detail"][0]
         assert detail["loc"] == ["header", "content-type"] and ctype in detail["msg"]
 
 
-def test_json_with_a_charset_is_json(client):
-    r = client.post("/route", content=BODY,
+def test_json_with_a_charset_is_json(andorra_client):
+    r = andorra_client.post("/route", content=BODY,
                     headers={"content-type": "application/json; charset=utf-8"})  # fmt: skip
     assert r.status_code == 200, r.text
 
@@ -56,8 +44,8 @@ def test_unknown_region_lists_what_can_be_served(tmp_path):
         assert name in msg
 
 
-def test_regions_name_dem_files_not_server_paths(client):
-    (a,) = client.get("/regions").json()
+def test_regions_name_dem_files_not_server_paths(andorra_client):
+    (a,) = andorra_client.get("/regions").json()
     files = a["elevation"]["dem_files"]
     assert files == ["N42E001.hgt.zip"]
     assert all("/" not in f for f in files)

@@ -17,13 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app.energy import evaluate, load_vehicle
 from app.energy.climate import hvac_of, with_conditions
-from app.main import create_app
 from app.profile import SpeedProfile
-from app.settings import Settings
 
 LEAF = load_vehicle("leaf-2013")
 TRIP = {"origin": {"lat": 42.4636, "lon": 1.4913}, "destination": {"lat": 42.5440, "lon": 1.5960}}
@@ -60,31 +57,23 @@ def test_the_cabin_load_at_the_leafs_balance_points():
         with_conditions(LEAF, payload_kg=-5)
 
 
-@pytest.fixture(scope="module")
-def client(andorra):
-    app = create_app(Settings())
-    app.state.regions = {"andorra": andorra}
-    with TestClient(app) as c:
-        yield c
-
-
-def test_cold_adds_its_power_over_the_trip(client):
+def test_cold_adds_its_power_over_the_trip(andorra_client):
     body = {**TRIP, "k": 1, "signals": "red", "vehicle_limits": False}
-    (warm,) = client.post("/route", json=body).json()["routes"]
+    (warm,) = andorra_client.post("/route", json=body).json()["routes"]
     same_path = {"edges": warm["edges"], "start_offset_m": warm["start_offset_m"],
                  "end_offset_m": warm["end_offset_m"], "signals": "red",
                  "vehicle_limits": False}  # fmt: skip
-    cold = client.post("/route/evaluate", json={**same_path, "ambient_c": -10}).json()
+    cold = andorra_client.post("/route/evaluate", json={**same_path, "ambient_c": -10}).json()
     assert cold["conditions"] == {"payload_kg": 0.0, "ambient_c": -10.0, "accessory_w": 2316.7}
     extra_kwh = 2016.6667 * warm["ttt_s"] / 3.6e6  # the same profile: only the accessory
     assert cold["energy_kwh"] - warm["energy_kwh"] == pytest.approx(extra_kwh, abs=2e-3)
     assert cold["energy_full_kwh"] - warm["energy_full_kwh"] == pytest.approx(extra_kwh, abs=2e-3)
 
 
-def test_payload_and_cold_change_the_reachability(client):
+def test_payload_and_cold_change_the_reachability(andorra_client):
     body = {**TRIP, "k": 3, "soc_start_pct": 30}
-    easy = client.post("/route", json=body).json()
-    hard = client.post("/route", json={**body, "payload_kg": 400, "ambient_c": -10}).json()
+    easy = andorra_client.post("/route", json=body).json()
+    hard = andorra_client.post("/route", json={**body, "payload_kg": 400, "ambient_c": -10}).json()
     assert all(r["reachable"] for r in easy["routes"])
     assert not any(r["reachable"] for r in hard["routes"])
     assert hard["routes"][0]["energy_kwh"] > easy["routes"][0]["energy_kwh"] + 1.0
@@ -96,6 +85,6 @@ def test_payload_and_cold_change_the_reachability(client):
     [({"payload_kg": -1}, "payload_kg"), ({"payload_kg": 1e9}, "payload_kg"),
      ({"ambient_c": 99}, "ambient_c"), ({"ambient_c": "NaN"}, "ambient_c")],
 )  # fmt: skip
-def test_bad_payload_or_climate_is_a_422_naming_the_field(client, extra, field):
-    r = client.post("/route", json={**TRIP, **extra})
+def test_bad_payload_or_climate_is_a_422_naming_the_field(andorra_client, extra, field):
+    r = andorra_client.post("/route", json={**TRIP, **extra})
     assert r.status_code == 422 and r.json()["detail"][0]["loc"] == ["body", field]

@@ -12,25 +12,13 @@ de Lòria to Encamp, Andorra 2021).
 from __future__ import annotations
 
 import pytest
-from fastapi.testclient import TestClient
-
-from app.main import create_app
-from app.settings import Settings
 
 TRIP = {"origin": {"lat": 42.4636, "lon": 1.4913}, "destination": {"lat": 42.5440, "lon": 1.5960}}
 
 
-@pytest.fixture(scope="module")
-def client(andorra):
-    app = create_app(Settings())
-    app.state.regions = {"andorra": andorra}
-    with TestClient(app) as c:
-        yield c
-
-
-def test_the_reference_fastest_is_named_whatever_k(client):
-    one = client.post("/route", json={**TRIP, "k": 1}).json()
-    three = client.post("/route", json={**TRIP, "k": 3}).json()
+def test_the_reference_fastest_is_named_whatever_k(andorra_client):
+    one = andorra_client.post("/route", json={**TRIP, "k": 1}).json()
+    three = andorra_client.post("/route", json={**TRIP, "k": 3}).json()
     f1, f3 = one["fastest"], three["fastest"]
     assert f1["rank"] is None and len(one["routes"]) == 1  # not returned with k = 1
     fast = three["routes"][f3["rank"] - 1]
@@ -44,8 +32,8 @@ def test_the_reference_fastest_is_named_whatever_k(client):
         assert answer["eco_fastest_edges_apart"] > 0 and "omitted" not in answer
 
 
-def test_fewer_routes_than_asked_say_why(client):
-    ten = client.post("/route", json={**TRIP, "k": 10}).json()
+def test_fewer_routes_than_asked_say_why(andorra_client):
+    ten = andorra_client.post("/route", json={**TRIP, "k": 10}).json()
     om = ten["omitted"]
     assert om["requested"] == 10 and om["returned"] == len(ten["routes"]) < 10
     assert om["candidates"] >= om["returned"] + om["shared_over_80_pct"]
@@ -54,12 +42,12 @@ def test_fewer_routes_than_asked_say_why(client):
         assert "over 80 %" in om["reason"]
 
 
-def test_an_eco_route_that_is_the_fastest_is_zero_edges_apart(client):
+def test_an_eco_route_that_is_the_fastest_is_zero_edges_apart(andorra_client):
     # Two points of Andorra la Vella ~700 m apart (seeded pairs_in_band, seed 11): the
     # least-energy route is the least-time one.
     body = {"origin": {"lat": 42.508905, "lon": 1.521610},
             "destination": {"lat": 42.510481, "lon": 1.529649}, "k": 3}  # fmt: skip
-    answer = client.post("/route", json=body).json()
+    answer = andorra_client.post("/route", json=body).json()
     eco = next(r for r in answer["routes"] if r["eco"])
     assert eco["fastest"] and answer["fastest"]["rank"] == eco["rank"]
     assert answer["eco_fastest_edges_apart"] == 0 and answer["eco_fastest_shared_pct"] == 100.0

@@ -18,11 +18,8 @@ Expected facts and their sources:
 from __future__ import annotations
 
 import pytest
-from fastapi.testclient import TestClient
 
-from app.main import create_app
 from app.routing.router import EvaluatedRoute, RouteBattery, select_routes
-from app.settings import Settings
 
 UP = {
     "origin": {"lat": 42.5063, "lon": 1.5218},
@@ -34,28 +31,20 @@ DOWN = {**UP, "origin": UP["destination"], "destination": UP["origin"]}
 BATTERY_FIELDS = ("soc_arrival_pct", "soc_min_pct", "reachable", "regen_lost_kwh")
 
 
-@pytest.fixture(scope="module")
-def client(andorra):
-    app = create_app(Settings())
-    app.state.regions = {"andorra": andorra}
-    with TestClient(app) as c:
-        yield c
-
-
-def _routes(client, body):
-    r = client.post("/route", json=body)
+def _routes(andorra_client, body):
+    r = andorra_client.post("/route", json=body)
     assert r.status_code == 200, r.text
     return r.json()["routes"]
 
 
-def test_without_a_start_soc_nothing_changes(client):
-    for route in _routes(client, UP):
+def test_without_a_start_soc_nothing_changes(andorra_client):
+    for route in _routes(andorra_client, UP):
         assert not set(BATTERY_FIELDS) & set(route)
 
 
-def test_the_soc_falls_by_the_full_models_energy(client):
-    routes = _routes(client, {**UP, "vehicle": "zoe-2022", "soc_start_pct": 60})
-    plain = _routes(client, {**UP, "vehicle": "zoe-2022"})
+def test_the_soc_falls_by_the_full_models_energy(andorra_client):
+    routes = _routes(andorra_client, {**UP, "vehicle": "zoe-2022", "soc_start_pct": 60})
+    plain = _routes(andorra_client, {**UP, "vehicle": "zoe-2022"})
     assert [r["nodes"] for r in routes] == [r["nodes"] for r in plain]  # the same routes
     for r in routes:
         drop = 100.0 * r["energy_full_kwh"] / (0.9848857801796105 * 51.984)
@@ -64,9 +53,9 @@ def test_the_soc_falls_by_the_full_models_energy(client):
         assert r["reachable"] is True and r["regen_lost_kwh"] == 0.0
 
 
-def test_a_full_battery_descending_loses_regeneration(client):
-    full = _routes(client, {**DOWN, "soc_start_pct": 100})
-    half = _routes(client, {**DOWN, "soc_start_pct": 50})
+def test_a_full_battery_descending_loses_regeneration(andorra_client):
+    full = _routes(andorra_client, {**DOWN, "soc_start_pct": 100})
+    half = _routes(andorra_client, {**DOWN, "soc_start_pct": 50})
     for f, h in zip(full, half, strict=True):
         assert f["energy_full_kwh"] < 0  # the descent regenerates more than it draws
         assert f["soc_arrival_pct"] <= 100.0 and f["regen_lost_kwh"] > 0.1
@@ -75,13 +64,13 @@ def test_a_full_battery_descending_loses_regeneration(client):
         assert f["soc_arrival_pct"] < 100.0 + (h["soc_arrival_pct"] - 50.0)
 
 
-def test_a_route_below_the_reserve_is_unreachable_and_says_where(client):
-    routes = _routes(client, {**UP, "soc_start_pct": 12, "soc_reserve_pct": 5})
+def test_a_route_below_the_reserve_is_unreachable_and_says_where(andorra_client):
+    routes = _routes(andorra_client, {**UP, "soc_start_pct": 12, "soc_reserve_pct": 5})
     # The Leaf's 24 kWh: the climb takes ~2 kWh, ~8.5 % of it.
     for r in routes:
         assert r["reachable"] is False and r["soc_min_pct"] < 5
         assert "below the 5 % reserve" in r["message"] and " km in" in r["message"]
-    ok = _routes(client, {**UP, "soc_start_pct": 30, "soc_reserve_pct": 5})
+    ok = _routes(andorra_client, {**UP, "soc_start_pct": 30, "soc_reserve_pct": 5})
     assert all(r["reachable"] and r["message"] == "" for r in ok)
 
 
@@ -99,20 +88,20 @@ def test_reachable_routes_rank_before_unreachable_ones():
     assert chosen == [dear_reachable, cheap_unreachable]
 
 
-def test_the_profile_and_the_chart_carry_the_soc(client):
+def test_the_profile_and_the_chart_carry_the_soc(andorra_client):
     body = {**UP, "k": 1, "soc_start_pct": 80}
-    (route,) = client.post("/route", json={**body, "profile": True}).json()["routes"]
+    (route,) = andorra_client.post("/route", json={**body, "profile": True}).json()["routes"]
     soc = route["profile"]["soc_pct"]
     assert len(soc) == len(route["profile"]["x_m"]) and soc[0] == 80.0
     assert soc[-1] == pytest.approx(route["soc_arrival_pct"], abs=0.02)
-    (series,) = client.post("/route/profiles", json=body).json()["routes"]
+    (series,) = andorra_client.post("/route/profiles", json=body).json()["routes"]
     assert series["soc_pct"][0] == 80.0 and series["soc_reserve_pct"] == 10.0
     assert series["soc_pct"][-1] == pytest.approx(route["soc_arrival_pct"], abs=0.02)
 
 
-def test_evaluate_gives_the_same_battery_figures(client):
-    (route,) = _routes(client, {**UP, "k": 1, "soc_start_pct": 70})
-    ev = client.post("/route/evaluate", json={
+def test_evaluate_gives_the_same_battery_figures(andorra_client):
+    (route,) = _routes(andorra_client, {**UP, "k": 1, "soc_start_pct": 70})
+    ev = andorra_client.post("/route/evaluate", json={
         "edges": route["edges"], "start_offset_m": route["start_offset_m"],
         "end_offset_m": route["end_offset_m"], "signals": "red", "soc_start_pct": 70,
     })  # fmt: skip
@@ -131,8 +120,8 @@ def test_evaluate_gives_the_same_battery_figures(client):
         ({"soc_start_pct": 50, "soc_reserve_pct": 101}, "soc_reserve_pct"),
     ],
 )
-def test_bad_battery_input_is_a_422_naming_the_field(client, extra, field):
+def test_bad_battery_input_is_a_422_naming_the_field(andorra_client, extra, field):
     for path in ("/route", "/route/profiles"):
-        r = client.post(path, json={**UP, **extra})
+        r = andorra_client.post(path, json={**UP, **extra})
         assert r.status_code == 422, r.text
         assert r.json()["detail"][0]["loc"] == ["body", field]
