@@ -120,13 +120,15 @@ def route_series(
     t = profile.t_s - profile.t_s[0]
     x = profile.x_m - profile.x_m[0]
     predictive_j = cumulative_energy_j(profile, vehicle) + vehicle.accessory_w * t
-    full_j = RunningTotals.of(profile, vehicle).terminal_j
+    totals = RunningTotals.of(profile, vehicle)
+    full_j = totals.terminal_j
     idx = thin(profile.v_mps, max_points)
     lon, lat = along_line(np.asarray(rr.path_coordinates(ev.edges, ev.start_offset_m,
                                                          ev.end_offset_m)), x[idx])  # fmt: skip
     soc = {}
     if ev.battery is not None:  # the SoC of this case, from the route's start SoC
-        soc_pct = profile_soc(profile, vehicle, ev.battery.soc_start_pct, ev.soc_resets).soc_pct
+        soc_pct = profile_soc(profile, vehicle, ev.battery.soc_start_pct, ev.soc_resets,
+                              totals=totals).soc_pct  # fmt: skip
         soc = {"soc_pct": soc_pct[idx], "soc_reserve_pct": ev.battery.soc_reserve_pct}
     return {
         "signal_case": case,
@@ -152,12 +154,19 @@ def route_heights(rr: RegionRouter, ev: EvaluatedRoute) -> np.ndarray:
     profile = ev.profile
     x = profile.x_m - profile.x_m[0]
     h = _start_elevation_m(rr, ev) + _elevation(profile)
-    lon, lat = np.radians(coords[:, 0]), np.radians(coords[:, 1])
-    hav = (np.sin(np.diff(lat) / 2) ** 2
-           + np.cos(lat[1:]) * np.cos(lat[:-1]) * np.sin(np.diff(lon) / 2) ** 2)  # fmt: skip
-    s = np.concatenate(([0.0], np.cumsum(2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(hav)))))
+    s = _along_m(coords)
     at = s / s[-1] * x[-1] if s[-1] > 0 else np.zeros_like(s)
     return np.column_stack((coords, np.interp(at, x, h)))
+
+
+def _along_m(coords: np.ndarray) -> np.ndarray:
+    """Great-circle distance along a lon/lat polyline to each of its vertices, m."""
+    lon, lat = np.radians(coords[:, 0]), np.radians(coords[:, 1])
+    h = (
+        np.sin(np.diff(lat) / 2) ** 2
+        + np.cos(lat[1:]) * np.cos(lat[:-1]) * np.sin(np.diff(lon) / 2) ** 2
+    )
+    return np.concatenate(([0.0], np.cumsum(2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(h)))))
 
 
 def thin(v_mps: np.ndarray, max_points: int) -> np.ndarray:
@@ -180,12 +189,7 @@ def along_line(coords: np.ndarray, x_m: np.ndarray) -> tuple[np.ndarray, np.ndar
     """lon, lat at distances ``x_m`` along a lon/lat polyline, scaled so its end is at
     ``x_m[-1]`` (the profile's distance is the edges' length; the drawn geometry's
     great-circle length differs from it by rounding only)."""
-    lon, lat = np.radians(coords[:, 0]), np.radians(coords[:, 1])
-    h = (
-        np.sin(np.diff(lat) / 2) ** 2
-        + np.cos(lat[1:]) * np.cos(lat[:-1]) * np.sin(np.diff(lon) / 2) ** 2
-    )
-    s = np.concatenate(([0.0], np.cumsum(2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(h)))))
+    s = _along_m(coords)
     total = float(x_m[-1]) if len(x_m) and x_m[-1] > 0 else 1.0
     at = x_m / total * s[-1]
     return np.interp(at, s, coords[:, 0]), np.interp(at, s, coords[:, 1])

@@ -247,14 +247,16 @@ def profile_soc(
     vehicle: Vehicle,
     soc_start_pct: float,
     resets: list[tuple[float, float]] = (),
+    *,
+    totals: RunningTotals | None = None,
 ) -> SocTrace:
     """The state of charge at each sample of ``profile`` from ``soc_start_pct`` (%), over
     the full model's terminal power (:func:`~app.energy.battery.soc_along`). ``resets``:
     (distance from the profile's start m, SoC %) where the SoC is set anew (a charging
-    stop), in order."""
-    steps = Steps.from_profile(profile)
-    wheel_w = tractive_power_w(steps.v_mps, steps.a_mps2, steps.grade, vehicle.glider)
-    power_w = _powertrain(steps, wheel_w, vehicle).terminal_w
+    stop), in order. ``totals``: the profile's :class:`RunningTotals`, if the caller has
+    them (their powertrain trace is reused)."""
+    totals = RunningTotals.of(profile, vehicle) if totals is None else totals
+    power_w, dt_s = totals.trace.terminal_w, totals.steps.dt_s
     x = profile.x_m - profile.x_m[0]
     cuts = [int(np.searchsorted(x, at_m - 1e-6)) for at_m, _ in resets]
     starts = [soc_start_pct, *(soc for _, soc in resets)]
@@ -262,9 +264,7 @@ def profile_soc(
     parts, lost = [], 0.0
     for k, soc0 in enumerate(starts):
         lo, hi = bounds[k], max(bounds[k], bounds[k + 1])
-        piece = soc_along(power_w[lo:hi], steps.dt_s[lo:hi], vehicle, soc0)
+        piece = soc_along(power_w[lo:hi], dt_s[lo:hi], vehicle, soc0)
         parts.append(piece.soc_pct if k == 0 else piece.soc_pct[1:])
         lost += piece.regen_lost_j
-    if len(parts) > 1:  # the stop's own sample shows the SoC it arrived with
-        return SocTrace(np.concatenate(parts), lost)
-    return SocTrace(parts[0], lost)
+    return SocTrace(np.concatenate(parts), lost)

@@ -134,15 +134,32 @@ def _node_snap(rr: RegionRouter, node: int) -> Snap:
     return rr.snap(float(r.node_lon[node]), float(r.node_lat[node]), max_distance_m=1.0)
 
 
-def _leg(rr: RegionRouter, bundle: WeightBundle, a: Snap, b: Snap) -> _Leg | None:
+@dataclass(frozen=True)
+class _End:
+    """Where legs leave (or reach) a point: its edges, offsets and their end costs."""
+
+    edges: np.ndarray
+    offsets_m: tuple[float, ...]
+    energy_j: np.ndarray
+    time_s: np.ndarray
+
+
+def _ends(rr: RegionRouter, bundle: WeightBundle, snap: Snap, *, start: bool) -> _End:
+    """A point's end costs, once for all the legs that start (``start``) or end there."""
+    edges = snap.start_edges if start else snap.end_edges
+    offsets = snap.start_offsets_m if start else snap.end_offsets_m
+    e = np.asarray(edges, dtype=np.int64)
+    energy, time_s = rr.endpoint_costs(bundle.weights, e, offsets, start=start)
+    return _End(e, tuple(offsets), energy, time_s)
+
+
+def _leg(rr: RegionRouter, bundle: WeightBundle, a: _End, b: _End) -> _Leg | None:
     """The least-energy path from ``a`` to ``b`` and its additive costs, or None."""
     w = bundle.weights
-    src = np.asarray(a.start_edges, dtype=np.int64)
-    dst = np.asarray(b.end_edges, dtype=np.int64)
+    src, dst = a.edges, b.edges
     if not src.size or not dst.size:
         return None
-    s_e, s_t = rr.endpoint_costs(w, src, a.start_offsets_m, start=True)
-    t_e, t_t = rr.endpoint_costs(w, dst, b.end_offsets_m, start=False)
+    s_e, s_t, t_e, t_t = a.energy_j, a.time_s, b.energy_j, b.time_s
     try:
         path = hier.shortest_path(bundle.energy_h, src, dst, source_costs=s_e / J_PER_KWH,
                                   target_costs=t_e / J_PER_KWH,
@@ -161,7 +178,7 @@ def _leg(rr: RegionRouter, bundle: WeightBundle, a: Snap, b: Snap) -> _Leg | Non
                             [t_e[i1]]))  # fmt: skip
     running = np.cumsum(steps)
     time_s = float(s_t[i0] + t_t[i1] + w.turn_time_s[turns].sum() + w.edge_time_s[entered].sum())
-    return _Leg(edges, float(a.start_offsets_m[i0]), float(b.end_offsets_m[i1]),
+    return _Leg(edges, float(a.offsets_m[i0]), float(b.offsets_m[i1]),
                 float(running[-1]), float(max(running.max(), 0.0)), time_s)  # fmt: skip
 
 
@@ -274,11 +291,13 @@ def plan_charging(rr: RegionRouter, origin: Snap, destination: Snap, vehicle: Ve
     bundle = rr.weights(vehicle, options)
     snaps = [origin, *(_node_snap(rr, ch.station.node) for ch in chargers), destination]
     n = len(snaps)
+    starts = [_ends(rr, bundle, snap, start=True) for snap in snaps[:-1]]
+    ends = [None, *(_ends(rr, bundle, snap, start=False) for snap in snaps[1:])]
     legs: dict[int, dict[int, _Leg]] = {}
     for i in range(n - 1):
         for j in range(1, n):
             if i != j and not (i == 0 and j == n - 1):
-                leg = _leg(rr, bundle, snaps[i], snaps[j])
+                leg = _leg(rr, bundle, starts[i], ends[j])
                 if leg is not None:
                     legs.setdefault(i, {})[j] = leg
     usable = vehicle.battery.usable_j
@@ -290,7 +309,7 @@ def plan_charging(rr: RegionRouter, origin: Snap, destination: Snap, vehicle: Ve
                    f"trip keeps the battery above the {options.soc_reserve_pct:g} % "
                    "reserve")  # fmt: skip
             raise NoChargingPlan(msg)
-        route, stops, shortfall = _drive(rr, vehicle, options, snaps, legs, chargers, found)
+        route, stops, shortfall = _drive(rr, vehicle, options, legs, chargers, found)
         if shortfall <= 0.0:
             return route, stops
         reserve += shortfall + SOC_STEP_PCT
@@ -298,7 +317,7 @@ def plan_charging(rr: RegionRouter, origin: Snap, destination: Snap, vehicle: Ve
     raise NoChargingPlan(msg)
 
 
-def _drive(rr, vehicle, options, snaps, legs, chargers, found):
+def _drive(rr, vehicle, options, legs, chargers, found):
     """The plan's legs re-synthesized, charged at each stop to the planned departure SoC,
     joined into one route; and the most it falls below the reserve (≤ 0: never)."""
     drives, stop_steps = found
