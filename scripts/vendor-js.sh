@@ -27,14 +27,29 @@ mkdir -p "$OUT/images" "$OUT/licenses"
 # name  file-in-package  ->  file-in-vendor
 cp "$M/leaflet/dist/leaflet.js" "$OUT/leaflet.js"
 cp "$M/leaflet/dist/leaflet.css" "$OUT/leaflet.css"
-cp "$M/leaflet/dist/images/layers.png" "$M/leaflet/dist/images/layers-2x.png" "$OUT/images/"
+cp "$M/leaflet/dist/images/"*.png "$OUT/images/"  # layer switcher, default marker (LRM's waypoints)
 cp "$M/leaflet-polylineoffset/leaflet.polylineoffset.js" "$OUT/leaflet.polylineoffset.js"
 cp "$M/leaflet-textpath/leaflet.textpath.js" "$OUT/leaflet.textpath.js"
 cp "$M/uplot/dist/uPlot.iife.min.js" "$OUT/uPlot.iife.min.js"
 cp "$M/uplot/dist/uPlot.min.css" "$OUT/uPlot.min.css"
+# Leaflet Routing Machine (/map/lrm): its browserify bundle, which includes
+# osrm-text-instructions, @mapbox/polyline and @mapbox/corslite; its CSS and the two
+# icons that CSS names (same folder).
+cp "$M/leaflet-routing-machine/dist/leaflet-routing-machine.min.js" \
+   "$M/leaflet-routing-machine/dist/leaflet-routing-machine.css" \
+   "$M/leaflet-routing-machine/dist/leaflet.routing.icons.png" \
+   "$M/leaflet-routing-machine/dist/routing-icon.png" "$OUT/"
 for pkg in leaflet leaflet-polylineoffset leaflet-textpath uplot; do
   cp "$M/$pkg/LICENSE" "$OUT/licenses/$pkg.txt"
 done
+# LRM's licence, then those of the packages its bundle includes.
+{
+  cat "$M/leaflet-routing-machine/LICENSE.md"
+  for dep in osrm-text-instructions/LICENSE.txt @mapbox/polyline/LICENSE @mapbox/corslite/LICENSE; do
+    printf '\n\n---- bundled in dist/leaflet-routing-machine.js: %s ----\n\n' "${dep%/*}"
+    cat "$M/$dep"
+  done
+} > "$OUT/licenses/leaflet-routing-machine.txt"
 
 chmod -R a-x+X "$OUT"
 
@@ -44,12 +59,16 @@ const fs = require("fs"), path = require("path");
 const dir = process.argv[2];
 const lock = JSON.parse(fs.readFileSync(path.join(dir, "package-lock.json"), "utf8"));
 const wanted = JSON.parse(fs.readFileSync(path.join(dir, "package.json"), "utf8")).dependencies;
+// Packages built into another's dist file (their licences follow its own in licenses/).
+const bundles = { "leaflet-routing-machine": ["osrm-text-instructions", "@mapbox/polyline",
+                                             "@mapbox/corslite"] };
 const out = {};
 for (const name of Object.keys(wanted).sort()) {
   const pkg = JSON.parse(fs.readFileSync(path.join(dir, "node_modules", name, "package.json"), "utf8"));
   const entry = lock.packages["node_modules/" + name];
   out[name] = { version: pkg.version, license: pkg.license, integrity: entry.integrity,
                 homepage: pkg.homepage || null };
+  if (bundles[name]) out[name].bundles = bundles[name];
 }
 process.stdout.write(JSON.stringify(out, null, 2) + "\n");
 JS
