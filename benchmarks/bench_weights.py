@@ -74,6 +74,9 @@ def tile_region(region, n: int):
     width = float(np.ptp(a["node_lon"])) + 0.01
     out = {}
     for k, v in a.items():
+        if k in ("name_utf8", "name_ptr"):  # one string table: the copies index it alike
+            out[k] = v
+            continue
         if k in ptrs:
             step = sizes[ptrs[k]]
             parts = [v[:1]] + [v[1:] + i * step for i in range(n)]

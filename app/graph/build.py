@@ -57,7 +57,7 @@ from app.graph.stops import (
 from app.graph.urban import BuiltUp, built_up_share, read_built_up
 from app.memory import available_memory_bytes
 
-BUILDER_VERSION = "8"
+BUILDER_VERSION = "9"
 
 # Stop codes (node_stop, edge_end_stop): app/graph/stops.py. Order = priority when two
 # apply at one edge end.
@@ -306,6 +306,10 @@ class RoadEdges:
     path_nodes: np.ndarray
     """Node indices along each edge, both ends included (CSR by :attr:`path_ptr`)."""
     meta: dict[str, Any] = field(default_factory=dict)
+    name: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
+    """object: the street name of the way osmnx lists first ("" where untagged)."""
+    ref: np.ndarray = field(default_factory=lambda: np.empty(0, dtype=object))
+    """object: that way's ``ref`` (road number, e.g. "CG-2"; "" where untagged)."""
     speed_kph: np.ndarray = field(default_factory=lambda: np.empty(0))
     speed_source: np.ndarray = field(default_factory=lambda: np.empty(0, np.uint8))
 
@@ -329,8 +333,8 @@ class RoadEdges:
             for f in ("u", "v", "key", "osmid", "highway", "junction", "oneway", "length_m",
                       "structure", "crossings", "end_stop", "maxspeed_kph")
         }  # fmt: skip
-        speeds = {f: getattr(self, f)[sel] for f in ("speed_kph", "speed_source") if
-                  len(getattr(self, f))}  # fmt: skip
+        speeds = {f: getattr(self, f)[sel] for f in ("speed_kph", "speed_source", "name", "ref")
+                  if len(getattr(self, f))}  # fmt: skip
         return RoadEdges(
             node_osmid=self.node_osmid, node_lon=self.node_lon, node_lat=self.node_lat,
             node_stop=self.node_stop, path_ptr=ptr, path_nodes=self.path_nodes[flat],
@@ -419,6 +423,7 @@ def build_edges(spec: RegionSpec, progress: Progress | None = None) -> RoadEdges
     edges = _largest_scc(_simplified_edges(seg, tagged, data), spec)
     del seg
     _mark_roundabout_entries(edges)
+    _add_names(edges, data)
     say("speed limits")
     built = read_built_up(spec.osm_files) if country in LEGAL_DEFAULT_KPH else None
     _add_speeds(edges, data, country, built)
@@ -538,6 +543,29 @@ def _mark_roundabout_entries(edges: RoadEdges) -> None:
     edges.node_stop[at] = np.where(edges.node_stop[at] == 0, STOP_ROUNDABOUT, edges.node_stop[at])
 
 
+def _add_names(edges: RoadEdges, data: OsmData) -> None:
+    """``name`` and ``ref`` of every edge, from its first way's tags (the turn-by-turn
+    steps' street names; an edge merged from ways of several names keeps the first's,
+    since osmnx's simplification does not end an edge where the name changes)."""
+    tags = [data.ways[w][1] for w in edges.osmid.tolist()]
+    edges.name = np.array([str(t.get("name", "")) for t in tags], dtype=object)
+    edges.ref = np.array([str(t.get("ref", "")) for t in tags], dtype=object)
+
+
+def street_name_table(names: np.ndarray, refs: np.ndarray) -> dict[str, np.ndarray]:
+    """The edges' names and refs as indices into one table of distinct strings (sorted,
+    "" first), held as UTF-8 bytes with offsets: flat arrays the cache maps like the rest."""
+    table = sorted({"", *names.tolist(), *refs.tolist()})
+    raw = [t.encode() for t in table]
+    ptr = np.concatenate([[0], np.cumsum([len(b) for b in raw])]).astype(np.int64)
+    return {
+        "edge_name": np.searchsorted(table, names).astype(np.int32),
+        "edge_ref": np.searchsorted(table, refs).astype(np.int32),
+        "name_utf8": np.frombuffer(b"".join(raw), dtype=np.uint8).copy(),
+        "name_ptr": ptr,
+    }
+
+
 def _add_speeds(edges: RoadEdges, data: OsmData, country: str, built: BuiltUp | None) -> None:
     """``speed_kph`` and ``speed_source`` of every edge.
 
@@ -607,6 +635,7 @@ def edges_to_arrays(edges: RoadEdges, spec: RegionSpec, progress: Progress | Non
         "edge_crossings": edges.crossings.astype(np.int32),
         "edge_oneway": edges.oneway.astype(bool),
         "edge_roundabout": np.isin(edges.junction.astype(str), _RING),
+        **street_name_table(edges.name, edges.ref),
     }
     arrays["node_out_ptr"] = np.concatenate(
         [[0], np.cumsum(np.bincount(edge_u, minlength=len(on)))]

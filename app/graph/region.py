@@ -27,6 +27,7 @@ ARRAY_DTYPES: dict[str, str] = {
     "geom_ptr": "int64", "geom_lon": "float64", "geom_lat": "float64",
     "turn_from_edge": "int32", "turn_to_edge": "int32", "turn_angle_deg": "float32",
     "turn_uturn": "bool", "edge_original": "int32",
+    "edge_name": "int32", "edge_ref": "int32", "name_utf8": "uint8", "name_ptr": "int64",
 }  # fmt: skip
 
 
@@ -76,6 +77,11 @@ class RegionGraph:
 
     stop_names = STOP_NAMES
     structure_names = STRUCTURE_NAMES
+
+    def street_names(self, index) -> list[str]:
+        """The strings of ``edge_name`` / ``edge_ref`` indices ``index`` ("" for none)."""
+        raw, ptr = self.arrays["name_utf8"], self.arrays["name_ptr"]
+        return [bytes(raw[ptr[i] : ptr[i + 1]]).decode() for i in np.asarray(index).tolist()]
 
     @property
     def n_nodes(self) -> int:
