@@ -10,22 +10,24 @@ OSRM's ``code`` and ``message`` with the HTTP status OSRM uses for them, 400.
 
 Supported: 2–25 coordinates (``lon,lat;lon,lat``; alternatives only between two, as in
 OSRM), ``alternatives=false|true|N``, ``geometries=polyline|polyline6|geojson``,
-``overview=simplified|full|false``, ``steps=false`` (``steps=true`` is refused until turn
-instructions exist), and ``format=gpx`` (ours: the eco route as GPX 1.1, track with heights
-and the snapped points as waypoints) or ``format=geojson`` (every route a LineString
-Feature with its figures, and the snapped points), for download; and our driver and
-battery options as extra query parameters (``max_accel``, ``signals``, ``p_red``,
-``soc_start_pct``, ``soc_reserve_pct``, ``payload_kg``, ``ambient_c``). The profile names
-the vehicle: ``driving`` (and ``car``) is the default vehicle, a catalogue id such as
-``zoe-2022`` that vehicle. Ignored, as
-OSRM options we do not model: ``continue_straight``, ``radiuses``, ``bearings``,
-``hints``, ``approaches``, ``exclude``, ``snapping``, ``skip_waypoints``, ``generate_hints``.
+``overview=simplified|full|false``, ``steps=true`` (turn-by-turn steps in OSRM's maneuver
+vocabulary, :mod:`app.routing.guidance`), ``annotations`` (per segment: distance,
+duration, speed, weight, energy), and ``format=gpx`` (ours: the eco route as GPX 1.1,
+track with heights and the snapped points as waypoints) or ``format=geojson`` (every
+route a LineString Feature with its figures, and the snapped points), for download; and
+our driver and battery options as extra query parameters (``max_accel``, ``signals``,
+``p_red``, ``soc_start_pct``, ``soc_reserve_pct``, ``payload_kg``, ``ambient_c``). The
+profile names the vehicle: ``driving`` (and ``car``) is the default vehicle, a catalogue
+id such as ``zoe-2022`` that vehicle. Ignored, as OSRM options we do not model:
+``continue_straight``, ``radiuses``, ``bearings``, ``hints``, ``approaches``, ``exclude``,
+``snapping``, ``skip_waypoints``, ``generate_hints``, ``roundabout_exits``.
 """
 
 from __future__ import annotations
 
 import itertools
 import re
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -48,7 +50,9 @@ from app.api.routes import (
     battery_numbers,
     plan_route,
 )
-from app.energy import list_vehicles
+from app.energy import Vehicle, list_vehicles
+from app.routing import guidance
+from app.routing.guidance import Step
 from app.routing.router import J_PER_KWH, EvaluatedRoute
 
 router = APIRouter(tags=["osrm"])
@@ -59,7 +63,7 @@ MAX_COORDINATES = 25
 SIMPLIFY_DEG = 5e-5
 """``overview=simplified``: Douglas–Peucker tolerance, degrees (~5 m)."""
 IGNORED = {"continue_straight", "radiuses", "bearings", "hints", "approaches", "exclude",
-           "snapping", "skip_waypoints", "generate_hints", "annotations"}  # fmt: skip
+           "snapping", "skip_waypoints", "generate_hints", "roundabout_exits"}  # fmt: skip
 OURS = {"max_accel", "signals", "p_red", "soc_start_pct", "soc_reserve_pct", "payload_kg",
         "ambient_c", "vehicle_limits", "region"}  # fmt: skip
 _NUMBER = r"[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?"
@@ -138,15 +142,76 @@ def _geometry(lonlat: np.ndarray, geometries: str, overview: str) -> Any:
     return polyline.encode([(lat, lon) for lon, lat in lonlat.tolist()], precision)
 
 
-def _leg(ev: EvaluatedRoute) -> dict[str, Any]:
+@dataclass
+class _Shape:
+    """How the answer is written: geometry encoding, overview, steps, annotations."""
+
+    geometries: str = "polyline"
+    overview: str = "simplified"
+    steps: bool = False
+    annotations: tuple[str, ...] = ()
+
+
+SEGMENT_KWH_DECIMALS = 6
+"""Per-segment energies (steps, annotations) are Wh-scale: kWh to the mWh."""
+SEGMENT_DECIMALS = 3
+"""Annotation distances (m) and durations (s): many segments are a metre or a second
+long, and their sum must stay the leg's."""
+
+
+def _step(step: Step, shape: _Shape) -> dict[str, Any]:
+    m = step.maneuver
+    maneuver: dict[str, Any] = {"type": m.type, "location": _location(step.lonlat[0]),
+                                "bearing_before": m.bearing_before,
+                                "bearing_after": m.bearing_after}  # fmt: skip
+    if m.modifier:
+        maneuver["modifier"] = m.modifier
+    if m.exit is not None:
+        maneuver["exit"] = m.exit
+    energy = round(step.energy_j / J_PER_KWH, SEGMENT_KWH_DECIMALS)
+    intersection: dict[str, Any] = {"location": maneuver["location"]}
+    if m.bearings is not None:
+        intersection.update(bearings=m.bearings, entry=m.entry, **{"in": m.in_index})
+        if m.out_index is not None:
+            intersection["out"] = m.out_index
+    elif m.type == "depart":
+        intersection.update(bearings=[m.bearing_after], entry=[True], out=0)
+    else:  # arrive
+        intersection.update(bearings=[(m.bearing_before + 180) % 360], entry=[True], **{"in": 0})
+    out = {"name": m.name, "ref": m.ref, "mode": "driving", "driving_side": "right",
+           "maneuver": maneuver, "distance": round(step.distance_m, M_DECIMALS),
+           "duration": round(step.duration_s, S_DECIMALS), "weight": energy,
+           "energy_kwh": energy, "geometry": _geometry(step.lonlat, shape.geometries, "full"),
+           "intersections": [intersection]}  # fmt: skip
+    if not m.ref:
+        del out["ref"]
+    return out
+
+
+def _location(lonlat) -> list[float]:
+    return [round(float(lonlat[0]), DEG_DECIMALS), round(float(lonlat[1]), DEG_DECIMALS)]
+
+
+def _leg(ev: EvaluatedRoute, rr, vehicle: Vehicle, shape: _Shape) -> dict[str, Any]:
     energy = round(ev.energy_j / J_PER_KWH, KWH_DECIMALS)
-    return {"distance": round(ev.distance_m, M_DECIMALS), "duration": round(ev.ttt_s, S_DECIMALS),
-            "weight": energy, "summary": "", "steps": [], "energy_kwh": energy,
-            "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS)}  # fmt: skip
+    out = {"distance": round(ev.distance_m, M_DECIMALS), "duration": round(ev.ttt_s, S_DECIMALS),
+           "weight": energy, "summary": guidance.summary(rr, ev), "steps": [],
+           "energy_kwh": energy,
+           "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS)}  # fmt: skip
+    if shape.steps:
+        out["steps"] = [_step(s, shape) for s in guidance.route_steps(rr, ev, vehicle)]
+    if shape.annotations:
+        a = guidance.annotations(rr, ev, vehicle)
+        kwh = (a["energy_j"] / J_PER_KWH).round(SEGMENT_KWH_DECIMALS)
+        fields = {"distance": a["distance_m"].round(SEGMENT_DECIMALS),
+                  "duration": a["duration_s"].round(SEGMENT_DECIMALS),
+                  "speed": a["speed_mps"].round(1), "weight": kwh, "energy": kwh}  # fmt: skip
+        out["annotation"] = {k: fields[k].tolist() for k in shape.annotations}
+    return out
 
 
-def _route(legs: list[EvaluatedRoute], rr, geometries: str, overview: str) -> dict[str, Any]:
-    parts = [_leg(ev) for ev in legs]
+def _route(legs: list[EvaluatedRoute], rr, vehicle: Vehicle, shape: _Shape) -> dict[str, Any]:
+    parts = [_leg(ev, rr, vehicle, shape) for ev in legs]
     out: dict[str, Any] = {
         "distance": round(sum(p["distance"] for p in parts), M_DECIMALS),
         "duration": round(sum(p["duration"] for p in parts), S_DECIMALS),
@@ -162,11 +227,29 @@ def _route(legs: list[EvaluatedRoute], rr, geometries: str, overview: str) -> di
     }
     if len(legs) == 1:
         out.update(battery_numbers(legs[0]))
-    if overview != "false":
+    if shape.overview != "false":
         lonlat = np.concatenate([rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m)
                                  for ev in legs])  # fmt: skip
-        out["geometry"] = _geometry(lonlat, geometries, overview)
+        out["geometry"] = _geometry(lonlat, shape.geometries, shape.overview)
     return out
+
+
+ANNOTATIONS = ("distance", "duration", "speed", "weight", "energy")
+"""``annotations=true`` gives all of these; OSRM's ``nodes``, ``datasources`` are ignored."""
+
+
+def _annotations(value: str | None) -> tuple[str, ...]:
+    if value in (None, "false"):
+        return ()
+    if value == "true":
+        return ANNOTATIONS
+    names = value.split(",")
+    bad = [n for n in names if n not in (*ANNOTATIONS, "nodes", "datasources")]
+    if bad:
+        msg = (f"annotations must be true, false or a list of {', '.join(ANNOTATIONS)}, "
+               f"got {', '.join(repr(b) for b in bad)}")  # fmt: skip
+        raise OsrmError("InvalidOptions", msg)
+    return tuple(n for n in ANNOTATIONS if n in names)
 
 
 def _body(coords, vehicle: str | None, params: dict[str, str], k: int) -> dict[str, Any]:
@@ -277,7 +360,13 @@ class OsrmErrorOut(BaseModel):
                 "name": "steps",
                 "in": "query",
                 "required": False,
-                "schema": {"type": "string", "enum": ["false"]},
+                "schema": {"type": "string", "enum": ["false", "true"]},
+            },
+            {
+                "name": "annotations",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "example": "duration,distance,speed,energy"},
             },
         ]
     },
@@ -290,14 +379,15 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
         coords = _coordinates(coordinates)
         vehicle = _vehicle(profile)
         k = _alternatives(params.get("alternatives"), len(coords))
-        geometries = _choice(params, "geometries", ("polyline", "polyline6", "geojson"), "polyline")
-        overview = _choice(params, "overview", ("simplified", "full", "false"), "simplified")
+        shape = _Shape(
+            _choice(params, "geometries", ("polyline", "polyline6", "geojson"), "polyline"),
+            _choice(params, "overview", ("simplified", "full", "false"), "simplified"),
+            _choice(params, "steps", ("false", "true"), "false") == "true",
+            _annotations(params.get("annotations")),
+        )
         fmt = _choice(params, "format", ("json", "gpx", "geojson"), "json")
-        if _choice(params, "steps", ("false", "true"), "false") == "true":
-            msg = "steps=true is not supported yet: no turn instructions"
-            raise OsrmError("InvalidOptions", msg)
-        unknown = sorted(set(params) - IGNORED - OURS - {"alternatives", "geometries", "overview",
-                                                        "steps", "format"})  # fmt: skip
+        known = {"alternatives", "geometries", "overview", "steps", "format", "annotations"}
+        unknown = sorted(set(params) - IGNORED - OURS - known)
         if unknown:
             raise OsrmError("InvalidOptions", f"unknown option(s): {', '.join(unknown)}")
         plans = []
@@ -318,18 +408,26 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
         return _gpx(rr, [p.routes[0] for p in plans], [plans[0].origin] +
                     [p.destination for p in plans], plans[0].vehicle.name)  # fmt: skip
     if fmt == "geojson":  # every route a Feature, full geometry, figures as properties
-        geometries, overview = "geojson", "full"
+        shape.geometries, shape.overview = "geojson", "full"
+    vehicle_ = plans[0].vehicle
     if len(plans) == 1:
-        routes = [_route([ev], rr, geometries, overview) for ev in plans[0].routes]
+        routes = [_route([ev], rr, vehicle_, shape) for ev in plans[0].routes]
     else:  # legs joined: each pair's eco route
-        routes = [_route([p.routes[0] for p in plans], rr, geometries, overview)]
+        routes = [_route([p.routes[0] for p in plans], rr, vehicle_, shape)]
     snaps = [plans[0].origin] + [p.destination for p in plans]
     waypoints = [{"location": [round(s.lon, DEG_DECIMALS), round(s.lat, DEG_DECIMALS)],
-                  "distance": round(s.distance_m, M_DECIMALS), "name": ""}
+                  "distance": round(s.distance_m, M_DECIMALS), "name": _snap_name(rr, s)}
                  for s in snaps]  # fmt: skip
     if fmt == "geojson":
         return _feature_collection(routes, waypoints)
     return _answer({"code": "Ok", "routes": routes, "waypoints": waypoints})
+
+
+def _snap_name(rr, snap) -> str:
+    """The street name (or road number) of the edge a point snapped to."""
+    e = int(rr.region.edge_original[snap.edges[0]])
+    name, ref = rr.region.street_names([rr.region.edge_name[e], rr.region.edge_ref[e]])
+    return name or ref
 
 
 def _feature_collection(routes: list[dict], waypoints: list[dict]) -> Response:

@@ -25,12 +25,11 @@ from app.api.routes import RouteRequest, plan_route
 from app.energy.evaluate import RunningTotals, profile_soc
 from app.energy.vehicle import Vehicle
 from app.profile import SpeedProfile
+from app.routing.guidance import along_m
 from app.routing.router import J_PER_KWH, EvaluatedRoute, RegionRouter
 from app.routing.sections import cumulative_energy_j
 
 router = APIRouter(tags=["routing"])
-
-EARTH_RADIUS_M = 6_371_008.8
 
 
 class ProfilesRequest(RouteRequest):
@@ -154,19 +153,9 @@ def route_heights(rr: RegionRouter, ev: EvaluatedRoute) -> np.ndarray:
     profile = ev.profile
     x = profile.x_m - profile.x_m[0]
     h = _start_elevation_m(rr, ev) + _elevation(profile)
-    s = _along_m(coords)
+    s = along_m(coords)
     at = s / s[-1] * x[-1] if s[-1] > 0 else np.zeros_like(s)
     return np.column_stack((coords, np.interp(at, x, h)))
-
-
-def _along_m(coords: np.ndarray) -> np.ndarray:
-    """Great-circle distance along a lon/lat polyline to each of its vertices, m."""
-    lon, lat = np.radians(coords[:, 0]), np.radians(coords[:, 1])
-    h = (
-        np.sin(np.diff(lat) / 2) ** 2
-        + np.cos(lat[1:]) * np.cos(lat[:-1]) * np.sin(np.diff(lon) / 2) ** 2
-    )
-    return np.concatenate(([0.0], np.cumsum(2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(h)))))
 
 
 def thin(v_mps: np.ndarray, max_points: int) -> np.ndarray:
@@ -189,7 +178,7 @@ def along_line(coords: np.ndarray, x_m: np.ndarray) -> tuple[np.ndarray, np.ndar
     """lon, lat at distances ``x_m`` along a lon/lat polyline, scaled so its end is at
     ``x_m[-1]`` (the profile's distance is the edges' length; the drawn geometry's
     great-circle length differs from it by rounding only)."""
-    s = _along_m(coords)
+    s = along_m(coords)
     total = float(x_m[-1]) if len(x_m) and x_m[-1] > 0 else 1.0
     at = x_m / total * s[-1]
     return np.interp(at, s, coords[:, 0]), np.interp(at, s, coords[:, 1])
