@@ -102,3 +102,52 @@ def pytest_runtest_makereport(item, call):
     outcome = yield
     rep = outcome.get_result()
     setattr(item, f"rep_{rep.when}", rep)
+
+
+class Watch:
+    """What a page did that a user would call broken: console errors, page exceptions, API
+    errors, and any request that leaves the server (a CDN, a tile server), which is
+    refused. (``test_map_page`` keeps its own copy, for its own fixture.)"""
+
+    def __init__(self, page, base: str) -> None:
+        self.console_errors: list[str] = []
+        self.page_errors: list[str] = []
+        self.api_errors: list[str] = []
+        self.outside: list[str] = []
+        self.requests: list[str] = []
+        page.on("console", lambda m: m.type == "error" and self.console_errors.append(m.text))
+        page.on("pageerror", lambda e: self.page_errors.append(str(e)))
+        page.on(
+            "response",
+            lambda r: r.status >= 400 and self.api_errors.append(f"{r.status} {r.url}"),
+        )
+
+        def gate(route):
+            self.requests.append(route.request.url)
+            if route.request.url.startswith(base) or route.request.url.startswith("data:"):
+                route.continue_()
+            else:
+                self.outside.append(route.request.url)
+                route.abort()
+
+        page.context.route("**/*", gate)
+
+    def assert_clean(self) -> None:
+        assert not self.page_errors, self.page_errors
+        assert not self.outside, f"requests left the machine: {self.outside}"
+        assert not self.api_errors, self.api_errors
+        assert not self.console_errors, self.console_errors
+
+
+@pytest.fixture
+def page(browser, server, artifacts, request):
+    """A fresh page (1400 × 900, downloads accepted) watched by :class:`Watch`; a
+    screenshot of it goes to the artifacts when the test fails."""
+    context = browser.new_context(viewport={"width": 1400, "height": 900}, accept_downloads=True)
+    pg = context.new_page()
+    pg.watch = Watch(pg, server)
+    yield pg
+    report = getattr(request.node, "rep_call", None)
+    if report is not None and report.failed:
+        pg.screenshot(path=artifacts / f"FAILED-{request.node.name}.png")
+    context.close()

@@ -2,7 +2,8 @@
  * Leaflet.TextPath (road names along roads) and uPlot (profile charts), all vendored.
  *
  * It calls the published API only: GET /regions, /vehicles, /basemap, /edges,
- * /edges/{u}/{v}/energy; POST /route and /route/profiles. Route fields are read
+ * /edges/{u}/{v}/energy; POST /route and /route/profiles; and GET /route/v1 (OSRM's
+ * route service) for the GPX and GeoJSON downloads. Route fields are read
  * defensively (a field the server does not send is shown as "–").
  */
 "use strict";
@@ -16,7 +17,7 @@ const OSM_TILES = "https://tile.openstreetmap.org/{z}/{x}/{y}.png";
 const state = {
   regions: [], vehicles: [], region: null,
   origin: null, destination: null,       // [lat, lon] as clicked or typed
-  result: null, profiles: null, profilesError: null, selected: 0,
+  result: null, request: null, profiles: null, profilesError: null, selected: 0,
   edges: [], edgeIndex: new Map(), colourBy: "energy", mode: "points",
   seq: 0, edgeSeq: 0, charts: [], pending: 0, errors: [],
 };
@@ -557,8 +558,34 @@ function routeRequest() {
   return body;
 }
 
+/* ------------------------------------------------------------- downloads */
+
+/** Our options that GET /route/v1 takes as extra query parameters (osrm.py's OURS). */
+const OSRM_OPTIONS = ["region", "max_accel", "signals", "p_red", "soc_start_pct",
+                      "soc_reserve_pct", "payload_kg", "ambient_c", "vehicle_limits"];
+
+/** The GET /route/v1 URL of a POST /route body's query, as a `format` (gpx, geojson)
+ * download: same points, vehicle (the profile), options and number of routes. */
+function downloadUrl(body, format) {
+  const coords = [body.origin, body.destination].map((p) => `${p.lon},${p.lat}`).join(";");
+  const q = new URLSearchParams({ format, alternatives: body.k > 1 ? String(body.k - 1) : "false" });
+  for (const key of OSRM_OPTIONS) if (body[key] != null) q.set(key, body[key]);
+  return `/route/v1/${encodeURIComponent(body.vehicle || "driving")}/${coords}?${q}`;
+}
+
+/** Download links for the routes shown (the request that gave them), or none. */
+function showDownloads(body) {
+  $("downloads").hidden = !body;
+  if (!body) return;
+  $("dl-gpx").href = downloadUrl(body, "gpx");
+  $("dl-geojson").href = downloadUrl(body, "geojson");
+  $("dl-note").textContent = routesOf().some((r) => r.charging)
+    ? "Routes without the charging stops: the OSRM route service does not plan them." : "";
+}
+
 function clearRoutes() {
-  state.result = null; state.profiles = null; state.profilesError = null;
+  state.result = null; state.request = null; state.profiles = null; state.profilesError = null;
+  showDownloads(null);
   routeLayer.clearLayers(); snapLayer.clearLayers(); hoverMarker.remove();
   $("routes").tBodies[0].innerHTML = ""; $("route-notes").innerHTML = ""; $("snaps").innerHTML = "";
   destroyCharts(); $("charts-title").textContent = "";
@@ -588,8 +615,10 @@ async function route() {
   if (seq !== state.seq) return;
   $("go").disabled = false;
   state.result = res;
+  state.request = body;
   state.selected = 0;
   shareLink();
+  showDownloads(body);
   document.body.classList.add("has-result");
   map.invalidateSize();
   restyleEdges();
