@@ -1,0 +1,609 @@
+"""Many-to-many tables on the customized hierarchy: every source to every target at once.
+
+One upward search per source and one per target over their elimination-tree ancestors
+(:mod:`app.routing.hierarchy`), met over the common vertices by the bucket method: each
+target's backward labels are filed under their vertex, and each source's forward search
+reads the buckets of the vertices it reaches. A table of ``n_s × n_t`` cells costs
+``n_s + n_t`` upward searches, never ``n_s · n_t`` path queries. Each cell is the exact
+least-cost path :func:`app.routing.hierarchy.shortest_path` finds between the same
+endpoints (the same labels, ties broken the same way), with the duration (s) and length
+(m) of that path carried along the labels: every supergraph arc knows the time and length
+of the path its energy weight stands for (:func:`arc_sums`, once per weight set).
+
+Two levels:
+
+* :func:`many_to_many`: arrays in, arrays out (:class:`Ends` per side, a
+  :class:`Table` back; :func:`table_path` unpacks a cell's path). A charging plan's
+  (stations + 2)² legs are one such call instead of one query per leg.
+* :func:`snapped_table`: the router's snapped points in (their start and end edges and
+  the additive end costs, :meth:`~app.routing.router.RegionRouter.endpoint_costs`), the
+  energy (J), duration (s) and distance (m) matrices out, with the same rules as
+  :meth:`~app.routing.router.RegionRouter.route`: a route uses at least one turn, or
+  drives one edge from the origin onward to the destination; a point to itself is 0.
+  :func:`resynthesize` re-synthesizes its cells end to end as ``/route`` prices a route.
+
+Usage::
+
+    bundle = rr.weights(vehicle, options)
+    t = snapped_table(rr, bundle, origins, destinations)   # t.energy_j[i, j], ...
+    t = resynthesize(rr, t, vehicle, options)               # the routes' own figures
+
+docs/table.md says why it is exact and what it measures.
+"""
+
+from __future__ import annotations
+
+import weakref
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+
+import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba reads it on import)
+
+# isort: split
+import numba
+
+from app.routing import hierarchy as hier
+from app.routing.evaluation import EvaluatedRoute
+from app.routing.router import J_PER_KWH, RegionRouter, WeightBundle
+from app.routing.search import Path, _endpoint_costs
+from app.routing.sections import PathSpec, SectionCache
+from app.routing.snap import Snap, same_point
+
+__all__ = [
+    "Ends",
+    "SnappedTable",
+    "Table",
+    "arc_sums",
+    "many_to_many",
+    "resynthesize",
+    "snapped_table",
+    "table_path",
+]
+
+
+RESYNTHESIS_BATCH_S = 50_000.0
+"""Driving time re-synthesized in one batch, s: at dt 0.1 s a tenth of the samples one
+synthesized profile may hold (app.synthesis.trajectory.MAX_SAMPLES)."""
+
+
+@dataclass(frozen=True)
+class Ends:
+    """One side of a table: point ``k`` is the vertices ``vertices[ptr[k]:ptr[k + 1]]``
+    with their endpoint costs (as ``source_costs`` / ``target_costs`` of
+    :func:`~app.routing.hierarchy.shortest_path`, in the weight set's unit), times (s) and
+    lengths (m). A point with no vertex reaches nothing."""
+
+    ptr: np.ndarray
+    vertices: np.ndarray
+    cost: np.ndarray
+    time_s: np.ndarray
+    length_m: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.ptr.size - 1)
+
+    @classmethod
+    def of(cls, points, n_vertices: int) -> Ends:
+        """From ``(vertices, costs, times_s, lengths_m)`` per point (a vertex given twice
+        keeps its cheaper cost, as the path queries do)."""
+        ptr, parts = [0], []
+        for k, (v, c, t, ln) in enumerate(points):
+            v, c = np.asarray(v, dtype=np.int64), np.asarray(c, dtype=np.float64)
+            t, ln = np.asarray(t, dtype=np.float64), np.asarray(ln, dtype=np.float64)
+            if not (c.shape == t.shape == ln.shape == v.shape):
+                msg = f"point {k}: {v.size} vertices but {c.size}, {t.size}, {ln.size} costs"
+                raise ValueError(msg)
+            if v.size:
+                _endpoint_costs(v, c, name=f"point {k}", n_vertices=n_vertices)  # checks
+                order = np.lexsort((c, v))  # the choice _endpoint_costs makes: the cheaper
+                first = np.ones(v.size, dtype=bool)
+                first[1:] = v[order][1:] != v[order][:-1]
+                keep = order[first]
+                parts.append((v[keep], c[keep], t[keep], ln[keep]))
+            ptr.append(ptr[-1] + (int(keep.size) if v.size else 0))
+        cols = [np.concatenate([p[i] for p in parts]) if parts else np.zeros(0) for i in range(4)]
+        return cls(np.asarray(ptr, dtype=np.int64), cols[0].astype(np.int64), *cols[1:])
+
+
+@dataclass(frozen=True)
+class Table:
+    """Least-cost paths from every source point to every target point.
+
+    Attributes
+    ----------
+    cost : numpy.ndarray of float64, shape (n_sources, n_targets)
+        Endpoint costs plus arc weights, in the weight set's unit (``inf``: unreachable).
+    time_s, length_m : numpy.ndarray of float64, same shape
+        Duration (s) and length (m) of that path, endpoint parts included (``nan``:
+        unreachable).
+    meet : numpy.ndarray of int64, same shape
+        Rank where the cell's two searches met (-1: unreachable).
+    source_space, target_space : numpy.ndarray of int64
+        Vertices each upward search scanned.
+    hierarchy : CustomizedHierarchy
+        The weight set searched.
+    """
+
+    cost: np.ndarray
+    time_s: np.ndarray
+    length_m: np.ndarray
+    meet: np.ndarray
+    source_space: np.ndarray
+    target_space: np.ndarray
+    hierarchy: hier.CustomizedHierarchy
+    _labels: tuple  # each search's finite labels (rank, arc that set it), for table_path
+    _ends: tuple[Ends, Ends]
+
+
+_ARC_SUMS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def arc_sums(m: hier.CustomizedHierarchy, time_s, length_m) -> tuple[np.ndarray, ...]:
+    """Time and length of the path each supergraph arc's weight stands for, both ways.
+
+    The customization's triangle pass again, in the same order and with the same strict
+    comparisons, carrying two more sums: each arc's least weight comes from the same
+    input arc or triangle as in :meth:`~app.routing.hierarchy.Hierarchy.customize` (its
+    weights are checked equal). Kept per customized hierarchy (float32: 16 bytes per
+    supergraph arc), computed on first use.
+
+    Parameters
+    ----------
+    m : CustomizedHierarchy
+    time_s, length_m : array_like of float, shape (n_arcs,)
+        Each turn-graph arc's time (s) and length (m), in the caller's arc order.
+
+    Returns
+    -------
+    (up_time_s, up_length_m, down_time_s, down_length_m) : numpy.ndarray of float32
+    """
+    cached = _ARC_SUMS.get(m)
+    if cached is not None and cached[0] is time_s and cached[1] is length_m:
+        return cached[2]
+    h, g = m.hierarchy, m.hierarchy.graph
+    t_csr = np.ascontiguousarray(np.asarray(time_s, dtype=np.float64)[g._order])
+    l_csr = np.ascontiguousarray(np.asarray(length_m, dtype=np.float64)[g._order])
+    w = np.asarray(m.weighting._reduced_csr, dtype=np.float64)
+    up, down, *sums = _customize_sums(h.up_ptr, h.up_head, h._arc_cch, h._arc_up, w, t_csr, l_csr)
+    if not (np.array_equal(up, m.up) and np.array_equal(down, m.down)):  # a kernel drifted
+        msg = "the table's customization differs from the hierarchy's: its sums would be wrong"
+        raise RuntimeError(msg)
+    out = tuple(s.astype(np.float32) for s in sums)
+    _ARC_SUMS[m] = (time_s, length_m, out)
+    return out
+
+
+def many_to_many(
+    m: hier.CustomizedHierarchy,
+    sources: Ends,
+    targets: Ends,
+    *,
+    time_s,
+    length_m,
+) -> Table:
+    """Every source point's least-cost path to every target point, at least one turn long.
+
+    The rule of :func:`~app.routing.hierarchy.shortest_path` with
+    ``allow_single_vertex=False``: a vertex that is both a source and a target is not a
+    path by itself (:func:`snapped_table` adds those one-edge routes).
+
+    Parameters
+    ----------
+    m : CustomizedHierarchy
+        The weight set searched (e.g. the router's energy hierarchy, kWh).
+    sources, targets : Ends
+        Endpoints with their costs in ``m``'s unit.
+    time_s, length_m : array_like of float, shape (n_arcs,)
+        Each arc's time (s) and length (m), carried along (:func:`arc_sums`).
+
+    Returns
+    -------
+    Table
+    """
+    h, g = m.hierarchy, m.hierarchy.graph
+    sums = arc_sums(m, time_s, length_m)
+    t_csr = np.ascontiguousarray(np.asarray(time_s, dtype=np.float64)[g._order])
+    l_csr = np.ascontiguousarray(np.asarray(length_m, dtype=np.float64)[g._order])
+    wt = m.weighting
+    out = _table(h.up_ptr, h.up_head, h.parent, h.rank, m.up, m.down, *sums, g._src,
+                 g._in_indptr, g._in_pos, wt._reduced_csr, wt.potential, t_csr, l_csr,
+                 sources.ptr, sources.vertices, sources.cost, sources.time_s, sources.length_m,
+                 targets.ptr, targets.vertices, targets.cost, targets.time_s, targets.length_m,
+                 g.n_vertices)  # fmt: skip
+    cost, time_out, length_out, meet, s_space, t_space, *labels = out
+    return Table(cost, time_out, length_out, meet, s_space, t_space, m, tuple(labels),
+                 (sources, targets))  # fmt: skip
+
+
+def table_path(table: Table, i: int, j: int) -> Path | None:
+    """Cell ``(i, j)``'s path (the one :func:`~app.routing.hierarchy.shortest_path` finds
+    between those endpoints), unpacked from the table's labels; None if unreachable."""
+    meet = int(table.meet[i, j])
+    if meet < 0:
+        return None
+    m = table.hierarchy
+    h, g = m.hierarchy, m.hierarchy.graph
+    f_ptr, f_rank, f_pred, b_ptr, b_rank, b_pred, b_end = table._labels
+    n = g.n_vertices
+    pred_f, pred_b = np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64)
+    end_pos = np.full(n, -1, dtype=np.int64)
+    sf, sb = slice(f_ptr[i], f_ptr[i + 1]), slice(b_ptr[j], b_ptr[j + 1])
+    pred_f[f_rank[sf]] = f_pred[sf]
+    pred_b[b_rank[sb]] = b_pred[sb]
+    end_pos[b_rank[sb]] = b_end[sb]
+    src, tgt = table._ends
+    s, t = slice(src.ptr[i], src.ptr[i + 1]), slice(tgt.ptr[j], tgt.ptr[j + 1])
+    verts, pos, cost = hier._route_at(h.up_ptr, h.up_head, h.tail, h.order, m._unpack_args,
+                                      g._src, g._dst, m._w_csr, pred_f, pred_b, end_pos,
+                                      src.vertices[s], src.cost[s], tgt.vertices[t],
+                                      tgt.cost[t], meet)  # fmt: skip
+    return Path(vertices=verts, arcs=g._order[pos], cost=float(cost))
+
+
+# --------------------------------------------------------------------------- snapped points
+
+
+@dataclass(frozen=True)
+class SnappedTable:
+    """A table between snapped points, in the router's units.
+
+    ``energy_j``, ``time_s``, ``length_m``: (n_origins, n_destinations) matrices of the
+    least-energy route's additive energy (J), duration (s) and distance (m), ``nan``
+    where no route joins the two points, 0 from a point to itself. ``edges``,
+    ``start_offset_m``, ``end_offset_m`` give each cell's path where it was asked for
+    (:func:`resynthesize`). ``resynthesized``: whether the figures are end-to-end ones.
+    """
+
+    energy_j: np.ndarray
+    time_s: np.ndarray
+    length_m: np.ndarray
+    table: Table
+    direct: dict[tuple[int, int], tuple[int, float, float]]
+    """Cells whose route is one edge driven onward: (edge, start offset m, end offset m)."""
+    origins: tuple[Snap, ...]
+    destinations: tuple[Snap, ...]
+    resynthesized: bool = False
+    routes: dict[tuple[int, int], EvaluatedRoute] | None = None
+
+
+def _side(rr: RegionRouter, bundle: WeightBundle, snaps, *, start: bool):
+    """Each point's start (or end) edges with their additive energy (kWh), time and
+    length from (to) the point, and the offsets."""
+    L = rr.region.edge_length_m
+    points, offsets = [], []
+    for s in snaps:
+        edges = s.start_edges if start else s.end_edges
+        offs = np.asarray(s.start_offsets_m if start else s.end_offsets_m, dtype=np.float64)
+        e = np.asarray(edges, dtype=np.int64)
+        if e.size:
+            energy_j, time_s = rr.endpoint_costs(bundle.weights, e, offs, start=start)
+        else:
+            energy_j = time_s = np.zeros(0)
+        length_m = L[e] - offs if start else offs - L[e]
+        points.append((e, energy_j / J_PER_KWH, time_s, length_m))
+        offsets.append(dict(zip(e.tolist(), offs.tolist(), strict=True)))
+    return points, offsets
+
+
+def snapped_table(
+    rr: RegionRouter,
+    bundle: WeightBundle,
+    origins: Sequence[Snap],
+    destinations: Sequence[Snap],
+) -> SnappedTable:
+    """The additive least-energy table between snapped points (module docstring's rules).
+
+    Parameters
+    ----------
+    rr : RegionRouter
+    bundle : WeightBundle
+        ``rr.weights(vehicle, options)``: the setting's weight sets.
+    origins, destinations : sequence of Snap
+        From ``rr.snap``.
+
+    Returns
+    -------
+    SnappedTable
+    """
+    n = rr.graph.n_vertices
+    dests = [rr._with_copies(d) for d in destinations]  # arrivals on restricted copies too
+    src_pts, src_off = _side(rr, bundle, origins, start=True)
+    dst_pts, dst_off = _side(rr, bundle, dests, start=False)
+    arc_t = bundle.time.weights  # turn time + entered edge's time (the router's time weights)
+    arc_l = bundle.length.weights  # the entered edge's length
+    table = many_to_many(bundle.energy_h, Ends.of(src_pts, n), Ends.of(dst_pts, n),
+                         time_s=arc_t, length_m=arc_l)  # fmt: skip
+    energy = table.cost * J_PER_KWH
+    time_s, length_m = table.time_s.copy(), table.length_m.copy()
+    direct: dict[tuple[int, int], tuple[int, float, float]] = {}
+    for i, (o, so) in enumerate(zip(origins, src_off, strict=True)):
+        for j, (d, do) in enumerate(zip(destinations, dst_off, strict=True)):
+            if same_point(o, d):
+                energy[i, j] = time_s[i, j] = length_m[i, j] = 0.0
+                continue
+            for e in so.keys() & do.keys():  # one edge driven onward, as the router adds
+                if do[e] < so[e]:
+                    continue
+                a = src_pts[i][0].tolist().index(e)
+                b = dst_pts[j][0].tolist().index(e)
+                c = (src_pts[i][1][a] + dst_pts[j][1][b]) * J_PER_KWH
+                if not c >= energy[i, j]:  # cheaper, or the search found nothing
+                    energy[i, j] = c
+                    time_s[i, j] = src_pts[i][2][a] + dst_pts[j][2][b]
+                    length_m[i, j] = do[e] - so[e]
+                    direct[(i, j)] = (e, so[e], do[e])
+    energy[~np.isfinite(energy)] = np.nan
+    return SnappedTable(energy, time_s, length_m, table, direct, tuple(origins), tuple(dests))
+
+
+def resynthesize(
+    rr: RegionRouter,
+    st: SnappedTable,
+    vehicle,
+    options,
+) -> SnappedTable:
+    """The table's cells re-synthesized end to end and priced as ``/route`` prices a route
+    (:meth:`~app.routing.router.RegionRouter.evaluate_paths`: predictive energy, TTT,
+    length), the cells' paths sharing one section cache.
+
+    The path of each cell is the additive least-energy one; ``/route`` with k = 1 ranks it
+    against the fastest and the shortest path end to end and may return one of those
+    where it is cheaper (docs/table.md measures how often). Cells 0 or unreachable stay.
+    """
+    cells, specs = [], []
+    origin_off = [dict(zip(o.start_edges, o.start_offsets_m, strict=True)) for o in st.origins]
+    dest_off = [dict(zip(d.end_edges, d.end_offsets_m, strict=True)) for d in st.destinations]
+    n_s, n_t = st.energy_j.shape
+    for i in range(n_s):
+        for j in range(n_t):
+            if not np.isfinite(st.energy_j[i, j]) or st.length_m[i, j] == 0.0:
+                continue
+            if (i, j) in st.direct:
+                e, a, b = st.direct[(i, j)]
+                edges = [e]
+            else:
+                p = table_path(st.table, i, j)
+                edges = [int(v) for v in p.vertices]
+                a, b = origin_off[i][edges[0]], dest_off[j][edges[-1]]
+            cells.append((i, j))
+            specs.append(PathSpec(edges, a, b))
+    # In batches of about RESYNTHESIS_BATCH_S of driving: a batch is sampled as one array.
+    sections, evaluated, batch, batch_s = SectionCache(), [], [], 0.0
+    for (i, j), spec in zip(cells, specs, strict=True):
+        batch.append(spec)
+        batch_s += float(st.time_s[i, j])
+        if batch_s >= RESYNTHESIS_BATCH_S:
+            evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
+            batch, batch_s = [], 0.0
+    if batch:
+        evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
+    energy, time_s, length_m = st.energy_j.copy(), st.time_s.copy(), st.length_m.copy()
+    routes = {}
+    for (i, j), ev in zip(cells, evaluated, strict=True):
+        energy[i, j], time_s[i, j], length_m[i, j] = ev.energy_j, ev.ttt_s, ev.distance_m
+        routes[(i, j)] = ev
+    return replace(st, energy_j=energy, time_s=time_s, length_m=length_m, resynthesized=True,
+                   routes=routes)  # fmt: skip
+
+
+# --------------------------------------------------------------------------- kernels
+
+
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
+def _customize_sums(ptr, head, arc_cch, arc_up, w, t_in, l_in):
+    """:func:`app.routing.hierarchy._customize` with the witness's time and length."""
+    m = head.size
+    up = np.full(m, np.inf)
+    down = np.full(m, np.inf)
+    ut = np.full(m, np.nan)
+    ul = np.full(m, np.nan)
+    dt = np.full(m, np.nan)
+    dl = np.full(m, np.nan)
+    for i in range(w.size):
+        a = arc_cch[i]
+        if a < 0:
+            continue
+        if arc_up[i]:
+            if w[i] < up[a]:
+                up[a] = w[i]
+                ut[a] = t_in[i]
+                ul[a] = l_in[i]
+        elif w[i] < down[a]:
+            down[a] = w[i]
+            dt[a] = t_in[i]
+            dl[a] = l_in[i]
+    n = ptr.size - 1
+    for v in range(n):
+        for i in range(ptr[v], ptr[v + 1]):
+            x = head[i]
+            q = ptr[x]
+            for j in range(i + 1, ptr[v + 1]):
+                y = head[j]
+                while head[q] != y:
+                    q += 1
+                c = down[i] + up[j]  # x -> v -> y
+                if c < up[q]:
+                    up[q] = c
+                    ut[q] = dt[i] + ut[j]
+                    ul[q] = dl[i] + ul[j]
+                c = down[j] + up[i]  # y -> v -> x
+                if c < down[q]:
+                    down[q] = c
+                    dt[q] = dt[j] + ut[i]
+                    dl[q] = dl[j] + ul[i]
+    return up, down, ut, ul, dt, dl
+
+
+@numba.njit(cache=True)
+def _climb_sums(ptr, head, parent, w, wt, wl, starts, dist, tim, lng, pred, mark, space):
+    """:func:`app.routing.hierarchy._climb` carrying time and length with each label."""
+    k = 0
+    for i in range(starts.size):
+        r = starts[i]
+        while r != -1 and mark[r] == 0:
+            mark[r] = 1
+            space[k] = r
+            k += 1
+            r = parent[r]
+    space[:k] = np.sort(space[:k])
+    for t in range(k):
+        v = space[t]
+        d = dist[v]
+        if d == np.inf:
+            continue
+        for a in range(ptr[v], ptr[v + 1]):
+            c = d + w[a]
+            u = head[a]
+            if c < dist[u]:
+                dist[u] = c
+                tim[u] = tim[v] + wt[a]
+                lng[u] = lng[v] + wl[a]
+                pred[u] = a
+    return k
+
+
+@numba.njit(cache=True)
+def _grow(a, k):
+    """``a`` with room for at least ``k`` entries (doubled)."""
+    if k <= a.size:
+        return a
+    b = np.empty(max(2 * a.size, k), dtype=a.dtype)
+    b[: a.size] = a
+    return b
+
+
+@numba.njit(cache=True, nogil=True)  # other threads run meanwhile
+def _table(ptr, head, parent, rank, up, down, ut, ul, dt, dl, src_csr, in_ptr, in_pos,
+           red_csr, pot, t_csr, l_csr, s_ptr, s_v, s_c, s_t, s_l, g_ptr, g_v, g_c, g_t, g_l,
+           n):  # fmt: skip
+    """Backward searches from every target point into buckets, then a forward search from
+    every source point reading them (initial labels as hierarchy._search's)."""
+    n_s, n_t = s_ptr.size - 1, g_ptr.size - 1
+    dist = np.full(n, np.inf)
+    tim = np.zeros(n)
+    lng = np.zeros(n)
+    pred = np.full(n, -1, dtype=np.int64)
+    end_pos = np.full(n, -1, dtype=np.int64)
+    mark = np.zeros(n, dtype=np.int8)
+    space = np.empty(n, dtype=np.int32)
+    # Backward: every target point's labels, (rank, point, dist, time, length, pred, end arc).
+    cap = 1024
+    b_rank = np.empty(cap, dtype=np.int64)
+    b_pt = np.empty(cap, dtype=np.int64)
+    b_d = np.empty(cap)
+    b_t = np.empty(cap)
+    b_l = np.empty(cap)
+    b_pred = np.empty(cap, dtype=np.int64)
+    b_end = np.empty(cap, dtype=np.int64)
+    b_ptr = np.zeros(n_t + 1, dtype=np.int64)
+    t_space = np.zeros(n_t, dtype=np.int64)
+    k_all = 0
+    for j in range(n_t):
+        n_in = 0
+        for q in range(g_ptr[j], g_ptr[j + 1]):
+            n_in += in_ptr[g_v[q] + 1] - in_ptr[g_v[q]]
+        e_rank = np.empty(n_in, dtype=np.int64)
+        k = 0
+        for q in range(g_ptr[j], g_ptr[j + 1]):
+            tv = g_v[q]
+            for z in range(in_ptr[tv], in_ptr[tv + 1]):
+                p = in_pos[z]
+                r = rank[src_csr[p]]
+                e_rank[k] = r
+                k += 1
+                c = red_csr[p] + pot[tv] + g_c[q]
+                if c < dist[r]:
+                    dist[r] = c
+                    tim[r] = t_csr[p] + g_t[q]
+                    lng[r] = l_csr[p] + g_l[q]
+                    end_pos[r] = p
+        ks = _climb_sums(ptr, head, parent, down, dt, dl, e_rank, dist, tim, lng, pred, mark,
+                         space)  # fmt: skip
+        t_space[j] = ks
+        b_rank = _grow(b_rank, k_all + ks)
+        b_pt = _grow(b_pt, k_all + ks)
+        b_d = _grow(b_d, k_all + ks)
+        b_t = _grow(b_t, k_all + ks)
+        b_l = _grow(b_l, k_all + ks)
+        b_pred = _grow(b_pred, k_all + ks)
+        b_end = _grow(b_end, k_all + ks)
+        for t in range(ks):
+            v = space[t]
+            if dist[v] < np.inf:
+                b_rank[k_all] = v
+                b_pt[k_all] = j
+                b_d[k_all] = dist[v]
+                b_t[k_all] = tim[v]
+                b_l[k_all] = lng[v]
+                b_pred[k_all] = pred[v]
+                b_end[k_all] = end_pos[v]
+                k_all += 1
+            dist[v] = np.inf
+            pred[v] = -1
+            end_pos[v] = -1
+            mark[v] = 0
+        b_ptr[j + 1] = k_all
+    # Buckets: the backward labels by rank (stable: by target point within a rank).
+    order = np.argsort(b_rank[:k_all], kind="mergesort")
+    bucket_ptr = np.zeros(n + 1, dtype=np.int64)
+    for e in range(k_all):
+        bucket_ptr[b_rank[e] + 1] += 1
+    for r in range(n):
+        bucket_ptr[r + 1] += bucket_ptr[r]
+    cost = np.full((n_s, n_t), np.inf)
+    time_out = np.full((n_s, n_t), np.nan)
+    length_out = np.full((n_s, n_t), np.nan)
+    meet = np.full((n_s, n_t), -1, dtype=np.int64)
+    s_space = np.zeros(n_s, dtype=np.int64)
+    f_ptr = np.zeros(n_s + 1, dtype=np.int64)
+    f_rank = np.empty(cap, dtype=np.int64)
+    f_pred = np.empty(cap, dtype=np.int64)
+    kf = 0
+    for i in range(n_s):
+        lo, hi = s_ptr[i], s_ptr[i + 1]
+        mn = np.inf
+        for q in range(lo, hi):
+            mn = min(mn, s_c[q] - pot[s_v[q]])
+        s_rank = np.empty(hi - lo, dtype=np.int64)
+        for q in range(lo, hi):
+            r = rank[s_v[q]]
+            s_rank[q - lo] = r
+            c = s_c[q] - pot[s_v[q]] - mn
+            if c < dist[r]:
+                dist[r] = c
+                tim[r] = s_t[q]
+                lng[r] = s_l[q]
+        ks = _climb_sums(ptr, head, parent, up, ut, ul, s_rank, dist, tim, lng, pred, mark,
+                         space)  # fmt: skip
+        s_space[i] = ks
+        f_rank = _grow(f_rank, kf + ks)
+        f_pred = _grow(f_pred, kf + ks)
+        for t in range(ks):
+            v = space[t]
+            d = dist[v]
+            if d < np.inf:
+                f_rank[kf] = v
+                f_pred[kf] = pred[v]
+                kf += 1
+                for e in range(bucket_ptr[v], bucket_ptr[v + 1]):
+                    b = order[e]
+                    j = b_pt[b]
+                    c = d + b_d[b]
+                    if c < cost[i, j]:
+                        cost[i, j] = c
+                        meet[i, j] = v
+                        time_out[i, j] = tim[v] + b_t[b]
+                        length_out[i, j] = lng[v] + b_l[b]
+            dist[v] = np.inf
+            pred[v] = -1
+            mark[v] = 0
+        f_ptr[i + 1] = kf
+        for j in range(n_t):
+            cost[i, j] += mn  # back to the original weights (hierarchy._search's shift)
+    # Each search's labels by rank within its point, for table_path.
+    return (cost, time_out, length_out, meet, s_space, t_space, f_ptr, f_rank[:kf].copy(),
+            f_pred[:kf].copy(), b_ptr, b_rank[:k_all].copy(), b_pred[:k_all].copy(),
+            b_end[:k_all].copy())  # fmt: skip
