@@ -29,6 +29,7 @@ from app.api import (
     loading,
     logs,
     osrm,
+    osrm_table,
     page,
     profiles,
     regions,
@@ -116,6 +117,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         basemap.router,
         profiles.router,
         osrm.router,
+        osrm_table.router,
     )
     for router in routers:
         app.include_router(router)

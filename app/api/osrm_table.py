@@ -1,0 +1,278 @@
+"""The OSRM v5 table service, with energy: ``GET /table/v1/{profile}/{coordinates}``.
+
+Matrices from sources to destinations, as OSRM gives them to fleet tools (VROOM,
+OR-Tools scripts, routingpy's ``matrix``): ``durations`` (s) and ``distances`` (m), and
+ours, ``energies`` (kWh), of each cell's eco route; ``null`` where no route joins the two
+points, 0 from a point to itself. One many-to-many search per request
+(:mod:`app.routing.table`), never one route query per cell.
+
+Supported: 2–:data:`MAX_TABLE_COORDINATES` coordinates (OSRM's default
+``--max-table-size`` is 100 too; more is ``TooBig``), ``sources`` and ``destinations``
+(indices separated by ``;``, or ``all``), ``annotations`` (``duration``, the default,
+``distance``, ``energy``, comma separated), the profile as in ``/route/v1`` (``driving``
+or a catalogue vehicle) and our driver options (``max_accel``, ``signals``, ``p_red``,
+``vehicle_limits``, ``payload_kg``, ``ambient_c``, ``region``). Added: ``energies``,
+``weight_name: "energy"``, and ``resynthesized``: whether the cells are the routes'
+end-to-end figures (``resynthesize=auto``, the default: when the table's driving time is at
+most :data:`AUTO_RESYNTHESIS_MAX_S`; ``true``, ``false``) or the search's additive ones.
+Refused with ``InvalidOptions``: ``fallback_speed`` and ``scale_factor`` (no crow-fly
+guesses and no scaled times: an unreachable cell stays ``null``). Ignored as in
+``/route/v1``: ``radiuses``, ``bearings``, ``hints``, ``approaches``, ``exclude``,
+``snapping``, ``skip_waypoints``, ``generate_hints``, ``fallback_coordinate``.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+from fastapi import APIRouter, Request
+from fastapi.responses import Response
+from pydantic import ValidationError
+
+from app import timing
+from app.api.deps import Regions, region_router
+from app.api.errors import COMMON_ERRORS, InputError
+from app.api.osrm import (
+    _COORD,
+    OURS,
+    OsrmError,
+    OsrmErrorOut,
+    _answer,
+    _body,
+    _code,
+    _snap_name,
+    _vehicle,
+)
+from app.api.routes import (
+    DEG_DECIMALS,
+    KWH_DECIMALS,
+    M_DECIMALS,
+    S_DECIMALS,
+    RouteRequest,
+    route_options,
+    trip_vehicle,
+)
+from app.routing.router import J_PER_KWH
+from app.routing.snap import MAX_SNAP_M, SnapError
+from app.routing.table import resynthesize, snapped_table
+
+router = APIRouter(tags=["osrm"])
+
+MAX_TABLE_COORDINATES = 100
+"""Most coordinates of one table request (OSRM's default ``--max-table-size``)."""
+AUTO_RESYNTHESIS_MAX_S = 1_000_000.0
+"""``resynthesize=auto`` re-synthesizes the cells when their routes drive at most this long
+in all, s: about a second of synthesis (docs/table.md measures it)."""
+ANNOTATIONS = ("duration", "distance", "energy")
+IGNORED = {"radiuses", "bearings", "hints", "approaches", "exclude", "snapping",
+           "skip_waypoints", "generate_hints", "fallback_coordinate"}  # fmt: skip
+REFUSED = {
+    "fallback_speed": "fallback_speed is not supported: a cell no route reaches stays null "
+    "(no crow-fly estimate)",
+    "scale_factor": "scale_factor is not supported: durations are the routes' own",
+}
+TABLE_OPTIONS = {"sources", "destinations", "annotations", "resynthesize"}
+TABLE_OURS = OURS - {"soc_start_pct", "soc_reserve_pct"}
+"""/route/v1's options that change a table (the battery fields do not)."""
+_INDEX = re.compile(r"^\d+$")
+
+
+def _table_coordinates(text: str) -> list[tuple[float, float]]:
+    """``lon,lat;lon,lat;...``: 2 to :data:`MAX_TABLE_COORDINATES` (the route service's
+    ``_coordinates`` allows at most 25: the same rules with the table's maximum)."""
+    parts = text.removesuffix(".json").split(";")
+    if len(parts) > MAX_TABLE_COORDINATES:
+        msg = f"too many table coordinates: {len(parts)}, at most {MAX_TABLE_COORDINATES}"
+        raise OsrmError("TooBig", msg)
+    if len(parts) < 2:
+        msg = f"expected 2 to {MAX_TABLE_COORDINATES} coordinates lon,lat;lon,lat, got {len(parts)}"
+        raise OsrmError("InvalidUrl", msg)
+    out = []
+    for i, part in enumerate(parts):
+        m = _COORD.match(part)
+        if not m:
+            raise OsrmError("InvalidUrl", f"coordinate {i} is not lon,lat: {part!r}")
+        lon, lat = float(m.group(1)), float(m.group(2))
+        if not (-180.0 <= lon <= 180.0 and -90.0 <= lat <= 90.0):
+            msg = f"coordinate {i} ({lon}, {lat}) is outside lon -180..180, lat -90..90"
+            raise OsrmError("InvalidValue", msg)
+        out.append((lon, lat))
+    return out
+
+
+def _indices(params: dict[str, str], name: str, n: int) -> list[int]:
+    """``sources`` / ``destinations``: ``all`` (the default) or indices separated by ``;``."""
+    value = params.get(name, "all")
+    if value == "all":
+        return list(range(n))
+    parts = value.split(";")
+    if not all(_INDEX.match(p) for p in parts):
+        msg = f"{name} must be all or coordinate indices separated by ';', got {value!r}"
+        raise OsrmError("InvalidOptions", msg)
+    out = [int(p) for p in parts]
+    bad = [i for i in out if i >= n]
+    if bad:
+        msg = f"{name} index {bad[0]} is out of range: {n} coordinates, indices 0 to {n - 1}"
+        raise OsrmError("InvalidOptions", msg)
+    return out
+
+
+def _annotations(params: dict[str, str]) -> list[str]:
+    asked = params.get("annotations", "duration").split(",")
+    bad = [a for a in asked if a not in ANNOTATIONS]
+    if bad or not asked:
+        msg = f"annotations must be among {', '.join(ANNOTATIONS)}, comma separated, got {bad[0]!r}"
+        raise OsrmError("InvalidOptions", msg)
+    return asked
+
+
+def _options(params: dict[str, str], coords, vehicle: str | None) -> RouteRequest:
+    """Our driver options, validated as ``/route/v1`` validates them."""
+    try:
+        return RouteRequest.model_validate(_body(coords[:2], vehicle, params, 1))
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        field = ".".join(str(x) for x in err["loc"])
+        raise OsrmError("InvalidOptions", f"{field}: {err['msg']}") from exc
+
+
+def _router_for(request: Request, regions, req: RouteRequest, coords):
+    """The region holding every coordinate (``region`` if given, else the first loaded one
+    whose extent contains them all)."""
+    names = [req.region] if req.region else sorted(regions)
+    if req.region and req.region not in regions:
+        msg = f"no region {req.region!r} is loaded (loaded: {', '.join(sorted(regions))})"
+        raise OsrmError("InvalidOptions", msg)
+    for name in names:
+        rr = region_router(request, regions[name])
+        if req.region or all(rr.contains(lon, lat) for lon, lat in coords):
+            return rr
+    msg = ("the coordinates are not all inside one loaded region "
+           f"(loaded: {', '.join(sorted(regions)) or 'none'})")  # fmt: skip
+    raise OsrmError("NoSegment", msg)
+
+
+def _snaps(rr, coords, indices: set[int]) -> dict[int, Any]:
+    out = {}
+    for i in sorted(indices):
+        try:
+            out[i] = rr.snap(*coords[i], max_distance_m=MAX_SNAP_M)
+        except SnapError as exc:
+            raise OsrmError("NoSegment", f"coordinate {i}: {exc}") from exc
+    return out
+
+
+def _matrix(values: np.ndarray, decimals: int) -> list[list[float | None]]:
+    return [[None if not np.isfinite(x) else round(float(x), decimals) for x in row]
+            for row in values]  # fmt: skip
+
+
+def _waypoint(rr, s) -> dict[str, Any]:
+    return {"location": [round(s.lon, DEG_DECIMALS), round(s.lat, DEG_DECIMALS)],
+            "distance": round(s.distance_m, M_DECIMALS), "name": _snap_name(rr, s)}  # fmt: skip
+
+
+@router.get(
+    "/table/v1/{profile}/{coordinates}",
+    summary="OSRM v5 table service, with energy (durations, distances, energies in kWh)",
+    response_class=Response,
+    responses={
+        200: {
+            "content": {"application/json": {"schema": {"type": "object"}}},
+            "description": "OSRM's answer: code Ok, durations, distances, energies (kWh), "
+            "sources, destinations",
+        },
+        400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
+        **COMMON_ERRORS,
+    },
+    # Read by the handler itself, so that a bad value gets OSRM's error shape.
+    openapi_extra={
+        "parameters": [
+            {
+                "name": "sources",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "pattern": r"^(all|\d+(;\d+)*)$"},
+                "description": "coordinate indices separated by ';', or all (default)",
+            },
+            {
+                "name": "destinations",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "pattern": r"^(all|\d+(;\d+)*)$"},
+                "description": "coordinate indices separated by ';', or all (default)",
+            },
+            {
+                "name": "annotations",
+                "in": "query",
+                "required": False,
+                "schema": {
+                    "type": "string",
+                    "pattern": r"^(duration|distance|energy)(,(duration|distance|energy))*$",
+                },
+                "description": "matrices returned: duration (default), distance, energy (kWh)",
+            },
+            {
+                "name": "resynthesize",
+                "in": "query",
+                "required": False,
+                "schema": {"type": "string", "enum": ["auto", "true", "false"]},
+                "description": "cells as the routes' end-to-end figures (true), the search's "
+                "additive ones (false), or the first when the table drives at most "
+                f"{AUTO_RESYNTHESIS_MAX_S:.0f} s in all (auto, default)",
+            },
+        ]
+    },
+)
+def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Regions) -> Response:
+    """OSRM's ``/table/v1`` with our eco routes' figures (module docstring: what is supported,
+    refused, ignored and added)."""
+    params = dict(request.query_params)
+    try:
+        coords = _table_coordinates(coordinates)
+        vehicle = _vehicle(profile)
+        for name, why in REFUSED.items():
+            if name in params:
+                raise OsrmError("InvalidOptions", why)
+        unknown = sorted(set(params) - IGNORED - TABLE_OURS - TABLE_OPTIONS)
+        if unknown:
+            raise OsrmError("InvalidOptions", f"unknown option(s): {', '.join(unknown)}")
+        sources = _indices(params, "sources", len(coords))
+        destinations = _indices(params, "destinations", len(coords))
+        annotations = _annotations(params)
+        mode = params.get("resynthesize", "auto")
+        if mode not in ("auto", "true", "false"):
+            msg = f"resynthesize must be auto, true or false, got {mode!r}"
+            raise OsrmError("InvalidOptions", msg)
+        req = _options(params, coords, vehicle)
+        rr = _router_for(request, regions, req, [coords[i] for i in sources + destinations])
+        snaps = _snaps(rr, coords, set(sources) | set(destinations))
+        trip = trip_vehicle(req)
+        options = route_options(req, 1)
+        with timing.span("weights"):
+            bundle = rr.weights(trip, options)
+        with timing.span("table"):
+            st = snapped_table(rr, bundle, [snaps[i] for i in sources],
+                               [snaps[j] for j in destinations])  # fmt: skip
+        drive_s = float(np.nansum(st.time_s))
+        if mode == "true" or (mode == "auto" and drive_s <= AUTO_RESYNTHESIS_MAX_S):
+            with timing.span("synthesis"):
+                st = resynthesize(rr, st, trip, options)
+    except OsrmError as exc:
+        return _answer({"code": exc.code, "message": exc.message}, 400)
+    except InputError as exc:
+        return _answer({"code": _code(exc), "message": exc.message}, 400)
+    body: dict[str, Any] = {"code": "Ok"}
+    if "duration" in annotations:
+        body["durations"] = _matrix(st.time_s, S_DECIMALS)
+    if "distance" in annotations:
+        body["distances"] = _matrix(st.length_m, M_DECIMALS)
+    if "energy" in annotations:
+        body["energies"] = _matrix(st.energy_j / J_PER_KWH, KWH_DECIMALS)
+    body["sources"] = [_waypoint(rr, snaps[i]) for i in sources]
+    body["destinations"] = [_waypoint(rr, snaps[j]) for j in destinations]
+    body["weight_name"] = "energy"
+    body["resynthesized"] = st.resynthesized
+    return _answer(body)
