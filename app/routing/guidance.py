@@ -37,6 +37,8 @@ UTURN_DEG = 170.0
 OBVIOUS_DEG = 45.0
 """The straightest way on, keeping the road's name, within this of straight: no step."""
 FORK_DEG = 45.0
+BRIEF_NAME_M = 50.0
+"""A name held for less than this, between two stretches of one street, is not said."""
 
 
 @dataclass
@@ -196,6 +198,7 @@ def _collapse(ms: list[Maneuver]) -> list[Maneuver]:
     """Without the ``new name`` maneuvers that say nothing: a name lost (an unnamed
     bridge on a numbered road) or back to the one the driver is on, a road number
     unchanged."""
+    ms = [m for k, m in enumerate(ms) if not _brief_name(ms, k)]
     kept = [ms[0]]
     name, ref = ms[0].name, ms[0].ref
     for m in ms[1:]:
@@ -206,6 +209,15 @@ def _collapse(ms: list[Maneuver]) -> list[Maneuver]:
         kept.append(m)
         name, ref = m.name, m.ref
     return kept
+
+
+def _brief_name(ms: list[Maneuver], k: int) -> bool:
+    """Whether maneuver ``k`` is a new name held for under :data:`BRIEF_NAME_M` before a
+    new name back to the one before it (a named bridge on a street)."""
+    if not 0 < k < len(ms) - 1 or ms[k].type != "new name" or ms[k + 1].type != "new name":
+        return False
+    back = (ms[k + 1].name, ms[k + 1].ref) == (ms[k - 1].name, ms[k - 1].ref)
+    return back and ms[k + 1].x_m - ms[k].x_m < BRIEF_NAME_M
 
 
 def _tail_cut(r, edges: list[int], ev: EvaluatedRoute) -> float:
