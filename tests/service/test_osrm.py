@@ -139,3 +139,14 @@ def test_geojson_export_is_a_feature_collection(server):
         assert f["properties"]["energy_kwh"] == route["energy_kwh"] == route["weight"]
     assert [p["properties"]["waypoint"] for p in points] == ["start", "end"]
     assert points[1]["geometry"]["coordinates"] == plain["waypoints"][1]["location"]
+
+
+def test_routingpy_asks_for_steps_and_annotations(server):
+    """routingpy sends OSRM's ``steps=true`` and ``annotations=true``; the raw answer has
+    the steps (depart first, arrive last) and per-segment annotations."""
+    d = OSRM(base_url=server.url).directions(locations=[list(A), list(B)], steps=True,
+                                             annotations=True, overview="full")  # fmt: skip
+    leg = d.raw["routes"][0]["legs"][0]
+    assert leg["steps"][0]["maneuver"]["type"] == "depart"
+    assert leg["steps"][-1]["maneuver"]["type"] == "arrive"
+    assert len(leg["annotation"]["duration"]) == len(d.geometry) - 1
