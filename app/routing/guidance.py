@@ -19,6 +19,7 @@ passed, counted as the ways leaving the ring, the one taken included).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -104,47 +105,57 @@ def modifier(turn: float) -> str:
 
 
 class _Ways:
-    """Bearings, names and road classes of a region's edges (``rr``: its router)."""
+    """Bearings, names and road classes of a region's edges (``rr``: its router). Scalar
+    lookups, one per node of a route: plain Python on the arrays (no per-call numpy)."""
 
     def __init__(self, rr) -> None:
         self.rr = rr
         r = rr.region
         self.r = r
-        self.road = r.n_road_edges
         self.highway_names = r.highway_names
+        self.geom_ptr, self.lon, self.lat = r.geom_ptr, r.geom_lon, r.geom_lat
+        self.out_ptr, self.edge_u, self.edge_v = r.node_out_ptr, r.edge_u, r.edge_v
+        self.name, self.ref, self.hw = r.edge_name, r.edge_ref, r.edge_highway
+        self.roundabout = r.edge_roundabout
+
+    def _bearing(self, i: int, j: int) -> float:
+        lon, lat = self.lon, self.lat
+        return _bearing(float(lon[i]), float(lat[i]), float(lon[j]), float(lat[j]))
 
     def out_bearing(self, e: int) -> float:
         """Heading leaving the tail of edge ``e``."""
-        g = self.r.geom_ptr
-        i = int(g[e])
-        lon, lat = self.r.geom_lon, self.r.geom_lat
-        return float(bearing_deg(lon[i], lat[i], lon[i + 1], lat[i + 1]))
+        i = int(self.geom_ptr[e])
+        return self._bearing(i, i + 1)
 
     def in_bearing(self, e: int) -> float:
         """Heading arriving at the head of edge ``e``."""
-        g = self.r.geom_ptr
-        j = int(g[e + 1]) - 1
-        lon, lat = self.r.geom_lon, self.r.geom_lat
-        return float(bearing_deg(lon[j - 1], lat[j - 1], lon[j], lat[j]))
+        j = int(self.geom_ptr[e + 1]) - 1
+        return self._bearing(j - 1, j)
 
     def label(self, e: int) -> tuple[str, str]:
         """(name, ref) of edge ``e``."""
-        r = self.r
-        name, ref = r.street_names([r.edge_name[e], r.edge_ref[e]])
+        name, ref = self.r.street_names([self.name[e], self.ref[e]])
         return name, ref
 
     def highway(self, e: int) -> str:
-        return self.highway_names[int(self.r.edge_highway[e])]
+        return self.highway_names[int(self.hw[e])]
 
-    def out_edges(self, node: int) -> np.ndarray:
-        p = self.r.node_out_ptr
-        return np.arange(int(p[node]), int(p[node + 1]))
+    def out_edges(self, node: int) -> range:
+        return range(int(self.out_ptr[node]), int(self.out_ptr[node + 1]))
 
     def in_edges(self, node: int) -> np.ndarray:
         return self.rr.edges_into(node)
 
     def ring(self, e: int) -> bool:
-        return bool(self.r.edge_roundabout[e])
+        return bool(self.roundabout[e])
+
+
+def _bearing(lon1: float, lat1: float, lon2: float, lat2: float) -> float:
+    """:func:`bearing_deg` of one pair of points, with :mod:`math`."""
+    p1, p2, dl = math.radians(lat1), math.radians(lat2), math.radians(lon2 - lon1)
+    y = math.sin(dl) * math.cos(p2)
+    x = math.cos(p1) * math.sin(p2) - math.sin(p1) * math.cos(p2) * math.cos(dl)
+    return math.degrees(math.atan2(y, x)) % 360.0
 
 
 def maneuvers(rr, ev: EvaluatedRoute) -> list[Maneuver]:
@@ -170,7 +181,7 @@ def maneuvers(rr, ev: EvaluatedRoute) -> list[Maneuver]:
             j, exits = i, 0
             while j < len(road) and w.ring(road[j]):
                 at = int(r.edge_v[road[j]])
-                leaving = [e for e in w.out_edges(at).tolist() if not w.ring(e)]
+                leaving = [e for e in w.out_edges(at) if not w.ring(e)]
                 exits += bool(leaving)
                 j += 1
             exit_edge = road[j] if j < len(road) else road[-1]
@@ -243,8 +254,8 @@ def _at_node(w: _Ways, prev, cur, node, before, after, turn, x_m) -> Maneuver | 
     """The maneuver from road edge ``prev`` onto ``cur`` at ``node``, or None (obvious)."""
     name, ref = w.label(cur)
     same = bool(name or ref) and (name, ref) == w.label(prev)
-    options = [e for e in w.out_edges(node).tolist()
-               if (int(w.r.edge_v[e]) != int(w.r.edge_u[prev]) and not w.r.edge_roundabout[e])
+    options = [e for e in w.out_edges(node)
+               if (int(w.edge_v[e]) != int(w.edge_u[prev]) and not w.roundabout[e])
                or e == cur]  # fmt: skip
     turns = {e: turn_deg(before, w.out_bearing(e)) for e in options}
     others = {e: t for e, t in turns.items() if e != cur}
@@ -296,7 +307,7 @@ motorway or trunk it is an ``off ramp``."""
 def _intersection(m: Maneuver, w: _Ways, prev: int, cur: int, node: int) -> None:
     """OSRM's intersection at a maneuver: the bearings of the ways at the node, which can
     be entered, and the ways in and out."""
-    outs = w.out_edges(node).tolist()
+    outs = w.out_edges(node)
     ways = [((w.in_bearing(prev) + 180.0) % 360.0, False, "in")]
     ways += [(w.out_bearing(e), True, e) for e in outs]
     ways.sort(key=lambda b: b[0])
