@@ -1,5 +1,6 @@
-"""``GET /map``: the map page, its scripts and styles under ``/static/``, ``/favicon.ico``;
-``GET /`` redirects to the page.
+"""``GET /map``: the map page, ``GET /map/lrm``: Leaflet Routing Machine on our OSRM route
+service, their scripts and styles under ``/static/``, ``/favicon.ico``; ``GET /`` redirects
+to the map page.
 
 Everything the page loads is served from the package (``app/api/static``; the map and
 chart libraries are vendored from npm into ``static/vendor`` by ``scripts/vendor-js.sh``),
@@ -19,6 +20,7 @@ from app.api.errors import InputError
 router = APIRouter(tags=["map"])
 STATIC = Path(__file__).with_name("static")
 PAGE = STATIC / "map.html"
+LRM_PAGE = STATIC / "lrm.html"
 MEDIA_TYPES = {
     ".js": "text/javascript; charset=utf-8",
     ".css": "text/css; charset=utf-8",
@@ -34,6 +36,17 @@ NO_CACHE = {"Cache-Control": "no-cache"}  # revalidate (ETag) so an upgrade is s
 @router.get("/map", response_class=HTMLResponse, summary="Map page: route, compare, inspect")
 def map_page() -> FileResponse:
     return FileResponse(PAGE, media_type=MEDIA_TYPES[".html"], headers=NO_CACHE)
+
+
+@router.get(
+    "/map/lrm",
+    response_class=HTMLResponse,
+    summary="Leaflet Routing Machine on /route/v1: our routes in a third-party OSRM client",
+)
+def lrm_page() -> FileResponse:
+    """Leaflet Routing Machine's own OSRM router pointed at ``GET /route/v1`` (``?o=lat,lon
+    &d=lat,lon&vehicle=`` and our options as query parameters; docs/frontends.md)."""
+    return FileResponse(LRM_PAGE, media_type=MEDIA_TYPES[".html"], headers=NO_CACHE)
 
 
 @router.get("/static/{path:path}", include_in_schema=False)

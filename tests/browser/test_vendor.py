@@ -31,10 +31,12 @@ def test_vendored_versions_match_the_lock():
     assert "resolved" not in json.dumps(lock), "the lock names no download hosts"
 
 
-@pytest.mark.parametrize("page", ["map.html"])
+@pytest.mark.parametrize("page", ["map.html", "lrm.html"])
 def test_page_loads_only_vendored_or_own_files(page):
     html = (ROOT / "app" / "api" / "static" / page).read_text()
-    refs = re.findall(r'(?:src|href)="([^"]+)"', html.split("<footer>")[0])
+    # Every script and style, in the head and the body; only the footer's links go out.
+    html = re.sub(r"<footer>.*?</footer>", "", html, flags=re.S)
+    refs = re.findall(r'(?:src|href)="([^"]+)"', html)
     assert refs, "no scripts or styles found"
     for ref in refs:
         assert ref.startswith("/"), f"{ref} is not served by ecoroute"
