@@ -73,14 +73,14 @@ def _best_median(samples: list[float]) -> str:
 def latency(name: str, n: int, seed: int, repeats: int) -> None:
     rr, vehicle, bundle, _ = _setting(name)
     snaps = [rr.snap(*p) for p in _points(rr.region, seed, n)]
-    T.resynthesize(rr, T.snapped_table(rr, bundle, snaps, snaps), vehicle, OPTIONS)  # compile
+    T.resynthesize(rr, T.snapped_table(rr, bundle, snaps, snaps), vehicle, OPTIONS, bundle=bundle)
     add, syn, both = [], [], []
     drive_s = float(np.nansum(T.snapped_table(rr, bundle, snaps, snaps).time_s))
     for _ in range(repeats):
         t0 = time.perf_counter()
         st = T.snapped_table(rr, bundle, snaps, snaps)
         t1 = time.perf_counter()
-        T.resynthesize(rr, st, vehicle, OPTIONS)
+        T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
         t2 = time.perf_counter()
         add.append(t1 - t0)
         syn.append(t2 - t1)
@@ -195,7 +195,7 @@ def agreement(name: str, n: int, seed: int) -> None:
         if i != j and np.isfinite(st.energy_j[i, j]) and st.length_m[i, j] > 0
     ]
     routes = _route_cells(rr, vehicle, snaps, cells)
-    syn = T.resynthesize(rr, st, vehicle, OPTIONS)
+    syn = T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
     other = sum(list(syn.routes[c].edges) != list(routes[c].edges) for c in routes)
     print(
         f"\n{name}: {len(routes)} cells of a {n}x{n} table, seed {seed}; the route drives "
@@ -243,7 +243,7 @@ def big(name: str, n: int, seed: int, n_cells: int) -> None:
     sub = T.snapped_table(rr, bundle, snaps, snaps)
     keep = {c: None for c in routes}
     t = time.perf_counter()
-    syn = _resynthesize_cells(rr, sub, vehicle, keep)
+    syn = _resynthesize_cells(rr, sub, vehicle, keep, bundle)
     syn_s = time.perf_counter() - t
     drive = np.array([routes[c].ttt_s for c in routes])
     km = np.array([routes[c].distance_m for c in routes]) / 1000
@@ -265,7 +265,7 @@ def big(name: str, n: int, seed: int, n_cells: int) -> None:
     _print_gaps("re-synthesized", _gaps(syn, routes))
 
 
-def _resynthesize_cells(rr, st, vehicle, cells: dict):
+def _resynthesize_cells(rr, st, vehicle, cells: dict, bundle):
     """:func:`~app.routing.table.resynthesize` of some cells only (the others unreachable)."""
     mask = np.zeros(st.energy_j.shape, dtype=bool)
     for i, j in cells:
@@ -273,7 +273,7 @@ def _resynthesize_cells(rr, st, vehicle, cells: dict):
     energy = np.where(mask, st.energy_j, np.nan)
     from dataclasses import replace
 
-    return T.resynthesize(rr, replace(st, energy_j=energy), vehicle, OPTIONS)
+    return T.resynthesize(rr, replace(st, energy_j=energy), vehicle, OPTIONS, bundle=bundle)
 
 
 def main(argv: list[str] | None = None) -> None:

@@ -12,9 +12,11 @@ Supported: 2–:data:`MAX_TABLE_COORDINATES` coordinates (OSRM's default
 ``distance``, ``energy``, comma separated), the profile as in ``/route/v1`` (``driving``
 or a catalogue vehicle) and our driver options (``max_accel``, ``signals``, ``p_red``,
 ``vehicle_limits``, ``payload_kg``, ``ambient_c``, ``region``). Added: ``energies``,
-``weight_name: "energy"``, and ``resynthesized``: whether the cells are the routes'
+``weight_name: "energy"``, and ``resynthesized``: whether the cells are their eco paths'
 end-to-end figures (``resynthesize=auto``, the default: when the table's driving time is at
-most :data:`AUTO_RESYNTHESIS_MAX_S`; ``true``, ``false``) or the search's additive ones.
+most :data:`AUTO_RESYNTHESIS_MAX_S`; ``true``, ``false``) or the search's additive ones;
+``resynthesize=candidates`` ranks ``/route/v1``'s k = 1 candidates per cell end to end
+(its eco route exactly, at about 2.4 times the synthesis).
 Refused with ``InvalidOptions``: ``fallback_speed`` and ``scale_factor`` (no crow-fly
 guesses and no scaled times: an unreachable cell stays ``null``). Ignored as in
 ``/route/v1``: ``radiuses``, ``bearings``, ``hints``, ``approaches``, ``exclude``,
@@ -66,6 +68,7 @@ AUTO_RESYNTHESIS_MAX_S = 1_000_000.0
 """``resynthesize=auto`` re-synthesizes the cells when their routes drive at most this long
 in all, s: about a second of synthesis (docs/table.md measures it)."""
 ANNOTATIONS = ("duration", "distance", "energy")
+RESYNTHESIZE = ("auto", "true", "false", "candidates")
 IGNORED = {"radiuses", "bearings", "hints", "approaches", "exclude", "snapping",
            "skip_waypoints", "generate_hints", "fallback_coordinate"}  # fmt: skip
 REFUSED = {
@@ -243,8 +246,8 @@ def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Re
         destinations = _indices(params, "destinations", len(coords))
         annotations = _annotations(params)
         mode = params.get("resynthesize", "auto")
-        if mode not in ("auto", "true", "false"):
-            msg = f"resynthesize must be auto, true or false, got {mode!r}"
+        if mode not in RESYNTHESIZE:
+            msg = f"resynthesize must be one of {', '.join(RESYNTHESIZE)}, got {mode!r}"
             raise OsrmError("InvalidOptions", msg)
         req = _options(params, coords, vehicle)
         rr = _router_for(request, regions, req, [coords[i] for i in sources + destinations])
@@ -257,9 +260,10 @@ def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Re
             st = snapped_table(rr, bundle, [snaps[i] for i in sources],
                                [snaps[j] for j in destinations])  # fmt: skip
         drive_s = float(np.nansum(st.time_s))
-        if mode == "true" or (mode == "auto" and drive_s <= AUTO_RESYNTHESIS_MAX_S):
+        if mode in ("true", "candidates") or (mode == "auto" and drive_s <= AUTO_RESYNTHESIS_MAX_S):
             with timing.span("synthesis"):
-                st = resynthesize(rr, st, trip, options)
+                ranked = bundle if mode == "candidates" else None
+                st = resynthesize(rr, st, trip, options, bundle=ranked)
     except OsrmError as exc:
         return _answer({"code": exc.code, "message": exc.message}, 400)
     except InputError as exc:

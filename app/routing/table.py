@@ -26,7 +26,7 @@ Usage::
 
     bundle = rr.weights(vehicle, options)
     t = snapped_table(rr, bundle, origins, destinations)   # t.energy_j[i, j], ...
-    t = resynthesize(rr, t, vehicle, options)               # the routes' own figures
+    t = resynthesize(rr, t, vehicle, options, bundle=bundle)  # the routes' own figures
 
 docs/table.md says why it is exact and what it measures.
 """
@@ -45,7 +45,7 @@ import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba 
 import numba
 
 from app.routing import hierarchy as hier
-from app.routing.evaluation import EvaluatedRoute
+from app.routing.evaluation import EvaluatedRoute, rank_key
 from app.routing.router import J_PER_KWH, RegionRouter, WeightBundle
 from app.routing.search import Path, _endpoint_costs
 from app.routing.sections import PathSpec, SectionCache
@@ -344,49 +344,76 @@ def resynthesize(
     st: SnappedTable,
     vehicle,
     options,
+    *,
+    bundle: WeightBundle | None = None,
 ) -> SnappedTable:
     """The table's cells re-synthesized end to end and priced as ``/route`` prices a route
     (:meth:`~app.routing.router.RegionRouter.evaluate_paths`: predictive energy, TTT,
     length), the cells' paths sharing one section cache.
 
-    The path of each cell is the additive least-energy one; ``/route`` with k = 1 ranks it
-    against the fastest and the shortest path end to end and may return one of those
-    where it is cheaper (docs/table.md measures how often). Cells 0 or unreachable stay.
+    Without ``bundle``, each cell's path is the additive least-energy one. With it (the
+    weight sets the table was searched on), each cell ranks the candidates ``/route`` with
+    k = 1 ranks: that path, the time optimum, the shortest path (both from tables on the
+    bundle's other hierarchies) and the one edge driven onward if there is one, each
+    re-synthesized, the first least by :func:`~app.routing.evaluation.rank_key` kept.
+    Cells 0 or unreachable stay.
     """
-    cells, specs = [], []
     origin_off = [dict(zip(o.start_edges, o.start_offsets_m, strict=True)) for o in st.origins]
     dest_off = [dict(zip(d.end_edges, d.end_offsets_m, strict=True)) for d in st.destinations]
+    tables = [st.table]
+    if bundle is not None:
+        n = rr.graph.n_vertices
+        src, _ = _side(rr, bundle, st.origins, start=True)
+        dst, _ = _side(rr, bundle, st.destinations, start=False)
+        by_time = [(Ends.of([(e, t, t, ln) for e, _, t, ln in pts], n)) for pts in (src, dst)]
+        by_length = [Ends.of([(e, 0 * t, t, ln) for e, _, t, ln in pts], n) for pts in (src, dst)]
+        sums = {"time_s": bundle.time.weights, "length_m": bundle.length.weights}
+        tables += [many_to_many(bundle.time_h, *by_time, **sums),
+                   many_to_many(bundle.length_h, *by_length, **sums)]  # fmt: skip
+    cells: list[tuple[int, int]] = []
+    specs: list[PathSpec] = []
+    owner: list[int] = []  # the cell of each spec
     n_s, n_t = st.energy_j.shape
     for i in range(n_s):
         for j in range(n_t):
             if not np.isfinite(st.energy_j[i, j]) or st.length_m[i, j] == 0.0:
                 continue
-            if (i, j) in st.direct:
-                e, a, b = st.direct[(i, j)]
-                edges = [e]
+            found: list[tuple[int, ...]] = []
+            for tab in tables:
+                p = table_path(tab, i, j)
+                if p is not None:
+                    found.append(tuple(int(v) for v in p.vertices))
+            shared = origin_off[i].keys() & dest_off[j].keys()
+            direct = [(e,) for e in sorted(shared) if dest_off[j][e] >= origin_off[i][e]]
+            if bundle is None:  # the table's own choice
+                found = [(st.direct[(i, j)][0],)] if (i, j) in st.direct else found[:1]
             else:
-                p = table_path(st.table, i, j)
-                edges = [int(v) for v in p.vertices]
-                a, b = origin_off[i][edges[0]], dest_off[j][edges[-1]]
+                found += direct
             cells.append((i, j))
-            specs.append(PathSpec(edges, a, b))
+            for edges in dict.fromkeys(found):  # each path once, in the router's order
+                specs.append(PathSpec(list(edges), origin_off[i][edges[0]],
+                                      dest_off[j][edges[-1]]))  # fmt: skip
+                owner.append(len(cells) - 1)
     # In batches of about RESYNTHESIS_BATCH_S of driving: a batch is sampled as one array.
     sections, evaluated, batch, batch_s = SectionCache(), [], [], 0.0
-    for (i, j), spec in zip(cells, specs, strict=True):
+    for k, spec in zip(owner, specs, strict=True):
         batch.append(spec)
-        batch_s += float(st.time_s[i, j])
+        batch_s += float(st.time_s[cells[k]])
         if batch_s >= RESYNTHESIS_BATCH_S:
             evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
             batch, batch_s = [], 0.0
     if batch:
         evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
+    best: dict[tuple[int, int], EvaluatedRoute] = {}
+    for k, ev in zip(owner, evaluated, strict=True):
+        c = cells[k]
+        if c not in best or rank_key(ev) < rank_key(best[c]):
+            best[c] = ev
     energy, time_s, length_m = st.energy_j.copy(), st.time_s.copy(), st.length_m.copy()
-    routes = {}
-    for (i, j), ev in zip(cells, evaluated, strict=True):
+    for (i, j), ev in best.items():
         energy[i, j], time_s[i, j], length_m[i, j] = ev.energy_j, ev.ttt_s, ev.distance_m
-        routes[(i, j)] = ev
     return replace(st, energy_j=energy, time_s=time_s, length_m=length_m, resynthesized=True,
-                   routes=routes)  # fmt: skip
+                   routes=best)  # fmt: skip
 
 
 # --------------------------------------------------------------------------- kernels

@@ -172,3 +172,20 @@ def test_resynthesized_cells_are_the_routes_figures(setting):
         assert st.time_s[i, j] == pytest.approx(ref.ttt_s, rel=1e-6)
         assert st.length_m[i, j] == pytest.approx(ref.distance_m, rel=1e-6)
     assert len(st.routes) == 12
+
+
+def test_ranked_candidates_are_the_routes_eco_route(setting):
+    """With the bundle, a cell ranks /route's k = 1 candidates end to end: its figures
+    are RegionRouter.route's first route between the two points (to 1e-6, float round-off
+    of sections synthesized in another batch), its path the same."""
+    rr, vehicle, options, bundle = setting
+    snaps = _points(rr, 14, 5)
+    st = T.snapped_table(rr, bundle, snaps, snaps)
+    st = T.resynthesize(rr, st, vehicle, options, bundle=bundle)
+    assert len(st.routes) == 20
+    for (i, j), ev in st.routes.items():
+        (eco, *_), _ = rr.route(snaps[i], snaps[j], vehicle, options)
+        assert ev.edges == eco.edges
+        assert st.energy_j[i, j] == pytest.approx(eco.energy_j, rel=1e-6)
+        assert st.time_s[i, j] == pytest.approx(eco.ttt_s, rel=1e-6)
+        assert st.length_m[i, j] == pytest.approx(eco.distance_m, rel=1e-6)

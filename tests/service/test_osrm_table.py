@@ -73,6 +73,19 @@ def test_cells_agree_with_route_v1(andorra_client, i, j):
     assert abs(body["durations"][i][j] - eco["duration"]) <= 0.1
 
 
+def test_candidates_mode_is_the_eco_route(andorra_client):
+    """``resynthesize=candidates``: /route/v1's k = 1 ranking per cell, so its first
+    route's figures to the answers' rounding."""
+    params = {"annotations": "duration,distance,energy", "resynthesize": "candidates"}
+    body = _table(andorra_client, params).json()
+    assert body["resynthesized"] is True
+    route = andorra_client.get(f"/route/v1/driving/{B[0]},{B[1]};{C[0]},{C[1]}").json()
+    eco = route["routes"][0]
+    assert abs(body["energies"][1][2] - eco["weight"]) <= 0.001
+    assert abs(body["durations"][1][2] - eco["duration"]) <= 0.1
+    assert abs(body["distances"][1][2] - eco["distance"]) <= 0.1
+
+
 def test_additive_cells_are_close(andorra_client):
     """``resynthesize=false``: the search's additive figures, within 5 % of the
     re-synthesized ones here (docs/table.md gives their distribution)."""
