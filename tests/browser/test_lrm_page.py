@@ -131,3 +131,16 @@ def test_vehicle_and_options_go_to_the_service(page, server):
     assert f"{ours[0]['soc_arrival_pct']:.1f} % on arrival" in caption
     assert shown[0]["summary"]["totalDistance"] == pytest.approx(ours[0]["distance_m"], abs=0.1)
     page.watch.assert_clean()
+
+
+def test_an_osrm_error_is_shown_in_the_service_words(page, server):
+    """An unknown profile is OSRM's 400 ``InvalidValue``; LRM reports only that the request
+    failed, and the page shows the service's code and message instead."""
+    page.goto(f"{server}/map/lrm?vehicle=no-such-car")
+    page.wait_for_function("window.lrm && lrm.ready === true", timeout=ROUTE_TIMEOUT_MS)
+    page.wait_for_function("lrm.error !== null && lrm.error.startsWith('InvalidValue')")
+    caption = page.locator("#caption .error").inner_text()
+    assert "No route: InvalidValue: unknown profile 'no-such-car'" in caption
+    assert page.locator(".leaflet-routing-alt").count() == 0
+    assert not page.watch.page_errors and not page.watch.outside
+    assert page.watch.api_errors and all(e.startswith("400 ") for e in page.watch.api_errors)

@@ -105,7 +105,8 @@ const ours = {};
 for (const key of OSRM_OPTIONS) if (params.get(key) !== null) ours[key] = params.get(key);
 
 const router = new EnergyOSRMv1({
-  serviceUrl: `${location.origin}/route/v1`, profile, requestParameters: ours,
+  serviceUrl: `${location.origin}/route/v1`, profile,
+  requestParameters: Object.keys(ours).length ? ours : undefined,
 });
 const origin = latLonParam("o", DEFAULT_ORIGIN);
 const destination = latLonParam("d", DEFAULT_DESTINATION);
