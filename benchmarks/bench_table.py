@@ -74,23 +74,30 @@ def latency(name: str, n: int, seed: int, repeats: int) -> None:
     rr, vehicle, bundle, _ = _setting(name)
     snaps = [rr.snap(*p) for p in _points(rr.region, seed, n)]
     T.resynthesize(rr, T.snapped_table(rr, bundle, snaps, snaps), vehicle, OPTIONS, bundle=bundle)
-    add, syn, both = [], [], []
+    add, syn, both, cand = [], [], [], []
     drive_s = float(np.nansum(T.snapped_table(rr, bundle, snaps, snaps).time_s))
     for _ in range(repeats):
         t0 = time.perf_counter()
         st = T.snapped_table(rr, bundle, snaps, snaps)
         t1 = time.perf_counter()
-        T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
+        T.resynthesize(rr, st, vehicle, OPTIONS)
         t2 = time.perf_counter()
+        T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
+        t3 = time.perf_counter()
         add.append(t1 - t0)
         syn.append(t2 - t1)
         both.append(t2 - t0)
+        cand.append(t3 - t2 + t1 - t0)
     tab = st.table
     print(f"\n{name}: {n}x{n} table, seed {seed}, {repeats} repeats (best / median, s)")
     print(f"| in-process additive table | {_best_median(add)} |")
     print(f"| in-process re-synthesis of its {n * (n - 1)} cells | {_best_median(syn)} |")
     print(f"re-synthesis: {drive_s / min(syn):.0f} s of driving per s")
     print(f"| in-process both (target <= 1 s) | {_best_median(both)} |")
+    print(
+        f"| in-process, the route's candidates ranked (resynthesize=candidates) | "
+        f"{_best_median(cand)} |"
+    )
     print(
         f"search spaces: sources mean {tab.source_space.mean():.0f} max {tab.source_space.max()}"
         f", targets mean {tab.target_space.mean():.0f} max {tab.target_space.max()} of "
@@ -124,7 +131,7 @@ def _http(name: str, coords: list[str], repeats: int) -> dict[str, list[float]]:
     ]
     server = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
     url = f"/table/v1/driving/{';'.join(coords)}"
-    out: dict[str, list[float]] = {"auto": [], "false": []}
+    out: dict[str, list[float]] = {"auto": [], "false": [], "candidates": []}
     try:
         with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120.0) as client:
             for _ in range(1200):
@@ -195,7 +202,8 @@ def agreement(name: str, n: int, seed: int) -> None:
         if i != j and np.isfinite(st.energy_j[i, j]) and st.length_m[i, j] > 0
     ]
     routes = _route_cells(rr, vehicle, snaps, cells)
-    syn = T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
+    syn = T.resynthesize(rr, st, vehicle, OPTIONS)
+    ranked = T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
     other = sum(list(syn.routes[c].edges) != list(routes[c].edges) for c in routes)
     print(
         f"\n{name}: {len(routes)} cells of a {n}x{n} table, seed {seed}; the route drives "
@@ -207,6 +215,7 @@ def agreement(name: str, n: int, seed: int) -> None:
     print("|---|---|---|---|---|---|---|")
     _print_gaps("additive", _gaps(st, routes))
     _print_gaps("re-synthesized", _gaps(syn, routes))
+    _print_gaps("candidates ranked", _gaps(ranked, routes))
 
 
 def big(name: str, n: int, seed: int, n_cells: int) -> None:
