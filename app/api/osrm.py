@@ -84,10 +84,15 @@ def _answer(body: dict[str, Any], status: int = 200) -> Response:
     return Response(raw, status_code=status, media_type="application/json")
 
 
-def _coordinates(text: str) -> list[tuple[float, float]]:
+def _coordinates(text: str, most: int = MAX_COORDINATES, what: str = "route"
+                 ) -> list[tuple[float, float]]:  # fmt: skip
+    """``lon,lat;lon,lat;...``: 2 to ``most`` points (more is OSRM's ``TooBig``)."""
     parts = text.removesuffix(".json").split(";")
-    if not 2 <= len(parts) <= MAX_COORDINATES:
-        msg = f"expected 2 to {MAX_COORDINATES} coordinates lon,lat;lon,lat, got {len(parts)}"
+    if len(parts) > most:
+        msg = f"too many {what} coordinates: {len(parts)}, at most {most}"
+        raise OsrmError("TooBig", msg)
+    if len(parts) < 2:
+        msg = f"expected 2 to {most} coordinates lon,lat;lon,lat, got {len(parts)}"
         raise OsrmError("InvalidUrl", msg)
     out = []
     for i, part in enumerate(parts):
@@ -307,7 +312,7 @@ def _gpx(rr, legs: list[EvaluatedRoute], snaps, vehicle: str) -> Response:
 
 
 class OsrmErrorOut(BaseModel):
-    code: str = Field(description="OSRM's error code: InvalidUrl, InvalidValue, "
+    code: str = Field(description="OSRM's error code: InvalidUrl, InvalidValue, TooBig, "
                       "InvalidOptions, NoSegment, NoRoute")  # fmt: skip
     message: str
 

@@ -37,13 +37,13 @@ from app import timing
 from app.api.deps import Regions, region_router
 from app.api.errors import COMMON_ERRORS, InputError
 from app.api.osrm import (
-    _COORD,
     OURS,
     OsrmError,
     OsrmErrorOut,
     _answer,
     _body,
     _code,
+    _coordinates,
     _snap_name,
     _vehicle,
 )
@@ -80,29 +80,6 @@ TABLE_OPTIONS = {"sources", "destinations", "annotations", "resynthesize"}
 TABLE_OURS = OURS - {"soc_start_pct", "soc_reserve_pct"}
 """/route/v1's options that change a table (the battery fields do not)."""
 _INDEX = re.compile(r"^\d+$")
-
-
-def _table_coordinates(text: str) -> list[tuple[float, float]]:
-    """``lon,lat;lon,lat;...``: 2 to :data:`MAX_TABLE_COORDINATES` (the route service's
-    ``_coordinates`` allows at most 25: the same rules with the table's maximum)."""
-    parts = text.removesuffix(".json").split(";")
-    if len(parts) > MAX_TABLE_COORDINATES:
-        msg = f"too many table coordinates: {len(parts)}, at most {MAX_TABLE_COORDINATES}"
-        raise OsrmError("TooBig", msg)
-    if len(parts) < 2:
-        msg = f"expected 2 to {MAX_TABLE_COORDINATES} coordinates lon,lat;lon,lat, got {len(parts)}"
-        raise OsrmError("InvalidUrl", msg)
-    out = []
-    for i, part in enumerate(parts):
-        m = _COORD.match(part)
-        if not m:
-            raise OsrmError("InvalidUrl", f"coordinate {i} is not lon,lat: {part!r}")
-        lon, lat = float(m.group(1)), float(m.group(2))
-        if not (-180.0 <= lon <= 180.0 and -90.0 <= lat <= 90.0):
-            msg = f"coordinate {i} ({lon}, {lat}) is outside lon -180..180, lat -90..90"
-            raise OsrmError("InvalidValue", msg)
-        out.append((lon, lat))
-    return out
 
 
 def _indices(params: dict[str, str], name: str, n: int) -> list[int]:
@@ -234,7 +211,7 @@ def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Re
     refused, ignored and added)."""
     params = dict(request.query_params)
     try:
-        coords = _table_coordinates(coordinates)
+        coords = _coordinates(coordinates, MAX_TABLE_COORDINATES, "table")
         vehicle = _vehicle(profile)
         for name, why in REFUSED.items():
             if name in params:

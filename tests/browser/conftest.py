@@ -107,7 +107,7 @@ def pytest_runtest_makereport(item, call):
 class Watch:
     """What a page did that a user would call broken: console errors, page exceptions, API
     errors, and any request that leaves the server (a CDN, a tile server), which is
-    refused. (``test_map_page`` keeps its own copy, for its own fixture.)"""
+    refused."""
 
     def __init__(self, page, base: str) -> None:
         self.console_errors: list[str] = []
@@ -132,11 +132,12 @@ class Watch:
 
         page.context.route("**/*", gate)
 
-    def assert_clean(self) -> None:
+    def assert_clean(self, *, allow_api_errors: bool = False) -> None:
         assert not self.page_errors, self.page_errors
         assert not self.outside, f"requests left the machine: {self.outside}"
-        assert not self.api_errors, self.api_errors
-        assert not self.console_errors, self.console_errors
+        if not allow_api_errors:
+            assert not self.api_errors, self.api_errors
+            assert not self.console_errors, self.console_errors
 
 
 @pytest.fixture

@@ -26,50 +26,6 @@ ROUTE_TIMEOUT_MS = 90_000  # the first route of a fresh server computes the edge
 DOCS_SCREENSHOT = Path(__file__).resolve().parents[2] / "docs" / "map_page.png"
 
 
-class Watch:
-    """What the page did that a user would call broken."""
-
-    def __init__(self, page, base: str) -> None:
-        self.console_errors: list[str] = []
-        self.page_errors: list[str] = []
-        self.api_errors: list[str] = []
-        self.outside: list[str] = []
-        page.on("console", lambda m: m.type == "error" and self.console_errors.append(m.text))
-        page.on("pageerror", lambda e: self.page_errors.append(str(e)))
-        page.on(
-            "response",
-            lambda r: r.status >= 400 and self.api_errors.append(f"{r.status} {r.url}"),
-        )
-
-        def gate(route):
-            if route.request.url.startswith(base) or route.request.url.startswith("data:"):
-                route.continue_()
-            else:  # nothing may come from elsewhere: no CDN, no tiles unless chosen
-                self.outside.append(route.request.url)
-                route.abort()
-
-        page.context.route("**/*", gate)
-
-    def assert_clean(self, *, allow_api_errors: bool = False) -> None:
-        assert not self.page_errors, self.page_errors
-        assert not self.outside, f"requests left the machine: {self.outside}"
-        if not allow_api_errors:
-            assert not self.api_errors, self.api_errors
-            assert not self.console_errors, self.console_errors
-
-
-@pytest.fixture
-def page(browser, server, artifacts, request):
-    context = browser.new_context(viewport={"width": 1400, "height": 900})
-    pg = context.new_page()
-    pg.watch = Watch(pg, server)
-    yield pg
-    report = getattr(request.node, "rep_call", None)
-    if report is not None and report.failed:  # what the page showed when the test failed
-        pg.screenshot(path=artifacts / f"FAILED-{request.node.name}.png")
-    context.close()
-
-
 def _open(page, server: str, query: str = "") -> None:
     page.goto(f"{server}/map{query}")
     page.wait_for_function("window.ecoroute && window.ecoroute.ready === true", timeout=60_000)

@@ -80,6 +80,7 @@ def test_options_geometries_and_legs(server):
     ("path", "params", "code"),
     [
         (f"/route/v1/driving/{A[0]},{A[1]}", {}, "InvalidUrl"),  # one coordinate
+        ("/route/v1/driving/" + ";".join([f"{A[0]},{A[1]}"] * 26), {}, "TooBig"),  # > 25
         (f"/route/v1/driving/{A[0]},{A[1]};x,y", {}, "InvalidUrl"),
         (f"/route/v1/driving/{A[0]},{A[1]};1.5,95", {}, "InvalidValue"),
         (f"/route/v1/tesla/{A[0]},{A[1]};{B[0]},{B[1]}", {}, "InvalidValue"),
