@@ -41,6 +41,7 @@ from app.api.middleware import Gzip, Limits, RequestContext
 from app.memory import configure_heap
 from app.routing.alternatives import warm_up as warm_up_routing
 from app.routing.hierarchy import warm_up as warm_up_hierarchy
+from app.routing.table import warm_up as warm_up_table
 from app.settings import Settings
 from app.synthesis.capping import warm_up
 
@@ -62,6 +63,7 @@ async def lifespan(app: FastAPI) -> AsyncIterator[None]:
     warm_up()
     warm_up_routing()
     warm_up_hierarchy()
+    warm_up_table()
     log.info("synthesis kernels ready", extra={"seconds": round(time.perf_counter() - t0, 2)})
     if not hasattr(app.state, "regions"):
         app.state.regions = loading.load_configured_regions(app)

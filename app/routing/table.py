@@ -47,7 +47,7 @@ import numba
 from app.routing import hierarchy as hier
 from app.routing.evaluation import EvaluatedRoute, rank_key
 from app.routing.router import J_PER_KWH, RegionRouter, WeightBundle
-from app.routing.search import Path, _endpoint_costs
+from app.routing.search import Path, TurnGraph, _endpoint_costs
 from app.routing.sections import PathSpec, SectionCache
 from app.routing.snap import Snap, same_point
 
@@ -634,3 +634,17 @@ def _table(ptr, head, parent, rank, up, down, ut, ul, dt, dl, src_csr, in_ptr, i
     return (cost, time_out, length_out, meet, s_space, t_space, f_ptr, f_rank[:kf].copy(),
             f_pred[:kf].copy(), b_ptr, b_rank[:k_all].copy(), b_pred[:k_all].copy(),
             b_end[:k_all].copy())  # fmt: skip
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the table kernels on a tiny graph, as
+    :func:`app.routing.hierarchy.warm_up` does for the path queries (a server does it at
+    start, so its first table does not)."""
+    from app.routing.search import reweight
+
+    g = TurnGraph([0, 1, 2, 1], [1, 2, 0, 0], n_vertices=3)
+    m = hier.Hierarchy(g, np.array([0, 1, 2])).customize(reweight(g, [1.0, 1.0, 1.0, 0.5]))
+    ends = Ends.of([([0], [0.0], [0.0], [0.0]), ([2], [0.0], [0.0], [0.0])], 3)
+    ones = np.ones(g.n_arcs)
+    table = many_to_many(m, ends, ends, time_s=ones, length_m=ones)
+    table_path(table, 0, 1)
