@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Vendor the /map page's front-end libraries from the npm registry into the package.
+# Vendor the map pages' front-end libraries from the npm registry into the package.
 #
 #   scripts/vendor-js.sh          # install web/package-lock.json's exact versions, copy them
 #   scripts/vendor-js.sh --check  # the same into a temp folder; fail if app/api/static/vendor differs
@@ -39,6 +39,12 @@ cp "$M/leaflet-routing-machine/dist/leaflet-routing-machine.min.js" \
    "$M/leaflet-routing-machine/dist/leaflet-routing-machine.css" \
    "$M/leaflet-routing-machine/dist/leaflet.routing.icons.png" \
    "$M/leaflet-routing-machine/dist/routing-icon.png" "$OUT/"
+# MapLibre GL JS (/map/maplibre): its UMD build (the worker is inlined, started from a
+# blob: URL) and CSS; MapLibre GL Directions: its ES module, which inlines
+# @placemarkio/polyline's decoder and nanoid (its dist/style.css is empty: not copied).
+cp "$M/maplibre-gl/dist/maplibre-gl.js" "$M/maplibre-gl/dist/maplibre-gl.css" "$OUT/"
+cp "$M/@maplibre/maplibre-gl-directions/dist/maplibre-gl-directions.js" "$OUT/"
+cp "$M/maplibre-gl/LICENSE.txt" "$OUT/licenses/maplibre-gl.txt"  # with its bundled code's
 for pkg in leaflet leaflet-polylineoffset leaflet-textpath uplot; do
   cp "$M/$pkg/LICENSE" "$OUT/licenses/$pkg.txt"
 done
@@ -50,6 +56,17 @@ done
     cat "$M/$dep"
   done
 } > "$OUT/licenses/leaflet-routing-machine.txt"
+# The directions plugin's licence, then those of the packages its module inlines
+# (@placemarkio/polyline ships no licence file: its package.json says MIT, by Tom MacWright).
+{
+  cat "$M/@maplibre/maplibre-gl-directions/LICENSE"
+  printf '\n\n---- bundled in dist/maplibre-gl-directions.js: @placemarkio/polyline ----\n\n'
+  printf 'MIT License (package.json of @placemarkio/polyline %s; author Tom MacWright;\n' \
+    "$(node -p 'require(process.argv[1]).version' "$M/@placemarkio/polyline/package.json")"
+  printf 'the package ships no licence file).\n'
+  printf '\n\n---- bundled in dist/maplibre-gl-directions.js: nanoid ----\n\n'
+  cat "$M/nanoid/LICENSE"
+} > "$OUT/licenses/maplibre-gl-directions.txt"
 
 chmod -R a-x+X "$OUT"
 
@@ -61,7 +78,8 @@ const lock = JSON.parse(fs.readFileSync(path.join(dir, "package-lock.json"), "ut
 const wanted = JSON.parse(fs.readFileSync(path.join(dir, "package.json"), "utf8")).dependencies;
 // Packages built into another's dist file (their licences follow its own in licenses/).
 const bundles = { "leaflet-routing-machine": ["osrm-text-instructions", "@mapbox/polyline",
-                                             "@mapbox/corslite"] };
+                                             "@mapbox/corslite"],
+                  "@maplibre/maplibre-gl-directions": ["@placemarkio/polyline", "nanoid"] };
 const out = {};
 for (const name of Object.keys(wanted).sort()) {
   const pkg = JSON.parse(fs.readFileSync(path.join(dir, "node_modules", name, "package.json"), "utf8"));
