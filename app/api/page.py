@@ -1,6 +1,6 @@
-"""``GET /map``: the map page, ``GET /map/lrm``: Leaflet Routing Machine on our OSRM route
-service, their scripts and styles under ``/static/``, ``/favicon.ico``; ``GET /`` redirects
-to the map page.
+"""``GET /map``: the map page, ``GET /map/lrm``: Leaflet Routing Machine and
+``GET /map/maplibre``: MapLibre GL Directions on our OSRM route service, their scripts and
+styles under ``/static/``, ``/favicon.ico``; ``GET /`` redirects to the map page.
 
 Everything the page loads is served from the package (``app/api/static``; the map and
 chart libraries are vendored from npm into ``static/vendor`` by ``scripts/vendor-js.sh``),
@@ -21,6 +21,7 @@ router = APIRouter(tags=["map"])
 STATIC = Path(__file__).with_name("static")
 PAGE = STATIC / "map.html"
 LRM_PAGE = STATIC / "lrm.html"
+MAPLIBRE_PAGE = STATIC / "maplibre.html"
 MEDIA_TYPES = {
     ".js": "text/javascript; charset=utf-8",
     ".css": "text/css; charset=utf-8",
@@ -47,6 +48,18 @@ def lrm_page() -> FileResponse:
     """Leaflet Routing Machine's own OSRM router pointed at ``GET /route/v1`` (``?o=lat,lon
     &d=lat,lon&vehicle=`` and our options as query parameters; docs/frontends.md)."""
     return FileResponse(LRM_PAGE, media_type=MEDIA_TYPES[".html"], headers=NO_CACHE)
+
+
+@router.get(
+    "/map/maplibre",
+    response_class=HTMLResponse,
+    summary="MapLibre GL Directions on /route/v1: our routes in a WebGL OSRM client",
+)
+def maplibre_page() -> FileResponse:
+    """MapLibre GL Directions pointed at ``GET /route/v1`` on a MapLibre GL JS map of the
+    region's ``/basemap`` (needs WebGL; ``?o=lat,lon&d=lat,lon&vehicle=`` and our options as
+    query parameters; docs/frontends.md)."""
+    return FileResponse(MAPLIBRE_PAGE, media_type=MEDIA_TYPES[".html"], headers=NO_CACHE)
 
 
 @router.get("/static/{path:path}", include_in_schema=False)

@@ -36,7 +36,7 @@ def _licence_file(name: str) -> str:
     return f"{name.rsplit('/', 1)[-1]}.txt"
 
 
-@pytest.mark.parametrize("page", ["map.html", "lrm.html"])
+@pytest.mark.parametrize("page", ["map.html", "lrm.html", "maplibre.html"])
 def test_page_loads_only_vendored_or_own_files(page):
     html = (ROOT / "app" / "api" / "static" / page).read_text()
     # Every script and style, in the head and the body; only the footer's links go out.
