@@ -33,6 +33,7 @@ docs/table.md says why it is exact and what it measures.
 
 from __future__ import annotations
 
+import threading
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -227,20 +228,36 @@ def table_path(table: Table, i: int, j: int) -> Path | None:
     m = table.hierarchy
     h, g = m.hierarchy, m.hierarchy.graph
     f_ptr, f_rank, f_pred, b_ptr, b_rank, b_pred, b_end = table._labels
-    n = g.n_vertices
-    pred_f, pred_b = np.full(n, -1, dtype=np.int64), np.full(n, -1, dtype=np.int64)
-    end_pos = np.full(n, -1, dtype=np.int64)
+    pred_f, pred_b, end_pos = _unpack_scratch(g.n_vertices)
     sf, sb = slice(f_ptr[i], f_ptr[i + 1]), slice(b_ptr[j], b_ptr[j + 1])
     pred_f[f_rank[sf]] = f_pred[sf]
     pred_b[b_rank[sb]] = b_pred[sb]
     end_pos[b_rank[sb]] = b_end[sb]
     src, tgt = table._ends
     s, t = slice(src.ptr[i], src.ptr[i + 1]), slice(tgt.ptr[j], tgt.ptr[j + 1])
-    verts, pos, cost = hier._route_at(h.up_ptr, h.up_head, h.tail, h.order, m._unpack_args,
-                                      g._src, g._dst, m._w_csr, pred_f, pred_b, end_pos,
-                                      src.vertices[s], src.cost[s], tgt.vertices[t],
-                                      tgt.cost[t], meet)  # fmt: skip
+    try:
+        verts, pos, cost = hier._route_at(h.up_ptr, h.up_head, h.tail, h.order,
+                                          m._unpack_args, g._src, g._dst, m._w_csr, pred_f,
+                                          pred_b, end_pos, src.vertices[s], src.cost[s],
+                                          tgt.vertices[t], tgt.cost[t], meet)  # fmt: skip
+    finally:  # back to all -1 where this cell wrote, for the next one
+        pred_f[f_rank[sf]] = -1
+        pred_b[b_rank[sb]] = -1
+        end_pos[b_rank[sb]] = -1
     return Path(vertices=verts, arcs=g._order[pos], cost=float(cost))
+
+
+_SCRATCH = threading.local()
+
+
+def _unpack_scratch(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """This thread's three label arrays of ``n`` vertices, all -1: allocated once, not
+    per cell (at 10^6 vertices filling them was most of an unpacking's time)."""
+    arrays = getattr(_SCRATCH, "arrays", None)
+    if arrays is None or arrays[0].size != n:
+        arrays = tuple(np.full(n, -1, dtype=np.int64) for _ in range(3))
+        _SCRATCH.arrays = arrays
+    return arrays
 
 
 # --------------------------------------------------------------------------- snapped points
