@@ -45,6 +45,7 @@ import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba 
 # isort: split
 import numba
 
+from app import deadline
 from app.routing import hierarchy as hier
 from app.routing.evaluation import EvaluatedRoute, rank_key
 from app.routing.router import J_PER_KWH, RegionRouter, WeightBundle
@@ -417,6 +418,7 @@ def resynthesize(
         batch.append(spec)
         batch_s += float(st.time_s[cells[k]])
         if batch_s >= RESYNTHESIS_BATCH_S:
+            deadline.check("re-synthesizing table cells")  # a request's budget stops it
             evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
             batch, batch_s = [], 0.0
     if batch:

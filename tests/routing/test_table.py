@@ -189,3 +189,16 @@ def test_ranked_candidates_are_the_routes_eco_route(setting):
         assert st.energy_j[i, j] == pytest.approx(eco.energy_j, rel=1e-6)
         assert st.time_s[i, j] == pytest.approx(eco.ttt_s, rel=1e-6)
         assert st.length_m[i, j] == pytest.approx(eco.distance_m, rel=1e-6)
+
+
+def test_resynthesis_stops_when_the_request_budget_runs_out(setting, monkeypatch):
+    """A request's time budget (app.deadline) stops a table's re-synthesis between its
+    batches, rather than letting it run on after the client was answered."""
+    from app import deadline
+
+    rr, vehicle, options, bundle = setting
+    snaps = _points(rr, 13, 4)
+    st = T.snapped_table(rr, bundle, snaps, snaps)
+    monkeypatch.setattr(T, "RESYNTHESIS_BATCH_S", 1.0)  # a batch per cell
+    with deadline.budget(1e-6), pytest.raises(deadline.DeadlineExceeded, match="table cells"):
+        T.resynthesize(rr, st, vehicle, options)
