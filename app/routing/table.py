@@ -418,7 +418,9 @@ def resynthesize(
         batch.append(spec)
         batch_s += float(st.time_s[cells[k]])
         if batch_s >= RESYNTHESIS_BATCH_S:
-            deadline.check("re-synthesizing table cells")  # a request's budget stops it
+            # A request's budget stops it; the message says how to get an answer at once.
+            deadline.check("re-synthesizing table cells (resynthesize=false answers at once "
+                           "with the search's additive figures)")  # fmt: skip
             evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
             batch, batch_s = [], 0.0
     if batch:
