@@ -120,6 +120,7 @@ def create_app(settings: Settings | None = None) -> FastAPI:
         profiles.router,
         osrm.router,
         osrm_table.router,
+        osrm.other_services,  # last: OSRM's answer for what no router above matched
     )
     for router in routers:
         app.include_router(router)

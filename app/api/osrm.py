@@ -54,6 +54,7 @@ from app.energy import Vehicle, list_vehicles
 from app.routing import guidance
 from app.routing.guidance import Step
 from app.routing.router import J_PER_KWH, EvaluatedRoute
+from app.routing.snap import MAX_SNAP_M, SnapError, nearest
 
 router = APIRouter(tags=["osrm"])
 
@@ -84,15 +85,15 @@ def _answer(body: dict[str, Any], status: int = 200) -> Response:
     return Response(raw, status_code=status, media_type="application/json")
 
 
-def _coordinates(text: str, most: int = MAX_COORDINATES, what: str = "route"
+def _coordinates(text: str, most: int = MAX_COORDINATES, what: str = "route", fewest: int = 2
                  ) -> list[tuple[float, float]]:  # fmt: skip
-    """``lon,lat;lon,lat;...``: 2 to ``most`` points (more is OSRM's ``TooBig``)."""
+    """``lon,lat;lon,lat;...``: ``fewest`` to ``most`` points (more is OSRM's ``TooBig``)."""
     parts = text.removesuffix(".json").split(";")
     if len(parts) > most:
         msg = f"too many {what} coordinates: {len(parts)}, at most {most}"
         raise OsrmError("TooBig", msg)
-    if len(parts) < 2:
-        msg = f"expected 2 to {most} coordinates lon,lat;lon,lat, got {len(parts)}"
+    if len(parts) < fewest:
+        msg = f"expected {fewest} to {most} coordinates lon,lat;lon,lat, got {len(parts)}"
         raise OsrmError("InvalidUrl", msg)
     out = []
     for i, part in enumerate(parts):
@@ -448,3 +449,86 @@ def _feature_collection(routes: list[dict], waypoints: list[dict]) -> Response:
                        option=orjson.OPT_SERIALIZE_NUMPY)  # fmt: skip
     headers = {"Content-Disposition": 'attachment; filename="eco-routes.geojson"'}
     return Response(raw, media_type="application/geo+json", headers=headers)
+
+
+MAX_NEAREST = 100
+"""``number`` at most (OSRM's own limit is its server's)."""
+
+
+@router.get(
+    "/nearest/v1/{profile}/{coordinates}",
+    summary="OSRM v5 nearest service: the roads nearest a point",
+    response_class=Response,
+    responses={
+        200: {"content": {"application/json": {"schema": {"type": "object"}}},
+              "description": "OSRM's answer: code Ok, waypoints nearest first"},
+        400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
+        **COMMON_ERRORS,
+    },
+    openapi_extra={"parameters": [{"name": "number", "in": "query", "required": False,
+                                   "schema": {"type": "integer", "minimum": 1,
+                                              "maximum": MAX_NEAREST}}]},
+)  # fmt: skip
+def get_osrm_nearest(profile: str, coordinates: str, request: Request, regions: Regions
+                     ) -> Response:  # fmt: skip
+    """OSRM's ``/nearest/v1``: the ``number`` roads nearest the point, each with its
+    snapped ``location``, ``distance`` (m), street ``name`` and ``nodes`` (the OSM ids of
+    the road's ends); the point's region is the one whose nearest road is nearest."""
+    params = dict(request.query_params)
+    try:
+        _vehicle(profile)
+        coords = _coordinates(coordinates, 1, "nearest", fewest=1)
+        number = params.get("number", "1")
+        if not number.isdigit() or not 1 <= int(number) <= MAX_NEAREST:
+            msg = f"number must be a whole number from 1 to {MAX_NEAREST}, got {number!r}"
+            raise OsrmError("InvalidOptions", msg)
+        unknown = sorted(set(params) - IGNORED - {"number", "region"})
+        if unknown:
+            raise OsrmError("InvalidOptions", f"unknown option(s): {', '.join(unknown)}")
+        lon, lat = coords[0]
+        names = [params["region"]] if "region" in params else sorted(regions)
+        found = []
+        for name in names:
+            if name not in regions:
+                raise OsrmError("InvalidValue", f"unknown region {name!r}")
+            rr = region_router(request, regions[name])
+            if "region" in params or rr.contains(lon, lat):
+                try:
+                    found.append((rr, nearest(rr.index, lon, lat, int(number))))
+                except SnapError as exc:
+                    if "region" in params:
+                        raise OsrmError("NoSegment", str(exc)) from exc
+        if not found:
+            msg = f"no road within {MAX_SNAP_M:g} m of {lon}, {lat} in any loaded region"
+            raise OsrmError("NoSegment", msg)
+    except OsrmError as exc:
+        return _answer({"code": exc.code, "message": exc.message}, 400)
+    rr, near = min(found, key=lambda f: f[1][0].distance_m)
+    r = rr.region
+    waypoints = []
+    for n in near:
+        name, ref = r.street_names([r.edge_name[n.edge], r.edge_ref[n.edge]])
+        waypoints.append({"location": [round(n.lon, DEG_DECIMALS), round(n.lat, DEG_DECIMALS)],
+                          "distance": round(n.distance_m, M_DECIMALS), "name": name or ref,
+                          "nodes": [int(r.node_osmid[r.edge_u[n.edge]]),
+                                    int(r.node_osmid[r.edge_v[n.edge]])]})  # fmt: skip
+    return _answer({"code": "Ok", "waypoints": waypoints})
+
+
+OSRM_SERVICES = ("route", "table", "nearest", "match", "trip", "tile")
+
+
+other_services = APIRouter(tags=["osrm"])
+"""OSRM's answer for its other services and versions: included after every other router,
+so that it only takes what none of them matched."""
+
+
+@other_services.get("/{service}/v{version:int}/{profile}/{coordinates}", include_in_schema=False)
+def get_osrm_other(service: str, version: int, profile: str, coordinates: str) -> Response:
+    """What OSRM answers for a service or version it does not have here (``match``,
+    ``trip`` and ``tile`` are OSRM's but not ours; every one is at version 1)."""
+    if service in OSRM_SERVICES and version != 1:
+        return _answer({"code": "InvalidVersion", "message": f"version {version} of "
+                        f"{service} is not supported: use v1"}, 400)  # fmt: skip
+    return _answer({"code": "InvalidService", "message": f"service {service!r} is not "
+                    "available: this server has route, table and nearest (v1)"}, 400)  # fmt: skip

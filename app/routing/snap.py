@@ -231,21 +231,7 @@ def snap(
     SnapError
         If the nearest edge is farther than ``max_distance_m``.
     """
-    kx = np.radians(1.0) * EARTH_RADIUS_M * np.cos(np.radians(lat))
-    ky = np.radians(1.0) * EARTH_RADIUS_M
-    # Only pieces whose bounding box comes within the limit can be within it.
-    dlon, dlat = (max_distance_m + TWIN_TOL_M) / kx, (max_distance_m + TWIN_TOL_M) / ky
-    near_box = index.near_boxes(lon - dlon, lon + dlon, lat - dlat, lat + dlat)
-    sel = near_box if near_box.size else np.arange(index.edge.size)  # else: report the nearest
-    lon0, lat0, lon1, lat1 = index.ends(sel)
-    x0, y0 = (lon0 - lon) * kx, (lat0 - lat) * ky
-    x1, y1 = (lon1 - lon) * kx, (lat1 - lat) * ky
-    dx, dy = x1 - x0, y1 - y0
-    seg2 = dx * dx + dy * dy
-    t = np.clip(np.divide(-(x0 * dx + y0 * dy), seg2, out=np.zeros_like(seg2), where=seg2 > 0),
-                0.0, 1.0)  # fmt: skip
-    px, py = x0 + t * dx, y0 + t * dy
-    dist = np.hypot(px, py)
+    kx, ky, sel, t, px, py, dist = _pieces_near(index, lon, lat, max_distance_m)
     best = int(np.argmin(dist))
     d_best = float(dist[best])
     if d_best > max_distance_m:
@@ -279,6 +265,64 @@ def snap(
         end_edges=e_in,
         end_offsets_m=o_in,
     )
+
+
+def _pieces_near(index: SegmentIndex, lon: float, lat: float, max_distance_m: float):
+    """The pieces that may lie within ``max_distance_m`` of the point (all of them when
+    none does, so that the nearest can be reported), with each one's nearest point: the
+    local scales kx, ky (m per degree), the pieces, the fraction along each, that point
+    relative to the query (m) and its distance (m)."""
+    kx = np.radians(1.0) * EARTH_RADIUS_M * np.cos(np.radians(lat))
+    ky = np.radians(1.0) * EARTH_RADIUS_M
+    # Only pieces whose bounding box comes within the limit can be within it.
+    dlon, dlat = (max_distance_m + TWIN_TOL_M) / kx, (max_distance_m + TWIN_TOL_M) / ky
+    near_box = index.near_boxes(lon - dlon, lon + dlon, lat - dlat, lat + dlat)
+    sel = near_box if near_box.size else np.arange(index.edge.size)  # else: report the nearest
+    lon0, lat0, lon1, lat1 = index.ends(sel)
+    x0, y0 = (lon0 - lon) * kx, (lat0 - lat) * ky
+    x1, y1 = (lon1 - lon) * kx, (lat1 - lat) * ky
+    dx, dy = x1 - x0, y1 - y0
+    seg2 = dx * dx + dy * dy
+    t = np.clip(np.divide(-(x0 * dx + y0 * dy), seg2, out=np.zeros_like(seg2), where=seg2 > 0),
+                0.0, 1.0)  # fmt: skip
+    px, py = x0 + t * dx, y0 + t * dy
+    return kx, ky, sel, t, px, py, np.hypot(px, py)
+
+
+@dataclass(frozen=True)
+class Nearest:
+    """One road near a point: its edge, where on it (m from its start), how far, where."""
+
+    edge: int
+    offset_m: float
+    distance_m: float
+    lon: float
+    lat: float
+
+
+def nearest(index: SegmentIndex, lon: float, lat: float, number: int, *,
+            max_distance_m: float = MAX_SNAP_M) -> list[Nearest]:  # fmt: skip
+    """The ``number`` roads nearest to ``(lon, lat)`` within ``max_distance_m``, nearest
+    first: one entry per road, an edge and its reverse twin counted once (OSRM's
+    ``/nearest``). Raises :class:`SnapError` if none is within the limit."""
+    kx, ky, sel, t, px, py, dist = _pieces_near(index, lon, lat, max_distance_m)
+    order = np.argsort(dist, kind="stable")
+    if not order.size or dist[order[0]] > max_distance_m:
+        raise SnapError(float(dist[order[0]]) if order.size else float("inf"), max_distance_m)
+    out: list[Nearest] = []
+    seen: set[tuple[int, int]] = set()
+    for k in order.tolist():
+        if dist[k] > max_distance_m or len(out) == number:
+            break
+        e = int(index.edge[sel[k]])
+        u, v = int(index.edge_u[e]), int(index.edge_v[e])
+        if (u, v) in seen or (v, u) in seen:
+            continue
+        seen.add((u, v))
+        offset = float(index.offset_m[sel[k]] + t[k] * index.length_m[sel[k]])
+        out.append(Nearest(e, offset, float(dist[k]), float(lon + px[k] / kx),
+                           float(lat + py[k] / ky)))  # fmt: skip
+    return out
 
 
 def _snap_to_node(
