@@ -20,7 +20,8 @@ our driver and battery options as extra query parameters (``max_accel``, ``signa
 profile names the vehicle: ``driving`` (and ``car``) is the default vehicle, a catalogue
 id such as ``zoe-2022`` that vehicle. Ignored, as OSRM options we do not model:
 ``continue_straight``, ``radiuses``, ``bearings``, ``hints``, ``approaches``, ``exclude``,
-``snapping``, ``skip_waypoints``, ``generate_hints``, ``roundabout_exits``.
+``snapping``, ``generate_hints``, ``roundabout_exits``; ``skip_waypoints=true`` leaves out
+``waypoints``, as OSRM does.
 """
 
 from __future__ import annotations
@@ -426,7 +427,10 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
                  for s in snaps]  # fmt: skip
     if fmt == "geojson":
         return _feature_collection(routes, waypoints)
-    return _answer({"code": "Ok", "routes": routes, "waypoints": waypoints})
+    body = {"code": "Ok", "routes": routes, "waypoints": waypoints}
+    if params.get("skip_waypoints") == "true":  # OSRM's option: the answer without them
+        del body["waypoints"]
+    return _answer(body)
 
 
 def _snap_name(rr, snap) -> str:

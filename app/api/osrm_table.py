@@ -20,7 +20,8 @@ most :data:`AUTO_RESYNTHESIS_MAX_S`; ``true``, ``false``) or the search's additi
 Refused with ``InvalidOptions``: ``fallback_speed`` and ``scale_factor`` (no crow-fly
 guesses and no scaled times: an unreachable cell stays ``null``). Ignored as in
 ``/route/v1``: ``radiuses``, ``bearings``, ``hints``, ``approaches``, ``exclude``,
-``snapping``, ``skip_waypoints``, ``generate_hints``, ``fallback_coordinate``.
+``snapping``, ``generate_hints``, ``fallback_coordinate``; ``skip_waypoints=true`` leaves out
+``sources`` and ``destinations``, as OSRM does.
 """
 
 from __future__ import annotations
@@ -252,8 +253,9 @@ def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Re
         body["distances"] = _matrix(st.length_m, M_DECIMALS)
     if "energy" in annotations:
         body["energies"] = _matrix(st.energy_j / J_PER_KWH, KWH_DECIMALS)
-    body["sources"] = [_waypoint(rr, snaps[i]) for i in sources]
-    body["destinations"] = [_waypoint(rr, snaps[j]) for j in destinations]
+    if params.get("skip_waypoints") != "true":  # OSRM's option: no sources, destinations
+        body["sources"] = [_waypoint(rr, snaps[i]) for i in sources]
+        body["destinations"] = [_waypoint(rr, snaps[j]) for j in destinations]
     body["weight_name"] = "energy"
     body["resynthesized"] = st.resynthesized
     return _answer(body)

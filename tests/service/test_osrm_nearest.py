@@ -93,3 +93,15 @@ def test_other_paths_are_not_taken_for_osrm_services(andorra_client):
     """The OSRM fallback answers only what no other route matched."""
     assert andorra_client.get("/static/vendor/leaflet.js").status_code == 200
     assert andorra_client.get("/static/vendor/images/layers.png").status_code == 200
+
+
+def test_skip_waypoints_leaves_them_out(andorra_client):
+    """OSRM's ``skip_waypoints=true``: the route answer without ``waypoints``, the table's
+    without ``sources`` and ``destinations``; the rest unchanged."""
+    coords = "1.4913,42.4636;1.5960,42.5440"
+    for service, keys in (("route", {"waypoints"}), ("table", {"sources", "destinations"})):
+        full = andorra_client.get(f"/{service}/v1/driving/{coords}").json()
+        lean = andorra_client.get(f"/{service}/v1/driving/{coords}",
+                                  params={"skip_waypoints": "true"}).json()  # fmt: skip
+        assert keys <= set(full) and not keys & set(lean)
+        assert {k: v for k, v in full.items() if k not in keys} == lean
