@@ -265,12 +265,12 @@ def _at_node(w: _Ways, prev, cur, node, before, after, turn, x_m) -> Maneuver | 
     def make(kind: str, modifier_: str | None = mod) -> Maneuver:
         return Maneuver(x_m, kind, modifier_, _deg(before), _deg(after), name, ref, node)
 
-    if hw_prev.endswith("_link") and not hw_cur.endswith("_link"):
+    if hw_prev.endswith("_link") and not hw_cur.endswith("_link") and abs(turn) < SLIGHT_DEG:
         joining = [e for e in w.in_edges(node).tolist() if e != prev]
-        if joining:
+        if joining:  # a slip road running into a road another way also feeds
             side = "slight right" if turn_deg(w.in_bearing(joining[0]), after) < 0 else \
                 "slight left"  # fmt: skip
-            return make("merge", side if abs(turn) < SLIGHT_DEG else mod)
+            return make("merge", side)
     if hw_cur.endswith("_link") and not hw_prev.endswith("_link") and others:
         kind = "on ramp" if hw_prev in _MINOR_FOR_RAMP else "off ramp"
         return make(kind)
