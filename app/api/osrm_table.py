@@ -199,10 +199,11 @@ def _waypoint(rr, s) -> dict[str, Any]:
                 "name": "resynthesize",
                 "in": "query",
                 "required": False,
-                "schema": {"type": "string", "enum": ["auto", "true", "false"]},
-                "description": "cells as the routes' end-to-end figures (true), the search's "
-                "additive ones (false), or the first when the table drives at most "
-                f"{AUTO_RESYNTHESIS_MAX_S:.0f} s in all (auto, default)",
+                "schema": {"type": "string", "enum": list(RESYNTHESIZE)},
+                "description": "cells as their eco paths' end-to-end figures (true), the "
+                "search's additive ones (false), the first when the table drives at most "
+                f"{AUTO_RESYNTHESIS_MAX_S:.0f} s in all (auto, default), or /route/v1's "
+                "candidates ranked per cell (candidates: its eco route exactly)",
             },
         ]
     },
