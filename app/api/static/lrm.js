@@ -13,25 +13,13 @@
  */
 "use strict";
 
-const params = new URLSearchParams(location.search);
-const OSRM_OPTIONS = ["region", "max_accel", "signals", "p_red", "soc_start_pct",
-                      "soc_reserve_pct", "payload_kg", "ambient_c", "vehicle_limits"];
-const DEFAULT_ORIGIN = [42.4636, 1.4913];       // Sant Julià de Lòria (README)
-const DEFAULT_DESTINATION = [42.5440, 1.5960];  // Encamp's hillside (README)
+const { params, DEFAULT_ORIGIN, DEFAULT_DESTINATION, FILL, ROAD, esc, fmt, latLonParam,
+        ourOptions } = window.ecorouteOsrm;  // static/osrm_pages.js
 const OSM_TILES = "https://tile.openstreetmap.org/{z}/{x}/{y}.png";
 
 /** What the page shows; on window for the browser test and the console. */
 const lrm = { ready: false, routes: null, selected: null, error: null, basemapFeatures: 0 };
 window.lrm = lrm;
-
-const esc = (s) => String(s).replace(/[&<>"']/g, (c) => (
-  { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
-const fmt = (x, digits) => (typeof x === "number" && Number.isFinite(x) ? x.toFixed(digits) : "–");
-
-function latLonParam(name, fallback) {
-  const parts = (params.get(name) || "").split(",").map(Number);
-  return parts.length === 2 && parts.every(Number.isFinite) ? parts : fallback;
-}
 
 /* ------------------------------------------------------------------ map */
 
@@ -50,13 +38,6 @@ L.control.layers({ "Region map (from its OSM extract)": regionBase,
                    "OpenStreetMap tiles (needs internet)": osmTiles },
                  {}, { position: "bottomright" }).addTo(map);
 L.control.scale({ metric: true, imperial: false }).addTo(map);
-
-const FILL = { forest: "#add19e", residential: "#e0dfdf", commercial: "#f2dad9",
-               industrial: "#ebdbe8", farmland: "#eef0d5", grass: "#cdebb0", park: "#c8facc",
-               rock: "#e8e0d8", wetland: "#d6e5c8" };
-const ROAD = { motorway: ["#e892a2", 4], trunk: ["#f9b29c", 4], primary: ["#fcd6a4", 3.5],
-               secondary: ["#f7fabf", 3], tertiary: ["#ffffff", 2.5], minor: ["#ffffff", 2],
-               service: ["#ffffff", 1.2] };
 
 function drawBasemap(fc) {
   const renderer = L.canvas({ pane: "basemap", padding: 0.4 });
@@ -101,8 +82,7 @@ const EnergyOSRMv1 = L.Routing.OSRMv1.extend({
 });
 
 const profile = params.get("vehicle") || "driving";
-const ours = {};
-for (const key of OSRM_OPTIONS) if (params.get(key) !== null) ours[key] = params.get(key);
+const ours = ourOptions();
 
 const router = new EnergyOSRMv1({
   serviceUrl: `${location.origin}/route/v1`, profile,

@@ -560,9 +560,8 @@ function routeRequest() {
 
 /* ------------------------------------------------------------- downloads */
 
-/** Our options that GET /route/v1 takes as extra query parameters (osrm.py's OURS). */
-const OSRM_OPTIONS = ["region", "max_accel", "signals", "p_red", "soc_start_pct",
-                      "soc_reserve_pct", "payload_kg", "ambient_c", "vehicle_limits"];
+/** Our options that GET /route/v1 takes as extra query parameters (static/osrm_pages.js). */
+const OSRM_OPTIONS = window.ecorouteOsrm.OSRM_OPTIONS;
 
 /** The GET /route/v1 URL of a POST /route body's query, as a `format` (gpx, geojson)
  * download: same points, vehicle (the profile), options and number of routes. */

@@ -15,39 +15,20 @@
  */
 import MapLibreGlDirections from "/static/vendor/maplibre-gl-directions.js";
 
-const params = new URLSearchParams(location.search);
-const OSRM_OPTIONS = ["region", "max_accel", "signals", "p_red", "soc_start_pct",
-                      "soc_reserve_pct", "payload_kg", "ambient_c", "vehicle_limits"];
-const DEFAULT_ORIGIN = [42.4636, 1.4913];       // Sant Julià de Lòria (README)
-const DEFAULT_DESTINATION = [42.5440, 1.5960];  // Encamp's hillside (README)
+const { DEFAULT_ORIGIN, DEFAULT_DESTINATION, FILL, ROAD, esc, fmt, latLonParam, ourOptions,
+        params } = window.ecorouteOsrm;  // static/osrm_pages.js
 
 /** What the page shows; on window for the browser test and the console. */
 const mlx = { ready: false, answer: null, url: null, error: null, basemapFeatures: 0 };
 window.mlx = mlx;
 
-const esc = (s) => String(s).replace(/[&<>"']/g, (c) => (
-  { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;" }[c]));
-const fmt = (x, digits) => (typeof x === "number" && Number.isFinite(x) ? x.toFixed(digits) : "–");
-
-function latLonParam(name, fallback) {
-  const parts = (params.get(name) || "").split(",").map(Number);
-  return parts.length === 2 && parts.every(Number.isFinite) ? parts : fallback;
-}
-
 const origin = latLonParam("o", DEFAULT_ORIGIN);
 const destination = latLonParam("d", DEFAULT_DESTINATION);
 const profile = params.get("vehicle") || "driving";
-const ours = {};
-for (const key of OSRM_OPTIONS) if (params.get(key) !== null) ours[key] = params.get(key);
+const ours = ourOptions();
 
 /* ------------------------------------------------------------------ map */
 
-const FILL = { forest: "#add19e", residential: "#e0dfdf", commercial: "#f2dad9",
-               industrial: "#ebdbe8", farmland: "#eef0d5", grass: "#cdebb0", park: "#c8facc",
-               rock: "#e8e0d8", wetland: "#d6e5c8" };
-const ROAD = { motorway: ["#e892a2", 4], trunk: ["#f9b29c", 4], primary: ["#fcd6a4", 3.5],
-               secondary: ["#f7fabf", 3], tertiary: ["#ffffff", 2.5], minor: ["#ffffff", 2],
-               service: ["#ffffff", 1.2] };
 const byClass = (table, at, fallback) => ["match", ["get", "class"],
   ...Object.entries(table).flatMap(([k, v]) => [k, at === null ? v : v[at]]), fallback];
 const isLayer = (name) => ["==", ["get", "layer"], name];
