@@ -205,10 +205,11 @@ def _leg(ev: EvaluatedRoute, rr, vehicle: Vehicle, shape: _Shape) -> dict[str, A
            "weight": energy, "summary": guidance.summary(rr, ev), "steps": [],
            "energy_kwh": energy,
            "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS)}  # fmt: skip
+    track = guidance.LegTrack.of(rr, ev, vehicle) if shape.steps or shape.annotations else None
     if shape.steps:
-        out["steps"] = [_step(s, shape) for s in guidance.route_steps(rr, ev, vehicle)]
+        out["steps"] = [_step(s, shape) for s in guidance.route_steps(rr, ev, vehicle, track)]
     if shape.annotations:
-        a = guidance.annotations(rr, ev, vehicle)
+        a = guidance.annotations(rr, ev, vehicle, track)
         kwh = (a["energy_j"] / J_PER_KWH).round(SEGMENT_KWH_DECIMALS)
         fields = {"distance": a["distance_m"].round(SEGMENT_DECIMALS),
                   "duration": a["duration_s"].round(SEGMENT_DECIMALS),
@@ -313,6 +314,22 @@ def _gpx(rr, legs: list[EvaluatedRoute], snaps, vehicle: str) -> Response:
     return Response(gpx.to_xml(version="1.1"), media_type="application/gpx+xml", headers=headers)
 
 
+GEOMETRIES = ("polyline", "polyline6", "geojson")
+OVERVIEWS = ("simplified", "full", "false")
+FORMATS = ("json", "gpx", "geojson")
+
+
+def query_param(name: str, description: str | None = None, **schema) -> dict[str, Any]:
+    """An optional string query parameter for ``openapi_extra``: the OSRM options are
+    documented there but read by the handlers themselves, so that a bad value gets OSRM's
+    error shape rather than the service's own."""
+    out: dict[str, Any] = {"name": name, "in": "query", "required": False,
+                           "schema": {"type": "string", **schema}}  # fmt: skip
+    if description:
+        out["description"] = description
+    return out
+
+
 class OsrmErrorOut(BaseModel):
     code: str = Field(description="OSRM's error code: InvalidUrl, InvalidValue, TooBig, "
                       "InvalidOptions, NoSegment, NoRoute")  # fmt: skip
@@ -335,46 +352,14 @@ class OsrmErrorOut(BaseModel):
         400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
         **COMMON_ERRORS,
     },
-    # The OSRM options, documented here but read by the handler itself, so that a bad
-    # value gets OSRM's error shape rather than the service's own.
     openapi_extra={
         "parameters": [
-            {
-                "name": "alternatives",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "pattern": "^(true|false|[0-9])$"},
-            },
-            {
-                "name": "geometries",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "enum": ["polyline", "polyline6", "geojson"]},
-            },
-            {
-                "name": "overview",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "enum": ["simplified", "full", "false"]},
-            },
-            {
-                "name": "format",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "enum": ["json", "gpx", "geojson"]},
-            },
-            {
-                "name": "steps",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "enum": ["false", "true"]},
-            },
-            {
-                "name": "annotations",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "example": "duration,distance,speed,energy"},
-            },
+            query_param("alternatives", pattern="^(true|false|[0-9])$"),
+            query_param("geometries", enum=list(GEOMETRIES)),
+            query_param("overview", enum=list(OVERVIEWS)),
+            query_param("format", enum=list(FORMATS)),
+            query_param("steps", enum=["false", "true"]),
+            query_param("annotations", example="duration,distance,speed,energy"),
         ]
     },
 )
@@ -387,12 +372,12 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
         vehicle = _vehicle(profile)
         k = _alternatives(params.get("alternatives"), len(coords))
         shape = _Shape(
-            _choice(params, "geometries", ("polyline", "polyline6", "geojson"), "polyline"),
-            _choice(params, "overview", ("simplified", "full", "false"), "simplified"),
+            _choice(params, "geometries", GEOMETRIES, "polyline"),
+            _choice(params, "overview", OVERVIEWS, "simplified"),
             _choice(params, "steps", ("false", "true"), "false") == "true",
             _annotations(params.get("annotations")),
         )
-        fmt = _choice(params, "format", ("json", "gpx", "geojson"), "json")
+        fmt = _choice(params, "format", FORMATS, "json")
         known = {"alternatives", "geometries", "overview", "steps", "format", "annotations"}
         unknown = sorted(set(params) - IGNORED - OURS - known)
         if unknown:
@@ -436,7 +421,7 @@ def get_osrm_route(profile: str, coordinates: str, request: Request, regions: Re
 def _snap_name(rr, snap) -> str:
     """The street name (or road number) of the edge a point snapped to."""
     e = int(rr.region.edge_original[snap.edges[0]])
-    name, ref = rr.region.street_names([rr.region.edge_name[e], rr.region.edge_ref[e]])
+    name, ref = rr.region.edge_label(e)
     return name or ref
 
 
@@ -469,9 +454,8 @@ MAX_NEAREST = 100
         400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
         **COMMON_ERRORS,
     },
-    openapi_extra={"parameters": [{"name": "number", "in": "query", "required": False,
-                                   "schema": {"type": "integer", "minimum": 1,
-                                              "maximum": MAX_NEAREST}}]},
+    openapi_extra={"parameters": [{**query_param("number"), "schema": {
+        "type": "integer", "minimum": 1, "maximum": MAX_NEAREST}}]},
 )  # fmt: skip
 def get_osrm_nearest(profile: str, coordinates: str, request: Request, regions: Regions
                      ) -> Response:  # fmt: skip
@@ -511,7 +495,7 @@ def get_osrm_nearest(profile: str, coordinates: str, request: Request, regions: 
     r = rr.region
     waypoints = []
     for n in near:
-        name, ref = r.street_names([r.edge_name[n.edge], r.edge_ref[n.edge]])
+        name, ref = r.edge_label(n.edge)
         waypoints.append({"location": [round(n.lon, DEG_DECIMALS), round(n.lat, DEG_DECIMALS)],
                           "distance": round(n.distance_m, M_DECIMALS), "name": name or ref,
                           "nodes": [int(r.node_osmid[r.edge_u[n.edge]]),

@@ -83,6 +83,11 @@ class RegionGraph:
         raw, ptr = self.arrays["name_utf8"], self.arrays["name_ptr"]
         return [bytes(raw[ptr[i] : ptr[i + 1]]).decode() for i in np.asarray(index).tolist()]
 
+    def edge_label(self, e: int) -> tuple[str, str]:
+        """(street name, road number) of edge ``e`` ("" for none)."""
+        name, ref = self.street_names([self.arrays["edge_name"][e], self.arrays["edge_ref"][e]])
+        return name, ref
+
     @property
     def n_nodes(self) -> int:
         return len(self.arrays["node_osmid"])

@@ -115,7 +115,7 @@ class _Ways:
         self.highway_names = r.highway_names
         self.geom_ptr, self.lon, self.lat = r.geom_ptr, r.geom_lon, r.geom_lat
         self.out_ptr, self.edge_u, self.edge_v = r.node_out_ptr, r.edge_u, r.edge_v
-        self.name, self.ref, self.hw = r.edge_name, r.edge_ref, r.edge_highway
+        self.hw = r.edge_highway
         self.roundabout = r.edge_roundabout
 
     def _bearing(self, i: int, j: int) -> float:
@@ -134,8 +134,7 @@ class _Ways:
 
     def label(self, e: int) -> tuple[str, str]:
         """(name, ref) of edge ``e``."""
-        name, ref = self.r.street_names([self.name[e], self.ref[e]])
-        return name, ref
+        return self.r.edge_label(e)
 
     def highway(self, e: int) -> str:
         return self.highway_names[int(self.hw[e])]
@@ -158,8 +157,9 @@ def _bearing(lon1: float, lat1: float, lon2: float, lat2: float) -> float:
     return math.degrees(math.atan2(y, x)) % 360.0
 
 
-def maneuvers(rr, ev: EvaluatedRoute) -> list[Maneuver]:
-    """The route's maneuvers: depart, those at its nodes, arrive (``rr``: its router)."""
+def maneuvers(rr, ev: EvaluatedRoute, coords: np.ndarray | None = None) -> list[Maneuver]:
+    """The route's maneuvers: depart, those at its nodes, arrive (``rr``: its router;
+    ``coords``: its polyline, if the caller has it)."""
     w = _Ways(rr)
     r = rr.region
     edges = [int(e) for e in ev.edges]
@@ -167,7 +167,8 @@ def maneuvers(rr, ev: EvaluatedRoute) -> list[Maneuver]:
     lengths = r.edge_length_m[np.asarray(edges, dtype=np.int64)].astype(np.float64)
     lengths[0] -= ev.start_offset_m
     starts = np.concatenate(([0.0], np.cumsum(lengths[:-1])))
-    coords = np.asarray(rr.path_lonlat(edges, ev.start_offset_m, ev.end_offset_m))
+    if coords is None:
+        coords = np.asarray(rr.path_lonlat(edges, ev.start_offset_m, ev.end_offset_m))
     first_after = _segment_bearing(coords, 0)
     name, ref = w.label(road[0])
     out = [Maneuver(0.0, "depart", None, 0, round(first_after) % 360, name, ref)]
@@ -327,34 +328,58 @@ def along_m(coords: np.ndarray) -> np.ndarray:
     return np.concatenate(([0.0], np.cumsum(2 * EARTH_RADIUS_M * np.arcsin(np.sqrt(h)))))
 
 
-def expected_along(ev: EvaluatedRoute, vehicle: Vehicle, x_m: np.ndarray
-                   ) -> tuple[np.ndarray, np.ndarray]:  # fmt: skip
-    """Time (s) and ranking energy (J) from the start to each distance ``x_m``, expected
-    over the route's signal cases (each case's profile interpolated at ``x_m``)."""
-    t_out, e_out = np.zeros_like(x_m, dtype=np.float64), np.zeros_like(x_m, dtype=np.float64)
-    for weight, profile in ev.cases:
-        x = profile.x_m - profile.x_m[0]
-        t = profile.t_s - profile.t_s[0]
-        energy = cumulative_energy_j(profile, vehicle) + vehicle.accessory_w * t
-        # Where the vehicle stands (a stop's dwell), interp takes the last sample's time.
-        x_up = np.maximum.accumulate(x)
-        keep = np.concatenate((x_up[1:] > x_up[:-1], [True]))
-        t_out += weight * np.interp(x_m, x_up[keep], t[keep])
-        e_out += weight * np.interp(x_m, x_up[keep], energy[keep])
-    return t_out, e_out
+@dataclass
+class LegTrack:
+    """A leg's polyline and its synthesized profiles, read along it: what the steps and the
+    annotations both need, computed once per leg.
+
+    ``x_m`` is each vertex's distance from the start, the polyline's great-circle length
+    scaled to the edges' (the profiles' distance).
+    """
+
+    ev: EvaluatedRoute
+    coords: np.ndarray
+    x_m: np.ndarray
+    cases: list[tuple[float, np.ndarray, np.ndarray, np.ndarray]]
+    """Each signal case's weight and its (distance, time, ranking energy) samples, moving."""
+
+    @classmethod
+    def of(cls, rr, ev: EvaluatedRoute, vehicle: Vehicle) -> LegTrack:
+        coords = np.asarray(rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m))
+        s = along_m(coords)
+        x_m = s / s[-1] * ev.distance_m if s[-1] > 0 else np.zeros_like(s)
+        cases = []
+        for weight, profile in ev.cases:
+            x = profile.x_m - profile.x_m[0]
+            t = profile.t_s - profile.t_s[0]
+            energy = cumulative_energy_j(profile, vehicle) + vehicle.accessory_w * t
+            # Where the vehicle stands (a stop's dwell), interp takes the last sample's time.
+            x_up = np.maximum.accumulate(x)
+            keep = np.concatenate((x_up[1:] > x_up[:-1], [True]))
+            cases.append((weight, x_up[keep], t[keep], energy[keep]))
+        return cls(ev, coords, x_m, cases)
+
+    def along(self, x_m: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Time (s) and ranking energy (J) from the start to each distance ``x_m``,
+        expected over the signal cases; the leg's end is the leg's own figures."""
+        t_out, e_out = np.zeros_like(x_m, dtype=np.float64), np.zeros_like(x_m, dtype=np.float64)
+        for weight, x, t, energy in self.cases:
+            t_out += weight * np.interp(x_m, x, t)
+            e_out += weight * np.interp(x_m, x, energy)
+        t_out[-1], e_out[-1] = self.ev.ttt_s, self.ev.energy_j  # not an interpolation's
+        return t_out, e_out
 
 
-def route_steps(rr, ev: EvaluatedRoute, vehicle: Vehicle) -> list[Step]:
+def route_steps(rr, ev: EvaluatedRoute, vehicle: Vehicle, track: LegTrack | None = None
+                ) -> list[Step]:  # fmt: skip
     """The route's steps, each maneuver to the next (the last, ``arrive``, of length 0)."""
-    ms = maneuvers(rr, ev)
-    coords = np.asarray(rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m))
-    s = along_m(coords)
+    track = LegTrack.of(rr, ev, vehicle) if track is None else track
+    coords, x_vertex = track.coords, track.x_m
+    ms = maneuvers(rr, ev, coords)
     total_m = ev.distance_m
-    x_vertex = s / s[-1] * total_m if s[-1] > 0 else np.zeros_like(s)
     x = np.clip(np.array([m.x_m for m in ms]), 0.0, total_m)
     x[-1] = total_m
-    t, e = expected_along(ev, vehicle, x)
-    t[-1], e[-1] = ev.ttt_s, ev.energy_j  # the leg's own figures, not an interpolation's
+    t, e = track.along(x)
     # Each maneuver sits at a node: a vertex of the polyline (the nearest in distance).
     at = np.clip(np.searchsorted(x_vertex, x), 0, len(coords) - 1)
     lower = np.clip(at - 1, 0, len(coords) - 1)
@@ -373,14 +398,13 @@ def route_steps(rr, ev: EvaluatedRoute, vehicle: Vehicle) -> list[Step]:
     return steps
 
 
-def annotations(rr, ev: EvaluatedRoute, vehicle: Vehicle) -> dict[str, np.ndarray]:
+def annotations(rr, ev: EvaluatedRoute, vehicle: Vehicle, track: LegTrack | None = None
+                ) -> dict[str, np.ndarray]:  # fmt: skip
     """Per segment of the route's full polyline: distance (m), duration (s), ranking
     energy (J) and speed (m/s), from the synthesized profiles; they sum to the leg's."""
-    coords = np.asarray(rr.path_lonlat(ev.edges, ev.start_offset_m, ev.end_offset_m))
-    s = along_m(coords)
-    x = s / s[-1] * ev.distance_m if s[-1] > 0 else np.zeros_like(s)
-    t, e = expected_along(ev, vehicle, x)
-    t[-1], e[-1] = ev.ttt_s, ev.energy_j
+    track = LegTrack.of(rr, ev, vehicle) if track is None else track
+    x = track.x_m
+    t, e = track.along(x)
     d, dt = np.diff(x), np.diff(t)
     speed = np.divide(d, dt, out=np.zeros_like(d), where=dt > 0)
     return {"distance_m": d, "duration_s": dt, "energy_j": np.diff(e), "speed_mps": speed}

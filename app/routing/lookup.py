@@ -7,6 +7,8 @@ where things are and nothing of energy: the planner adds evaluation
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from app.graph.region import RegionGraph
@@ -37,13 +39,19 @@ class RegionLookup:
         self.index = build_segment_index(self.region)
         self.piece_ptr = np.searchsorted(self.index.edge, np.arange(self.region.n_edges + 1))
         self.bbox = self.region.bbox  # a reduction over all geometry: once, not per request
+
+    @functools.cached_property
+    def _into(self) -> tuple[np.ndarray, np.ndarray]:
+        """Road edges by head node (CSR: order, pointers), on first use: only turn-by-turn
+        guidance asks, so a server that never gives steps never sorts its 10^6 edges."""
         v = np.asarray(self.region.edge_v[: self.region.n_road_edges])
-        self._into = np.argsort(v, kind="stable").astype(np.int32)  # road edges by head node
-        self._into_ptr = np.searchsorted(v[self._into], np.arange(self.region.n_nodes + 1))
+        order = np.argsort(v, kind="stable").astype(np.int32)
+        return order, np.searchsorted(v[order], np.arange(self.region.n_nodes + 1))
 
     def edges_into(self, node: int) -> np.ndarray:
         """The road edges ending at ``node`` (the turn-by-turn guidance's merges)."""
-        return self._into[self._into_ptr[node] : self._into_ptr[node + 1]]
+        order, ptr = self._into
+        return order[ptr[node] : ptr[node + 1]]
 
     # ---------------------------------------------------------------- snapping
     def snap(self, lon: float, lat: float, *, max_distance_m: float = MAX_SNAP_M) -> Snap:
