@@ -47,6 +47,7 @@ from app.api.osrm import (
     _coordinates,
     _snap_name,
     _vehicle,
+    query_param,
 )
 from app.api.routes import (
     DEG_DECIMALS,
@@ -81,6 +82,7 @@ TABLE_OPTIONS = {"sources", "destinations", "annotations", "resynthesize"}
 TABLE_OURS = OURS - {"soc_start_pct", "soc_reserve_pct"}
 """/route/v1's options that change a table (the battery fields do not)."""
 _INDEX = re.compile(r"^\d+$")
+_INDICES_DOC = "coordinate indices separated by ';', or all (default)"
 
 
 def _indices(params: dict[str, str], name: str, n: int) -> list[int]:
@@ -168,46 +170,18 @@ def _waypoint(rr, s) -> dict[str, Any]:
         400: {"model": OsrmErrorOut, "description": "OSRM's error shape (code, message)"},
         **COMMON_ERRORS,
     },
-    # Read by the handler itself, so that a bad value gets OSRM's error shape.
-    openapi_extra={
-        "parameters": [
-            {
-                "name": "sources",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "pattern": r"^(all|\d+(;\d+)*)$"},
-                "description": "coordinate indices separated by ';', or all (default)",
-            },
-            {
-                "name": "destinations",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "pattern": r"^(all|\d+(;\d+)*)$"},
-                "description": "coordinate indices separated by ';', or all (default)",
-            },
-            {
-                "name": "annotations",
-                "in": "query",
-                "required": False,
-                "schema": {
-                    "type": "string",
-                    "pattern": r"^(duration|distance|energy)(,(duration|distance|energy))*$",
-                },
-                "description": "matrices returned: duration (default), distance, energy (kWh)",
-            },
-            {
-                "name": "resynthesize",
-                "in": "query",
-                "required": False,
-                "schema": {"type": "string", "enum": list(RESYNTHESIZE)},
-                "description": "cells as their eco paths' end-to-end figures (true), the "
-                "search's additive ones (false), the first when the table drives at most "
-                f"{AUTO_RESYNTHESIS_MAX_S:.0f} s in all (auto, default), or /route/v1's "
-                "candidates ranked per cell (candidates: its eco route exactly)",
-            },
-        ]
-    },
-)
+    openapi_extra={"parameters": [
+        query_param("sources", _INDICES_DOC, pattern=r"^(all|\d+(;\d+)*)$"),
+        query_param("destinations", _INDICES_DOC, pattern=r"^(all|\d+(;\d+)*)$"),
+        query_param("annotations", "matrices returned: duration (default), distance, energy (kWh)",
+                    pattern=r"^(duration|distance|energy)(,(duration|distance|energy))*$"),
+        query_param("resynthesize", "cells as their eco paths' end-to-end figures (true), the "
+                    "search's additive ones (false), the first when the table drives at most "
+                    f"{AUTO_RESYNTHESIS_MAX_S:.0f} s in all (auto, default), or /route/v1's "
+                    "candidates ranked per cell (candidates: its eco route exactly)",
+                    enum=list(RESYNTHESIZE)),
+    ]},
+)  # fmt: skip
 def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Regions) -> Response:
     """OSRM's ``/table/v1`` with our eco routes' figures (module docstring: what is supported,
     refused, ignored and added)."""
