@@ -14,7 +14,7 @@
 "use strict";
 
 const { params, DEFAULT_ORIGIN, DEFAULT_DESTINATION, FILL, ROAD, esc, fmt, latLonParam,
-        ourOptions } = window.ecorouteOsrm;  // static/osrm_pages.js
+        ourOptions, regionBasemap } = window.ecorouteOsrm;  // static/osrm_pages.js
 const OSM_TILES = "https://tile.openstreetmap.org/{z}/{x}/{y}.png";
 
 /** What the page shows; on window for the browser test and the console. */
@@ -195,18 +195,11 @@ control.on("routingerror", async (e) => {
 async function init() {
   showCaption("Routing…");
   map.fitBounds(L.latLngBounds([origin, destination]), { padding: [40, 40] });
-  let regions = [];
+  let fc = null;
   try {
-    regions = await (await fetch("/regions")).json();
+    fc = await regionBasemap(origin);
   } catch (e) { return; }  // the route still comes; only the region map is missing
-  const inside = (r) => r.bbox[0] <= origin[1] && origin[1] <= r.bbox[2]
-    && r.bbox[1] <= origin[0] && origin[0] <= r.bbox[3];
-  const region = regions.find((r) => r.name === params.get("region")) || regions.find(inside)
-    || regions[0];
-  if (!region) return;
-  const resp = await fetch(`/basemap?region=${encodeURIComponent(region.name)}`);
-  if (!resp.ok) return;
-  const fc = await resp.json();
+  if (!fc) return;
   drawBasemap(fc);
   lrm.basemapFeatures = fc.features.length;
 }

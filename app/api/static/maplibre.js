@@ -16,7 +16,7 @@
 import MapLibreGlDirections from "/static/vendor/maplibre-gl-directions.js";
 
 const { DEFAULT_ORIGIN, DEFAULT_DESTINATION, FILL, ROAD, esc, fmt, latLonParam, ourOptions,
-        params } = window.ecorouteOsrm;  // static/osrm_pages.js
+        params, regionBasemap } = window.ecorouteOsrm;  // static/osrm_pages.js
 
 /** What the page shows; on window for the browser test and the console. */
 const mlx = { ready: false, answer: null, url: null, error: null, basemapFeatures: 0 };
@@ -152,15 +152,8 @@ function settled() {
 /* ---------------------------------------------------------------- start */
 
 async function drawBasemap() {
-  const regions = await (await fetch("/regions")).json();
-  const inside = (r) => r.bbox[0] <= origin[1] && origin[1] <= r.bbox[2]
-    && r.bbox[1] <= origin[0] && origin[0] <= r.bbox[3];
-  const region = regions.find((r) => r.name === params.get("region")) || regions.find(inside)
-    || regions[0];
-  if (!region) return;
-  const resp = await fetch(`/basemap?region=${encodeURIComponent(region.name)}`);
-  if (!resp.ok) return;
-  const fc = await resp.json();
+  const fc = await regionBasemap(origin);
+  if (!fc) return;
   map.getSource("basemap").setData(fc);
   mlx.basemapFeatures = fc.features.length;
 }

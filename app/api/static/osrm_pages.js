@@ -22,8 +22,22 @@ window.ecorouteOsrm = (() => {
     return ours;
   }
 
+  /** The /basemap GeoJSON of the region the point [lat, lon] lies in (the page's
+   * ?region= if given, else the first whose box holds it, else the first loaded), or null. */
+  async function regionBasemap([lat, lon]) {
+    const regions = await (await fetch("/regions")).json();
+    const inside = (r) => r.bbox[0] <= lon && lon <= r.bbox[2]
+      && r.bbox[1] <= lat && lat <= r.bbox[3];
+    const region = regions.find((r) => r.name === params.get("region")) || regions.find(inside)
+      || regions[0];
+    if (!region) return null;
+    const resp = await fetch(`/basemap?region=${encodeURIComponent(region.name)}`);
+    return resp.ok ? resp.json() : null;
+  }
+
   return {
     params,
+    regionBasemap,
     OSRM_OPTIONS,
     DEFAULT_ORIGIN: [42.4636, 1.4913],       // Sant Julià de Lòria (README)
     DEFAULT_DESTINATION: [42.5440, 1.5960],  // Encamp's hillside (README)
