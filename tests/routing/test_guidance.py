@@ -23,21 +23,11 @@ from app.routing.router import RegionRouter, RouteOptions
 
 
 @pytest.fixture(scope="module")
-def routes(andorra):
+def routes(andorra, routes_between_random_nodes):
     rr = RegionRouter(andorra)
-    vehicle = load_vehicle("leaf-2013")
-    rng = np.random.default_rng(11)
-    out = []
-    while len(out) < 40:
-        a, b = rng.integers(andorra.n_nodes, size=2)
-        o = rr.snap(float(andorra.node_lon[a]), float(andorra.node_lat[a]))
-        d = rr.snap(float(andorra.node_lon[b]), float(andorra.node_lat[b]))
-        try:
-            found, _ = rr.route(o, d, vehicle, RouteOptions(k=1))
-        except LookupError:
-            continue
-        out.append((found[0], guidance.maneuvers(rr, found[0])))
-    return rr, out
+    found = routes_between_random_nodes(rr, load_vehicle("leaf-2013"), RouteOptions(k=1), 11)
+    eco = [next(found)[0] for _ in range(40)]
+    return rr, [(ev, guidance.maneuvers(rr, ev)) for ev in eco]
 
 
 def test_the_named_maneuvers_occur_on_real_roads(routes):

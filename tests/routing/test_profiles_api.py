@@ -17,11 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fastapi.testclient import TestClient
 
 from app.api.profiles import thin
-from app.main import create_app
-from app.settings import Settings
 
 BODY = {  # the README's trip: three routes even with every signal red
     "origin": {"lat": 42.4636, "lon": 1.4913},
@@ -32,17 +29,9 @@ BODY = {  # the README's trip: three routes even with every signal red
 
 
 @pytest.fixture(scope="module")
-def client(andorra):
-    app = create_app(Settings())
-    app.state.regions = {"andorra": andorra}
-    with TestClient(app) as c:
-        yield c
-
-
-@pytest.fixture(scope="module")
-def both(client):
-    routes = client.post("/route", json=BODY).json()
-    profiles = client.post("/route/profiles", json={**BODY, "max_points": 800}).json()
+def both(andorra_client):
+    routes = andorra_client.post("/route", json=BODY).json()
+    profiles = andorra_client.post("/route/profiles", json={**BODY, "max_points": 800}).json()
     return routes, profiles
 
 
@@ -100,7 +89,7 @@ def test_thinning_keeps_every_stop():
         ({"vehicle": "tesla-cybertruck"}, 422, ["body", "vehicle"]),
     ],
 )  # fmt: skip
-def test_bad_profile_requests(client, change, status, loc):
-    resp = client.post("/route/profiles", json={**BODY, **change})
+def test_bad_profile_requests(andorra_client, change, status, loc):
+    resp = andorra_client.post("/route/profiles", json={**BODY, **change})
     assert resp.status_code == status
     assert resp.json()["detail"][0]["loc"] == loc

@@ -92,3 +92,11 @@ def served(*args: str, env: dict[str, str] | None = None, ready: bool = True,
 def built_cache(graph_cache, andorra, monaco):
     """The session's graph cache with Andorra and Monaco built in it."""
     return graph_cache
+
+
+@pytest.fixture(scope="session")
+def andorra_server(built_cache):
+    """One real ``ecoroute serve`` of the session's Andorra, for the third-party clients'
+    tests (routingpy, VROOM), which only read from it."""
+    with served("--region", "andorra", "--cache-dir", str(built_cache)) as s:
+        yield s

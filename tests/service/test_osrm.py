@@ -21,20 +21,12 @@ import polyline
 import pytest
 from routingpy import OSRM
 
-from tests.service.conftest import served
-
 A = (1.4913, 42.4636)  # Sant Julià de Lòria (lon, lat), the README's trip
 B = (1.5960, 42.5440)  # the Encamp hillside
 
 
-@pytest.fixture(scope="module")
-def server(built_cache):
-    with served("--region", "andorra", "--cache-dir", str(built_cache)) as s:
-        yield s
-
-
-def test_routingpy_gets_our_routes(server):
-    client = OSRM(base_url=server.url)
+def test_routingpy_gets_our_routes(andorra_server):
+    client = OSRM(base_url=andorra_server.url)
     d = client.directions(locations=[list(A), list(B)], profile="driving", alternatives=True,
                           geometries="polyline6", overview="full")  # fmt: skip
     raw = d.raw
@@ -43,7 +35,7 @@ def test_routingpy_gets_our_routes(server):
     assert first.distance == int(raw["routes"][0]["distance"])
     assert first.duration == int(raw["routes"][0]["duration"])
     assert first.geometry[0] == pytest.approx(list(raw["waypoints"][0]["location"]), abs=2e-6)
-    ours = httpx.post(server.url + "/route", json={
+    ours = httpx.post(andorra_server.url + "/route", json={
         "origin": {"lon": A[0], "lat": A[1]}, "destination": {"lon": B[0], "lat": B[1]},
         "k": len(raw["routes"])}).json()  # fmt: skip
     for o, r in zip(raw["routes"], ours["routes"], strict=True):
@@ -60,8 +52,8 @@ def test_routingpy_gets_our_routes(server):
     assert snapped["distance"] == ours["snap"]["destination"]["distance_m"] > 300
 
 
-def test_options_geometries_and_legs(server):
-    url = f"{server.url}/route/v1/zoe-2022/{A[0]},{A[1]};1.5218,42.5063;{B[0]},{B[1]}"
+def test_options_geometries_and_legs(andorra_server):
+    url = f"{andorra_server.url}/route/v1/zoe-2022/{A[0]},{A[1]};1.5218,42.5063;{B[0]},{B[1]}"
     r = httpx.get(url, params={"geometries": "geojson", "overview": "simplified",
                                "signals": "red", "soc_start_pct": 80})  # fmt: skip
     assert r.status_code == 200, r.text
@@ -90,20 +82,20 @@ def test_options_geometries_and_legs(server):
         (f"/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}", {"bogus": "1"}, "InvalidOptions"),
     ],
 )  # fmt: skip
-def test_errors_have_osrms_codes_and_status(server, path, params, code):
-    r = httpx.get(server.url + path, params=params)
+def test_errors_have_osrms_codes_and_status(andorra_server, path, params, code):
+    r = httpx.get(andorra_server.url + path, params=params)
     assert r.status_code == 400, r.text
     assert r.json()["code"] == code and r.json()["message"]
 
 
-def test_gpx_export_reads_back_with_gpxpy(server):
+def test_gpx_export_reads_back_with_gpxpy(andorra_server):
     """``format=gpx``: the eco route's track, each point with its height (the README trip
     climbs from ~916 m at Sant Julià to ~1 397 m), and the snapped ends as waypoints;
     gpxpy reads it back (coordinates to the 1e-6° both answers round to, two roundings
     apart at most)."""
     import gpxpy
 
-    url = f"{server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}"
+    url = f"{andorra_server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}"
     r = httpx.get(url, params={"format": "gpx"})
     assert r.status_code == 200, r.text
     assert r.headers["content-type"].startswith("application/gpx+xml")
@@ -122,10 +114,10 @@ def test_gpx_export_reads_back_with_gpxpy(server):
     assert track.length_2d() == pytest.approx(full["routes"][0]["distance"], rel=0.01)
 
 
-def test_geojson_export_is_a_feature_collection(server):
+def test_geojson_export_is_a_feature_collection(andorra_server):
     """``format=geojson``: every route a LineString Feature with its figures, in rank
     order and equal to the JSON answer's, and the snapped ends as Point Features."""
-    url = f"{server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}"
+    url = f"{andorra_server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}"
     r = httpx.get(url, params={"format": "geojson", "alternatives": "true"})
     assert r.status_code == 200, r.text
     assert r.headers["content-type"].startswith("application/geo+json")
@@ -142,10 +134,10 @@ def test_geojson_export_is_a_feature_collection(server):
     assert points[1]["geometry"]["coordinates"] == plain["waypoints"][1]["location"]
 
 
-def test_routingpy_asks_for_steps_and_annotations(server):
+def test_routingpy_asks_for_steps_and_annotations(andorra_server):
     """routingpy sends OSRM's ``steps=true`` and ``annotations=true``; the raw answer has
     the steps (depart first, arrive last) and per-segment annotations."""
-    d = OSRM(base_url=server.url).directions(locations=[list(A), list(B)], steps=True,
+    d = OSRM(base_url=andorra_server.url).directions(locations=[list(A), list(B)], steps=True,
                                              annotations=True, overview="full")  # fmt: skip
     leg = d.raw["routes"][0]["legs"][0]
     assert leg["steps"][0]["maneuver"]["type"] == "depart"

@@ -21,8 +21,6 @@ import httpx
 import pytest
 from routingpy import OSRM
 
-from tests.service.conftest import served
-
 A = (1.4913, 42.4636)  # Sant Julià de Lòria (lon, lat), the README's trip
 B = (1.5960, 42.5440)  # the Encamp hillside
 C = (1.5218, 42.5063)  # Andorra la Vella
@@ -156,21 +154,15 @@ def test_in_the_openapi(andorra_client):
     assert {"sources", "destinations", "annotations", "resynthesize"} <= names
 
 
-@pytest.fixture(scope="module")
-def server(built_cache):
-    with served("--region", "andorra", "--cache-dir", str(built_cache)) as s:
-        yield s
-
-
-def test_routingpy_matrix(server):
+def test_routingpy_matrix(andorra_server):
     """routingpy's own parse of our answer (its Matrix: durations and distances rows)."""
-    client = OSRM(base_url=server.url)
+    client = OSRM(base_url=andorra_server.url)
     m = client.matrix(locations=[list(p) for p in POINTS], profile="driving",
                       sources=[0, 2], destinations=[1, 2])  # fmt: skip
     assert m.raw["code"] == "Ok"
     assert len(m.durations) == 2 and len(m.durations[0]) == 2 and m.durations[1][1] == 0.0
     assert len(m.distances) == 2 and m.distances[0][0] > 10_000
-    route = httpx.get(f"{server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}").json()
+    route = httpx.get(f"{andorra_server.url}/route/v1/driving/{A[0]},{A[1]};{B[0]},{B[1]}").json()
     assert m.durations[0][0] == pytest.approx(route["routes"][0]["duration"], rel=0.005)
     energy = client.matrix(locations=[list(p) for p in POINTS], annotations=["energy"]).raw
     assert energy["energies"][0][1] == pytest.approx(route["routes"][0]["weight"], rel=0.005)

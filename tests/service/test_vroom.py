@@ -21,21 +21,12 @@ from __future__ import annotations
 import itertools
 
 import httpx
-import pytest
 import vroom  # pyvroom, a dev dependency
-
-from tests.service.conftest import served
 
 DEPOT = (1.4913, 42.4636)  # Sant Julià de Lòria (lon, lat), the README's origin
 JOBS = [(1.5960, 42.5440), (1.5218, 42.5063), (1.5343, 42.5063), (1.5600, 42.5100),
         (1.5080, 42.5440)]  # fmt: skip
 """Encamp's hillside, Andorra la Vella, Escaldes, the Engolasters road, La Massana."""
-
-
-@pytest.fixture(scope="module")
-def server(built_cache):
-    with served("--region", "andorra", "--cache-dir", str(built_cache)) as s:
-        yield s
 
 
 def _table(server, annotations: str) -> dict:
@@ -60,13 +51,13 @@ def _problem(server=None) -> vroom.Input:
     return problem
 
 
-def test_vroom_plans_on_our_table_and_routes(server):
+def test_vroom_plans_on_our_table_and_routes(andorra_server):
     """VROOM fetches its matrix from our /table/v1: its arrival times and distances are
     the sums of our table's cells along the tour it chose."""
-    solution = _problem(server).solve(exploration_level=5, nb_threads=1)
+    solution = _problem(andorra_server).solve(exploration_level=5, nb_threads=1)
     steps = solution.routes
     order = [0] + [int(i) for i in steps["id"].iloc[1:-1]] + [0]
-    table = _table(server, "duration,distance")
+    table = _table(andorra_server, "duration,distance")
     durations, distances = table["durations"], table["distances"]
     expected_s = expected_m = 0.0
     for (a, b), arrival, dist in zip(itertools.pairwise(order), steps["arrival"].iloc[1:],
@@ -78,10 +69,10 @@ def test_vroom_plans_on_our_table_and_routes(server):
     assert sorted(order[1:-1]) == list(range(1, len(JOBS) + 1))
 
 
-def test_vroom_finds_the_least_energy_tour_from_our_energies(server):
+def test_vroom_finds_the_least_energy_tour_from_our_energies(andorra_server):
     """Our energies (kWh, in Wh, shifted to be non-negative) as VROOM's costs: its tour is
     the least-energy order of the five jobs, which brute force confirms."""
-    table = _table(server, "duration,distance,energy")
+    table = _table(andorra_server, "duration,distance,energy")
     wh = [[round(1000 * e) for e in row] for row in table["energies"]]
     shift = -min(min(row) for row in wh)
     n = len(wh)
