@@ -30,6 +30,7 @@ import socket
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 from typing import ClassVar
 
@@ -161,10 +162,11 @@ def latency(name: str, n: int) -> dict:
     }
 
 
-def _http_latency(name: str, pairs: list) -> list[float]:
-    """Seconds per ``POST /route`` (k = 3, signals expected) to a real server: ``ecoroute
-    serve`` in its own process (uvicorn), one keep-alive client, the same pairs, after a
-    warm-up query (which builds the weights)."""
+@contextmanager
+def served_region(name: str, *, timeout_s: float = 60.0, ready_s: float = 60.0):
+    """A ``httpx.Client`` on ``ecoroute serve --region name`` in its own process (uvicorn)
+    on a free port, once its ``/health`` answers (it loads the region from graph_cache/);
+    the server is stopped on exit."""
     import httpx
 
     with socket.socket() as sock:
@@ -174,29 +176,37 @@ def _http_latency(name: str, pairs: list) -> list[float]:
            "--log-level", "warning"]  # fmt: skip
     server = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
     try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=60.0) as client:
-            for _ in range(600):  # the server loads its region from graph_cache/
+        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=timeout_s) as client:
+            for _ in range(int(ready_s / 0.1)):
                 try:
                     if client.get("/health").status_code == 200:
                         break
                 except httpx.TransportError:
                     pass
                 time.sleep(0.1)
-
-            def body(o, d):
-                return {"origin": {"lon": o[0], "lat": o[1]},
-                        "destination": {"lon": d[0], "lat": d[1]},
-                        "k": 3, "signals": "expected"}  # fmt: skip
-
-            client.post("/route", json=body(*pairs[0])).raise_for_status()
-            http = []
-            for o, d in pairs:
-                t = time.perf_counter()
-                client.post("/route", json=body(o, d))
-                http.append(time.perf_counter() - t)
+            yield client
     finally:
         server.terminate()
         server.wait(timeout=30)
+
+
+def _http_latency(name: str, pairs: list) -> list[float]:
+    """Seconds per ``POST /route`` (k = 3, signals expected) to a real server: ``ecoroute
+    serve`` in its own process (uvicorn), one keep-alive client, the same pairs, after a
+    warm-up query (which builds the weights)."""
+
+    def body(o, d):
+        return {"origin": {"lon": o[0], "lat": o[1]},
+                "destination": {"lon": d[0], "lat": d[1]},
+                "k": 3, "signals": "expected"}  # fmt: skip
+
+    with served_region(name) as client:
+        client.post("/route", json=body(*pairs[0])).raise_for_status()
+        http = []
+        for o, d in pairs:
+            t = time.perf_counter()
+            client.post("/route", json=body(o, d))
+            http.append(time.perf_counter() - t)
     return http
 
 

@@ -27,8 +27,6 @@ default vehicle (leaf-2013), signals ``expected``, as ``/table/v1`` with no opti
 
 from __future__ import annotations
 
-import socket
-import subprocess
 import sys
 import time
 
@@ -38,7 +36,7 @@ from app.energy import load_vehicle
 from app.graph import load_region
 from app.routing import table as T
 from app.routing.router import J_PER_KWH, RegionRouter, RouteNotFoundError, RouteOptions
-from benchmarks.bench_route import pairs_in_band
+from benchmarks.bench_route import pairs_in_band, served_region
 
 VEHICLE = "leaf-2013"
 OPTIONS = RouteOptions(signals="expected", k=1)  # /route/v1's and /table/v1's defaults
@@ -112,46 +110,17 @@ def latency(name: str, n: int, seed: int, repeats: int) -> None:
 def _http(name: str, coords: list[str], repeats: int) -> dict[str, list[float]]:
     """Seconds per ``GET /table/v1`` to a real server (``ecoroute serve``, uvicorn), after
     a warm-up request (the weight set)."""
-    import httpx
-
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        port = sock.getsockname()[1]
-    cmd = [
-        sys.executable,
-        "-m",
-        "app.cli",
-        "serve",
-        "--port",
-        str(port),
-        "--region",
-        name,
-        "--log-level",
-        "warning",
-    ]
-    server = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
     url = f"/table/v1/driving/{';'.join(coords)}"
     out: dict[str, list[float]] = {"auto": [], "false": [], "candidates": []}
-    try:
-        with httpx.Client(base_url=f"http://127.0.0.1:{port}", timeout=120.0) as client:
-            for _ in range(1200):
-                try:
-                    if client.get("/health").status_code == 200:
-                        break
-                except httpx.TransportError:
-                    pass
-                time.sleep(0.1)
-            params = {"annotations": "duration,distance,energy"}
-            client.get(url, params=params).raise_for_status()
-            for _ in range(repeats):
-                for mode in out:
-                    t = time.perf_counter()
-                    r = client.get(url, params={**params, "resynthesize": mode})
-                    out[mode].append(time.perf_counter() - t)
-                    r.raise_for_status()
-    finally:
-        server.terminate()
-        server.wait(timeout=30)
+    with served_region(name, timeout_s=120.0, ready_s=120.0) as client:
+        params = {"annotations": "duration,distance,energy"}
+        client.get(url, params=params).raise_for_status()
+        for _ in range(repeats):
+            for mode in out:
+                t = time.perf_counter()
+                r = client.get(url, params={**params, "resynthesize": mode})
+                out[mode].append(time.perf_counter() - t)
+                r.raise_for_status()
     return out
 
 
@@ -249,10 +218,9 @@ def big(name: str, n: int, seed: int, n_cells: int) -> None:
     t = time.perf_counter()
     routes = _route_cells(rr, vehicle, snaps, cells)
     route_s = time.perf_counter() - t
-    sub = T.snapped_table(rr, bundle, snaps, snaps)
     keep = {c: None for c in routes}
     t = time.perf_counter()
-    syn = _resynthesize_cells(rr, sub, vehicle, keep, bundle)
+    syn = _resynthesize_cells(rr, st, vehicle, keep, bundle)
     syn_s = time.perf_counter() - t
     drive = np.array([routes[c].ttt_s for c in routes])
     km = np.array([routes[c].distance_m for c in routes]) / 1000
