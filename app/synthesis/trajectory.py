@@ -188,7 +188,15 @@ class Trajectory:
                 f"exceed the limit of {max_samples}"
             )
             raise ProfileTooLongError(msg)
-        if restart_t_s is None or len(restart_t_s) == 0:
+        steady = (p["a0"] == 0.0) & (p["j"] == 0.0)
+        if thin_steady_pieces and total > 1.0:
+            # The grid's points inside steady pieces are never made (a long batch is
+            # mostly cruise: 10^8 points at 0.1 s); the thinning below then gives what
+            # thinning the whole grid gives.
+            restarts = np.zeros(0) if restart_t_s is None else restart_t_s
+            starts, counts = _grid_parts(np.asarray(restarts, dtype=np.float64), total, dt_s)
+            t = _grid_less_steady(starts, counts, total, dt_s, p["t0"], steady)
+        elif restart_t_s is None or len(restart_t_s) == 0:
             t = np.arange(n_steps + 1, dtype=np.float64) * dt_s
             # The last grid point may fall a hair before the end; the end is always a sample.
             if total - t[-1] > 1e-9 * max(1.0, total):
@@ -201,7 +209,6 @@ class Trajectory:
             piece = np.repeat(
                 np.arange(p["t0"].size), _run_lengths(np.searchsorted(t, p["t0"]), t.size)
             )
-            steady = (p["a0"] == 0.0) & (p["j"] == 0.0)
             mid = piece[1:-1]
             inner = (mid == piece[:-2]) & (mid == piece[2:]) & steady[mid]
             t = t[np.concatenate(([True], ~inner, [True]))]
@@ -357,6 +364,17 @@ def _restarting_grid(restart_t_s: FloatArray, total_s: float, dt_s: float) -> Fl
     ``n = floor(D/dt)`` (the last dropped if within 1e-9 of ``D``: :meth:`Trajectory.sample`
     on the part alone snaps it to the end), and the part's end is the next part's start.
     """
+    starts, n = _grid_parts(restart_t_s, total_s, dt_s)
+    first = np.concatenate(([0], np.cumsum(n)[:-1]))
+    offset = (np.arange(int(n.sum())) - np.repeat(first, n)) * dt_s
+    return np.append(np.repeat(starts, n) + offset, total_s)
+
+
+def _grid_parts(
+    restart_t_s: FloatArray, total_s: float, dt_s: float
+) -> tuple[FloatArray, np.ndarray]:
+    """The parts of :func:`_restarting_grid`: each one's start and its number of grid
+    points (``start + k·dt`` for ``k < n``; the end ``total_s`` comes after them all)."""
     inner = restart_t_s[(restart_t_s > 1e-9) & (restart_t_s < total_s - 1e-9)]
     starts = np.concatenate(([0.0], inner[np.diff(inner, prepend=0.0) > 1e-9]))
     ends = np.append(starts[1:], total_s)
@@ -364,10 +382,52 @@ def _restarting_grid(restart_t_s: FloatArray, total_s: float, dt_s: float) -> Fl
     n = np.floor(dur / dt_s + 1e-9).astype(np.int64) + 1  # offsets 0 … floor(D/dt)
     # An offset within 1e-9 of the part's end is the end (the next part's start) itself.
     n -= (dur - (n - 1) * dt_s) <= 1e-9 * np.maximum(1.0, dur)
-    n = np.maximum(n, 1)
-    first = np.concatenate(([0], np.cumsum(n)[:-1]))
-    offset = (np.arange(int(n.sum())) - np.repeat(first, n)) * dt_s
-    return np.append(np.repeat(starts, n) + offset, total_s)
+    return starts, np.maximum(n, 1)
+
+
+def _grid_less_steady(
+    starts: FloatArray,
+    n: np.ndarray,
+    total_s: float,
+    dt_s: float,
+    t0: FloatArray,
+    steady: np.ndarray,
+) -> FloatArray:
+    """The grid of parts ``starts[q] + k·dt`` (``k < n[q]``) and ``total_s`` (the floats of
+    :func:`_restarting_grid`), but of the points that fall in one steady piece (starting
+    at ``t0``) only the first and the last: every point the thinning of
+    :meth:`Trajectory.sample` keeps, and no point inside a steady run that it would drop.
+
+    The time axis is cut at every part and piece start; in each interval, the grid points
+    of its part form one range of ``k``, found by its bounds (hand-written: a grid by
+    ranges, which numpy has no call for).
+    """
+    b = np.sort(np.concatenate((starts, t0)), kind="stable")
+    b = b[np.concatenate((np.diff(b) > 0.0, [True]))]  # each cut once
+    part = np.clip(np.searchsorted(starts, b, side="right") - 1, 0, starts.size - 1)
+    piece = np.clip(np.searchsorted(t0, b, side="right") - 1, 0, t0.size - 1)
+    s = starts[part]
+    k_lo = _first_k(s, b, dt_s, n[part])
+    k_hi = np.append(_first_k(s[:-1], b[1:], dt_s, n[part[:-1]]), n[part[-1]])
+    k_hi = np.where(np.append(part[1:] != part[:-1], False), n[part], k_hi)
+    count = np.maximum(k_hi - k_lo, 0)
+    # Steady intervals keep their first and last points only.
+    thin = steady[piece] & (count > 2)
+    keep = np.where(thin, 2, count)
+    ivl = np.repeat(np.arange(b.size), keep)
+    rank = np.arange(ivl.size) - np.repeat(np.cumsum(keep) - keep, keep)
+    k = k_lo[ivl] + np.where(thin[ivl] & (rank == 1), count[ivl] - 1, rank)
+    return np.append(s[ivl] + k * dt_s, total_s)
+
+
+def _first_k(s: FloatArray, x: FloatArray, dt_s: float, n: np.ndarray) -> np.ndarray:
+    """Per entry: the first ``k`` in ``0 … n`` with ``s + k·dt >= x`` (``n`` if none), by the
+    grid's own floats."""
+    k = np.clip(np.ceil((x - s) / dt_s), 0, n).astype(np.int64)
+    down = (k > 0) & (s + (k - 1) * dt_s >= x)
+    k = k - down
+    up = (k < n) & (s + k * dt_s < x)
+    return k + up
 
 
 def _run_lengths(starts: np.ndarray, n: int) -> np.ndarray:

@@ -290,6 +290,34 @@ def test_thinned_steady_pieces_keep_every_step_energy_and_refill_to_the_grid(par
             np.testing.assert_allclose(g, w[sf], atol=1e-8)
 
 
+@settings(max_examples=80, deadline=None)
+@given(
+    pieces=st.lists(st.tuples(st.floats(0.01, 400.0), st.booleans()), min_size=1, max_size=12),
+    restarts=st.lists(st.floats(0.0, 1.0), max_size=4),
+    dt=st.sampled_from([0.1, 0.37, 1.0]),
+)
+def test_thinned_grid_is_the_full_grid_less_the_steady_points(pieces, restarts, dt):
+    """The thinned samples are exactly (the same floats) the full restarting grid less
+    every grid point that lies, with both its neighbours, in one steady piece (the rule
+    of ``Trajectory.sample``), though the thinned grid is made without the full one."""
+    from app.synthesis.trajectory import Trajectory
+
+    dur = np.array([d for d, _ in pieces])
+    steady = np.array([s for _, s in pieces])
+    traj = Trajectory(v_start_mps=10.0)  # steady: cruising; else a gentle jerk piece
+    traj.extend_arrays(dur, np.zeros(dur.size), np.where(steady, 0.0, 1e-4))
+    total = float(dur.sum())
+    restart_t = np.sort(np.asarray(restarts) * total)
+    full = traj.sample(dt, restart_t_s=restart_t)[0]
+    thin = traj.sample(dt, restart_t_s=restart_t, thin_steady_pieces=True)[0]
+    t0 = traj.arrays()["t0"]
+    piece = np.clip(np.searchsorted(t0, full, side="right") - 1, 0, t0.size - 1)
+    mid = piece[1:-1]
+    inner = np.concatenate(([False], (mid == piece[:-2]) & (mid == piece[2:]) & steady[mid],
+                            [False]))  # fmt: skip
+    np.testing.assert_array_equal(thin, full[~inner])
+
+
 def test_thinning_drops_most_cruise_samples():
     # 1 km at 50 km/h from rest to rest: ~72 s of cruise, so ~700 of ~1000 grid points
     # lie inside the cruise; thinning keeps its two ends.
