@@ -13,14 +13,16 @@ of the path its energy weight stands for (:func:`arc_sums`, once per weight set)
 Two levels:
 
 * :func:`many_to_many`: arrays in, arrays out (:class:`Ends` per side, a
-  :class:`Table` back; :func:`table_path` unpacks a cell's path). A charging plan's
+  :class:`Table` back; :func:`table_path` unpacks a cell's path, :func:`table_paths`
+  many cells' at once). A charging plan's
   (stations + 2)² legs are one such call instead of one query per leg.
 * :func:`snapped_table`: the router's snapped points in (their start and end edges and
   the additive end costs, :meth:`~app.routing.router.RegionRouter.endpoint_costs`), the
   energy (J), duration (s) and distance (m) matrices out, with the same rules as
   :meth:`~app.routing.router.RegionRouter.route`: a route uses at least one turn, or
   drives one edge from the origin onward to the destination; a point to itself is 0.
-  :func:`resynthesize` re-synthesizes its cells end to end as ``/route`` prices a route.
+  :func:`resynthesize` re-synthesizes its cells end to end as ``/route`` prices a route,
+  all at once from the pieces their sections share (:mod:`app.routing.pieces`).
 
 Usage::
 
@@ -44,13 +46,15 @@ import app.synthesis.capping  # noqa: F401 (chooses numba's cache folder: numba 
 
 # isort: split
 import numba
+from numba import types
+from numba.typed import Dict
 
-from app import deadline
+from app.parallel import run_all
 from app.routing import hierarchy as hier
-from app.routing.evaluation import EvaluatedRoute, rank_key
+from app.routing.evaluation import _traction
+from app.routing.pieces import FlatPaths, path_figures
 from app.routing.router import J_PER_KWH, RegionRouter, WeightBundle
 from app.routing.search import Path, TurnGraph, _endpoint_costs
-from app.routing.sections import PathSpec, SectionCache
 from app.routing.snap import Snap, same_point
 
 __all__ = [
@@ -62,12 +66,8 @@ __all__ = [
     "resynthesize",
     "snapped_table",
     "table_path",
+    "table_paths",
 ]
-
-
-RESYNTHESIS_BATCH_S = 50_000.0
-"""Driving time re-synthesized in one batch, s: at dt 0.1 s a tenth of the samples one
-synthesized profile may hold (app.synthesis.trajectory.MAX_SAMPLES)."""
 
 
 @dataclass(frozen=True)
@@ -248,6 +248,24 @@ def table_path(table: Table, i: int, j: int) -> Path | None:
     return Path(vertices=verts, arcs=g._order[pos], cost=float(cost))
 
 
+def table_paths(table: Table, cells_i: np.ndarray, cells_j: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The paths of many cells at once, as :func:`table_path` finds each: their vertices
+    one after another (``vertices[ptr[c]:ptr[c + 1]]`` for cell ``(cells_i[c], cells_j[c])``,
+    empty if unreachable).
+
+    One compiled pass: each supergraph arc a table's paths climb or descend is unpacked
+    once and copied into every path that uses it (a 100 × 100 table's 10^4 paths share
+    the arcs of 100 searches each way; unpacked per cell they took 6 s on the big region).
+    """
+    m = table.hierarchy
+    h, g = m.hierarchy, m.hierarchy.graph
+    pred_f, pred_b, end_pos = _unpack_scratch(g.n_vertices)
+    return _cells_paths(h.up_ptr, h.up_head, h.tail, h.order, m._unpack_args, g._src, g._dst,
+                        pred_f, pred_b, end_pos, *table._labels, table.meet,
+                        np.asarray(cells_i, dtype=np.int64),
+                        np.asarray(cells_j, dtype=np.int64))  # fmt: skip
+
+
 _SCRATCH = threading.local()
 
 
@@ -284,7 +302,12 @@ class SnappedTable:
     origins: tuple[Snap, ...]
     destinations: tuple[Snap, ...]
     resynthesized: bool = False
-    routes: dict[tuple[int, int], EvaluatedRoute] | None = None
+    ranked: bool = False
+    """Re-synthesized with the bundle: each cell is its ranked candidates' first."""
+    paths: FlatPaths | None = None
+    """Re-synthesized: the cells' paths (each cell's ranked one), path ``k`` that of cell
+    ``path_cells[k]`` (i, j)."""
+    path_cells: np.ndarray | None = None
 
 
 def _side(rr: RegionRouter, bundle: WeightBundle, snaps, *, start: bool):
@@ -366,18 +389,19 @@ def resynthesize(
     bundle: WeightBundle | None = None,
 ) -> SnappedTable:
     """The table's cells re-synthesized end to end and priced as ``/route`` prices a route
-    (:meth:`~app.routing.router.RegionRouter.evaluate_paths`: predictive energy, TTT,
-    length), the cells' paths sharing one section cache.
+    (predictive energy, TTT, length), all the cells' paths at once from the pieces their
+    sections share (:func:`~app.routing.pieces.path_figures`: the figures of
+    :meth:`~app.routing.router.RegionRouter.evaluate_paths` to the sampling of each piece
+    on its own grid).
 
     Without ``bundle``, each cell's path is the additive least-energy one. With it (the
-    weight sets the table was searched on), each cell ranks the candidates ``/route`` with
-    k = 1 ranks: that path, the time optimum, the shortest path (both from tables on the
-    bundle's other hierarchies) and the one edge driven onward if there is one, each
-    re-synthesized, the first least by :func:`~app.routing.evaluation.rank_key` kept.
-    Cells 0 or unreachable stay.
+    weight sets the table was searched on), each cell ranks the candidates ``/route``
+    with k = 1 ranks: that path, the time optimum, the shortest path (both from tables on
+    the bundle's other hierarchies) and the one edge driven onward if there is one, the
+    first least by :func:`~app.routing.evaluation.rank_key` kept (a path the vehicle can
+    drive first, then by energy). Cells 0 or unreachable stay.
     """
-    origin_off = [dict(zip(o.start_edges, o.start_offsets_m, strict=True)) for o in st.origins]
-    dest_off = [dict(zip(d.end_edges, d.end_offsets_m, strict=True)) for d in st.destinations]
+    ci, cj = np.nonzero(np.isfinite(st.energy_j) & (st.length_m > 0.0))
     tables = [st.table]
     if bundle is not None:
         n = rr.graph.n_vertices
@@ -388,53 +412,77 @@ def resynthesize(
         sums = {"time_s": bundle.time.weights, "length_m": bundle.length.weights}
         tables += [many_to_many(bundle.time_h, *by_time, **sums),
                    many_to_many(bundle.length_h, *by_length, **sums)]  # fmt: skip
-    cells: list[tuple[int, int]] = []
-    specs: list[PathSpec] = []
-    owner: list[int] = []  # the cell of each spec
-    n_s, n_t = st.energy_j.shape
-    for i in range(n_s):
-        for j in range(n_t):
-            if not np.isfinite(st.energy_j[i, j]) or st.length_m[i, j] == 0.0:
-                continue
-            found: list[tuple[int, ...]] = []
-            for tab in tables:
-                p = table_path(tab, i, j)
-                if p is not None:
-                    found.append(tuple(int(v) for v in p.vertices))
+    unpacked = [table_paths(tab, ci, cj) for tab in tables]
+    origin_off = [dict(zip(o.start_edges, o.start_offsets_m, strict=True)) for o in st.origins]
+    dest_off = [dict(zip(d.end_edges, d.end_offsets_m, strict=True)) for d in st.destinations]
+    parts, owner, start, end = [], [], [], []
+    for c, (i, j) in enumerate(zip(ci.tolist(), cj.tolist(), strict=True)):
+        if bundle is None and (i, j) in st.direct:  # one edge driven onward: the table's
+            found = [np.array([st.direct[(i, j)][0]], dtype=np.int64)]
+        else:
+            found = [f[p[c] : p[c + 1]] for f, p in unpacked if p[c + 1] > p[c]]
+        if bundle is not None:
             shared = origin_off[i].keys() & dest_off[j].keys()
-            direct = [(e,) for e in sorted(shared) if dest_off[j][e] >= origin_off[i][e]]
-            if bundle is None:  # the table's own choice
-                found = [(st.direct[(i, j)][0],)] if (i, j) in st.direct else found[:1]
-            else:
-                found += direct
-            cells.append((i, j))
-            for edges in dict.fromkeys(found):  # each path once, in the router's order
-                specs.append(PathSpec(list(edges), origin_off[i][edges[0]],
-                                      dest_off[j][edges[-1]]))  # fmt: skip
-                owner.append(len(cells) - 1)
-    # In batches of about RESYNTHESIS_BATCH_S of driving: a batch is sampled as one array.
-    sections, evaluated, batch, batch_s = SectionCache(), [], [], 0.0
-    for k, spec in zip(owner, specs, strict=True):
-        batch.append(spec)
-        batch_s += float(st.time_s[cells[k]])
-        if batch_s >= RESYNTHESIS_BATCH_S:
-            # A request's budget stops it; the message says how to get an answer at once.
-            deadline.check("re-synthesizing table cells (resynthesize=false answers at once "
-                           "with the search's additive figures)")  # fmt: skip
-            evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
-            batch, batch_s = [], 0.0
-    if batch:
-        evaluated += rr.evaluate_paths(batch, vehicle, options, sections=sections)
-    best: dict[tuple[int, int], EvaluatedRoute] = {}
-    for k, ev in zip(owner, evaluated, strict=True):
-        c = cells[k]
-        if c not in best or rank_key(ev) < rank_key(best[c]):
-            best[c] = ev
+            found += [np.array([e], dtype=np.int64) for e in sorted(shared)
+                      if dest_off[j][e] >= origin_off[i][e]]  # fmt: skip
+        kept: list[np.ndarray] = []
+        for f in found:  # each path once, in the router's order
+            if not any(f.size == k.size and np.array_equal(f, k) for k in kept):
+                kept.append(f)
+                owner.append(c)
+                start.append(origin_off[i][int(f[0])])
+                end.append(dest_off[j][int(f[-1])])
+        parts += kept
+    sizes = np.array([p.size for p in parts], dtype=np.int64)
+    paths = FlatPaths(np.concatenate(parts) if parts else np.zeros(0, dtype=np.int64),
+                      np.concatenate(([0], np.cumsum(sizes))), np.array(start, dtype=np.float64),
+                      np.array(end, dtype=np.float64))  # fmt: skip
     energy, time_s, length_m = st.energy_j.copy(), st.time_s.copy(), st.length_m.copy()
-    for (i, j), ev in best.items():
-        energy[i, j], time_s[i, j], length_m[i, j] = ev.energy_j, ev.ttt_s, ev.distance_m
+    if not paths.n:
+        return replace(st, resynthesized=True, ranked=bundle is not None, paths=paths,
+                       path_cells=np.zeros((0, 2), dtype=np.int64))  # fmt: skip
+    e_j, t_s, stalled = _case_figures(rr, paths, vehicle, options)
+    owner_a = np.asarray(owner)
+    # Per cell, the first of its least (stalled, energy): candidates are in the router's
+    # order, and a stable sort keeps it among equals.
+    order = np.lexsort((e_j, stalled, owner_a))
+    best = order[np.concatenate(([True], owner_a[order][1:] != owner_a[order][:-1]))]
+    cell = owner_a[best]
+    energy[ci[cell], cj[cell]], time_s[ci[cell], cj[cell]] = e_j[best], t_s[best]
+    chosen = paths.take(best)
+    length_m[ci[cell], cj[cell]] = chosen.lengths_m(rr.region)
     return replace(st, energy_j=energy, time_s=time_s, length_m=length_m, resynthesized=True,
-                   routes=best)  # fmt: skip
+                   ranked=bundle is not None, paths=chosen,
+                   path_cells=np.column_stack((ci[cell], cj[cell])))  # fmt: skip
+
+
+def _case_figures(rr: RegionRouter, paths: FlatPaths, vehicle, options):
+    """Each path's energy (J), TTT (s) and whether it stalls, over its signal cases as
+    :meth:`~app.routing.evaluation.RouteEvaluator.evaluate_paths` weighs them."""
+    inner = np.ones(paths.edges.size, dtype=bool)
+    inner[paths.ptr[1:] - 1] = False
+    cond = np.logical_or.reduceat(rr._conditional_end[paths.edges] & inner, paths.ptr[:-1])
+    if options.signals == "expected":
+        w_red = np.where(cond, options.p_red, 1.0)
+    else:
+        w_red = np.full(paths.n, 1.0 if options.signals == "red" else 0.0)
+        w_red[~cond] = float(options.signals != "green")
+    energy, time_s = np.zeros(paths.n), np.zeros(paths.n)
+    traction = _traction(vehicle, options)
+    cases = [(red, w, np.flatnonzero(w > 0.0)) for red, w in ((True, w_red), (False, 1.0 - w_red))]
+    cases = [c for c in cases if c[2].size]
+
+    def case(c):  # the two cases write nothing in common: one thread each
+        red, _, keep = c
+        return path_figures(rr.region, paths.take(keep), options.driver, vehicle, red=red,
+                            dt_s=options.dt_s, traction=traction)  # fmt: skip
+
+    stalled = np.zeros(paths.n, dtype=bool)
+    for (_, w, keep), f in zip(cases, run_all(case, cases, pool="table"), strict=True):
+        energy[keep] += w[keep] * f.energy_j
+        time_s[keep] += w[keep] * f.duration_s
+        stalled[keep] |= f.stalled
+    return energy, time_s, stalled
 
 
 # --------------------------------------------------------------------------- kernels
@@ -511,6 +559,124 @@ def _climb_sums(ptr, head, parent, w, wt, wl, starts, dist, tim, lng, pred, mark
                 lng[u] = lng[v] + wl[a]
                 pred[u] = a
     return k
+
+
+@numba.njit(cache=True)
+def _cells_paths(ptr, head, tail, order, unp, src_csr, dst_csr, pred_f, pred_b, end_pos,
+                 f_ptr, f_rank, f_pred, b_ptr, b_rank, b_pred, b_end, meet, cells_i,
+                 cells_j):  # fmt: skip
+    """:func:`table_paths`: per cell, the chain of supergraph arcs through its meeting rank
+    (as ``hierarchy._unpack`` walks it), each arc's input arcs from a memo filled on its
+    first use, the path's vertices from those arcs."""
+    n = cells_i.size
+    out_ptr = np.zeros(n + 1, dtype=np.int64)
+    out = np.empty(1 << 16, dtype=np.int64)
+    memo = Dict.empty(key_type=types.int64, value_type=types.int64)
+    m_start = np.empty(1 << 12, dtype=np.int64)
+    m_len = np.empty(1 << 12, dtype=np.int64)
+    m_buf = np.empty(1 << 16, dtype=np.int64)
+    n_memo = 0
+    m_used = 0
+    chain_a = np.empty(256, dtype=np.int64)
+    chain_up = np.empty(256, dtype=np.bool_)
+    stack_a = np.empty(256, dtype=np.int64)
+    stack_up = np.empty(256, dtype=np.bool_)
+    arcs = np.empty(1 << 12, dtype=np.int64)
+    used = 0
+    for c in range(n):
+        i, j = cells_i[c], cells_j[c]
+        mt = meet[i, j]
+        if mt < 0:
+            out_ptr[c + 1] = used
+            continue
+        for p in range(f_ptr[i], f_ptr[i + 1]):
+            pred_f[f_rank[p]] = f_pred[p]
+        for p in range(b_ptr[j], b_ptr[j + 1]):
+            pred_b[b_rank[p]] = b_pred[p]
+            end_pos[b_rank[p]] = b_end[p]
+        # The chain: sources -> meet read back (reversed below), then meet -> target.
+        k = 0
+        r = mt
+        while pred_f[r] != -1:
+            q = pred_f[r]
+            chain_a = _grow(chain_a, k + 1)
+            chain_up = _grow(chain_up, k + 1)
+            if q >= 0:
+                chain_a[k], chain_up[k] = q, True
+                r = tail[q]
+            else:
+                chain_a[k], chain_up[k] = -q - 2, False
+                r = head[-q - 2]
+            k += 1
+        chain_a[:k] = chain_a[:k][::-1].copy()
+        chain_up[:k] = chain_up[:k][::-1].copy()
+        r = mt
+        while pred_b[r] != -1:
+            q = pred_b[r]
+            chain_a = _grow(chain_a, k + 1)
+            chain_up = _grow(chain_up, k + 1)
+            if q >= 0:
+                chain_a[k], chain_up[k] = q, False
+                r = tail[q]
+            else:
+                chain_a[k], chain_up[k] = -q - 2, True
+                r = head[-q - 2]
+            k += 1
+        n_arcs = 0
+        for x in range(k):
+            key = 2 * chain_a[x] + (1 if chain_up[x] else 0)
+            slot = np.int64(-1)
+            if key in memo:
+                slot = memo[key]
+            else:  # unpack this arc once, into the memo's buffer
+                start = m_used
+                top = 1
+                stack_a[0], stack_up[0] = chain_a[x], chain_up[x]
+                while top > 0:
+                    top -= 1
+                    a, is_up = stack_a[top], stack_up[top]
+                    orig, a_v, a_u = hier._split_arc(ptr, head, tail, unp, a, tail[a], head[a],
+                                                     is_up)  # fmt: skip
+                    if orig >= 0:
+                        m_buf = _grow(m_buf, m_used + 1)
+                        m_buf[m_used] = orig
+                        m_used += 1
+                        continue
+                    stack_a = _grow(stack_a, top + 2)
+                    stack_up = _grow(stack_up, top + 2)
+                    if is_up:  # v -> mid (downward on {mid, v}), then mid -> u (upward)
+                        stack_a[top], stack_up[top] = a_u, True
+                        stack_a[top + 1], stack_up[top + 1] = a_v, False
+                    else:  # u -> mid (downward on {mid, u}), then mid -> v (upward)
+                        stack_a[top], stack_up[top] = a_v, True
+                        stack_a[top + 1], stack_up[top + 1] = a_u, False
+                    top += 2
+                slot = n_memo
+                m_start = _grow(m_start, n_memo + 1)
+                m_len = _grow(m_len, n_memo + 1)
+                m_start[slot], m_len[slot] = start, m_used - start
+                memo[key] = slot
+                n_memo += 1
+            ln = m_len[slot]
+            arcs = _grow(arcs, n_arcs + ln + 1)
+            arcs[n_arcs : n_arcs + ln] = m_buf[m_start[slot] : m_start[slot] + ln]
+            n_arcs += ln
+        e = end_pos[r]
+        if e >= 0:
+            arcs[n_arcs] = e
+            n_arcs += 1
+        out = _grow(out, used + n_arcs + 1)
+        out[used] = src_csr[arcs[0]] if n_arcs else order[mt]
+        for x in range(n_arcs):
+            out[used + 1 + x] = dst_csr[arcs[x]]
+        used += n_arcs + 1
+        out_ptr[c + 1] = used
+        for p in range(f_ptr[i], f_ptr[i + 1]):
+            pred_f[f_rank[p]] = -1
+        for p in range(b_ptr[j], b_ptr[j + 1]):
+            pred_b[b_rank[p]] = -1
+            end_pos[b_rank[p]] = -1
+    return out[:used].copy(), out_ptr
 
 
 @numba.njit(cache=True)

@@ -9,7 +9,9 @@ Expected facts and their sources:
 * a cell's duration and distance are the additive time and the length of that path
   (:meth:`RegionRouter.additive_cost` and the edge lengths, by hand below);
 * a point to itself is 0; a point no arc leaves reaches nothing (``inf`` / ``nan``);
-* re-synthesized cells are :meth:`RegionRouter.evaluate_path` of the cell's path.
+* re-synthesized cells are :meth:`RegionRouter.evaluate_path` of the cell's path (to the
+  pieces' sampling, app/routing/pieces.py), found by :func:`app.routing.table.table_paths`
+  as :func:`~app.routing.table.table_path` finds each.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ import pytest
 
 from app.energy import load_vehicle
 from app.routing import hierarchy as hier
+from app.routing import pieces as P
 from app.routing import table as T
 from app.routing.router import J_PER_KWH, RegionRouter, RouteOptions
 from app.routing.search import NoRouteError, TurnGraph, reweight
@@ -157,36 +160,55 @@ def test_points_on_one_edge(setting):
     assert np.isfinite(st.energy_j[1, 0]) and st.length_m[1, 0] > 0  # back: around a loop
 
 
+def test_batched_paths_are_the_cells_paths(setting):
+    """table_paths (one pass, each supergraph arc unpacked once) gives every cell's
+    vertices exactly as table_path unpacks that cell alone, in any order of cells."""
+    rr, _, _, bundle = setting
+    snaps = _points(rr, 11, 12)
+    st = T.snapped_table(rr, bundle, snaps, snaps)
+    ci, cj = np.divmod(np.random.default_rng(5).permutation(144), 12)
+    flat, ptr = T.table_paths(st.table, ci, cj)
+    for c, (i, j) in enumerate(zip(ci.tolist(), cj.tolist(), strict=True)):
+        p = T.table_path(st.table, i, j)
+        want = [] if p is None else p.vertices.tolist()
+        assert flat[ptr[c] : ptr[c + 1]].tolist() == want
+    assert ptr[-1] > 1000  # long paths, not only the diagonal's one vertex
+
+
 def test_resynthesized_cells_are_the_routes_figures(setting):
     """Re-synthesized cells equal RegionRouter.evaluate_path of the cell's path (the one
-    end-to-end synthesis /route prices a route with), to 1e-6 (sections synthesized in
-    another batch differ by float round-off)."""
+    end-to-end synthesis /route prices a route with): the time and length to 1e-6, the
+    energy to 1e-4 plus 100 J (the pieces' sampling, tests/routing/test_pieces.py)."""
     rr, vehicle, options, bundle = setting
     snaps = _points(rr, 13, 4)
     st = T.resynthesize(rr, T.snapped_table(rr, bundle, snaps, snaps), vehicle, options)
     assert st.resynthesized
-    for (i, j), ev in st.routes.items():
-        ref = rr.evaluate_path(ev.edges, vehicle, options, start_offset_m=ev.start_offset_m,
-                               end_offset_m=ev.end_offset_m, full=False)  # fmt: skip
-        assert st.energy_j[i, j] == pytest.approx(ref.energy_j, rel=1e-6)
+    assert st.paths.n == 12
+    for k, (i, j) in enumerate(st.path_cells.tolist()):
+        edges = st.paths.edges[st.paths.ptr[k] : st.paths.ptr[k + 1]].tolist()
+        path = T.table_path(st.table, i, j)
+        assert edges == (list(path.vertices) if (i, j) not in st.direct else [st.direct[(i, j)][0]])
+        offsets = {"start_offset_m": float(st.paths.start_offset_m[k]),
+                   "end_offset_m": float(st.paths.end_offset_m[k])}  # fmt: skip
+        ref = rr.evaluate_path(edges, vehicle, options, full=False, **offsets)
+        assert abs(st.energy_j[i, j] - ref.energy_j) <= 1e-4 * abs(ref.energy_j) + 100.0
         assert st.time_s[i, j] == pytest.approx(ref.ttt_s, rel=1e-6)
         assert st.length_m[i, j] == pytest.approx(ref.distance_m, rel=1e-6)
-    assert len(st.routes) == 12
 
 
 def test_ranked_candidates_are_the_routes_eco_route(setting):
-    """With the bundle, a cell ranks /route's k = 1 candidates end to end: its figures
-    are RegionRouter.route's first route between the two points (to 1e-6, float round-off
-    of sections synthesized in another batch), its path the same."""
+    """With the bundle, a cell ranks /route's k = 1 candidates end to end: its path is
+    RegionRouter.route's first route between the two points, its figures that route's
+    (time and length to 1e-6, energy to 1e-4 plus 100 J: the pieces' sampling)."""
     rr, vehicle, options, bundle = setting
     snaps = _points(rr, 14, 5)
     st = T.snapped_table(rr, bundle, snaps, snaps)
     st = T.resynthesize(rr, st, vehicle, options, bundle=bundle)
-    assert len(st.routes) == 20
-    for (i, j), ev in st.routes.items():
+    assert st.paths.n == 20
+    for k, (i, j) in enumerate(st.path_cells.tolist()):
         (eco, *_), _ = rr.route(snaps[i], snaps[j], vehicle, options)
-        assert ev.edges == eco.edges
-        assert st.energy_j[i, j] == pytest.approx(eco.energy_j, rel=1e-6)
+        assert st.paths.edges[st.paths.ptr[k] : st.paths.ptr[k + 1]].tolist() == eco.edges
+        assert abs(st.energy_j[i, j] - eco.energy_j) <= 1e-4 * abs(eco.energy_j) + 100.0
         assert st.time_s[i, j] == pytest.approx(eco.ttt_s, rel=1e-6)
         assert st.length_m[i, j] == pytest.approx(eco.distance_m, rel=1e-6)
 
@@ -199,6 +221,6 @@ def test_resynthesis_stops_when_the_request_budget_runs_out(setting, monkeypatch
     rr, vehicle, options, bundle = setting
     snaps = _points(rr, 13, 4)
     st = T.snapped_table(rr, bundle, snaps, snaps)
-    monkeypatch.setattr(T, "RESYNTHESIS_BATCH_S", 1.0)  # a batch per cell
+    monkeypatch.setattr(P, "BATCH_S", 1.0)  # a batch per piece
     with deadline.budget(1e-6), pytest.raises(deadline.DeadlineExceeded, match="table cells"):
         T.resynthesize(rr, st, vehicle, options)
