@@ -12,11 +12,12 @@ Supported: 2–:data:`MAX_TABLE_COORDINATES` coordinates (OSRM's default
 ``distance``, ``energy``, comma separated), the profile as in ``/route/v1`` (``driving``
 or a catalogue vehicle) and our driver options (``max_accel``, ``signals``, ``p_red``,
 ``vehicle_limits``, ``payload_kg``, ``ambient_c``, ``region``). Added: ``energies``,
-``weight_name: "energy"``, and ``resynthesized``: whether the cells are their eco paths'
-end-to-end figures (``resynthesize=auto``, the default: when the table's driving time is at
-most :data:`AUTO_RESYNTHESIS_MAX_S`; ``true``, ``false``) or the search's additive ones;
-``resynthesize=candidates`` ranks ``/route/v1``'s k = 1 candidates per cell end to end
-(its eco route exactly, at about 2.4 times the synthesis).
+``weight_name: "energy"``, ``resynthesized`` (whether the cells are end-to-end figures or
+the search's additive ones) and ``candidates_ranked`` (whether each cell is ``/route/v1``'s
+first route: its k = 1 candidates ranked end to end). ``resynthesize=candidates`` ranks
+them, ``true`` re-synthesizes each cell's eco path, ``false`` answers with the search's
+figures, and ``auto`` (the default) is the first up to :data:`AUTO_CANDIDATES_MAX_S` of
+driving in all, the second up to :data:`AUTO_RESYNTHESIS_MAX_S`, the third beyond.
 Refused with ``InvalidOptions``: ``fallback_speed`` and ``scale_factor`` (no crow-fly
 guesses and no scaled times: an unreachable cell stays ``null``). Ignored as in
 ``/route/v1``: ``radiuses``, ``bearings``, ``hints``, ``approaches``, ``exclude``,
@@ -66,9 +67,13 @@ router = APIRouter(tags=["osrm"])
 
 MAX_TABLE_COORDINATES = 100
 """Most coordinates of one table request (OSRM's default ``--max-table-size``)."""
-AUTO_RESYNTHESIS_MAX_S = 1_000_000.0
-"""``resynthesize=auto`` re-synthesizes the cells when their routes drive at most this long
-in all, s: about a second of synthesis (docs/table.md measures it)."""
+AUTO_CANDIDATES_MAX_S = 2e7
+"""``resynthesize=auto`` ranks ``/route/v1``'s candidates per cell when the table's routes
+drive at most this long in all, s (docs/table.md: Andorra's 25 × 25, 4.8 · 10^5 s, in
+0.1 s; the big region's 100 × 100, 9 · 10^7 s, in 15 s)."""
+AUTO_RESYNTHESIS_MAX_S = 2e8
+"""... and re-synthesizes the cells' eco paths up to this, s (the big region's 100 × 100 in
+about 6 s); beyond, its cells are the search's additive figures."""
 ANNOTATIONS = ("duration", "distance", "energy")
 RESYNTHESIZE = ("auto", "true", "false", "candidates")
 IGNORED = {"radiuses", "bearings", "hints", "approaches", "exclude", "snapping",
@@ -175,10 +180,11 @@ def _waypoint(rr, s) -> dict[str, Any]:
         query_param("destinations", _INDICES_DOC, pattern=r"^(all|\d+(;\d+)*)$"),
         query_param("annotations", "matrices returned: duration (default), distance, energy (kWh)",
                     pattern=r"^(duration|distance|energy)(,(duration|distance|energy))*$"),
-        query_param("resynthesize", "cells as their eco paths' end-to-end figures (true), the "
-                    "search's additive ones (false), the first when the table drives at most "
-                    f"{AUTO_RESYNTHESIS_MAX_S:.0f} s in all (auto, default), or /route/v1's "
-                    "candidates ranked per cell (candidates: its eco route exactly)",
+        query_param("resynthesize", "cells as /route/v1's candidates ranked per cell "
+                    "(candidates: its first route), their eco paths' end-to-end figures "
+                    "(true), the search's additive ones (false), or by the table's driving in "
+                    f"all (auto, default): candidates up to {AUTO_CANDIDATES_MAX_S:.0f} s, "
+                    f"true up to {AUTO_RESYNTHESIS_MAX_S:.0f} s, false beyond",
                     enum=list(RESYNTHESIZE)),
     ]},
 )  # fmt: skip
@@ -212,8 +218,8 @@ def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Re
         with timing.span("table"):
             st = snapped_table(rr, bundle, [snaps[i] for i in sources],
                                [snaps[j] for j in destinations])  # fmt: skip
-        drive_s = float(np.nansum(st.time_s))
-        if mode in ("true", "candidates") or (mode == "auto" and drive_s <= AUTO_RESYNTHESIS_MAX_S):
+        mode = chosen_mode(mode, float(np.nansum(st.time_s)))
+        if mode != "false":
             with timing.span("synthesis"):
                 ranked = bundle if mode == "candidates" else None
                 st = resynthesize(rr, st, trip, options, bundle=ranked)
@@ -233,4 +239,16 @@ def get_osrm_table(profile: str, coordinates: str, request: Request, regions: Re
         body["destinations"] = [_waypoint(rr, snaps[j]) for j in destinations]
     body["weight_name"] = "energy"
     body["resynthesized"] = st.resynthesized
+    body["candidates_ranked"] = st.ranked
     return _answer(body)
+
+
+def chosen_mode(mode: str, drive_s: float) -> str:
+    """What ``resynthesize=mode`` does for a table whose cells drive ``drive_s`` in all:
+    ``auto`` ranks the candidates up to :data:`AUTO_CANDIDATES_MAX_S`, re-synthesizes the
+    eco paths up to :data:`AUTO_RESYNTHESIS_MAX_S`, and answers additively beyond."""
+    if mode != "auto":
+        return mode
+    if drive_s <= AUTO_CANDIDATES_MAX_S:
+        return "candidates"
+    return "true" if drive_s <= AUTO_RESYNTHESIS_MAX_S else "false"

@@ -76,12 +76,27 @@ def test_candidates_mode_is_the_eco_route(andorra_client):
     route's figures to the answers' rounding."""
     params = {"annotations": "duration,distance,energy", "resynthesize": "candidates"}
     body = _table(andorra_client, params).json()
-    assert body["resynthesized"] is True
+    assert body["resynthesized"] is True and body["candidates_ranked"] is True
     route = andorra_client.get(f"/route/v1/driving/{B[0]},{B[1]};{C[0]},{C[1]}").json()
     eco = route["routes"][0]
     assert abs(body["energies"][1][2] - eco["weight"]) <= 0.001
     assert abs(body["durations"][1][2] - eco["duration"]) <= 0.1
     assert abs(body["distances"][1][2] - eco["distance"]) <= 0.1
+
+
+def test_auto_ranks_small_tables_and_resynthesizes_large_ones(andorra_client):
+    """``auto`` by the table's driving in all (app/api/osrm_table.py): this 3 × 3 table
+    (about 6 000 s) ranks the candidates; ``true`` re-synthesizes the eco paths only."""
+    from app.api.osrm_table import AUTO_CANDIDATES_MAX_S, AUTO_RESYNTHESIS_MAX_S, chosen_mode
+
+    auto = _table(andorra_client).json()
+    assert auto["resynthesized"] is True and auto["candidates_ranked"] is True
+    own = _table(andorra_client, {"resynthesize": "true"}).json()
+    assert own["resynthesized"] is True and own["candidates_ranked"] is False
+    assert chosen_mode("auto", AUTO_CANDIDATES_MAX_S) == "candidates"
+    assert chosen_mode("auto", AUTO_CANDIDATES_MAX_S * 1.01) == "true"
+    assert chosen_mode("auto", AUTO_RESYNTHESIS_MAX_S * 1.01) == "false"
+    assert chosen_mode("false", 1.0) == "false"
 
 
 def test_additive_cells_are_close(andorra_client):
@@ -90,7 +105,7 @@ def test_additive_cells_are_close(andorra_client):
     params = {"annotations": "duration,distance,energy"}
     exact = _table(andorra_client, params).json()
     fast = _table(andorra_client, {**params, "resynthesize": "false"}).json()
-    assert fast["resynthesized"] is False
+    assert fast["resynthesized"] is False and fast["candidates_ranked"] is False
     for i in range(3):
         for j in range(3):
             if i != j:
