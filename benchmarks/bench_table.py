@@ -2,7 +2,8 @@
 ``/route/v1``'s eco routes.
 
 ``python -m benchmarks table [--part=latency,agreement,big] [--seed=S] [--points=N]``
-``[--repeats=R] [--big-points=N] [--big-cells=N] [--big-region=NAME]``
+``[--repeats=R] [--agree-points=N] [--big-points=N] [--big-cells=N] [--big-region=NAME]``
+``[--big-http=true|false]``
 
 Points are graph nodes moved 5–20 m off the network (``bench_route.pairs_in_band``, any
 distance apart), every table square (all points as sources and as destinations), the
@@ -10,19 +11,20 @@ default vehicle (leaf-2013), signals ``expected``, as ``/table/v1`` with no opti
 
 1. **latency** (Andorra, 25 points by default, target ≤ 1 s): in-process, the weight set
    already computed: the additive table (:func:`app.routing.table.snapped_table`), its
-   re-synthesis (:func:`app.routing.table.resynthesize`) and both; then over HTTP to a
-   real ``ecoroute serve`` (uvicorn), ``resynthesize=auto`` (re-synthesized at this size)
-   and ``false``. Best and median of ``--repeats``; the searches' spaces.
-2. **agreement** (Andorra, ``--points`` squared cells minus the diagonal): each cell
+   re-synthesis (:func:`app.routing.table.resynthesize`, the eco paths and the ranked
+   candidates); then over HTTP to a real ``ecoroute serve`` (uvicorn), each
+   ``resynthesize`` mode. Best and median of ``--repeats``; the searches' spaces.
+2. **agreement** (Andorra, ``--agree-points`` squared cells minus the diagonal): each cell
    against ``RegionRouter.route`` with k = 1 (what ``/route/v1`` returns first): energy gap
    relative to max(|E_route|, 0.1 kWh) (the saving floor of docs/routing.md), duration and
    distance gaps relative to the route's; median, p95, max of the absolute gaps, the share
-   within 0.5 %, and how many cells the route drives another path on. Additive and
-   re-synthesized cells.
+   within 0.5 %, and how many cells the route drives another path on. Additive,
+   re-synthesized and candidate-ranked cells.
 3. **big** (the big region of ``python -m benchmarks big_region``, 100 points, target
    ≤ 10 s): the weight set's computation, the first table (with the per-arc sums) and a
-   warm one; the additive cells' agreement over ``--big-cells`` sampled cells, and the
-   re-synthesis of those cells.
+   warm one, the re-synthesis of every cell (what ``resynthesize=auto`` does at this
+   size) and the candidates ranked; over HTTP (``--big-http``) the default request to a
+   real server; the agreement of ``--big-cells`` sampled cells with ``/route``.
 """
 
 from __future__ import annotations
@@ -160,6 +162,18 @@ def _route_cells(rr, vehicle, snaps, cells) -> dict:
     return routes
 
 
+def _cell_edges(st) -> dict[tuple[int, int], list[int]]:
+    """Each re-synthesized cell's path (edges)."""
+    p = st.paths
+    return {(int(i), int(j)): p.edges[p.ptr[k] : p.ptr[k + 1]].tolist()
+            for k, (i, j) in enumerate(st.path_cells)}  # fmt: skip
+
+
+def _other_paths(st, routes: dict) -> int:
+    edges = _cell_edges(st)
+    return sum(edges[c] != list(routes[c].edges) for c in routes)
+
+
 def agreement(name: str, n: int, seed: int) -> None:
     rr, vehicle, bundle, _ = _setting(name)
     snaps = [rr.snap(*p) for p in _points(rr.region, seed, n)]
@@ -173,38 +187,76 @@ def agreement(name: str, n: int, seed: int) -> None:
     routes = _route_cells(rr, vehicle, snaps, cells)
     syn = T.resynthesize(rr, st, vehicle, OPTIONS)
     ranked = T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
-    other = sum(list(syn.routes[c].edges) != list(routes[c].edges) for c in routes)
+    other = _other_paths(syn, routes)
     print(
         f"\n{name}: {len(routes)} cells of a {n}x{n} table, seed {seed}; the route drives "
-        f"another path than the table's on {other} ({100 * other / len(routes):.1f} %)"
+        f"another path than the table's eco path on {other} ({100 * other / len(routes):.1f} %)"
+        f", than the ranked candidates' on {_other_paths(ranked, routes)}"
     )
     print(
         "| cells | gap to /route/v1 | median % | p95 % | max % | signed median % | within 0.5 % |"
     )
     print("|---|---|---|---|---|---|---|")
     _print_gaps("additive", _gaps(st, routes))
-    _print_gaps("re-synthesized", _gaps(syn, routes))
+    _print_gaps("re-synthesized (eco path)", _gaps(syn, routes))
     _print_gaps("candidates ranked", _gaps(ranked, routes))
 
 
-def big(name: str, n: int, seed: int, n_cells: int) -> None:
+def big(name: str, n: int, seed: int, n_cells: int, repeats: int, http: bool) -> None:
+    from app.api.osrm_table import chosen_mode
+
     rr, vehicle, bundle, weights_s = _setting(name)
-    snaps = [rr.snap(*p) for p in _points(rr.region, seed, n)]
+    points = _points(rr.region, seed, n)
+    snaps = [rr.snap(*p) for p in points]
     t0 = time.perf_counter()
     st = T.snapped_table(rr, bundle, snaps, snaps)
     t1 = time.perf_counter()
     T.snapped_table(rr, bundle, snaps, snaps)
     t2 = time.perf_counter()
+    drive_s = float(np.nansum(st.time_s))
+    mode = chosen_mode("auto", drive_s)
     print(f"\n{name}: {rr.graph.n_vertices} vertices, {n}x{n} table, seed {seed}")
     print(f"| weight set (once per setting) | {weights_s:.1f} s |")
-    print(f"| first table, per-arc sums included (target <= 10 s) | {t1 - t0:.2f} s |")
-    print(f"| warm table (target <= 10 s) | {t2 - t1:.2f} s |")
+    print(f"| first table, per-arc sums included | {t1 - t0:.2f} s |")
+    print(f"| warm table | {t2 - t1:.2f} s |")
     tab = st.table
     print(
         f"search spaces: sources mean {tab.source_space.mean():.0f} max {tab.source_space.max()}"
         f", targets mean {tab.target_space.mean():.0f}; unreachable cells "
-        f"{int(np.isnan(st.energy_j).sum())}; the cells drive {np.nansum(st.time_s):.0f} s"
+        f"{int(np.isnan(st.energy_j).sum())}; the cells drive {drive_s:.0f} s in all: "
+        f"resynthesize=auto is {mode!r} at this size"
     )
+    own, cand = [], []
+    for _ in range(repeats):
+        t = time.perf_counter()
+        syn = T.resynthesize(rr, st, vehicle, OPTIONS)
+        own.append(time.perf_counter() - t)
+    for _ in range(max(1, repeats // 2)):
+        t = time.perf_counter()
+        ranked = T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
+        cand.append(time.perf_counter() - t)
+    warm = t2 - t1
+    print(f"| re-synthesis of all {syn.paths.n} cells' eco paths (best / median) | "
+          f"{_best_median(own)} s |")  # fmt: skip
+    print(f"| warm table + that (target <= 10 s) | {warm + min(own):.2f} / "
+          f"{warm + float(np.median(own)):.2f} s |")  # fmt: skip
+    print(f"| candidates ranked per cell (resynthesize=candidates) | {_best_median(cand)} s |")
+    if http:
+        coords = [f"{lon},{lat}" for lon, lat in points]
+        url = f"/table/v1/driving/{';'.join(coords)}"
+        params = {"annotations": "duration,distance,energy"}
+        with served_region(name, timeout_s=120.0, ready_s=600.0) as client:
+            first = []
+            for _ in range(repeats + 1):
+                t = time.perf_counter()
+                r = client.get(url, params=params)
+                first.append(time.perf_counter() - t)
+                r.raise_for_status()
+            body = r.json()
+        print(f"| HTTP, resynthesize=auto: first (weights, sums) | {first[0]:.2f} s |")
+        print(f"| HTTP, resynthesize=auto: then (target <= 10 s) | {_best_median(first[1:])} s |")
+        print(f"HTTP answer: resynthesized {body['resynthesized']}, candidates_ranked "
+              f"{body['candidates_ranked']}")  # fmt: skip
     rng = np.random.default_rng(seed + 1)
     finite = [
         (i, j)
@@ -218,10 +270,6 @@ def big(name: str, n: int, seed: int, n_cells: int) -> None:
     t = time.perf_counter()
     routes = _route_cells(rr, vehicle, snaps, cells)
     route_s = time.perf_counter() - t
-    keep = {c: None for c in routes}
-    t = time.perf_counter()
-    syn = _resynthesize_cells(rr, st, vehicle, keep, bundle)
-    syn_s = time.perf_counter() - t
     drive = np.array([routes[c].ttt_s for c in routes])
     km = np.array([routes[c].distance_m for c in routes]) / 1000
     print(
@@ -230,27 +278,17 @@ def big(name: str, n: int, seed: int, n_cells: int) -> None:
     )
     print(
         f"{len(routes)} sampled cells (median {np.median(drive) / 60:.0f} min, "
-        f"{np.median(km):.1f} km): /route k = 1 {route_s / len(routes):.2f} s per cell; their "
-        f"re-synthesis {syn_s:.1f} s ({syn_s / len(routes):.3f} s per cell, "
-        f"{drive.sum() / syn_s:.0f} s of driving per s)"
+        f"{np.median(km):.1f} km): /route k = 1 {route_s / len(routes):.2f} s per cell; the "
+        f"route drives another path than the table's eco path on {_other_paths(syn, routes)}, "
+        f"than the ranked candidates' on {_other_paths(ranked, routes)}"
     )
     print(
         "| cells | gap to /route/v1 | median % | p95 % | max % | signed median % | within 0.5 % |"
     )
     print("|---|---|---|---|---|---|---|")
     _print_gaps("additive", _gaps(st, routes))
-    _print_gaps("re-synthesized", _gaps(syn, routes))
-
-
-def _resynthesize_cells(rr, st, vehicle, cells: dict, bundle):
-    """:func:`~app.routing.table.resynthesize` of some cells only (the others unreachable)."""
-    mask = np.zeros(st.energy_j.shape, dtype=bool)
-    for i, j in cells:
-        mask[i, j] = True
-    energy = np.where(mask, st.energy_j, np.nan)
-    from dataclasses import replace
-
-    return T.resynthesize(rr, replace(st, energy_j=energy), vehicle, OPTIONS, bundle=bundle)
+    _print_gaps("re-synthesized (eco path)", _gaps(syn, routes))
+    _print_gaps("candidates ranked", _gaps(ranked, routes))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -268,5 +306,7 @@ def main(argv: list[str] | None = None) -> None:
             _opt(argv, "--big-region", "big_region"),
             int(_opt(argv, "--big-points", "100")),
             seed,
-            int(_opt(argv, "--big-cells", "40")),
+            int(_opt(argv, "--big-cells", "60")),
+            int(_opt(argv, "--repeats", "5")),
+            _opt(argv, "--big-http", "true") == "true",
         )

@@ -20,7 +20,8 @@ cut in both pieces; a section where it is not at some cut, or where a piece stal
 stall leaves a whole stop-to-stop part as the wish), is synthesized whole instead.
 Each piece is sampled on its own grid (as a section is), so a path's figures differ
 from its sections' by the sampling of its transitions at another phase of the 0.1 s
-grid: float-level in time, ~1e-5 of the energy (tested, docs/table.md).
+grid: float-level in time, within 1e-4 of the energy plus 100 J (tested; docs/table.md
+measures them).
 
 Pieces are named by content, not by Python tuples (a table has 10^6 section
 instances): a polynomial hash of each piece's edges over one prefix sum, grouped with
