@@ -595,33 +595,10 @@ def _cells_paths(ptr, head, tail, order, unp, src_csr, dst_csr, pred_f, pred_b, 
             pred_b[b_rank[p]] = b_pred[p]
             end_pos[b_rank[p]] = b_end[p]
         # The chain: sources -> meet read back (reversed below), then meet -> target.
-        k = 0
-        r = mt
-        while pred_f[r] != -1:
-            q = pred_f[r]
-            chain_a = _grow(chain_a, k + 1)
-            chain_up = _grow(chain_up, k + 1)
-            if q >= 0:
-                chain_a[k], chain_up[k] = q, True
-                r = tail[q]
-            else:
-                chain_a[k], chain_up[k] = -q - 2, False
-                r = head[-q - 2]
-            k += 1
+        chain_a, chain_up, k, r = _chain(pred_f, tail, head, mt, True, chain_a, chain_up, 0)
         chain_a[:k] = chain_a[:k][::-1].copy()
         chain_up[:k] = chain_up[:k][::-1].copy()
-        r = mt
-        while pred_b[r] != -1:
-            q = pred_b[r]
-            chain_a = _grow(chain_a, k + 1)
-            chain_up = _grow(chain_up, k + 1)
-            if q >= 0:
-                chain_a[k], chain_up[k] = q, False
-                r = tail[q]
-            else:
-                chain_a[k], chain_up[k] = -q - 2, True
-                r = head[-q - 2]
-            k += 1
+        chain_a, chain_up, k, r = _chain(pred_b, tail, head, mt, False, chain_a, chain_up, k)
         n_arcs = 0
         for x in range(k):
             key = 2 * chain_a[x] + (1 if chain_up[x] else 0)
@@ -677,6 +654,26 @@ def _cells_paths(ptr, head, tail, order, unp, src_csr, dst_csr, pred_f, pred_b, 
             pred_b[b_rank[p]] = -1
             end_pos[b_rank[p]] = -1
     return out[:used].copy(), out_ptr
+
+
+@numba.njit(cache=True)
+def _chain(pred, tail, head, r, own_up, chain_a, chain_up, k):
+    """Append to the chain (from entry ``k``) the supergraph arcs of the labels ``pred``
+    from rank ``r`` back to its search's start: an arc ``a >= 0`` climbed, upward when
+    ``own_up``; ``-(a + 2)`` the arc walked the other way (``hierarchy._unpack``'s reading).
+    Returns the chain, its length and the start's rank."""
+    while pred[r] != -1:
+        q = pred[r]
+        chain_a = _grow(chain_a, k + 1)
+        chain_up = _grow(chain_up, k + 1)
+        if q >= 0:
+            chain_a[k], chain_up[k] = q, own_up
+            r = tail[q]
+        else:
+            chain_a[k], chain_up[k] = -q - 2, not own_up
+            r = head[-q - 2]
+        k += 1
+    return chain_a, chain_up, k, r
 
 
 @numba.njit(cache=True)
@@ -835,3 +832,4 @@ def warm_up() -> None:
     ones = np.ones(g.n_arcs)
     table = many_to_many(m, ends, ends, time_s=ones, length_m=ones)
     table_path(table, 0, 1)
+    table_paths(table, np.array([0, 1]), np.array([1, 0]))
