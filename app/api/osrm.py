@@ -166,7 +166,7 @@ SEGMENT_DECIMALS = 3
 long, and their sum must stay the leg's."""
 
 
-def _step(step: Step, shape: _Shape) -> dict[str, Any]:
+def _step(rr, step: Step, shape: _Shape) -> dict[str, Any]:
     m = step.maneuver
     maneuver: dict[str, Any] = {"type": m.type, "location": _location(step.lonlat[0]),
                                 "bearing_before": m.bearing_before,
@@ -185,14 +185,23 @@ def _step(step: Step, shape: _Shape) -> dict[str, Any]:
         intersection.update(bearings=[m.bearing_after], entry=[True], out=0)
     else:  # arrive
         intersection.update(bearings=[(m.bearing_before + 180) % 360], entry=[True], **{"in": 0})
+    passed = [_crossing(rr, c) for c in step.crossings or ()]
     out = {"name": m.name, "ref": m.ref, "mode": "driving", "driving_side": "right",
            "maneuver": maneuver, "distance": round(step.distance_m, M_DECIMALS),
            "duration": round(step.duration_s, S_DECIMALS), "weight": energy,
            "energy_kwh": energy, "geometry": _geometry(step.lonlat, shape.geometries, "full"),
-           "intersections": [intersection]}  # fmt: skip
+           "intersections": [intersection, *passed]}  # fmt: skip
     if not m.ref:
         del out["ref"]
     return out
+
+
+def _crossing(rr, c) -> dict[str, Any]:
+    """A junction passed within a step, as OSRM's intersection."""
+    r = rr.region
+    return {"location": _location((r.node_lon[c.node], r.node_lat[c.node])),
+            "bearings": c.bearings, "entry": c.entry,
+            "in": c.in_index, "out": c.out_index}  # fmt: skip
 
 
 def _location(lonlat) -> list[float]:
@@ -207,7 +216,7 @@ def _leg(ev: EvaluatedRoute, rr, vehicle: Vehicle, shape: _Shape) -> dict[str, A
            "energy_full_kwh": round(ev.energy_full_j / J_PER_KWH, KWH_DECIMALS)}  # fmt: skip
     track = guidance.LegTrack.of(rr, ev, vehicle) if shape.steps or shape.annotations else None
     if shape.steps:
-        out["steps"] = [_step(s, shape) for s in guidance.route_steps(rr, ev, vehicle, track)]
+        out["steps"] = [_step(rr, s, shape) for s in guidance.route_steps(rr, ev, vehicle, track)]
     if shape.annotations:
         a = guidance.annotations(rr, ev, vehicle, track)
         kwh = (a["energy_j"] / J_PER_KWH).round(SEGMENT_KWH_DECIMALS)

@@ -64,6 +64,21 @@ class Maneuver:
 
 
 @dataclass
+class Crossing:
+    """A junction the route passes (OSRM's intersection): the roads at ``node``, their
+    bearings from it clockwise from north (sorted), which the route could enter from the
+    road it arrives on, and the indices of the road in and the road out."""
+
+    x_m: float
+    """Distance from the route's start, m."""
+    node: int
+    bearings: list[int]
+    entry: list[bool]
+    in_index: int
+    out_index: int
+
+
+@dataclass
 class Step:
     """A maneuver and the travel to the next one (figures in SI units)."""
 
@@ -73,6 +88,8 @@ class Step:
     energy_j: float
     lonlat: np.ndarray
     """(n, 2) geometry, degrees: from the maneuver to the next one."""
+    crossings: list[Crossing] | None = None
+    """The junctions passed after the maneuver's own, before the next maneuver."""
 
 
 def bearing_deg(lon1, lat1, lon2, lat2) -> np.ndarray:
@@ -148,6 +165,34 @@ class _Ways:
     def ring(self, e: int) -> bool:
         return bool(self.roundabout[e])
 
+    def turns_from(self, v: int) -> set[int]:
+        """The road edges the turn graph lets a route on vertex ``v`` turn onto (its
+        restrictions applied)."""
+        g = self.rr.graph
+        heads = g._indices[int(g._indptr[v]) : int(g._indptr[v + 1])]
+        return set(self.r.edge_original[heads].tolist())
+
+    def roads(self, node: int, prev: int, cur: int, allowed: set[int]) -> Crossing:
+        """The roads at ``node`` for a route arriving on road edge ``prev`` and leaving on
+        ``cur`` (``allowed``: the edges it may turn onto): each road once, a two-way road's
+        edge out and edge in joined (the same neighbour, within a degree), its bearing
+        the edge out's first segment or the edge in's last, reversed."""
+        roads: list[list] = []  # [bearing, entry, edge out, edge in, neighbour]
+        for e in self.out_edges(node):
+            roads.append([self.out_bearing(e), e in allowed, e, None, int(self.edge_v[e])])
+        for e in self.in_edges(node).tolist():
+            b, nb = (self.in_bearing(e) + 180.0) % 360.0, int(self.edge_u[e])
+            two_way = next((rd for rd in roads if rd[3] is None and rd[4] == nb
+                            and abs(turn_deg(rd[0], b)) < 1.0), None)  # fmt: skip
+            if two_way is None:
+                roads.append([b, False, None, e, nb])
+            else:
+                two_way[3] = e
+        roads.sort(key=lambda rd: _deg(rd[0]))  # as written: 359.6° is 0
+        return Crossing(0.0, node, [_deg(rd[0]) for rd in roads], [rd[1] for rd in roads],
+                        next(k for k, rd in enumerate(roads) if rd[3] == prev),
+                        next(k for k, rd in enumerate(roads) if rd[2] == cur))  # fmt: skip
+
 
 def _bearing(lon1: float, lat1: float, lon2: float, lat2: float) -> float:
     """:func:`bearing_deg` of one pair of points, with :mod:`math`."""
@@ -190,13 +235,13 @@ def maneuvers(rr, ev: EvaluatedRoute, coords: np.ndarray | None = None) -> list[
             out_turn = turn_deg(before, w.out_bearing(exit_edge) if j < len(road) else after)
             m = Maneuver(float(starts[i]), "roundabout", modifier(out_turn), _deg(before),
                          _deg(after), name, ref, node, exit=max(exits, 1))  # fmt: skip
-            _intersection(m, w, prev, cur, node)
+            _intersection(m, w.roads(node, prev, cur, w.turns_from(edges[i - 1])))
             out.append(m)
             i = j + 1
             continue
         m = _at_node(w, prev, cur, node, before, after, turn, float(starts[i]))
         if m is not None:
-            _intersection(m, w, prev, cur, node)
+            _intersection(m, w.roads(node, prev, cur, w.turns_from(edges[i - 1])))
             out.append(m)
         i += 1
     last_before = _segment_bearing(coords, len(coords) - 2)
@@ -305,17 +350,31 @@ _MINOR_FOR_RAMP = {"primary", "secondary", "tertiary", "residential", "unclassif
 motorway or trunk it is an ``off ramp``."""
 
 
-def _intersection(m: Maneuver, w: _Ways, prev: int, cur: int, node: int) -> None:
-    """OSRM's intersection at a maneuver: the bearings of the ways at the node, which can
-    be entered, and the ways in and out."""
-    outs = w.out_edges(node)
-    ways = [((w.in_bearing(prev) + 180.0) % 360.0, False, "in")]
-    ways += [(w.out_bearing(e), True, e) for e in outs]
-    ways.sort(key=lambda b: b[0])
-    m.bearings = [_deg(b) for b, _, _ in ways]
-    m.entry = [ok for _, ok, _ in ways]
-    m.in_index = next(i for i, (_, _, e) in enumerate(ways) if e == "in")
-    m.out_index = next((i for i, (_, _, e) in enumerate(ways) if e == cur), None)
+def _intersection(m: Maneuver, c: Crossing) -> None:
+    """The maneuver's intersection (OSRM's first of its step): the roads at its node."""
+    m.bearings, m.entry, m.in_index, m.out_index = c.bearings, c.entry, c.in_index, c.out_index
+
+
+def crossings(rr, ev: EvaluatedRoute) -> list[Crossing]:
+    """Every junction the route passes (a node with three roads or more), in order; the
+    origin and the destination are not passed."""
+    w = _Ways(rr)
+    r = rr.region
+    edges = [int(e) for e in ev.edges]
+    road = [int(e) for e in r.edge_original[np.asarray(edges, dtype=np.int64)]]
+    lengths = r.edge_length_m[np.asarray(edges, dtype=np.int64)].astype(np.float64)
+    lengths[0] -= ev.start_offset_m  # as maneuvers() measures
+    starts = np.concatenate(([0.0], np.cumsum(lengths[:-1]))).tolist()
+    out = []
+    for i in range(1, len(road)):
+        node = int(r.edge_u[road[i]])
+        if int(w.out_ptr[node + 1] - w.out_ptr[node]) + len(w.in_edges(node)) < 3:
+            continue  # at most two edges: a bend or a one-way run, never a junction
+        c = w.roads(node, road[i - 1], road[i], w.turns_from(edges[i - 1]))
+        if len(c.bearings) >= 3:
+            c.x_m = starts[i]
+            out.append(c)
+    return out
 
 
 def along_m(coords: np.ndarray) -> np.ndarray:
@@ -385,16 +444,23 @@ def route_steps(rr, ev: EvaluatedRoute, vehicle: Vehicle, track: LegTrack | None
     lower = np.clip(at - 1, 0, len(coords) - 1)
     at = np.where(np.abs(x_vertex[lower] - x) < np.abs(x_vertex[at] - x), lower, at)
     at[0], at[-1] = 0, len(coords) - 1
+    passed = crossings(rr, ev)
+    cx = np.array([c.x_m for c in passed])
+    # A step's crossings lie after its maneuver and before the next one (whose own
+    # intersection a crossing at that node is).
+    lo = np.searchsorted(cx, x + 1e-6, side="left")
+    hi = np.searchsorted(cx, x - 1e-6, side="left")
     steps = []
     for k, m in enumerate(ms):
         if k + 1 < len(ms):
             geom = coords[at[k] : at[k + 1] + 1]
             d, dt, de = x[k + 1] - x[k], t[k + 1] - t[k], e[k + 1] - e[k]
+            between = passed[lo[k] : hi[k + 1]]
         else:
-            geom, d, dt, de = coords[[-1, -1]], 0.0, 0.0, 0.0
+            geom, d, dt, de, between = coords[[-1, -1]], 0.0, 0.0, 0.0, []
         if len(geom) < 2:
             geom = np.vstack((geom, geom))
-        steps.append(Step(m, float(d), float(dt), float(de), geom))
+        steps.append(Step(m, float(d), float(dt), float(de), geom, between))
     return steps
 
 

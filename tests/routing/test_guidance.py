@@ -64,3 +64,49 @@ def test_each_maneuver_is_what_its_rule_says(routes):
                 assert r.edge_roundabout[cur] and not r.edge_roundabout[prev] and m.exit >= 1
             elif m.type == "new name":
                 assert (m.name, m.ref) != (before.name, before.ref)
+
+
+def test_every_junction_passed_is_an_intersection(routes):
+    """OSRM lists, after each step's maneuver, every junction passed before the next one.
+    On the 40 routes: each route node with three or more neighbouring nodes (the graph's
+    own edges, counted without the guidance code) is the node of a maneuver or of one
+    crossing of the step it lies in; each crossing lists its roads once, sorted, with the
+    road in and out at the route's own bearings and the way out enterable; a road the
+    turn graph forbids (a turn restriction) is not."""
+    rr, found = routes
+    r = rr.region
+    ways = guidance._Ways(rr)
+    vehicle = load_vehicle("leaf-2013")
+    u, v = np.asarray(r.edge_u), np.asarray(r.edge_v)
+    restricted = 0
+    for ev, _ in found:
+        steps = guidance.route_steps(rr, ev, vehicle)
+        road = r.edge_original[np.asarray(ev.edges, dtype=np.int64)].tolist()
+        nodes = [int(u[e]) for e in road[1:]]
+        listed = {m.node for m in (s.maneuver for s in steps) if m.node is not None}
+        for s, nxt in itertools.pairwise(steps):
+            for c in s.crossings:
+                assert s.maneuver.x_m < c.x_m < nxt.maneuver.x_m
+                listed.add(c.node)
+                k = nodes.index(c.node) + 1
+                prev, cur = road[k - 1], road[k]
+                assert c.bearings == sorted(c.bearings) and len(c.bearings) >= 3
+                assert c.bearings[c.out_index] == round(ways.out_bearing(cur)) % 360
+                back = round((ways.in_bearing(prev) + 180.0) % 360.0) % 360
+                assert abs(turn_deg(c.bearings[c.in_index], back)) <= 1.0
+                assert c.entry[c.out_index]
+                allowed = ways.turns_from(int(ev.edges[k - 1]))
+                outs = list(ways.out_edges(c.node))
+                restricted += sum(e not in allowed for e in outs)
+                # Each way out is one enterable-or-not road: entry says whether the turn
+                # graph has the turn.
+                for e in outs:
+                    b = round(ways.out_bearing(e)) % 360
+                    assert (e in allowed) in [
+                        ok for bb, ok in zip(c.bearings, c.entry, strict=True) if bb == b
+                    ]
+        for node in nodes:
+            neighbours = set(v[u == node].tolist()) | set(u[v == node].tolist())
+            if len(neighbours) >= 3:
+                assert node in listed, f"junction {node} with {len(neighbours)} roads not listed"
+    assert restricted > 0  # the routes pass turns the restrictions (or U-turn rule) forbid

@@ -22,6 +22,7 @@ Expected facts and their sources:
 from __future__ import annotations
 
 import itertools
+import math
 
 import numpy as np
 import polyline
@@ -74,6 +75,11 @@ def test_steps_partition_the_leg(trip):
         assert 0 <= m["bearing_before"] < 360 and 0 <= m["bearing_after"] < 360
         assert s["mode"] == "driving" and s["driving_side"] == "right"
         assert s["intersections"][0]["location"] == m["location"]
+        for x in s["intersections"][1:]:  # the junctions passed: on the step's own line
+            assert len(x["bearings"]) == len(x["entry"]) >= 3
+            assert x["entry"][x["out"]] and 0 <= x["in"] < len(x["bearings"])
+            assert min(math.dist(x["location"], (lon, lat)) for lat, lon in g) < 1.5e-6  # 2 x 1e-6
+    assert sum(len(s["intersections"]) for s in steps) > 2 * n  # OSRM lists every one
 
 
 def test_steps_name_the_roads_and_roundabouts(trip):
