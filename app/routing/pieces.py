@@ -43,7 +43,7 @@ from app.routing.path_plan import KPH_PER_MPS, edge_end_stops, plan_runs
 from app.routing.sections import cumulative_energy_j
 from app.synthesis import DriverModel, synthesize_runs
 from app.synthesis.capping import TractionLimits
-from app.synthesis.hill import _distances, _kinematics
+from app.synthesis.hill import transition_distances_m
 
 ANCHOR_MARGIN_M = 1.0
 """An anchor's run is at least this much longer than its transitions from and to rest
@@ -83,9 +83,10 @@ class FlatPaths:
         return FlatPaths(self.edges[idx], np.concatenate(([0], np.cumsum(sizes))),
                          self.start_offset_m[keep], self.end_offset_m[keep])  # fmt: skip
 
-    def seg_lengths_m(self, region: RegionGraph) -> np.ndarray:
+    def seg_lengths_m(self, region: RegionGraph) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Each edge's driven length (m): whole, but from the origin's offset on a path's
-        first edge and to the destination's on its last (never negative)."""
+        first edge and to the destination's on its last (never negative); and where on
+        each edge that starts and ends (m from its start)."""
         first, last = self.ptr[:-1], self.ptr[1:] - 1
         length = np.asarray(region.edge_length_m[self.edges], dtype=np.float64)
         start = np.zeros(length.size)
@@ -165,7 +166,7 @@ def _chunk(region, paths: FlatPaths, driver, vehicle, red, dt_s, traction, store
     run_of = np.repeat(np.arange(run_end.size), run_end - run_start + 1)
     run_len = np.bincount(run_of, weights=seg, minlength=run_end.size)
     lim = speed[run_end]
-    need = 2.0 * _distances(_kinematics(driver), np.zeros_like(lim), lim)
+    need = 2.0 * transition_distances_m(np.zeros_like(lim), lim, driver)  # rest, and back
     # Anchors strictly inside their section (a section's first or last run gains nothing).
     inner = ~sec_break[run_end] & np.append(False, ~sec_break[run_end[:-1]])
     anchor = np.flatnonzero((run_len >= need + ANCHOR_MARGIN_M) & inner)
