@@ -663,51 +663,83 @@ def _unpack(ptr, head, tail, unp, pred_f, pred_b, meet):
     """Turn-graph arcs (CSR positions) of sources -> rank ``meet`` (upward arcs, read
     back) then ``meet`` -> the backward search's start (downward arcs), every shortcut
     unpacked; and that start's rank."""
-    # A label's arc ``a >= 0`` is the supergraph arc climbed to it (forward: tail -> head;
-    # backward: head -> tail); ``-(a + 2)``, set by _descend, the arc walked the other way.
-    chain = [(np.int64(0), True)]  # (supergraph arc, upward?) in route order
-    chain.pop()
-    r = meet
-    while pred_f[r] != -1:
-        p = pred_f[r]
-        if p >= 0:
-            chain.append((p, True))
-            r = tail[p]
-        else:
-            chain.append((-p - 2, False))
-            r = head[-p - 2]
-    chain.reverse()
-    r = meet
-    while pred_b[r] != -1:
-        p = pred_b[r]
-        if p >= 0:
-            chain.append((p, False))
-            r = tail[p]
-        else:
-            chain.append((-p - 2, True))
-            r = head[-p - 2]
-    out = []
-    stack = [(np.int64(0), True)]
-    stack.pop()
-    for i in range(len(chain)):
-        stack.append(chain[i])
-        while len(stack) > 0:
-            a, is_up = stack.pop()
-            v = tail[a]
-            u = head[a]
-            orig, a_v, a_u = _split_arc(ptr, head, tail, unp, a, v, u, is_up)
-            if orig >= 0:
-                out.append(orig)
-            elif is_up:  # v -> mid (downward on {mid, v}), then mid -> u (upward)
-                stack.append((a_u, True))
-                stack.append((a_v, False))
-            else:  # u -> mid (downward on {mid, u}), then mid -> v (upward)
-                stack.append((a_v, True))
-                stack.append((a_u, False))
-    res = np.empty(len(out), dtype=np.int64)
-    for i in range(len(out)):
-        res[i] = out[i]
-    return res, r
+    chain_a, chain_up = np.empty(64, dtype=np.int64), np.empty(64, dtype=np.bool_)
+    chain_a, chain_up, k, r = _chain(pred_f, pred_b, tail, head, meet, chain_a, chain_up)
+    out = np.empty(256, dtype=np.int64)
+    n = 0
+    stack_a, stack_up = np.empty(64, dtype=np.int64), np.empty(64, dtype=np.bool_)
+    for i in range(k):
+        out, n, stack_a, stack_up = _expand(ptr, head, tail, unp, chain_a[i], chain_up[i],
+                                            out, n, stack_a, stack_up)  # fmt: skip
+    return out[:n].copy(), r
+
+
+@numba.njit(cache=True)
+def _chain(pred_f, pred_b, tail, head, meet, chain_a, chain_up):
+    """The supergraph arcs of a route through rank ``meet``, in route order: the forward
+    labels' from the sources up to ``meet`` (read back), then the backward labels' down to
+    the backward search's start; each with whether it is walked upward. A label's arc
+    ``a >= 0`` is the arc climbed to it (forward: tail -> head; backward: head -> tail);
+    ``-(a + 2)``, set by _descend, the arc walked the other way. Returns the chain (in the
+    given arrays, grown), its length and the backward start's rank."""
+    k = 0
+    for side in range(2):
+        pred = pred_f if side == 0 else pred_b
+        own_up = side == 0
+        r = meet
+        while pred[r] != -1:
+            q = pred[r]
+            chain_a = _grow(chain_a, k + 1)
+            chain_up = _grow(chain_up, k + 1)
+            if q >= 0:
+                chain_a[k], chain_up[k] = q, own_up
+                r = tail[q]
+            else:
+                chain_a[k], chain_up[k] = -q - 2, not own_up
+                r = head[-q - 2]
+            k += 1
+        if side == 0:  # the forward part was read from meet back to the sources
+            chain_a[:k] = chain_a[:k][::-1].copy()
+            chain_up[:k] = chain_up[:k][::-1].copy()
+    return chain_a, chain_up, k, r
+
+
+@numba.njit(cache=True)
+def _expand(ptr, head, tail, unp, a, is_up, out, n, stack_a, stack_up):
+    """Append the input arcs (CSR positions) supergraph arc ``a`` stands for, walked
+    upward or not, to ``out`` from entry ``n``: its shortcuts unpacked depth first through
+    :func:`_split_arc`. Returns ``out`` (grown), its new length and the stacks (grown)."""
+    top = 1
+    stack_a[0], stack_up[0] = a, is_up
+    while top > 0:
+        top -= 1
+        b, up = stack_a[top], stack_up[top]
+        orig, a_v, a_u = _split_arc(ptr, head, tail, unp, b, tail[b], head[b], up)
+        if orig >= 0:
+            out = _grow(out, n + 1)
+            out[n] = orig
+            n += 1
+            continue
+        stack_a = _grow(stack_a, top + 2)
+        stack_up = _grow(stack_up, top + 2)
+        if up:  # v -> mid (downward on {mid, v}), then mid -> u (upward)
+            stack_a[top], stack_up[top] = a_u, True
+            stack_a[top + 1], stack_up[top + 1] = a_v, False
+        else:  # u -> mid (downward on {mid, u}), then mid -> v (upward)
+            stack_a[top], stack_up[top] = a_v, True
+            stack_a[top + 1], stack_up[top + 1] = a_u, False
+        top += 2
+    return out, n, stack_a, stack_up
+
+
+@numba.njit(cache=True)
+def _grow(a, k):
+    """``a`` with room for at least ``k`` entries (doubled)."""
+    if k <= a.size:
+        return a
+    b = np.empty(max(2 * a.size, k), dtype=a.dtype)
+    b[: a.size] = a
+    return b
 
 
 @numba.njit(cache=True)

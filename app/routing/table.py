@@ -594,11 +594,8 @@ def _cells_paths(ptr, head, tail, order, unp, src_csr, dst_csr, pred_f, pred_b, 
         for p in range(b_ptr[j], b_ptr[j + 1]):
             pred_b[b_rank[p]] = b_pred[p]
             end_pos[b_rank[p]] = b_end[p]
-        # The chain: sources -> meet read back (reversed below), then meet -> target.
-        chain_a, chain_up, k, r = _chain(pred_f, tail, head, mt, True, chain_a, chain_up, 0)
-        chain_a[:k] = chain_a[:k][::-1].copy()
-        chain_up[:k] = chain_up[:k][::-1].copy()
-        chain_a, chain_up, k, r = _chain(pred_b, tail, head, mt, False, chain_a, chain_up, k)
+        chain_a, chain_up, k, r = hier._chain(pred_f, pred_b, tail, head, mt, chain_a,
+                                              chain_up)  # fmt: skip
         n_arcs = 0
         for x in range(k):
             key = 2 * chain_a[x] + (1 if chain_up[x] else 0)
@@ -607,42 +604,24 @@ def _cells_paths(ptr, head, tail, order, unp, src_csr, dst_csr, pred_f, pred_b, 
                 slot = memo[key]
             else:  # unpack this arc once, into the memo's buffer
                 start = m_used
-                top = 1
-                stack_a[0], stack_up[0] = chain_a[x], chain_up[x]
-                while top > 0:
-                    top -= 1
-                    a, is_up = stack_a[top], stack_up[top]
-                    orig, a_v, a_u = hier._split_arc(ptr, head, tail, unp, a, tail[a], head[a],
-                                                     is_up)  # fmt: skip
-                    if orig >= 0:
-                        m_buf = _grow(m_buf, m_used + 1)
-                        m_buf[m_used] = orig
-                        m_used += 1
-                        continue
-                    stack_a = _grow(stack_a, top + 2)
-                    stack_up = _grow(stack_up, top + 2)
-                    if is_up:  # v -> mid (downward on {mid, v}), then mid -> u (upward)
-                        stack_a[top], stack_up[top] = a_u, True
-                        stack_a[top + 1], stack_up[top + 1] = a_v, False
-                    else:  # u -> mid (downward on {mid, u}), then mid -> v (upward)
-                        stack_a[top], stack_up[top] = a_v, True
-                        stack_a[top + 1], stack_up[top + 1] = a_u, False
-                    top += 2
+                m_buf, m_used, stack_a, stack_up = hier._expand(
+                    ptr, head, tail, unp, chain_a[x], chain_up[x], m_buf, m_used, stack_a, stack_up
+                )
                 slot = n_memo
-                m_start = _grow(m_start, n_memo + 1)
-                m_len = _grow(m_len, n_memo + 1)
+                m_start = hier._grow(m_start, n_memo + 1)
+                m_len = hier._grow(m_len, n_memo + 1)
                 m_start[slot], m_len[slot] = start, m_used - start
                 memo[key] = slot
                 n_memo += 1
             ln = m_len[slot]
-            arcs = _grow(arcs, n_arcs + ln + 1)
+            arcs = hier._grow(arcs, n_arcs + ln + 1)
             arcs[n_arcs : n_arcs + ln] = m_buf[m_start[slot] : m_start[slot] + ln]
             n_arcs += ln
         e = end_pos[r]
         if e >= 0:
             arcs[n_arcs] = e
             n_arcs += 1
-        out = _grow(out, used + n_arcs + 1)
+        out = hier._grow(out, used + n_arcs + 1)
         out[used] = src_csr[arcs[0]] if n_arcs else order[mt]
         for x in range(n_arcs):
             out[used + 1 + x] = dst_csr[arcs[x]]
@@ -654,36 +633,6 @@ def _cells_paths(ptr, head, tail, order, unp, src_csr, dst_csr, pred_f, pred_b, 
             pred_b[b_rank[p]] = -1
             end_pos[b_rank[p]] = -1
     return out[:used].copy(), out_ptr
-
-
-@numba.njit(cache=True)
-def _chain(pred, tail, head, r, own_up, chain_a, chain_up, k):
-    """Append to the chain (from entry ``k``) the supergraph arcs of the labels ``pred``
-    from rank ``r`` back to its search's start: an arc ``a >= 0`` climbed, upward when
-    ``own_up``; ``-(a + 2)`` the arc walked the other way (``hierarchy._unpack``'s reading).
-    Returns the chain, its length and the start's rank."""
-    while pred[r] != -1:
-        q = pred[r]
-        chain_a = _grow(chain_a, k + 1)
-        chain_up = _grow(chain_up, k + 1)
-        if q >= 0:
-            chain_a[k], chain_up[k] = q, own_up
-            r = tail[q]
-        else:
-            chain_a[k], chain_up[k] = -q - 2, not own_up
-            r = head[-q - 2]
-        k += 1
-    return chain_a, chain_up, k, r
-
-
-@numba.njit(cache=True)
-def _grow(a, k):
-    """``a`` with room for at least ``k`` entries (doubled)."""
-    if k <= a.size:
-        return a
-    b = np.empty(max(2 * a.size, k), dtype=a.dtype)
-    b[: a.size] = a
-    return b
 
 
 @numba.njit(cache=True, nogil=True)  # other threads run meanwhile
@@ -734,13 +683,13 @@ def _table(ptr, head, parent, rank, up, down, ut, ul, dt, dl, src_csr, in_ptr, i
         ks = _climb_sums(ptr, head, parent, down, dt, dl, e_rank, dist, tim, lng, pred, mark,
                          space)  # fmt: skip
         t_space[j] = ks
-        b_rank = _grow(b_rank, k_all + ks)
-        b_pt = _grow(b_pt, k_all + ks)
-        b_d = _grow(b_d, k_all + ks)
-        b_t = _grow(b_t, k_all + ks)
-        b_l = _grow(b_l, k_all + ks)
-        b_pred = _grow(b_pred, k_all + ks)
-        b_end = _grow(b_end, k_all + ks)
+        b_rank = hier._grow(b_rank, k_all + ks)
+        b_pt = hier._grow(b_pt, k_all + ks)
+        b_d = hier._grow(b_d, k_all + ks)
+        b_t = hier._grow(b_t, k_all + ks)
+        b_l = hier._grow(b_l, k_all + ks)
+        b_pred = hier._grow(b_pred, k_all + ks)
+        b_end = hier._grow(b_end, k_all + ks)
         for t in range(ks):
             v = space[t]
             if dist[v] < np.inf:
@@ -790,8 +739,8 @@ def _table(ptr, head, parent, rank, up, down, ut, ul, dt, dl, src_csr, in_ptr, i
         ks = _climb_sums(ptr, head, parent, up, ut, ul, s_rank, dist, tim, lng, pred, mark,
                          space)  # fmt: skip
         s_space[i] = ks
-        f_rank = _grow(f_rank, kf + ks)
-        f_pred = _grow(f_pred, kf + ks)
+        f_rank = hier._grow(f_rank, kf + ks)
+        f_pred = hier._grow(f_pred, kf + ks)
         for t in range(ks):
             v = space[t]
             d = dist[v]
