@@ -207,11 +207,7 @@ def maneuvers(rr, ev: EvaluatedRoute, coords: np.ndarray | None = None) -> list[
     ``coords``: its polyline, if the caller has it)."""
     w = _Ways(rr)
     r = rr.region
-    edges = [int(e) for e in ev.edges]
-    road = [int(e) for e in r.edge_original[np.asarray(edges, dtype=np.int64)]]
-    lengths = r.edge_length_m[np.asarray(edges, dtype=np.int64)].astype(np.float64)
-    lengths[0] -= ev.start_offset_m
-    starts = np.concatenate(([0.0], np.cumsum(lengths[:-1])))
+    edges, road, starts, total_m = _route_nodes(r, ev)
     if coords is None:
         coords = np.asarray(rr.path_lonlat(edges, ev.start_offset_m, ev.end_offset_m))
     first_after = _segment_bearing(coords, 0)
@@ -246,7 +242,7 @@ def maneuvers(rr, ev: EvaluatedRoute, coords: np.ndarray | None = None) -> list[
         i += 1
     last_before = _segment_bearing(coords, len(coords) - 2)
     name, ref = w.label(road[-1])
-    out.append(Maneuver(float(np.sum(lengths)) - _tail_cut(r, edges, ev), "arrive", None,
+    out.append(Maneuver(total_m - _tail_cut(r, edges, ev), "arrive", None,
                         round(last_before) % 360, 0, name, ref))  # fmt: skip
     return _collapse(out)
 
@@ -360,11 +356,7 @@ def crossings(rr, ev: EvaluatedRoute) -> list[Crossing]:
     origin and the destination are not passed."""
     w = _Ways(rr)
     r = rr.region
-    edges = [int(e) for e in ev.edges]
-    road = [int(e) for e in r.edge_original[np.asarray(edges, dtype=np.int64)]]
-    lengths = r.edge_length_m[np.asarray(edges, dtype=np.int64)].astype(np.float64)
-    lengths[0] -= ev.start_offset_m  # as maneuvers() measures
-    starts = np.concatenate(([0.0], np.cumsum(lengths[:-1]))).tolist()
+    edges, road, starts, _ = _route_nodes(r, ev)
     out = []
     for i in range(1, len(road)):
         node = int(r.edge_u[road[i]])
@@ -372,9 +364,20 @@ def crossings(rr, ev: EvaluatedRoute) -> list[Crossing]:
             continue  # at most two edges: a bend or a one-way run, never a junction
         c = w.roads(node, road[i - 1], road[i], w.turns_from(edges[i - 1]))
         if len(c.bearings) >= 3:
-            c.x_m = starts[i]
+            c.x_m = float(starts[i])
             out.append(c)
     return out
+
+
+def _route_nodes(r, ev: EvaluatedRoute) -> tuple[list[int], list[int], np.ndarray, float]:
+    """A route's turn-graph vertices, their road edges, the distance from the start to
+    each edge's start (m; the first edge from the origin's offset: where each node is) and
+    to the last edge's end."""
+    edges = [int(e) for e in ev.edges]
+    road = [int(e) for e in r.edge_original[np.asarray(edges, dtype=np.int64)]]
+    lengths = r.edge_length_m[np.asarray(edges, dtype=np.int64)].astype(np.float64)
+    lengths[0] -= ev.start_offset_m
+    return edges, road, np.concatenate(([0.0], np.cumsum(lengths[:-1]))), float(lengths.sum())
 
 
 def along_m(coords: np.ndarray) -> np.ndarray:
