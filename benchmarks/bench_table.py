@@ -169,6 +169,23 @@ def _cell_edges(st) -> dict[tuple[int, int], list[int]]:
             for k, (i, j) in enumerate(st.path_cells)}  # fmt: skip
 
 
+def _routed_cells(st) -> list[tuple[int, int]]:
+    """The cells a route joins, the diagonal apart."""
+    i, j = np.nonzero(np.isfinite(st.energy_j) & (st.length_m > 0))
+    return [(a, b) for a, b in zip(i.tolist(), j.tolist(), strict=True) if a != b]
+
+
+def _print_table(routes: dict, st, syn, ranked) -> None:
+    """The gaps to /route/v1 of the additive, re-synthesized and candidate-ranked cells."""
+    print(
+        "| cells | gap to /route/v1 | median % | p95 % | max % | signed median % | within 0.5 % |"
+    )
+    print("|---|---|---|---|---|---|---|")
+    _print_gaps("additive", _gaps(st, routes))
+    _print_gaps("re-synthesized (eco path)", _gaps(syn, routes))
+    _print_gaps("candidates ranked", _gaps(ranked, routes))
+
+
 def _other_paths(st, routes: dict) -> int:
     edges = _cell_edges(st)
     return sum(edges[c] != list(routes[c].edges) for c in routes)
@@ -178,13 +195,7 @@ def agreement(name: str, n: int, seed: int) -> None:
     rr, vehicle, bundle, _ = _setting(name)
     snaps = [rr.snap(*p) for p in _points(rr.region, seed, n)]
     st = T.snapped_table(rr, bundle, snaps, snaps)
-    cells = [
-        (i, j)
-        for i in range(n)
-        for j in range(n)
-        if i != j and np.isfinite(st.energy_j[i, j]) and st.length_m[i, j] > 0
-    ]
-    routes = _route_cells(rr, vehicle, snaps, cells)
+    routes = _route_cells(rr, vehicle, snaps, _routed_cells(st))
     syn = T.resynthesize(rr, st, vehicle, OPTIONS)
     ranked = T.resynthesize(rr, st, vehicle, OPTIONS, bundle=bundle)
     other = _other_paths(syn, routes)
@@ -193,13 +204,7 @@ def agreement(name: str, n: int, seed: int) -> None:
         f"another path than the table's eco path on {other} ({100 * other / len(routes):.1f} %)"
         f", than the ranked candidates' on {_other_paths(ranked, routes)}"
     )
-    print(
-        "| cells | gap to /route/v1 | median % | p95 % | max % | signed median % | within 0.5 % |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    _print_gaps("additive", _gaps(st, routes))
-    _print_gaps("re-synthesized (eco path)", _gaps(syn, routes))
-    _print_gaps("candidates ranked", _gaps(ranked, routes))
+    _print_table(routes, st, syn, ranked)
 
 
 def big(name: str, n: int, seed: int, n_cells: int, repeats: int, http: bool) -> None:
@@ -258,12 +263,7 @@ def big(name: str, n: int, seed: int, n_cells: int, repeats: int, http: bool) ->
         print(f"HTTP answer: resynthesized {body['resynthesized']}, candidates_ranked "
               f"{body['candidates_ranked']}")  # fmt: skip
     rng = np.random.default_rng(seed + 1)
-    finite = [
-        (i, j)
-        for i in range(n)
-        for j in range(n)
-        if i != j and np.isfinite(st.energy_j[i, j]) and st.length_m[i, j] > 0
-    ]
+    finite = _routed_cells(st)
     cells = [
         finite[k] for k in rng.choice(len(finite), size=min(n_cells, len(finite)), replace=False)
     ]
@@ -282,13 +282,7 @@ def big(name: str, n: int, seed: int, n_cells: int, repeats: int, http: bool) ->
         f"route drives another path than the table's eco path on {_other_paths(syn, routes)}, "
         f"than the ranked candidates' on {_other_paths(ranked, routes)}"
     )
-    print(
-        "| cells | gap to /route/v1 | median % | p95 % | max % | signed median % | within 0.5 % |"
-    )
-    print("|---|---|---|---|---|---|---|")
-    _print_gaps("additive", _gaps(st, routes))
-    _print_gaps("re-synthesized (eco path)", _gaps(syn, routes))
-    _print_gaps("candidates ranked", _gaps(ranked, routes))
+    _print_table(routes, st, syn, ranked)
 
 
 def main(argv: list[str] | None = None) -> None:
