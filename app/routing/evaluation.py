@@ -208,12 +208,9 @@ class RouteEvaluator:
 
     def _signal_cases(self, edges: list[int], options: RouteOptions) -> list[tuple[float, bool]]:
         """(weight, red) of each signal case a path is driven in."""
-        conditional = self._conditional_end[edges[:-1]].any()
-        if options.signals == "red" or not conditional:
-            return [(1.0, options.signals != "green")]
-        if options.signals == "green":
-            return [(1.0, False)]
-        return [(options.p_red, True), (1.0 - options.p_red, False)]
+        w, red, green = signal_cases(np.array([self._conditional_end[edges[:-1]].any()]),
+                                     options)  # fmt: skip
+        return [(float(w[0]), True)] * bool(red[0]) + [(1.0 - float(w[0]), False)] * bool(green[0])
 
     @staticmethod
     def complete(ev: EvaluatedRoute) -> EvaluatedRoute:
@@ -272,6 +269,17 @@ class RouteEvaluator:
         energy = s_e + t_e + w.turn_energy_j[turns].sum() + w.edge_energy_j[entered].sum()
         time = s_t + t_t + w.turn_time_s[turns].sum() + w.edge_time_s[entered].sum()
         return float(energy), float(time)
+
+
+def signal_cases(conditional: np.ndarray, options: RouteOptions):
+    """Per path (whether it meets a conditional stop: a signal, give-way or roundabout
+    entry): the weight of its red case, and whether it is driven in the red case and in
+    the green one (the green weight is the rest). With ``signals="expected"`` a path with
+    a conditional stop is driven in both; one without, or with ``red``/``green``, in one."""
+    both = conditional & (options.signals == "expected")
+    red_only = ~both & ((options.signals == "red") | (~conditional & (options.signals != "green")))
+    w_red = np.where(both, options.p_red, np.where(red_only, 1.0, 0.0))
+    return w_red, both | red_only, ~red_only
 
 
 def _traction(vehicle: Vehicle, options: RouteOptions):

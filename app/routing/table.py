@@ -51,7 +51,7 @@ from numba.typed import Dict
 
 from app.parallel import run_all
 from app.routing import hierarchy as hier
-from app.routing.evaluation import _traction
+from app.routing.evaluation import _traction, signal_cases
 from app.routing.pieces import FlatPaths, path_figures
 from app.routing.router import J_PER_KWH, RegionRouter, WeightBundle
 from app.routing.search import Path, TurnGraph, _endpoint_costs
@@ -462,14 +462,10 @@ def _case_figures(rr: RegionRouter, paths: FlatPaths, vehicle, options):
     inner = np.ones(paths.edges.size, dtype=bool)
     inner[paths.ptr[1:] - 1] = False
     cond = np.logical_or.reduceat(rr._conditional_end[paths.edges] & inner, paths.ptr[:-1])
-    if options.signals == "expected":
-        w_red = np.where(cond, options.p_red, 1.0)
-    else:
-        w_red = np.full(paths.n, 1.0 if options.signals == "red" else 0.0)
-        w_red[~cond] = float(options.signals != "green")
+    w_red, in_red, in_green = signal_cases(cond, options)
     energy, time_s = np.zeros(paths.n), np.zeros(paths.n)
     traction = _traction(vehicle, options)
-    cases = [(red, w, np.flatnonzero(w > 0.0)) for red, w in ((True, w_red), (False, 1.0 - w_red))]
+    cases = [(True, w_red, np.flatnonzero(in_red)), (False, 1.0 - w_red, np.flatnonzero(in_green))]
     cases = [c for c in cases if c[2].size]
 
     def case(c):  # the two cases write nothing in common: one thread each
